@@ -1,0 +1,916 @@
+"""Planar kinematic chains whose design dimensions are CasADi symbols.
+
+A gripper *topology* is a frozen description — serial chains of revolute and
+prismatic joints, uniform-bar links and circular contact pads — in which every
+geometric quantity is either a number or the name of a design
+:class:`Dimension`. :class:`Kinematics` turns a topology into named CasADi
+Functions of the joint vector ``q_g`` and the dimension vector ``dims`` (pad
+centres, pad frames, the mass matrix ``D_g``, gravity and joint torques), built
+once and evaluated numerically or called on symbols inside an NLP (MODEL.md
+§§1, 4, 5).
+
+Conventions
+-----------
+- Each chain starts at its base pose ``(base_x, base_y, base_angle)``; the
+  *chain frame* has its origin at the current point and its x-axis along the
+  current direction ``phi``.
+- Joint ``i`` acts first, then link ``i`` follows it. A revolute joint rotates
+  the frame by ``q + offset``; a prismatic joint translates it by
+  ``q + offset`` along the unit axis at angle ``phi + axis_angle``.
+- Link ``i`` is a bar from the frame origin along the frame x-axis; the next
+  joint sits at its end. Pads on link ``i`` are fixed to that frame at the link
+  start: ``centre = start + R(phi) (along, across)`` with ``across`` positive to
+  the left of the link direction. Pads with ``link = -1`` are fixed to the base.
+- All units are SI: [m], [rad], [kg], [N], [N·m].
+
+Import convention::
+
+    import codesign as cds
+    from codesign.kinematics import Kinematics, Topology
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from codesign.errors import TopologyError
+
+__all__ = [
+    "J_HAT",
+    "Chain",
+    "Dimension",
+    "Joint",
+    "Kinematics",
+    "Link",
+    "Pad",
+    "Pose",
+    "Topology",
+    "build_kinematics",
+    "default_skew",
+]
+
+#: The planar rotation by +90°, ``Ĵ = [[0, −1], [1, 0]]``.
+J_HAT = np.array([[0.0, -1.0], [1.0, 0.0]])
+J_HAT.flags.writeable = False
+
+JOINT_KINDS = ("revolute", "prismatic")
+
+
+# ---------------------------------------------------------------------------
+# validation helpers
+# ---------------------------------------------------------------------------
+
+
+def _number(owner: str, field: str, value: object, *, allow_inf: bool = False) -> float:
+    """Return ``value`` as a float, or raise TopologyError naming ``owner.field``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise TopologyError(f"{owner}: {field} must be a number, got {value!r}")
+    out = float(value)
+    if math.isnan(out) or (not allow_inf and math.isinf(out)):
+        raise TopologyError(f"{owner}: {field} must be finite, got {value!r}")
+    return out
+
+
+def _value(owner: str, field: str, value: object) -> float | str:
+    """A geometric value: a finite number, or the (non-empty) name of a Dimension."""
+    if isinstance(value, str):
+        if not value:
+            raise TopologyError(f"{owner}: {field} must be a number or a dimension name, got ''")
+        return value
+    return _number(owner, field, value)
+
+
+def _name(owner: str, field: str, value: object) -> str:
+    if not isinstance(value, str):
+        raise TopologyError(f"{owner}: {field} must be a str, got {value!r}")
+    return value
+
+
+def default_skew(n_joints: int) -> np.ndarray:
+    """Default controller skew matrix: one ``Ĵ`` block per consecutive joint pair.
+
+    Parameters
+    ----------
+    n_joints : int
+        Number of gripper joints n_g.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n_g, n_g)`` skew-symmetric matrix ``blkdiag(Ĵ, Ĵ, …)``, with a zero
+        row and column for a leftover single joint when n_g is odd.
+    """
+    S = np.zeros((n_joints, n_joints))
+    for i in range(0, n_joints - 1, 2):
+        S[i : i + 2, i : i + 2] = J_HAT
+    return S
+
+
+# ---------------------------------------------------------------------------
+# descriptions
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """A design dimension: one entry of the vector ``dims``.
+
+    Parameters
+    ----------
+    name : str
+        Identifier, referenced by links, pads and chain bases.
+    nominal : float
+        Nominal value [unit].
+    lower, upper : float
+        Bounds [unit], ``lower <= nominal <= upper``.
+    unit : str
+        Unit of the value, ``"m"`` (default) or ``"rad"``.
+    doc : str
+        One line saying what the dimension is.
+    """
+
+    name: str
+    nominal: float
+    lower: float
+    upper: float
+    unit: str = "m"
+    doc: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise TopologyError(f"Dimension: name must be an identifier, got {self.name!r}")
+        owner = f"Dimension {self.name!r}"
+        for field in ("nominal", "lower", "upper"):
+            object.__setattr__(self, field, _number(owner, field, getattr(self, field)))
+        if self.lower > self.upper:
+            raise TopologyError(
+                f"{owner}: lower must be <= upper, got lower={self.lower}, upper={self.upper}"
+            )
+        if not self.lower <= self.nominal <= self.upper:
+            raise TopologyError(
+                f"{owner}: nominal must lie in [lower, upper] = [{self.lower}, {self.upper}],"
+                f" got {self.nominal}"
+            )
+        _name(owner, "unit", self.unit)
+        _name(owner, "doc", self.doc)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A joint of a serial chain.
+
+    Parameters
+    ----------
+    kind : {"revolute", "prismatic"}
+        Joint type.
+    lower, upper : float
+        Joint limits [rad] (revolute) or [m] (prismatic), ``lower <= upper``.
+    torque_limit : float
+        Actuator limit, > 0: torque [N·m] (revolute) or force [N] (prismatic);
+        ``math.inf`` for an unlimited actuator.
+    axis_angle : float
+        Prismatic only: direction of travel relative to the current chain frame
+        [rad]. Ignored for a revolute joint.
+    offset : float
+        Added to the joint variable: a revolute joint rotates the frame by
+        ``q + offset`` [rad], a prismatic joint translates it by ``q + offset`` [m].
+    name : str
+        Optional label.
+    """
+
+    kind: str
+    lower: float
+    upper: float
+    torque_limit: float
+    axis_angle: float = 0.0
+    offset: float = 0.0
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        owner = f"Joint {self.name!r}" if self.name else "Joint"
+        _name(owner, "name", self.name)
+        if self.kind not in JOINT_KINDS:
+            raise TopologyError(f"{owner}: kind must be one of {JOINT_KINDS}, got {self.kind!r}")
+        for field in ("lower", "upper", "axis_angle", "offset"):
+            object.__setattr__(self, field, _number(owner, field, getattr(self, field)))
+        tl = _number(owner, "torque_limit", self.torque_limit, allow_inf=True)
+        object.__setattr__(self, "torque_limit", tl)
+        if self.lower > self.upper:
+            raise TopologyError(
+                f"{owner}: joint limits reversed, lower={self.lower} > upper={self.upper}"
+            )
+        if tl <= 0.0:
+            raise TopologyError(f"{owner}: torque_limit must be > 0 [N·m or N], got {tl}")
+
+
+@dataclass(frozen=True)
+class Link:
+    """A uniform bar following a joint.
+
+    Parameters
+    ----------
+    length : float or str
+        Length [m] (> 0), or the name of a Dimension.
+    linear_density : float
+        Mass per length [kg/m], >= 0; mass = linear_density · length.
+    name : str
+        Optional label.
+    """
+
+    length: float | str
+    linear_density: float
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        owner = f"Link {self.name!r}" if self.name else "Link"
+        _name(owner, "name", self.name)
+        length = _value(owner, "length", self.length)
+        if isinstance(length, float) and length <= 0.0:
+            raise TopologyError(f"{owner}: length must be > 0 [m], got {length}")
+        object.__setattr__(self, "length", length)
+        rho = _number(owner, "linear_density", self.linear_density)
+        if rho < 0.0:
+            raise TopologyError(f"{owner}: linear_density must be >= 0 [kg/m], got {rho}")
+        object.__setattr__(self, "linear_density", rho)
+
+
+@dataclass(frozen=True)
+class Pad:
+    """A circular contact pad fixed to a link (or to the chain's base).
+
+    Parameters
+    ----------
+    link : int
+        Index of the link in its chain, or -1 for the chain's (stationary) base.
+    along : float or str
+        Centre offset along the link from its start [m] (or a Dimension name).
+    across : float or str
+        Centre offset perpendicular to the link, positive to the left of the
+        link direction [m] (or a Dimension name).
+    radius : float or str
+        Pad radius [m], > 0 (or a Dimension name).
+    mass : float
+        Pad mass [kg], >= 0: a point mass at the centre plus a disk inertia
+        ½ m r².
+    name : str
+        Optional label.
+    """
+
+    link: int
+    along: float | str
+    across: float | str
+    radius: float | str
+    mass: float = 0.0
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        owner = f"Pad {self.name!r}" if self.name else "Pad"
+        _name(owner, "name", self.name)
+        if isinstance(self.link, bool) or not isinstance(self.link, int | np.integer):
+            raise TopologyError(f"{owner}: link must be an int, got {self.link!r}")
+        if self.link < -1:
+            raise TopologyError(f"{owner}: link must be >= -1 (-1 = base), got {self.link}")
+        object.__setattr__(self, "link", int(self.link))
+        for field in ("along", "across", "radius"):
+            object.__setattr__(self, field, _value(owner, field, getattr(self, field)))
+        if isinstance(self.radius, float) and self.radius <= 0.0:
+            raise TopologyError(f"{owner}: radius must be > 0 [m], got {self.radius}")
+        mass = _number(owner, "mass", self.mass)
+        if mass < 0.0:
+            raise TopologyError(f"{owner}: mass must be >= 0 [kg], got {mass}")
+        object.__setattr__(self, "mass", mass)
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A serial chain from a base pose: joint i is followed by link i.
+
+    Parameters
+    ----------
+    name : str
+        Chain label (unique within a topology).
+    base_x, base_y : float or str
+        Base position in the world [m] (or Dimension names).
+    base_angle : float or str
+        Base direction in the world [rad] (or a Dimension name).
+    joints : sequence of Joint
+        The chain's joints, in order (may be empty: a fixture).
+    links : sequence of Link
+        One link per joint.
+    pads : sequence of Pad
+        Pads fixed to this chain's links (``link`` indexes ``links``) or base.
+    """
+
+    name: str
+    base_x: float | str
+    base_y: float | str
+    base_angle: float | str
+    joints: tuple[Joint, ...]
+    links: tuple[Link, ...]
+    pads: tuple[Pad, ...]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise TopologyError(f"Chain: name must be a non-empty str, got {self.name!r}")
+        owner = f"Chain {self.name!r}"
+        for field in ("base_x", "base_y", "base_angle"):
+            object.__setattr__(self, field, _value(owner, field, getattr(self, field)))
+        for field, kind in (("joints", Joint), ("links", Link), ("pads", Pad)):
+            items = getattr(self, field)
+            if isinstance(items, str | bytes) or not isinstance(items, Iterable):
+                raise TopologyError(f"{owner}: {field} must be a sequence, got {items!r}")
+            items = tuple(items)
+            for i, item in enumerate(items):
+                if not isinstance(item, kind):
+                    raise TopologyError(
+                        f"{owner}: {field}[{i}] must be a {kind.__name__}, got {item!r}"
+                    )
+            object.__setattr__(self, field, items)
+        if len(self.joints) != len(self.links):
+            raise TopologyError(
+                f"{owner}: needs one link per joint, got {len(self.joints)} joints and"
+                f" {len(self.links)} links"
+            )
+        for i, pad in enumerate(self.pads):
+            if pad.link >= len(self.links):
+                raise TopologyError(
+                    f"{owner}: pads[{i}].link = {pad.link} but the chain has"
+                    f" {len(self.links)} links (valid: -1 … {len(self.links) - 1})"
+                )
+
+
+@dataclass(frozen=True, eq=False)
+class Topology:
+    """A gripper topology: chains, design dimensions and the controller's skew matrix.
+
+    Parameters
+    ----------
+    name : str
+        Topology label.
+    chains : sequence of Chain
+        The serial chains; the joint vector ``q_g`` and the pad list are the
+        chains' joints and pads concatenated in this order.
+    dimensions : sequence of Dimension
+        Design dimensions; their order is the order of the vector ``dims``.
+    S : array_like, optional
+        ``(n_g, n_g)`` skew-symmetric matrix of the PD controller's
+        anti-symmetric part (MODEL.md §5). Default :func:`default_skew`.
+    description : str
+        Free text.
+    q_nominal : array_like, optional
+        Nominal joint configuration [rad or m] within the joint limits
+        (plots, warm starts). Default: the middle of each joint's range.
+
+    Raises
+    ------
+    TopologyError
+        Unknown or duplicate dimension names, a length or pad radius whose
+        dimension can be <= 0, an S that is not n_g × n_g skew-symmetric, a
+        q_nominal outside the joint limits, or no pads at all.
+
+    Notes
+    -----
+    Instances compare by identity (the dataclass holds numpy arrays).
+    """
+
+    name: str
+    chains: tuple[Chain, ...]
+    dimensions: tuple[Dimension, ...]
+    S: np.ndarray | None = None
+    description: str = ""
+    q_nominal: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise TopologyError(f"Topology: name must be a non-empty str, got {self.name!r}")
+        owner = f"Topology {self.name!r}"
+        _name(owner, "description", self.description)
+        for field, kind in (("chains", Chain), ("dimensions", Dimension)):
+            items = getattr(self, field)
+            if isinstance(items, str | bytes) or not isinstance(items, Iterable):
+                raise TopologyError(f"{owner}: {field} must be a sequence, got {items!r}")
+            items = tuple(items)
+            for i, item in enumerate(items):
+                if not isinstance(item, kind):
+                    raise TopologyError(
+                        f"{owner}: {field}[{i}] must be a {kind.__name__}, got {item!r}"
+                    )
+            object.__setattr__(self, field, items)
+        if not self.chains:
+            raise TopologyError(f"{owner}: needs at least one chain, got none")
+        chain_names = [c.name for c in self.chains]
+        dup = sorted({n for n in chain_names if chain_names.count(n) > 1})
+        if dup:
+            raise TopologyError(f"{owner}: duplicate chain names {dup}")
+        names = [d.name for d in self.dimensions]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise TopologyError(f"{owner}: duplicate dimension names {dup}")
+        self._check_references()
+        if not self.pads:
+            raise TopologyError(f"{owner}: needs at least one pad, got none")
+        n = self.n_joints
+        S = default_skew(n) if self.S is None else np.array(self.S, dtype=float, copy=True)
+        if S.shape != (n, n):
+            raise TopologyError(f"{owner}: S must be {n}x{n} (n_g = {n}), got shape {S.shape}")
+        if not np.all(np.isfinite(S)):
+            raise TopologyError(f"{owner}: S must be finite, got {S.tolist()}")
+        if np.max(np.abs(S + S.T), initial=0.0) > 1e-12 * max(1.0, np.max(np.abs(S), initial=0)):
+            raise TopologyError(f"{owner}: S must be skew-symmetric (S = -S^T), got {S.tolist()}")
+        S.flags.writeable = False
+        object.__setattr__(self, "S", S)
+        lo, hi = self.joint_lower, self.joint_upper
+        if self.q_nominal is None:
+            qn = 0.5 * (lo + hi)
+        else:
+            qn = np.array(self.q_nominal, dtype=float, copy=True).reshape(-1)
+            if qn.shape != (n,):
+                raise TopologyError(f"{owner}: q_nominal must have {n} entries, got {qn.size}")
+            bad = ~((lo <= qn) & (qn <= hi))
+            if np.any(bad):
+                raise TopologyError(
+                    f"{owner}: q_nominal {qn.tolist()} outside the joint limits"
+                    f" [{lo.tolist()}, {hi.tolist()}]"
+                )
+        qn.flags.writeable = False
+        object.__setattr__(self, "q_nominal", qn)
+
+    def _check_references(self) -> None:
+        """Every dimension name used exists; lengths and radii cannot reach <= 0."""
+        owner = f"Topology {self.name!r}"
+        dims = {d.name: d for d in self.dimensions}
+
+        def check(where: str, value: float | str, positive: bool) -> None:
+            if not isinstance(value, str):
+                return
+            if value not in dims:
+                raise TopologyError(
+                    f"{owner}: {where} refers to unknown dimension {value!r};"
+                    f" known: {sorted(dims)}"
+                )
+            if positive and dims[value].lower <= 0.0:
+                raise TopologyError(
+                    f"{owner}: {where} uses dimension {value!r} whose lower bound"
+                    f" {dims[value].lower} is not > 0 [m]"
+                )
+
+        for c in self.chains:
+            for field in ("base_x", "base_y", "base_angle"):
+                check(f"chain {c.name!r} {field}", getattr(c, field), False)
+            for i, link in enumerate(c.links):
+                check(f"chain {c.name!r} links[{i}].length", link.length, True)
+            for i, pad in enumerate(c.pads):
+                check(f"chain {c.name!r} pads[{i}].along", pad.along, False)
+                check(f"chain {c.name!r} pads[{i}].across", pad.across, False)
+                check(f"chain {c.name!r} pads[{i}].radius", pad.radius, True)
+
+    # ---- sizes and flattened views ----
+
+    @property
+    def joints(self) -> tuple[Joint, ...]:
+        """All joints, chains concatenated (the order of ``q_g``)."""
+        return tuple(j for c in self.chains for j in c.joints)
+
+    @property
+    def links(self) -> tuple[Link, ...]:
+        """All links, chains concatenated (the columns of link_start etc.)."""
+        return tuple(link for c in self.chains for link in c.links)
+
+    @property
+    def pads(self) -> tuple[Pad, ...]:
+        """All pads, chains concatenated (the columns of pad_centres)."""
+        return tuple(p for c in self.chains for p in c.pads)
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints n_g."""
+        return sum(len(c.joints) for c in self.chains)
+
+    @property
+    def n_links(self) -> int:
+        """Number of links (= n_g)."""
+        return sum(len(c.links) for c in self.chains)
+
+    @property
+    def n_pads(self) -> int:
+        """Number of contact pads k."""
+        return sum(len(c.pads) for c in self.chains)
+
+    @property
+    def n_dims(self) -> int:
+        """Number of design dimensions."""
+        return len(self.dimensions)
+
+    @property
+    def joint_lower(self) -> np.ndarray:
+        """Lower joint limits [rad or m], shape (n_g,)."""
+        return np.array([j.lower for j in self.joints], dtype=float)
+
+    @property
+    def joint_upper(self) -> np.ndarray:
+        """Upper joint limits [rad or m], shape (n_g,)."""
+        return np.array([j.upper for j in self.joints], dtype=float)
+
+    @property
+    def torque_limits(self) -> np.ndarray:
+        """Actuator limits [N·m or N], shape (n_g,)."""
+        return np.array([j.torque_limit for j in self.joints], dtype=float)
+
+    @property
+    def joint_kinds(self) -> tuple[str, ...]:
+        """``"revolute"`` or ``"prismatic"`` per joint."""
+        return tuple(j.kind for j in self.joints)
+
+    @property
+    def pad_names(self) -> tuple[str, ...]:
+        """Pad labels; unnamed pads are called ``"<chain>.pad<i>"``."""
+        return tuple(p.name or f"{c.name}.pad{i}" for c in self.chains for i, p in enumerate(c.pads))
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Joint labels; unnamed joints are called ``"<chain>.joint<i>"``."""
+        return tuple(
+            j.name or f"{c.name}.joint{i}" for c in self.chains for i, j in enumerate(c.joints)
+        )
+
+    @property
+    def dimension_names(self) -> tuple[str, ...]:
+        """Dimension names, in the order of ``dims``."""
+        return tuple(d.name for d in self.dimensions)
+
+    @property
+    def dimension_nominal(self) -> np.ndarray:
+        """Nominal dimensions [m or rad], shape (n_dims,)."""
+        return np.array([d.nominal for d in self.dimensions], dtype=float)
+
+    @property
+    def dimension_lower(self) -> np.ndarray:
+        """Lower dimension bounds [m or rad], shape (n_dims,)."""
+        return np.array([d.lower for d in self.dimensions], dtype=float)
+
+    @property
+    def dimension_upper(self) -> np.ndarray:
+        """Upper dimension bounds [m or rad], shape (n_dims,)."""
+        return np.array([d.upper for d in self.dimensions], dtype=float)
+
+    def dimension_index(self, name: str) -> int:
+        """Position of dimension ``name`` in ``dims``.
+
+        Raises
+        ------
+        TopologyError
+            If there is no such dimension.
+        """
+        for i, d in enumerate(self.dimensions):
+            if d.name == name:
+                return i
+        raise TopologyError(
+            f"Topology {self.name!r}: unknown dimension {name!r}; known: {list(self.dimension_names)}"
+        )
+
+    def dimension(self, name: str) -> Dimension:
+        """The Dimension called ``name`` (TopologyError if unknown)."""
+        return self.dimensions[self.dimension_index(name)]
+
+    def dimension_vector(self, **overrides: float) -> np.ndarray:
+        """Nominal dimension vector with some entries replaced.
+
+        Parameters
+        ----------
+        **overrides : float
+            ``name=value`` [m or rad] for dimensions to change.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n_dims,), in the order of ``dimensions``.
+
+        Raises
+        ------
+        TopologyError
+            For an unknown name or a non-finite value. Values outside the
+            bounds are allowed (a study may probe them).
+        """
+        out = self.dimension_nominal
+        for name, value in overrides.items():
+            out[self.dimension_index(name)] = _number(f"Topology {self.name!r}", name, value)
+        return out
+
+
+# ---------------------------------------------------------------------------
+# kinematics
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Pose:
+    """Numeric pose of a topology at one (q_g, dims).
+
+    Attributes
+    ----------
+    pad_centres : numpy.ndarray
+        (2, k) pad centres in the world [m].
+    pad_radii : numpy.ndarray
+        (k,) pad radii [m].
+    pad_origin : numpy.ndarray
+        (2, k) origin of the body each pad is fixed to [m].
+    pad_angle : numpy.ndarray
+        (k,) angle of that body's frame [rad].
+    joint_origins, joint_axes : numpy.ndarray
+        (2, n_g) joint positions [m] and unit axes (see :class:`Kinematics`).
+    link_start, link_end, link_com : numpy.ndarray
+        (2, n_links) link end points and centres of mass [m].
+    """
+
+    pad_centres: np.ndarray
+    pad_radii: np.ndarray
+    pad_origin: np.ndarray
+    pad_angle: np.ndarray
+    joint_origins: np.ndarray
+    joint_axes: np.ndarray
+    link_start: np.ndarray
+    link_end: np.ndarray
+    link_com: np.ndarray
+
+
+def _cols(columns: list[ca.SX], rows: int) -> ca.SX:
+    """Horizontal concatenation that keeps ``rows`` rows when there are no columns."""
+    return ca.horzcat(*columns) if columns else ca.SX(rows, 0)
+
+
+def _rot(angle: ca.SX, x: ca.SX, y: ca.SX) -> ca.SX:
+    """``R(angle) (x, y)`` as a 2-vector."""
+    c, s = ca.cos(angle), ca.sin(angle)
+    return ca.vertcat(c * x - s * y, s * x + c * y)
+
+
+class Kinematics:
+    """Named CasADi Functions of a topology, built once.
+
+    Parameters
+    ----------
+    topology : Topology
+        The gripper description.
+
+    Attributes
+    ----------
+    topology : Topology
+        The description the Functions were built from.
+    forward : casadi.Function
+        ``forward(q_g[n_g], dims[n_dims])`` →
+        ``pad_centres`` (2×k) [m], ``pad_radii`` (1×k) [m],
+        ``joint_origins`` (2×n_g) [m], ``joint_axes`` (2×n_g),
+        ``link_start``, ``link_end``, ``link_com`` (2×n_links) [m].
+        A joint origin is the frame origin where the joint acts (for a
+        prismatic joint: before it translates). ``joint_axes`` is the unit
+        direction of travel for a prismatic joint; for a revolute joint (axis
+        z, implicit) it is the unit direction of the link that follows it.
+    pad_frame : casadi.Function
+        ``pad_frame(q_g, dims)`` → ``origin`` (2×k) [m], ``angle`` (1×k) [rad]:
+        pose of the body each pad is fixed to (its link frame at the link start,
+        or the chain base for ``link = -1``), so that
+        ``centre = origin + R(angle) (along, across)``.
+    mass_matrix : casadi.Function
+        ``mass_matrix(q_g, dims)`` → ``D_g`` (n_g×n_g) [kg, kg·m, kg·m²]:
+        ``Σ_b m_b J_vᵀJ_v + I_b J_ωᵀJ_ω`` over links (uniform bars, mass
+        ρL, inertia mL²/12 about the centre) and pads (point mass at the centre
+        plus disk inertia ½ m r²).
+    gravity_force : casadi.Function
+        ``gravity_force(q_g, dims, gravity[2])`` → ``tau_g`` (n_g) [N·m or N]:
+        ``−∂V/∂q_g`` with ``V = −Σ_b m_b gᵀ com_b``; ``gravity`` in [m/s²].
+    joint_torque : casadi.Function
+        ``joint_torque(q_g, dims, forces[2×k])`` → ``tau`` (n_g) [N·m or N]:
+        generalised joint forces ``Σ_i J_iᵀ F_i`` of forces ``F_i`` [N] acting
+        *on* pad i at its centre. Revolute: ``(p_i − o_j) × F_i``; prismatic:
+        ``a_jᵀ F_i`` (MODEL.md §4).
+    wrench_torque : casadi.Function
+        ``wrench_torque(q_g, dims, forces[2×k], moments[1×k])`` → ``tau`` (n_g):
+        as joint_torque plus moments ``M_i`` [N·m] on pad i's body. A force F
+        applied at a pad-fixed point y is the force F at the centre c plus the
+        moment ``(y − c) × F``.
+
+    Notes
+    -----
+    The Functions use SX internally; call them with numbers (numeric) or with
+    SX/MX symbols (to embed them in a larger expression). With n_g = 0 (a
+    fixture) ``q_g`` is 0×1 and ``D_g`` is 0×0.
+    """
+
+    def __init__(self, topology: Topology) -> None:
+        if not isinstance(topology, Topology):
+            raise TopologyError(f"Kinematics: topology must be a Topology, got {topology!r}")
+        self.topology = topology
+        n_g, n_d, k = topology.n_joints, topology.n_dims, topology.n_pads
+        q = ca.SX.sym("q_g", n_g)
+        dims = ca.SX.sym("dims", n_d)
+        index = {name: i for i, name in enumerate(topology.dimension_names)}
+
+        def val(v: float | str) -> ca.SX:
+            return dims[index[v]] if isinstance(v, str) else ca.SX(v)
+
+        joint_origins, joint_axes = [], []
+        link_start, link_end, link_com = [], [], []
+        pad_centres, pad_radii, pad_origin, pad_angle = [], [], [], []
+        bodies: list[tuple[ca.SX, ca.SX, ca.SX, ca.SX]] = []  # (com, angle, mass, inertia)
+        j = 0
+        for chain in topology.chains:
+            pos = ca.vertcat(val(chain.base_x), val(chain.base_y))
+            phi = val(chain.base_angle)
+            frames = []  # (start, angle) of each link
+            for joint, link in zip(chain.joints, chain.links, strict=True):
+                joint_origins.append(pos)
+                if joint.kind == "revolute":
+                    phi = phi + q[j] + joint.offset
+                    joint_axes.append(ca.vertcat(ca.cos(phi), ca.sin(phi)))
+                else:
+                    a = phi + joint.axis_angle
+                    axis = ca.vertcat(ca.cos(a), ca.sin(a))
+                    joint_axes.append(axis)
+                    pos = pos + (q[j] + joint.offset) * axis
+                j += 1
+                length = val(link.length)
+                u = ca.vertcat(ca.cos(phi), ca.sin(phi))
+                end = pos + length * u
+                com = pos + 0.5 * length * u
+                link_start.append(pos)
+                link_end.append(end)
+                link_com.append(com)
+                mass = link.linear_density * length
+                bodies.append((com, phi, mass, mass * length**2 / 12.0))
+                frames.append((pos, phi))
+                pos = end
+            base = (ca.vertcat(val(chain.base_x), val(chain.base_y)), val(chain.base_angle))
+            for pad in chain.pads:
+                origin, angle = base if pad.link == -1 else frames[pad.link]
+                centre = origin + _rot(angle, val(pad.along), val(pad.across))
+                radius = val(pad.radius)
+                pad_centres.append(centre)
+                pad_radii.append(radius)
+                pad_origin.append(origin)
+                pad_angle.append(angle)
+                if pad.link >= 0 and pad.mass > 0.0:
+                    bodies.append((centre, angle, ca.SX(pad.mass), 0.5 * pad.mass * radius**2))
+
+        centres = _cols(pad_centres, 2)
+        ins, in_names = [q, dims], ["q_g", "dims"]
+        self.forward = ca.Function(
+            "forward",
+            ins,
+            [
+                centres,
+                _cols(pad_radii, 1),
+                _cols(joint_origins, 2),
+                _cols(joint_axes, 2),
+                _cols(link_start, 2),
+                _cols(link_end, 2),
+                _cols(link_com, 2),
+            ],
+            in_names,
+            [
+                "pad_centres",
+                "pad_radii",
+                "joint_origins",
+                "joint_axes",
+                "link_start",
+                "link_end",
+                "link_com",
+            ],
+        )
+        angles = _cols(pad_angle, 1)
+        self.pad_frame = ca.Function(
+            "pad_frame", ins, [_cols(pad_origin, 2), angles], in_names, ["origin", "angle"]
+        )
+
+        D = ca.SX(n_g, n_g)
+        for com, angle, mass, inertia in bodies:
+            Jv = ca.jacobian(com, q)
+            Jw = ca.jacobian(angle, q)
+            D = D + mass * (Jv.T @ Jv) + inertia * (Jw.T @ Jw)
+        D = 0.5 * (D + D.T)
+        self.mass_matrix = ca.Function("mass_matrix", ins, [D], in_names, ["D_g"])
+
+        g = ca.SX.sym("gravity", 2)
+        V = ca.SX(0.0)
+        for com, _angle, mass, _inertia in bodies:
+            V = V - mass * ca.dot(g, com)
+        tau_g = -ca.jacobian(V, q).T if n_g else ca.SX(0, 1)
+        self.gravity_force = ca.Function(
+            "gravity_force", [q, dims, g], [tau_g], [*in_names, "gravity"], ["tau_g"]
+        )
+
+        F = ca.SX.sym("forces", 2, k)
+        M = ca.SX.sym("moments", 1, k)
+        tau_F = ca.SX(n_g, 1)
+        tau_M = ca.SX(n_g, 1)
+        for i in range(k):
+            tau_F = tau_F + ca.jacobian(centres[:, i], q).T @ F[:, i]
+            tau_M = tau_M + ca.jacobian(angles[0, i], q).T * M[0, i]
+        self.joint_torque = ca.Function(
+            "joint_torque", [q, dims, F], [tau_F], [*in_names, "forces"], ["tau"]
+        )
+        self.wrench_torque = ca.Function(
+            "wrench_torque",
+            [q, dims, F, M],
+            [tau_F + tau_M],
+            [*in_names, "forces", "moments"],
+            ["tau"],
+        )
+
+    def __reduce__(self) -> tuple[type[Kinematics], tuple[Topology]]:
+        """Pickle as the topology; the Functions are rebuilt on unpickling."""
+        return (Kinematics, (self.topology,))
+
+    def __repr__(self) -> str:
+        t = self.topology
+        return f"Kinematics({t.name!r}: n_g={t.n_joints}, k={t.n_pads}, n_dims={t.n_dims})"
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints n_g."""
+        return self.topology.n_joints
+
+    @property
+    def n_pads(self) -> int:
+        """Number of pads k."""
+        return self.topology.n_pads
+
+    @property
+    def n_dims(self) -> int:
+        """Number of design dimensions."""
+        return self.topology.n_dims
+
+    def q_vector(self, q_g: object = None) -> np.ndarray:
+        """Numeric joint vector: ``None`` → ``topology.q_nominal``; else checked (n_g,)."""
+        if q_g is None:
+            return np.array(self.topology.q_nominal, dtype=float)
+        q = np.asarray(q_g, dtype=float).reshape(-1)
+        if q.shape != (self.n_joints,) or not np.all(np.isfinite(q)):
+            raise TopologyError(
+                f"Kinematics {self.topology.name!r}: q_g must be {self.n_joints} finite"
+                f" values [rad or m], got {np.asarray(q_g).tolist()}"
+            )
+        return q
+
+    def dims_vector(self, dims: object = None) -> np.ndarray:
+        """Numeric dimension vector.
+
+        Parameters
+        ----------
+        dims : None, mapping or array_like
+            ``None`` → nominal; a mapping ``{name: value}`` → nominal with
+            overrides; an array of length n_dims → checked copy.
+        """
+        if dims is None:
+            return self.topology.dimension_nominal
+        if isinstance(dims, Mapping):
+            return self.topology.dimension_vector(**dict(dims))
+        d = np.asarray(dims, dtype=float).reshape(-1)
+        if d.shape != (self.n_dims,) or not np.all(np.isfinite(d)):
+            raise TopologyError(
+                f"Kinematics {self.topology.name!r}: dims must be {self.n_dims} finite values"
+                f" {list(self.topology.dimension_names)}, got {np.asarray(dims).tolist()}"
+            )
+        return d
+
+    def pose(self, q_g: object = None, dims: object = None) -> Pose:
+        """Evaluate ``forward`` and ``pad_frame`` numerically.
+
+        Parameters
+        ----------
+        q_g : array_like, optional
+            Joint vector [rad or m]; default ``topology.q_nominal``.
+        dims : None, mapping or array_like, optional
+            Dimensions (see :meth:`dims_vector`); default nominal.
+
+        Returns
+        -------
+        Pose
+        """
+        q, d = self.q_vector(q_g), self.dims_vector(dims)
+        fw = self.forward(q_g=q, dims=d)
+        fr = self.pad_frame(q_g=q, dims=d)
+
+        def arr(x: ca.DM, rows: int) -> np.ndarray:
+            return np.array(x.full(), dtype=float).reshape(rows, -1)
+
+        return Pose(
+            pad_centres=arr(fw["pad_centres"], 2),
+            pad_radii=arr(fw["pad_radii"], 1).reshape(-1),
+            pad_origin=arr(fr["origin"], 2),
+            pad_angle=arr(fr["angle"], 1).reshape(-1),
+            joint_origins=arr(fw["joint_origins"], 2),
+            joint_axes=arr(fw["joint_axes"], 2),
+            link_start=arr(fw["link_start"], 2),
+            link_end=arr(fw["link_end"], 2),
+            link_com=arr(fw["link_com"], 2),
+        )
+
+
+def build_kinematics(topology: Topology) -> Kinematics:
+    """Build the CasADi Functions of ``topology`` (same as ``Kinematics(topology)``)."""
+    return Kinematics(topology)
