@@ -5,21 +5,17 @@ displacement ``dt`` [m] of one contact, and their rates, to the normal force
 ``f_n`` [N] and the tangential force ``f_t`` [N] (MODEL.md §3). Every law offers
 the same small interface, :class:`ContactLaw`:
 
-- ``normal_force(R, dn, dn_dot)`` and ``tangential_force(R, dn, dt, dt_dot)``;
-- ``stiffness(R, dn, c)``: the 2×2 Jacobian ``∂(f_t, f_n)/∂(δt, δn)`` of the
-  elastic parts on Walton's linear loading path ``δt = c·δn`` (rows ``(f_t, f_n)``,
-  columns ``(δt, δn)``);
-- ``penetration(R, f_n, f_t)``: the inverse law, forces → ``(dn, c)``;
-- ``slope_bound()``, ``pd_slope_bound()``, ``force_ratio(c)``: the friction bound
-  on ``|c|``, the bound of Prop. III.2 (positive definite symmetric stiffness) and
-  ``f_t/f_n = tan φ`` on the loading path;
-- ``describe()``: the parameters, for a results file.
+``normal_force``, ``tangential_force``, ``stiffness`` (the 2×2 Jacobian
+``∂(f_t, f_n)/∂(δt, δn)`` on Walton's linear loading path ``δt = c·δn``),
+``penetration`` (the inverse law), ``slope_bound`` (friction), ``pd_slope_bound``
+(Prop. III.2), ``force_ratio`` (``tan φ``) and ``describe``.
 
 ``R`` [m] is the effective radius of the contact (:func:`effective_radius`), a
 per-contact quantity, so it is always the first argument (laws that do not need
 it accept and ignore it). Every method accepts Python floats, numpy arrays
 (broadcast against each other; ``stiffness`` returns shape ``(..., 2, 2)``) and
-CasADi ``SX``/``MX``/``DM`` scalars (``stiffness`` returns a 2×2 CasADi matrix).
+CasADi ``SX``/``MX``/``DM`` (``stiffness`` takes scalars and returns a 2×2 CasADi
+matrix; the other methods also act elementwise on CasADi column vectors).
 Numeric inputs are checked (``R > 0``, ``dn ≥ 0``, ``f_n > 0``); symbolic ones
 cannot be, so NLPs must bound ``dn`` away from 0 themselves.
 
@@ -131,6 +127,8 @@ def _finish(value: Any, symbolic: bool, *like: Any) -> Any:
 def _matrix2(k11: Any, k12: Any, k21: Any, k22: Any, symbolic: bool, *like: Any) -> Any:
     """Assemble ``[[k11, k12], [k21, k22]]``: a 2×2 CasADi matrix or a (..., 2, 2) array."""
     if symbolic:
+        if any(_is_casadi(x) and x.numel() != 1 for x in (k11, k12, k21, k22, *like)):
+            raise ModelError("stiffness: CasADi inputs must be scalars (one contact per call)")
         m = ca.vertcat(ca.horzcat(k11, k12), ca.horzcat(k21, k22))
         kinds = [type(x) for x in like if isinstance(x, (ca.SX, ca.MX))]
         return kinds[0](m) if kinds and isinstance(m, ca.DM) else m
@@ -445,16 +443,10 @@ class HertzWalton(_Hertz):
         _check_state(owner, R, dn)
         root = _sqrt(dn, sym)
         k_t = self._k_t(R, sym)
-        return _matrix2(
-            k_t * root,  # ∂f_t/∂δt
-            0.5 * k_t * c * root,  # ∂f_t/∂δn at δt = c δn
-            0.0 * c,  # ∂f_n/∂δt
-            1.5 * self._k_n(R, sym) * root,  # ∂f_n/∂δn
-            sym,
-            R,
-            dn,
-            c,
-        )
+        k_tt = k_t * root  # ∂f_t/∂δt
+        k_tn = 0.5 * k_t * c * root  # ∂f_t/∂δn at δt = c δn
+        k_nn = 1.5 * self._k_n(R, sym) * root  # ∂f_n/∂δn; ∂f_n/∂δt = 0
+        return _matrix2(k_tt, k_tn, 0.0 * c, k_nn, sym, R, dn, c)
 
     def penetration(self, R: Any, f_n: Any, f_t: Any) -> tuple[Any, Any]:
         """Inverse law: ``δn = (f_n/k_n)^{2/3}``, ``c = f_t/(k_t δn^{3/2})``.
@@ -779,16 +771,14 @@ def aluminium_6063_t5(
     ``b_t = 0.01`` [N·s/m] (the seed prints both as ``∂φ^n/∂δ^n``; the second is
     read as tangential). ``μ = 0.3`` is the value seed 001 takes for "Aluminum on
     Aluminum" in its Coulomb comparison (φ < 16.7°). The seed's density,
-    2.7 g/cm³, belongs to the object, not to the law.
+    2.7 g/cm³, belongs to the object, not to the law. Its preload "333.615 N
+    (δn = 1 µm)" needs R = 10.5 m with these constants; δn = 10 µm gives
+    R = 10.5 mm, so the printed 1 µm is probably a misprint.
 
     Parameters
     ----------
-    mu : float, optional
-        Friction coefficient [-]. Default 0.3.
-    b_n, b_t : float, optional
-        Normal and tangential damping [N·s/m]. Defaults 1 and 0.01.
-    damping : {"linear", "scaled"}, optional
-        Damping weight. Default "linear" (the seed's).
+    mu, b_n, b_t, damping : optional
+        As in :class:`HertzWalton`; defaults 0.3, 1, 0.01 [N·s/m], "linear".
     pairing : {"elastic-rigid", "identical"}, optional
         Default "elastic-rigid", the seed's constants (object and fingers are both
         aluminium, for which "identical" is the textbook Hertz pairing).
@@ -797,9 +787,8 @@ def aluminium_6063_t5(
     -------
     HertzWalton
     """
-    return HertzWalton(
-        G=25.86e9, nu=0.33, mu=mu, b_n=b_n, b_t=b_t, damping=damping, pairing=pairing
-    )
+    G, nu = 25.86e9, 0.33  # [Pa], [-]
+    return HertzWalton(G=G, nu=nu, mu=mu, b_n=b_n, b_t=b_t, damping=damping, pairing=pairing)
 
 
 def rubber_like(
@@ -817,14 +806,9 @@ def rubber_like(
 
     Parameters
     ----------
-    mu : float, optional
-        Friction coefficient [-]. Default 0.8.
-    b_n, b_t : float, optional
-        Normal and tangential damping [N·s/m]. Default 100 each.
-    damping : {"linear", "scaled"}, optional
-        Damping weight. Default "linear".
-    pairing : {"elastic-rigid", "identical"}, optional
-        Hertz pairing. Default "elastic-rigid".
+    mu, b_n, b_t, damping, pairing : optional
+        As in :class:`HertzWalton`; defaults 0.8, 100, 100 [N·s/m], "linear",
+        "elastic-rigid".
 
     Returns
     -------

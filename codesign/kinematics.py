@@ -59,11 +59,18 @@ J_HAT = np.array([[0.0, -1.0], [1.0, 0.0]])
 J_HAT.flags.writeable = False
 
 JOINT_KINDS = ("revolute", "prismatic")
+_FORWARD_OUT = (
+    "pad_centres",
+    "pad_radii",
+    "joint_origins",
+    "joint_axes",
+    "link_start",
+    "link_end",
+    "link_com",
+)
 
 
-# ---------------------------------------------------------------------------
-# validation helpers
-# ---------------------------------------------------------------------------
+# ---- validation helpers ----
 
 
 def _number(owner: str, field: str, value: object, *, allow_inf: bool = False) -> float:
@@ -91,6 +98,17 @@ def _name(owner: str, field: str, value: object) -> str:
     return value
 
 
+def _tuple_of(owner: str, field: str, items: object, kind: type) -> tuple:
+    """``items`` as a tuple whose entries are all ``kind``."""
+    if isinstance(items, str | bytes) or not isinstance(items, Iterable):
+        raise TopologyError(f"{owner}: {field} must be a sequence, got {items!r}")
+    items = tuple(items)
+    for i, item in enumerate(items):
+        if not isinstance(item, kind):
+            raise TopologyError(f"{owner}: {field}[{i}] must be a {kind.__name__}, got {item!r}")
+    return items
+
+
 def default_skew(n_joints: int) -> np.ndarray:
     """Default controller skew matrix: one ``Ĵ`` block per consecutive joint pair.
 
@@ -111,9 +129,7 @@ def default_skew(n_joints: int) -> np.ndarray:
     return S
 
 
-# ---------------------------------------------------------------------------
-# descriptions
-# ---------------------------------------------------------------------------
+# ---- descriptions ----
 
 
 @dataclass(frozen=True)
@@ -321,16 +337,7 @@ class Chain:
         for field in ("base_x", "base_y", "base_angle"):
             object.__setattr__(self, field, _value(owner, field, getattr(self, field)))
         for field, kind in (("joints", Joint), ("links", Link), ("pads", Pad)):
-            items = getattr(self, field)
-            if isinstance(items, str | bytes) or not isinstance(items, Iterable):
-                raise TopologyError(f"{owner}: {field} must be a sequence, got {items!r}")
-            items = tuple(items)
-            for i, item in enumerate(items):
-                if not isinstance(item, kind):
-                    raise TopologyError(
-                        f"{owner}: {field}[{i}] must be a {kind.__name__}, got {item!r}"
-                    )
-            object.__setattr__(self, field, items)
+            object.__setattr__(self, field, _tuple_of(owner, field, getattr(self, field), kind))
         if len(self.joints) != len(self.links):
             raise TopologyError(
                 f"{owner}: needs one link per joint, got {len(self.joints)} joints and"
@@ -391,26 +398,15 @@ class Topology:
         owner = f"Topology {self.name!r}"
         _name(owner, "description", self.description)
         for field, kind in (("chains", Chain), ("dimensions", Dimension)):
-            items = getattr(self, field)
-            if isinstance(items, str | bytes) or not isinstance(items, Iterable):
-                raise TopologyError(f"{owner}: {field} must be a sequence, got {items!r}")
-            items = tuple(items)
-            for i, item in enumerate(items):
-                if not isinstance(item, kind):
-                    raise TopologyError(
-                        f"{owner}: {field}[{i}] must be a {kind.__name__}, got {item!r}"
-                    )
-            object.__setattr__(self, field, items)
+            object.__setattr__(self, field, _tuple_of(owner, field, getattr(self, field), kind))
         if not self.chains:
             raise TopologyError(f"{owner}: needs at least one chain, got none")
-        chain_names = [c.name for c in self.chains]
-        dup = sorted({n for n in chain_names if chain_names.count(n) > 1})
-        if dup:
-            raise TopologyError(f"{owner}: duplicate chain names {dup}")
-        names = [d.name for d in self.dimensions]
-        dup = sorted({n for n in names if names.count(n) > 1})
-        if dup:
-            raise TopologyError(f"{owner}: duplicate dimension names {dup}")
+        for what, names in (
+            ("chain", [c.name for c in self.chains]),
+            ("dimension", [d.name for d in self.dimensions]),
+        ):
+            if dup := sorted({n for n in names if names.count(n) > 1}):
+                raise TopologyError(f"{owner}: duplicate {what} names {dup}")
         self._check_references()
         if not self.pads:
             raise TopologyError(f"{owner}: needs at least one pad, got none")
@@ -450,8 +446,7 @@ class Topology:
                 return
             if value not in dims:
                 raise TopologyError(
-                    f"{owner}: {where} refers to unknown dimension {value!r};"
-                    f" known: {sorted(dims)}"
+                    f"{owner}: {where} refers to unknown dimension {value!r}; known: {sorted(dims)}"
                 )
             if positive and dims[value].lower <= 0.0:
                 raise TopologyError(
@@ -492,11 +487,6 @@ class Topology:
         return sum(len(c.joints) for c in self.chains)
 
     @property
-    def n_links(self) -> int:
-        """Number of links (= n_g)."""
-        return sum(len(c.links) for c in self.chains)
-
-    @property
     def n_pads(self) -> int:
         """Number of contact pads k."""
         return sum(len(c.pads) for c in self.chains)
@@ -522,14 +512,11 @@ class Topology:
         return np.array([j.torque_limit for j in self.joints], dtype=float)
 
     @property
-    def joint_kinds(self) -> tuple[str, ...]:
-        """``"revolute"`` or ``"prismatic"`` per joint."""
-        return tuple(j.kind for j in self.joints)
-
-    @property
     def pad_names(self) -> tuple[str, ...]:
         """Pad labels; unnamed pads are called ``"<chain>.pad<i>"``."""
-        return tuple(p.name or f"{c.name}.pad{i}" for c in self.chains for i, p in enumerate(c.pads))
+        return tuple(
+            p.name or f"{c.name}.pad{i}" for c in self.chains for i, p in enumerate(c.pads)
+        )
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -570,7 +557,8 @@ class Topology:
             if d.name == name:
                 return i
         raise TopologyError(
-            f"Topology {self.name!r}: unknown dimension {name!r}; known: {list(self.dimension_names)}"
+            f"Topology {self.name!r}: unknown dimension {name!r};"
+            f" known: {list(self.dimension_names)}"
         )
 
     def dimension(self, name: str) -> Dimension:
@@ -602,9 +590,7 @@ class Topology:
         return out
 
 
-# ---------------------------------------------------------------------------
-# kinematics
-# ---------------------------------------------------------------------------
+# ---- kinematics ----
 
 
 @dataclass(frozen=True, eq=False)
@@ -713,83 +699,59 @@ class Kinematics:
         def val(v: float | str) -> ca.SX:
             return dims[index[v]] if isinstance(v, str) else ca.SX(v)
 
-        joint_origins, joint_axes = [], []
-        link_start, link_end, link_com = [], [], []
-        pad_centres, pad_radii, pad_origin, pad_angle = [], [], [], []
+        rows = {"pad_radii": 1, "angle": 1}  # every other column is a 2-vector
+        cols: dict[str, list[ca.SX]] = {n: [] for n in (*_FORWARD_OUT, "origin", "angle")}
         bodies: list[tuple[ca.SX, ca.SX, ca.SX, ca.SX]] = []  # (com, angle, mass, inertia)
         j = 0
         for chain in topology.chains:
             pos = ca.vertcat(val(chain.base_x), val(chain.base_y))
             phi = val(chain.base_angle)
-            frames = []  # (start, angle) of each link
+            frames = [(pos, phi)]  # frames[ℓ + 1] = (start, angle) of link ℓ; [0] = base
             for joint, link in zip(chain.joints, chain.links, strict=True):
-                joint_origins.append(pos)
+                cols["joint_origins"].append(pos)
                 if joint.kind == "revolute":
                     phi = phi + q[j] + joint.offset
-                    joint_axes.append(ca.vertcat(ca.cos(phi), ca.sin(phi)))
+                    cols["joint_axes"].append(ca.vertcat(ca.cos(phi), ca.sin(phi)))
                 else:
-                    a = phi + joint.axis_angle
-                    axis = ca.vertcat(ca.cos(a), ca.sin(a))
-                    joint_axes.append(axis)
+                    axis = ca.vertcat(
+                        ca.cos(phi + joint.axis_angle), ca.sin(phi + joint.axis_angle)
+                    )
+                    cols["joint_axes"].append(axis)
                     pos = pos + (q[j] + joint.offset) * axis
                 j += 1
                 length = val(link.length)
                 u = ca.vertcat(ca.cos(phi), ca.sin(phi))
-                end = pos + length * u
                 com = pos + 0.5 * length * u
-                link_start.append(pos)
-                link_end.append(end)
-                link_com.append(com)
+                cols["link_start"].append(pos)
+                cols["link_end"].append(pos + length * u)
+                cols["link_com"].append(com)
                 mass = link.linear_density * length
                 bodies.append((com, phi, mass, mass * length**2 / 12.0))
                 frames.append((pos, phi))
-                pos = end
-            base = (ca.vertcat(val(chain.base_x), val(chain.base_y)), val(chain.base_angle))
+                pos = pos + length * u
             for pad in chain.pads:
-                origin, angle = base if pad.link == -1 else frames[pad.link]
+                origin, angle = frames[pad.link + 1]
                 centre = origin + _rot(angle, val(pad.along), val(pad.across))
                 radius = val(pad.radius)
-                pad_centres.append(centre)
-                pad_radii.append(radius)
-                pad_origin.append(origin)
-                pad_angle.append(angle)
+                for name, x in zip(
+                    ("pad_centres", "pad_radii", "origin", "angle"),
+                    (centre, radius, origin, angle),
+                    strict=True,
+                ):
+                    cols[name].append(x)
                 if pad.link >= 0 and pad.mass > 0.0:
                     bodies.append((centre, angle, ca.SX(pad.mass), 0.5 * pad.mass * radius**2))
+        out = {name: _cols(c, rows.get(name, 2)) for name, c in cols.items()}
 
-        centres = _cols(pad_centres, 2)
         ins, in_names = [q, dims], ["q_g", "dims"]
-        self.forward = ca.Function(
-            "forward",
-            ins,
-            [
-                centres,
-                _cols(pad_radii, 1),
-                _cols(joint_origins, 2),
-                _cols(joint_axes, 2),
-                _cols(link_start, 2),
-                _cols(link_end, 2),
-                _cols(link_com, 2),
-            ],
-            in_names,
-            [
-                "pad_centres",
-                "pad_radii",
-                "joint_origins",
-                "joint_axes",
-                "link_start",
-                "link_end",
-                "link_com",
-            ],
-        )
-        angles = _cols(pad_angle, 1)
-        self.pad_frame = ca.Function(
-            "pad_frame", ins, [_cols(pad_origin, 2), angles], in_names, ["origin", "angle"]
-        )
+        fw = [out[name] for name in _FORWARD_OUT]
+        self.forward = ca.Function("forward", ins, fw, in_names, list(_FORWARD_OUT))
+        frame = [out["origin"], out["angle"]]
+        self.pad_frame = ca.Function("pad_frame", ins, frame, in_names, ["origin", "angle"])
 
         D = ca.SX(n_g, n_g)
         for com, angle, mass, inertia in bodies:
-            Jv = ca.jacobian(com, q)
-            Jw = ca.jacobian(angle, q)
+            Jv, Jw = ca.jacobian(com, q), ca.jacobian(angle, q)
             D = D + mass * (Jv.T @ Jv) + inertia * (Jw.T @ Jw)
         D = 0.5 * (D + D.T)
         self.mass_matrix = ca.Function("mass_matrix", ins, [D], in_names, ["D_g"])
@@ -798,24 +760,23 @@ class Kinematics:
         V = ca.SX(0.0)
         for com, _angle, mass, _inertia in bodies:
             V = V - mass * ca.dot(g, com)
-        tau_g = -ca.jacobian(V, q).T if n_g else ca.SX(0, 1)
+        tau_g = -ca.jacobian(V, q).T  # (n_g, 1), also for n_g = 0
         self.gravity_force = ca.Function(
             "gravity_force", [q, dims, g], [tau_g], [*in_names, "gravity"], ["tau_g"]
         )
 
         F = ca.SX.sym("forces", 2, k)
         M = ca.SX.sym("moments", 1, k)
-        tau_F = ca.SX(n_g, 1)
-        tau_M = ca.SX(n_g, 1)
+        tau_F, tau_M = ca.SX(n_g, 1), ca.SX(n_g, 1)
         for i in range(k):
-            tau_F = tau_F + ca.jacobian(centres[:, i], q).T @ F[:, i]
-            tau_M = tau_M + ca.jacobian(angles[0, i], q).T * M[0, i]
+            tau_F = tau_F + ca.jacobian(out["pad_centres"][:, i], q).T @ F[:, i]
+            tau_M = tau_M + ca.jacobian(out["angle"][0, i], q).T * M[0, i]
         self.joint_torque = ca.Function(
-            "joint_torque", [q, dims, F], [tau_F], [*in_names, "forces"], ["tau"]
+            "joint_torque", [*ins, F], [tau_F], [*in_names, "forces"], ["tau"]
         )
         self.wrench_torque = ca.Function(
             "wrench_torque",
-            [q, dims, F, M],
+            [*ins, F, M],
             [tau_F + tau_M],
             [*in_names, "forces", "moments"],
             ["tau"],
@@ -829,53 +790,33 @@ class Kinematics:
         t = self.topology
         return f"Kinematics({t.name!r}: n_g={t.n_joints}, k={t.n_pads}, n_dims={t.n_dims})"
 
-    @property
-    def n_joints(self) -> int:
-        """Number of joints n_g."""
-        return self.topology.n_joints
-
-    @property
-    def n_pads(self) -> int:
-        """Number of pads k."""
-        return self.topology.n_pads
-
-    @property
-    def n_dims(self) -> int:
-        """Number of design dimensions."""
-        return self.topology.n_dims
+    def _checked(self, what: str, value: object, n: int) -> np.ndarray:
+        x = np.asarray(value, dtype=float).reshape(-1)
+        if x.shape != (n,) or not np.all(np.isfinite(x)):
+            raise TopologyError(
+                f"Kinematics {self.topology.name!r}: {what} must be {n} finite values,"
+                f" got {np.asarray(value).tolist()}"
+            )
+        return x
 
     def q_vector(self, q_g: object = None) -> np.ndarray:
-        """Numeric joint vector: ``None`` → ``topology.q_nominal``; else checked (n_g,)."""
+        """Numeric joint vector [rad or m]: ``None`` → ``topology.q_nominal``; else checked."""
         if q_g is None:
             return np.array(self.topology.q_nominal, dtype=float)
-        q = np.asarray(q_g, dtype=float).reshape(-1)
-        if q.shape != (self.n_joints,) or not np.all(np.isfinite(q)):
-            raise TopologyError(
-                f"Kinematics {self.topology.name!r}: q_g must be {self.n_joints} finite"
-                f" values [rad or m], got {np.asarray(q_g).tolist()}"
-            )
-        return q
+        return self._checked("q_g", q_g, self.topology.n_joints)
 
     def dims_vector(self, dims: object = None) -> np.ndarray:
-        """Numeric dimension vector.
+        """Numeric dimension vector [m or rad].
 
-        Parameters
-        ----------
-        dims : None, mapping or array_like
-            ``None`` → nominal; a mapping ``{name: value}`` → nominal with
-            overrides; an array of length n_dims → checked copy.
+        ``None`` → nominal; a mapping ``{name: value}`` → nominal with overrides
+        (see :meth:`Topology.dimension_vector`); an array of length n_dims →
+        checked copy.
         """
         if dims is None:
             return self.topology.dimension_nominal
         if isinstance(dims, Mapping):
             return self.topology.dimension_vector(**dict(dims))
-        d = np.asarray(dims, dtype=float).reshape(-1)
-        if d.shape != (self.n_dims,) or not np.all(np.isfinite(d)):
-            raise TopologyError(
-                f"Kinematics {self.topology.name!r}: dims must be {self.n_dims} finite values"
-                f" {list(self.topology.dimension_names)}, got {np.asarray(dims).tolist()}"
-            )
-        return d
+        return self._checked("dims", dims, self.topology.n_dims)
 
     def pose(self, q_g: object = None, dims: object = None) -> Pose:
         """Evaluate ``forward`` and ``pad_frame`` numerically.
@@ -892,23 +833,11 @@ class Kinematics:
         Pose
         """
         q, d = self.q_vector(q_g), self.dims_vector(dims)
-        fw = self.forward(q_g=q, dims=d)
-        fr = self.pad_frame(q_g=q, dims=d)
-
-        def arr(x: ca.DM, rows: int) -> np.ndarray:
-            return np.array(x.full(), dtype=float).reshape(rows, -1)
-
-        return Pose(
-            pad_centres=arr(fw["pad_centres"], 2),
-            pad_radii=arr(fw["pad_radii"], 1).reshape(-1),
-            pad_origin=arr(fr["origin"], 2),
-            pad_angle=arr(fr["angle"], 1).reshape(-1),
-            joint_origins=arr(fw["joint_origins"], 2),
-            joint_axes=arr(fw["joint_axes"], 2),
-            link_start=arr(fw["link_start"], 2),
-            link_end=arr(fw["link_end"], 2),
-            link_com=arr(fw["link_com"], 2),
-        )
+        out = dict(self.forward(q_g=q, dims=d))
+        frame = self.pad_frame(q_g=q, dims=d)
+        out["pad_origin"], out["pad_angle"] = frame["origin"], frame["angle"]
+        flat = ("pad_radii", "pad_angle")
+        return Pose(**{n: x.full().reshape(-1) if n in flat else x.full() for n, x in out.items()})
 
 
 def build_kinematics(topology: Topology) -> Kinematics:

@@ -236,33 +236,24 @@ class Controller:
 
     @staticmethod
     def _sym_plus_skew(g, n):
-        """Symmetric + skew n×n matrix from the head of ``g``; returns it and the rest."""
-        n_sym, n_skew = n * (n + 1) // 2, n * (n - 1) // 2
-        sym_entries, skew_entries = g[:n_sym], g[n_sym : n_sym + n_skew]
-        rows = []
-        k_sym = {}
-        k_skew = {}
-        it = 0
+        """Symmetric + skew n×n matrix from the head of ``g``; returns it and the rest.
+
+        The head holds the upper triangle of the symmetric part (row by row), then
+        the strict upper triangle of the skew part.
+        """
+        upper = [(i, j) for i in range(n) for j in range(i, n)]
+        strict = [(i, j) for i in range(n) for j in range(i + 1, n)]
+        sym = {ij: g[m] for m, ij in enumerate(upper)}
+        skew = {ij: g[len(upper) + m] for m, ij in enumerate(strict)}
+        entries = [[None] * n for _ in range(n)]
         for i in range(n):
-            for j in range(i, n):
-                k_sym[(i, j)] = it
-                it += 1
-        it = 0
-        for i in range(n):
-            for j in range(i + 1, n):
-                k_skew[(i, j)] = it
-                it += 1
-        for i in range(n):
-            row = []
             for j in range(n):
-                a = sym_entries[k_sym[(min(i, j), max(i, j))]]
-                if i < j:
-                    a = a + skew_entries[k_skew[(i, j)]]
-                elif i > j:
-                    a = a - skew_entries[k_skew[(j, i)]]
-                row.append(a)
-            rows.append(ca.horzcat(*row))
-        return ca.vertcat(*rows), g[n_sym + n_skew :]
+                a = sym[(min(i, j), max(i, j))]
+                if i != j:
+                    a = a + skew[(i, j)] if i < j else a - skew[(j, i)]
+                entries[i][j] = a
+        matrix = ca.vertcat(*[ca.horzcat(*row) for row in entries])
+        return matrix, g[len(upper) + len(strict) :]
 
 
 @dataclass(frozen=True)
@@ -453,8 +444,8 @@ class GraspModel:
     mass_matrix : casadi.Function
         ``(q, dims, mass, inertia) -> D``.
     contact_state : casadi.Function
-        ``(q, qd, q_star, dims, slopes, points, normals, curvature) -> dn, dt, normals,
-        object_points, pad_points, f_n, f_t, forces``.
+        ``(q, qd, q_star, dims, slopes, points, normals, curvature) -> dn, dt,
+        contact_normals, tangents, object_points, pad_points, f_n, f_t, forces``.
     equilibrium_function : casadi.Function
         ``(q_star, dims, slopes, points, normals, curvature, wrench, gravity, mass)
         -> object_residual, tau_star``.
@@ -478,7 +469,7 @@ class GraspModel:
 
     # ---- symbols ----------------------------------------------------------
     def _symbols(self):
-        n, k, nd = self.n, self.k, len(topology_dims(self.topology))
+        n, k, nd = self.n, self.k, self.topology.n_dims
         return {
             "q": ca.SX.sym("q", n),
             "qd": ca.SX.sym("qd", n),
@@ -592,9 +583,7 @@ class GraspModel:
         tau_ctrl = s["tau_star"]
         if self.n_g:
             tau_ctrl = tau_ctrl - kp_c @ (q[3:] - q_star[3:]) - kd_c @ qd[3:]
-        grav_g = self.kinematics.gravity_force(q_g=q[3:], dims=dims, gravity=s["gravity"])[
-            "tau_g"
-        ]
+        grav_g = self.kinematics.gravity_force(q_g=q[3:], dims=dims, gravity=s["gravity"])["tau_g"]
         q_other = ca.vertcat(
             s["wrench"][:2] + s["mass"] * s["gravity"], s["wrench"][2], tau_ctrl + grav_g
         )
@@ -623,8 +612,8 @@ class GraspModel:
             [now.dn, dt, now.normals, tangents, now.object_points, now.pad_points, f_n, f_t,
              forces],
             state_in,
-            ["dn", "dt", "normals", "tangents", "object_points", "pad_points", "f_n", "f_t",
-             "forces"],
+            ["dn", "dt", "contact_normals", "tangents", "object_points", "pad_points", "f_n",
+             "f_t", "forces"],
         )  # fmt: skip
 
         # ---- equilibrium: object balance and feed-forward torque at q* ----
@@ -697,9 +686,7 @@ class GraspModel:
     def equilibrium(self, point: GraspPoint) -> Equilibrium:
         """Object force balance and the balancing feed-forward torque at ``point.q``."""
         inp = self._inputs(point, tau_star=np.zeros(self.n_g))
-        out = self.equilibrium_function(
-            **{k: inp[k] for k in self.equilibrium_function.name_in()}
-        )
+        out = self.equilibrium_function(**{k: inp[k] for k in self.equilibrium_function.name_in()})
         return Equilibrium(
             object_residual=np.array(out["object_residual"]).ravel(),
             tau_star=np.array(out["tau_star"]).ravel(),
@@ -718,7 +705,7 @@ class GraspModel:
         return ContactState(
             dn=vec("dn"),
             dt=vec("dt"),
-            normals=mat("normals"),
+            normals=mat("contact_normals"),
             tangents=mat("tangents"),
             object_points=mat("object_points"),
             pad_points=mat("pad_points"),
@@ -779,8 +766,3 @@ class GraspModel:
             normals=nu @ rot_t.T,
             curvature=np.asarray(curvature, dtype=float),
         )
-
-
-def topology_dims(topology: Topology) -> tuple:
-    """The design dimensions of a topology, in the order of the ``dims`` vector."""
-    return tuple(topology.dimensions)

@@ -32,6 +32,7 @@ Import convention::
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass
 
@@ -42,7 +43,7 @@ from scipy.integrate import solve_ivp
 from codesign.errors import ModelError
 from codesign.model import GraspModel, GraspPoint, _cross, _perp
 
-__all__ = ["SimulationResult", "Simulator", "VERDICTS", "fit_exponential_rate"]
+__all__ = ["VERDICTS", "SimulationResult", "Simulator", "fit_exponential_rate"]
 
 VERDICTS = ("decays", "grows", "contact lost", "slipped")
 
@@ -130,7 +131,7 @@ def fit_exponential_rate(t, deviation, period=None) -> float:
     if period is not None and np.isfinite(period) and period > 0:
         edges = np.arange(t[0], t[-1] + period, period)
         tt, yy = [], []
-        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        for lo, hi in itertools.pairwise(edges):
             sel = (t >= lo) & (t < hi)
             if np.count_nonzero(sel) >= 3 and hi <= t[-1] + 1e-12:
                 j = np.argmax(y[sel])
@@ -217,9 +218,7 @@ class Simulator:
         pars = [q_star, dims, gains, tau_star, points, normals, curvature, wrench, gravity,
                 mass, inertia]  # fmt: skip
         self._par_names = par_names
-        self.rhs = ca.Function(
-            "grasp_rhs", [z, *pars], [z_dot], ["z", *par_names], ["z_dot"]
-        )
+        self.rhs = ca.Function("grasp_rhs", [z, *pars], [z_dot], ["z", *par_names], ["z_dot"])
         self.rhs_jacobian = ca.Function(
             "grasp_rhs_jacobian",
             [z, *pars],
@@ -256,8 +255,9 @@ class Simulator:
             The equilibrium (its ``tau_star`` None: the balancing feed-forward).
         perturbation : float
             Size of the initial deviation as a fraction of the smallest contact
-            overlap δn* (1 % by default): the largest change of any overlap at
-            ``t = 0`` is ``perturbation · min δn*`` to first order.
+            overlap δn* (1 % by default): the largest change of any contact
+            displacement (δn or δt) at ``t = 0`` is ``perturbation · min δn*`` to
+            first order.
         direction : {"slowest", "random"} or array_like (n,)
             Direction of Δq: the configuration part of the slowest (dominant)
             eigenvector of A, a random direction, or a given vector.
@@ -299,12 +299,13 @@ class Simulator:
         if not np.any(v):
             raise ModelError("simulate: the perturbation direction is zero")
 
-        # scale so the largest first-order overlap change is perturbation · min δn*
+        # scale so the largest first-order change of any contact displacement (normal
+        # or tangential) is perturbation · min δn*
         dn_star = eq.contacts.dn
         h = 1e-7 / max(np.max(np.abs(v)), 1e-300)
-        d_plus = m.contacts(point, point.q + h * v).dn
-        d_minus = m.contacts(point, point.q - h * v).dn
-        slope = np.max(np.abs(d_plus - d_minus)) / (2 * h)
+        c_plus, c_minus = m.contacts(point, point.q + h * v), m.contacts(point, point.q - h * v)
+        change = np.concatenate([c_plus.dn - c_minus.dn, c_plus.dt - c_minus.dt])
+        slope = np.max(np.abs(change)) / (2 * h)
         scale = perturbation * np.min(dn_star) / slope if slope > 0 else perturbation
         dq = scale * v
         q0 = point.q + dq

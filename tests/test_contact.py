@@ -74,15 +74,16 @@ def test_stiffness_matches_central_finite_differences(kind, nu):
     def fn(a, b):
         return law.normal_force(R, b) + 0.0 * a
 
-    fd = np.empty(dn.shape + (2, 2))
+    fd = np.empty((*dn.shape, 2, 2))
     for row, f in enumerate((ft, fn)):
         fd[..., row, 0] = (f(dt + h, dn) - f(dt - h, dn)) / (2 * h)
         fd[..., row, 1] = (f(dt, dn + h) - f(dt, dn - h)) / (2 * h)
     K = law.stiffness(R, dn, c)
-    assert K.shape == dn.shape + (2, 2)
+    assert K.shape == (*dn.shape, 2, 2)
+    # entrywise relative error ≤ 1e-6; exact zeros (∂f_n/∂δt, ∂f_t/∂δn at c = 0) to
+    # 1e-9 of the largest entry at that point
     scale = np.abs(K).max(axis=(-2, -1), keepdims=True)
     np.testing.assert_allclose(fd / scale, K / scale, rtol=1e-6, atol=1e-9)
-    np.testing.assert_allclose(fd, K, rtol=1e-6, atol=1e-9 * scale.max())
 
 
 @pytest.mark.parametrize("pairing", ["elastic-rigid", "identical"])
@@ -312,12 +313,12 @@ def test_casadi_expressions_evaluate_to_the_numpy_results(kind, damping):
             law.slope_bound(R, dn),
             law.force_ratio(c, R, dn),
         ],
-        ["R", "dn", "c", "dn_dot", "dt_dot", "f_n", "f_t"],
+        ["R", "dn", "c", "dn_dot", "dt_dot", "f_n_given", "f_t_given"],
         ["f_n", "f_t", "K", "dn_inv", "c_inv", "c_max", "tan_phi"],
     )
     for r, d, cc, vn, vt in POINTS:
         fn_num, ft_num = 40.0, -7.0
-        out = fun(R=r, dn=d, c=cc, dn_dot=vn, dt_dot=vt, f_n=fn_num, f_t=ft_num)
+        out = fun(R=r, dn=d, c=cc, dn_dot=vn, dt_dot=vt, f_n_given=fn_num, f_t_given=ft_num)
         pen = law.penetration(r, fn_num, ft_num)
         expected = {
             "f_n": law.normal_force(r, d, vn),
@@ -357,6 +358,33 @@ def test_casadi_mx_inputs_and_numeric_radius_are_supported():
     np.testing.assert_allclose(float(out["f_n"]), law.normal_force(0.02, 1e-3), rtol=1e-14)
     # constant stiffness of a linear spring keeps the symbolic type
     assert isinstance(LinearSpring(1e5, 1e5, 0.3).stiffness(0.01, dn, c), ca.MX)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_casadi_column_vectors_act_elementwise_and_vector_stiffness_is_rejected(kind):
+    law = make_law(kind, 0.3, b_n=1.0, b_t=0.5, damping="scaled")
+    R, dn, dt, v = (ca.SX.sym(n, 3) for n in ("R", "dn", "dt", "v"))
+    fun = ca.Function(
+        "forces_k",
+        [R, dn, dt, v],
+        [law.normal_force(R, dn, v), law.tangential_force(R, dn, dt, v)],
+        ["R", "dn", "dt", "v"],
+        ["f_n", "f_t"],
+    )
+    r_num, dn_num = np.array([0.01, 0.02, 0.05]), np.array([1e-6, 3e-5, 2e-4])
+    dt_num, v_num = np.array([-2e-7, 0.0, 1e-4]), np.array([0.1, -0.2, 0.0])
+    out = fun(R=r_num, dn=dn_num, dt=dt_num, v=v_num)
+    np.testing.assert_allclose(
+        np.array(out["f_n"]).ravel(), law.normal_force(r_num, dn_num, v_num), rtol=1e-14
+    )
+    np.testing.assert_allclose(
+        np.array(out["f_t"]).ravel(),
+        law.tangential_force(r_num, dn_num, dt_num, v_num),
+        rtol=1e-14,
+        atol=1e-300,
+    )
+    with pytest.raises(ValueError, match="scalars"):
+        law.stiffness(R, dn, 0.1)
 
 
 def test_numpy_array_mixed_with_casadi_is_rejected():

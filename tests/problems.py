@@ -1,0 +1,72 @@
+"""Shared problem factories for the tests (not a test module)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+import gripper_topologies
+from codesign.contact import HertzWalton, LinearSpring
+from codesign.model import GraspModel, GraspPoint
+
+RUBBER = HertzWalton(G=0.5e6, nu=0.47, mu=0.8, b_n=100.0, b_t=100.0)
+SPRINGS = LinearSpring(k_n=2e4, k_t=1e4, mu=0.8, b_n=20.0, b_t=20.0)
+
+
+def nominal_joints(topology, rng=None, spread=0.0):
+    """The topology's nominal joint values (mid-range if none), optionally jittered."""
+    if topology.q_nominal is not None:
+        q_g = np.array(topology.q_nominal, dtype=float)
+    else:
+        lo, hi = topology.joint_lower, topology.joint_upper
+        q_g = 0.5 * (np.clip(lo, -1.0, 1.0) + np.clip(hi, -1.0, 1.0))
+    if rng is not None and spread:
+        q_g = q_g + spread * rng.uniform(-1, 1, q_g.shape)
+    return q_g
+
+
+def random_grasp(model: GraspModel, rng, slopes=None, gravity=(0.0, -9.81), balanced=True):
+    """A random grasp in contact at every pad, balanced by an external wrench.
+
+    The object sits at a random pose; each contact point is put under its pad
+    (``p = y_cc − (r − δn) ν``) with a random outward normal, overlap and
+    curvature, so every contact is active. The external wrench is set to cancel
+    the object's net load, which makes the configuration an equilibrium.
+    """
+    topo = model.topology
+    q_g = nominal_joints(topo, rng, spread=0.2)
+    pose = np.array([0.02, 0.17, 0.0]) + rng.uniform(-0.02, 0.02, 3)  # object [m, m, rad]
+    q = np.concatenate([pose, q_g])
+    dims = topo.dimension_nominal
+    angles = rng.uniform(0, 2 * np.pi, model.k)
+    normals = np.column_stack([np.cos(angles), np.sin(angles)])
+    dn = rng.uniform(3e-4, 1.5e-3, model.k)
+    curvature = rng.uniform(0.0, 15.0, model.k)
+    curvature[0] = 0.0  # always exercise a flat feature
+    geometry = model.place_object_contacts(q, dims, dn, normals, curvature)
+    if slopes is None:
+        bound = model.contact_law.slope_bound()
+        slopes = rng.uniform(-0.5, 0.5, model.k) * bound
+    point = GraspPoint(
+        q=q,
+        dims=dims,
+        gains=rng.uniform(1.0, 50.0, model.controller.n_gains),
+        geometry=geometry,
+        slopes=np.asarray(slopes, dtype=float),
+        mass=0.6,
+        inertia=2.5e-3,
+        gravity=np.asarray(gravity, dtype=float),
+    )
+    if balanced:
+        residual = model.equilibrium(point).object_residual
+        point = replace(point, wrench=-residual)
+    return point
+
+
+def all_models(law=RUBBER, controller="scalar"):
+    """One model per available topology."""
+    return {
+        name: GraspModel(gripper_topologies.load(name), law, controller)
+        for name in gripper_topologies.available()
+    }
