@@ -566,8 +566,11 @@ class GraspModel:
         dt_dot = ca.jtimes(dt, q, qd)
 
         # ---- contact forces and their generalised forces ----
-        f_n = law.normal_force(now.radii, now.dn, dn_dot)
-        f_t = law.tangential_force(now.radii, now.dn, dt, dt_dot)
+        # an overlap ≤ 0 means no contact: such a configuration is no grasp (callers
+        # check δn > 0), but the clamp keeps NaN out of NLP iterates that pass there
+        dn_safe = ca.fmax(now.dn, 1e-12)
+        f_n = law.normal_force(now.radii, dn_safe, dn_dot)
+        f_t = law.tangential_force(now.radii, dn_safe, dt, dt_dot)
         forces, q_contact = [], ca.SX.zeros(self.n)
         for i in range(self.k):
             n_i = now.normals[:, i]
