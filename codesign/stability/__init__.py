@@ -1,0 +1,65 @@
+"""Stability of the linearised grasp: criterion, eigenvalues, Lyapunov and NLP encodings.
+
+The linearised grasp dynamics ``D q'' + Kd q' + Kp q = 0`` (MODEL.md §4) with a
+symmetric positive definite inertia ``D`` [kg, kg·m²], an asymmetric stiffness
+``Kp`` [N/m, N·m/rad] and a damping ``Kd`` [N·s/m, N·m·s/rad] (symmetric plus the
+controller's skew part) is checked here in three independent ways (MODEL.md §6):
+
+- :func:`criterion`: the sufficient criterion of seed 000 / seed 002 in the
+  corrected form ``α β² − β γ δ − γ² > 0`` with its dimensionless margin
+  (seed 001's printed ``γ < √(αβ)`` is a misprint and is *not* used);
+- :func:`state_matrix` and :func:`decay_rate`: the ground truth, the eigenvalues
+  of ``A = [[0, I], [−D⁻¹Kp, −D⁻¹Kd]]``;
+- :func:`lyapunov_certificate`: a numeric Lyapunov certificate of a decay rate.
+
+All three are vectorised over any leading axes of stacked ``(..., n, n)``
+matrices (the Lyapunov check takes one system). For the co-design NLPs the module
+also provides smooth CasADi encodings, each returned as a :class:`ConstraintBlock`
+(its own decision variables, bounds, initial guess and constraints) that a
+builder concatenates with :meth:`ConstraintBlock.concat` and hands to
+``ca.nlpsol``:
+
+- :func:`psd_cholesky`: ``X ⪰ 0`` as ``X = L Lᵀ`` with a lower-triangular slack;
+- :func:`criterion_constraints`: the criterion, non-dimensional (:class:`CriterionBlock`);
+- :func:`lyapunov_constraints`: the exact mode, a Lyapunov certificate of a decay
+  rate ``σ`` in descriptor form (:class:`LyapunovBlock`).
+
+Import convention::
+
+    import codesign as cds
+    from codesign.stability import criterion, decay_rate
+
+    c = criterion(D, Kp, Kd)         # c.alpha, c.beta, c.gamma, c.delta, c.margin, c.certified
+    sigma = decay_rate(D, Kp, Kd)    # [1/s], > 0 iff asymptotically stable
+"""
+
+from codesign.stability._blocks import ConstraintBlock, psd_cholesky
+from codesign.stability._nlp import (
+    CriterionBlock,
+    LyapunovBlock,
+    criterion_constraints,
+    lyapunov_constraints,
+)
+from codesign.stability._numeric import (
+    Criterion,
+    LyapunovCertificate,
+    criterion,
+    decay_rate,
+    lyapunov_certificate,
+    state_matrix,
+)
+
+__all__ = [
+    "ConstraintBlock",
+    "Criterion",
+    "CriterionBlock",
+    "LyapunovBlock",
+    "LyapunovCertificate",
+    "criterion",
+    "criterion_constraints",
+    "decay_rate",
+    "lyapunov_certificate",
+    "lyapunov_constraints",
+    "psd_cholesky",
+    "state_matrix",
+]
