@@ -518,7 +518,7 @@ class CodesignNLP:
 
         # ---- objective ----
         if opt.objective == "forces":
-            J = ca.sumsqr(ca.vertcat(f_n, f_t)) / force_scale**2  # Σ|F_i|² (the seeds')
+            J = ca.sumsqr(ca.vertcat(f_n, f_t)) / (k * prob.f_min**2)  # Σ|F_i|² (the seeds'), O(1)
         elif opt.objective == "max_margin":
             J = stab_objective
         elif opt.objective == "min_size":
@@ -848,10 +848,11 @@ class GainsNLP:
         x = ca.vertcat(gains_hat, block.x)
         p = ca.vertcat(ca.vec(D), ca.vec(Kp0), ca.vec(Kd0))
         opts = {"print_level": 0, "sb": "yes", "max_iter": 1000, "tol": 1e-10,
-                "mu_strategy": "adaptive"}  # fmt: skip
+                "mu_strategy": "adaptive", "constr_viol_tol": 1e-10}  # fmt: skip
         opts.update(dict(ipopt))
-        self.solver = ca.nlpsol("gains", "ipopt", {"x": x, "p": p, "f": J, "g": block.g},
-                                {"ipopt": opts, "print_time": False, "error_on_fail": False})  # fmt: skip
+        problem = {"x": x, "p": p, "f": J, "g": block.g}
+        settings = {"ipopt": opts, "print_time": False, "error_on_fail": False}
+        self.solver = ca.nlpsol("gains", "ipopt", problem, settings)
         self._value = ca.Function("certified_value", [x, p], [value], ["x", "p"], ["value"])
         self._n_gains = gains_hat.numel()
 
