@@ -1,0 +1,398 @@
+"""The procedural study tables: control, loads, search, solver, maps, output (private).
+
+Import convention::
+
+    import codesign as cds
+    from codesign.study import ControlSpec, SearchSpec, SolverSpec
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import re
+import tempfile
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from codesign.model import CONTROLLER_STRUCTURES
+from codesign.study._checks import (
+    InvalidStudyKey,
+    _boolean,
+    _choice,
+    _integer,
+    _is_number,
+    _kind,
+    _nonnegative,
+    _pairs,
+    _positive,
+    _real,
+    _suggest,
+    _text,
+    _toml_key,
+    _vector,
+)
+
+__all__ = [
+    "SEARCH_MODES",
+    "STABILITY_MODES",
+    "ControlSpec",
+    "LoadsSpec",
+    "MapsSpec",
+    "OutputSpec",
+    "SearchSpec",
+    "SolverSpec",
+]
+
+STABILITY_MODES = ("criterion", "exact")
+"""Values of ``control.stability``: the sufficient criterion or a Lyapunov decay certificate."""
+SEARCH_MODES = ("discrete", "continuous")
+"""Values of ``search.mode``: sampled contact points, or points sliding along the boundary."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class ControlSpec:
+    """The PD grasp controller and the stability requirement: ``[control]``.
+
+    Gain bounds apply to every structure (:data:`codesign.model.CONTROLLER_STRUCTURES`):
+    ``kp_min ≤`` symmetric stiffness gains ``≤ kp_max``, ``|`` skew stiffness gains
+    ``| ≤ kpas_max``, and likewise for damping. Units: [N·m/rad] and [N·m·s/rad]
+    for revolute joints, [N/m] and [N·s/m] for prismatic ones.
+    """
+
+    structure: str = "scalar"
+    """Gain structure: ``"scalar"`` (kps, kpas, kds, kdas), ``"diagonal"`` or ``"full"``."""
+    stability: str = "criterion"
+    """``"criterion"`` (certified by α β² − β γ δ − γ² > 0) or ``"exact"`` (Lyapunov decay)."""
+    margin_min: float = 0.0
+    """Criterion mode: required margin ``m > margin_min`` [-], in [0, 1) (strict via a small ε)."""
+    sigma_min: float = 0.0
+    """Exact mode: required decay rate ``σ >= sigma_min`` [1/s], >= 0."""
+    kp_min: float = 0.0
+    """Lower bound of the symmetric stiffness gains [N·m/rad or N/m], >= 0."""
+    kp_max: float = 1.0e4
+    """Upper bound of the symmetric stiffness gains [N·m/rad or N/m], finite, > kp_min."""
+    kpas_max: float = 1.0e4
+    """Bound of the magnitude of the skew stiffness gains [N·m/rad or N/m], finite, > 0."""
+    kd_min: float = 0.0
+    """Lower bound of the symmetric damping gains [N·m·s/rad or N·s/m], >= 0."""
+    kd_max: float = 100.0
+    """Upper bound of the symmetric damping gains [N·m·s/rad or N·s/m], finite, > kd_min."""
+    kdas_max: float = 100.0
+    """Bound of the magnitude of the skew damping gains [N·m·s/rad or N·s/m], finite, > 0."""
+    omega0: float | None = None
+    """Time scale of the non-dimensional stability constraints [rad/s], > 0; None = computed."""
+
+    def __post_init__(self) -> None:
+        k, put = "control", object.__setattr__
+        _choice(f"{k}.structure", self.structure, CONTROLLER_STRUCTURES)
+        _choice(f"{k}.stability", self.stability, STABILITY_MODES)
+        rule = "criterion margin must be in [0, 1)"
+        put(self, "margin_min", _real(f"{k}.margin_min", self.margin_min, "-", _unit, rule))
+        put(self, "sigma_min", _nonnegative(f"{k}.sigma_min", self.sigma_min, "1/s"))
+        for name, unit in (
+            ("kp_max", "N·m/rad or N/m"),
+            ("kpas_max", "N·m/rad or N/m"),
+            ("kd_max", "N·m·s/rad or N·s/m"),
+            ("kdas_max", "N·m·s/rad or N·s/m"),
+        ):
+            value = getattr(self, name)
+            if _is_number(value) and math.isinf(value):
+                raise InvalidStudyKey(
+                    f"{k}.{name}", value, "gain bounds must be finite (unbounded gains run off)"
+                )
+            put(self, name, _positive(f"{k}.{name}", value, unit, "gain bound must"))
+        for lo, hi, unit in (("kp_min", "kp_max", "N·m/rad"), ("kd_min", "kd_max", "N·m·s/rad")):
+            put(self, lo, _nonnegative(f"{k}.{lo}", getattr(self, lo), unit))
+            if getattr(self, lo) >= getattr(self, hi):
+                raise InvalidStudyKey(
+                    f"{k}.{lo}", getattr(self, lo), f"must be < {hi} = {getattr(self, hi)} [{unit}]"
+                )
+        if self.omega0 is not None:
+            put(self, "omega0", _positive(f"{k}.omega0", self.omega0, "rad/s"))
+
+
+def _unit(x: float) -> bool:
+    return 0 <= x < 1
+
+
+@dataclass(frozen=True, kw_only=True)
+class LoadsSpec:
+    """External loads on the object: ``[loads]``."""
+
+    force: tuple[float, float] = (0.0, 0.0)
+    """External force ``[Fx, Fy]`` on the object's centre of mass, world frame [N]."""
+    moment: float = 0.0
+    """External moment about the centre of mass [N·m], counter-clockwise positive."""
+    gravity: bool = False
+    """Apply gravity ``m g`` along ``gravity_direction`` (default off: a horizontal plane)."""
+    gravity_direction: tuple[float, float] = (0.0, -1.0)
+    """Direction of gravity in the world [-], nonzero; normalised to unit length on load."""
+    g: float = 9.81
+    """Gravitational acceleration [m/s²], > 0."""
+
+    def __post_init__(self) -> None:
+        k, put = "loads", object.__setattr__
+        put(self, "force", _vector(f"{k}.force", self.force, 2, "N"))
+        put(self, "moment", _real(f"{k}.moment", self.moment, "N·m"))
+        put(self, "gravity", _boolean(f"{k}.gravity", self.gravity))
+        d = _vector(f"{k}.gravity_direction", self.gravity_direction, 2, "-")
+        norm = math.hypot(*d)
+        if norm == 0:
+            raise InvalidStudyKey(f"{k}.gravity_direction", self.gravity_direction, "is zero")
+        if abs(norm - 1.0) > 4e-16:
+            d = (d[0] / norm, d[1] / norm)
+        put(self, "gravity_direction", d)
+        put(self, "g", _positive(f"{k}.g", self.g, "m/s²"))
+
+    @property
+    def gravity_vector(self) -> tuple[float, float]:
+        """Gravitational acceleration ``g·direction`` [m/s²], (0, 0) when gravity is off."""
+        if not self.gravity:
+            return (0.0, 0.0)
+        return (self.g * self.gravity_direction[0], self.g * self.gravity_direction[1])
+
+
+@dataclass(frozen=True, kw_only=True)
+class SearchSpec:
+    """The grasp search of Algorithms 6.1 / 6.2: ``[search]``."""
+
+    samples: int = 64
+    """Boundary samples N (candidate contact points), >= 3."""
+    k: int | None = None
+    """Contacts per grasp; must equal the topology's pad count (the default, filled in on load)."""
+    preselect: bool = True
+    """Reject combinations that cannot be in equilibrium within the friction cones first."""
+    first_feasible: bool = False
+    """Stop at the first feasible combination (seed 003's first-feasible mode)."""
+    mode: str = "discrete"
+    """``"discrete"`` (sampled points) or ``"continuous"`` (points slide along the boundary)."""
+    multistart: int = 1
+    """NLP starts per combination and cell, >= 1."""
+    max_combinations: int | None = None
+    """Cap on the combinations tried, >= 1; None = all."""
+    seed: int = 0
+    """Random seed (multistart initial guesses, sampling) >= 0."""
+
+    def __post_init__(self) -> None:
+        k, put = "search", object.__setattr__
+        put(self, "samples", _integer(f"{k}.samples", self.samples, 3))
+        if self.k is not None:
+            put(self, "k", _integer(f"{k}.k", self.k, 1))
+        put(self, "preselect", _boolean(f"{k}.preselect", self.preselect))
+        put(self, "first_feasible", _boolean(f"{k}.first_feasible", self.first_feasible))
+        _choice(f"{k}.mode", self.mode, SEARCH_MODES)
+        put(self, "multistart", _integer(f"{k}.multistart", self.multistart, 1))
+        if self.max_combinations is not None:
+            put(
+                self,
+                "max_combinations",
+                _integer(f"{k}.max_combinations", self.max_combinations, 1),
+            )
+        put(self, "seed", _integer(f"{k}.seed", self.seed, 0))
+
+
+@contextlib.contextmanager
+def _captured_output() -> Iterator[list[str]]:
+    """Capture what a solver prints, through Python's streams and the C file descriptors.
+
+    CasADi sends IPOPT's messages to ``sys.stdout``; other native code writes to the
+    descriptors 1 and 2 directly. Yields a list filled with the printed lines on exit.
+    """
+    lines: list[str] = []
+    text = io.StringIO()
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        try:
+            saved = [os.dup(1), os.dup(2)]
+        except OSError:  # no file descriptors to redirect
+            saved = []
+        try:
+            with contextlib.redirect_stdout(text), contextlib.redirect_stderr(text):
+                for fd in (1, 2)[: len(saved)]:
+                    os.dup2(tmp.fileno(), fd)
+                yield lines
+        finally:
+            for fd, old in zip((1, 2), saved, strict=False):
+                os.dup2(old, fd)
+                os.close(old)
+            tmp.seek(0)
+            lines += tmp.read().decode(errors="replace").splitlines()
+            lines += text.getvalue().splitlines()
+
+
+def _probe_nlpsol(options: dict[str, Any]) -> str | None:
+    """Build a one-variable IPOPT solver with ``options``; the error text, or None if accepted."""
+    import casadi as ca
+
+    x = ca.SX.sym("x")
+    with _captured_output() as printed:
+        try:
+            ca.nlpsol("study_check", "ipopt", {"x": x, "f": x**2}, options)
+            return None
+        except RuntimeError as exc:
+            error = str(exc).strip().splitlines()[-1]
+    error = re.sub(r"^.*?\.cpp:\d+: ", "", error)
+    for line in printed:  # IPOPT explains a bad setting on stdout
+        if line.startswith("Setting: "):
+            error = line.removeprefix("Setting: ").replace(" Check the option documentation.", "")
+            ranges = [s.strip() for s in printed if re.match(r"^\s*\S+ <=? \(.*\) <=? ", s)]
+            error += f" (valid: {ranges[0]}, default in parentheses)" if ranges else ""
+            break
+    return error
+
+
+_CASADI_KINDS = {  # CasADi option type: accepted Python types, wording
+    "OT_BOOL": ((bool,), "true or false"),
+    "OT_INT": ((int,), "an integer"),
+    "OT_DOUBLE": ((int, float), "a number"),
+    "OT_STRING": ((str,), "a string"),
+}
+
+
+def _check_solver_option(key: str, name: str, value: Any) -> None:
+    import casadi as ca
+
+    if isinstance(value, Mapping):
+        raise InvalidStudyKey(
+            key, value, 'nested tables are not allowed; quote dotted keys: "ipopt.max_iter" = 200'
+        )
+    if not isinstance(value, bool | int | float | str):
+        raise InvalidStudyKey(
+            key, value, f"must be a number, string or boolean, got {_kind(value)}"
+        )
+    if name.startswith("ipopt."):
+        if isinstance(value, bool):
+            raise InvalidStudyKey(key, value, 'IPOPT takes "yes"/"no" strings, not booleans')
+        error = _probe_nlpsol({name: value})
+        if error:
+            raise InvalidStudyKey(key, value, f"rejected by IPOPT: {error}")
+        return
+    try:
+        kind = ca.nlpsol_option_type("ipopt", name)
+    except RuntimeError:
+        if _probe_nlpsol({f"ipopt.{name}": value}) is None:
+            hint = f'; did you mean "ipopt.{name}"? (IPOPT options take the "ipopt." prefix)'
+        else:
+            known = [o for o in _COMMON_NLPSOL_OPTIONS if _has_nlpsol_option(o)]
+            hint = _suggest(name, [*known, *ca.nlpsol_options("ipopt")])
+        raise InvalidStudyKey(key, value, f"not a CasADi nlpsol option{hint}") from None
+    if kind not in _CASADI_KINDS:
+        raise InvalidStudyKey(key, value, f"CasADi option of type {kind} cannot be set here")
+    kinds, wording = _CASADI_KINDS[kind]
+    if isinstance(value, bool) != (bool in kinds) or not isinstance(value, kinds):
+        raise InvalidStudyKey(key, value, f"CasADi option {name!r} takes {wording}")
+
+
+_COMMON_NLPSOL_OPTIONS = (
+    "print_time",
+    "record_time",
+    "expand",
+    "error_on_fail",
+    "verbose",
+    "bound_consistency",
+    "calc_lam_p",
+    "calc_lam_x",
+    "calc_f",
+    "calc_g",
+    "warn_initial_bounds",
+    "ad_weight",
+    "ad_weight_sp",
+)
+
+
+def _has_nlpsol_option(name: str) -> bool:
+    import casadi as ca
+
+    try:
+        ca.nlpsol_option_type("ipopt", name)
+    except RuntimeError:
+        return False
+    return True
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolverSpec:
+    """Solver options: ``[solver]``, passed verbatim to ``casadi.nlpsol(..., "ipopt", options)``.
+
+    Keys are CasADi ``nlpsol`` option names, so IPOPT's own options take the
+    ``ipopt.`` prefix as a *quoted* key: ``"ipopt.max_iter" = 200``,
+    ``"ipopt.tol" = 1e-8``; CasADi's are bare: ``print_time = false``. Values are
+    numbers, strings or booleans (IPOPT's switches are ``"yes"``/``"no"``
+    strings); nested tables are rejected. Each option is checked on load by
+    building a one-variable IPOPT solver with it (IPOPT rejects unknown names and
+    out-of-range values). The runner's own defaults apply to keys not given here.
+    """
+
+    options: tuple[tuple[str, bool | int | float | str], ...] = ()
+    """The options as ``(name, value)`` pairs, sorted by name."""
+
+    def __post_init__(self) -> None:
+        options = _pairs("solver", self.options)
+        for name, value in options.items():
+            _check_solver_option(f"solver.{_toml_key(name)}", name, value)
+        object.__setattr__(self, "options", tuple(sorted(options.items())))
+
+    def nlpsol_options(self) -> dict[str, bool | int | float | str]:
+        """A fresh dict of the options, ready for ``casadi.nlpsol``."""
+        return dict(self.options)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MapsSpec:
+    """Stability-region maps: ``[maps]`` (2-D cross-sections of gain space through a design)."""
+
+    sections: tuple[tuple[str, str], ...] | None = None
+    """Gain pairs ``[["kpas", "kdas"], ...]`` (names of ``Controller.gain_names``); default
+    ``(kpas, kdas), (kps, kds)`` for the scalar structure, the first stiffness/damping pair else."""
+    resolution: int = 61
+    """Grid points per axis, >= 5."""
+    span: float = 2.0
+    """Half-range of each axis relative to the design's gain, ``g* (1 ± span)`` [-], > 0."""
+    full_grid: bool = False
+    """Evaluate both measures at every grid point (True), or let the mapper refine only near
+    the region boundaries (False)."""
+
+    def __post_init__(self) -> None:
+        k, put = "maps", object.__setattr__
+        if self.sections is not None:
+            v = self.sections
+            if isinstance(v, str | Mapping) or not isinstance(v, list | tuple):
+                raise InvalidStudyKey(f"{k}.sections", v, "must be an array of [gain, gain] pairs")
+            out = []
+            for i, pair in enumerate(v):
+                key = f"{k}.sections[{i}]"
+                if isinstance(pair, str) or not isinstance(pair, list | tuple) or len(pair) != 2:
+                    raise InvalidStudyKey(key, pair, "must be a pair of gain names")
+                a, b = (_text(f"{key}[{j}]", g, "a gain name") for j, g in enumerate(pair))
+                if a == b:
+                    raise InvalidStudyKey(key, pair, "needs two different gains")
+                out.append((a, b))
+            put(self, "sections", tuple(out))
+        put(self, "resolution", _integer(f"{k}.resolution", self.resolution, 5))
+        put(self, "span", _positive(f"{k}.span", self.span, "-"))
+        put(self, "full_grid", _boolean(f"{k}.full_grid", self.full_grid))
+
+
+@dataclass(frozen=True, kw_only=True)
+class OutputSpec:
+    """Where results go: ``[output]``. Paths are relative to the current directory."""
+
+    path: Path | None = None
+    """HDF5 results file; default ``results/<study name>.h5``."""
+    figures: Path | None = None
+    """Folder for figures; default ``results/<study name>_figures``."""
+    chunk_size: int = 16
+    """Combinations per work unit (parallel task), >= 1."""
+
+    def __post_init__(self) -> None:
+        for name in ("path", "figures"):
+            value = getattr(self, name)
+            if value is not None:
+                if not isinstance(value, str | os.PathLike) or not str(value):
+                    raise InvalidStudyKey(f"output.{name}", value, "must be a non-empty path")
+                object.__setattr__(self, name, Path(value))
+        object.__setattr__(self, "chunk_size", _integer("output.chunk_size", self.chunk_size, 1))

@@ -1,0 +1,447 @@
+"""The whole study: cross-table checks, loading from TOML and writing it back (private).
+
+Import convention::
+
+    import codesign as cds
+    from codesign import study
+
+    s = study.load("studies/whole_arm_ellipse.toml")
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import os
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from codesign.errors import StudyError
+from codesign.kinematics import Topology
+from codesign.model import Controller
+from codesign.study._checks import (
+    InvalidStudyKey,
+    _kind,
+    _suggest,
+    _text,
+    _toml_key,
+    _toml_value,
+)
+from codesign.study._options import (
+    ControlSpec,
+    LoadsSpec,
+    MapsSpec,
+    OutputSpec,
+    SearchSpec,
+    SolverSpec,
+)
+from codesign.study._tables import (
+    ContactSpec,
+    DimensionSpec,
+    GripperSpec,
+    ObjectSpec,
+    _is_topology_path,
+)
+
+__all__ = ["Study", "dumps", "load", "loads"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Study:
+    """A whole design study: one dataclass per table, plus the file it came from.
+
+    Creation resolves the defaults that depend on other tables (``name``,
+    ``search.k``, ``maps.sections``, ``output.path``/``figures``) and checks the
+    tables against each other. ``path`` and ``source_text`` do not take part in
+    equality.
+    """
+
+    objects: tuple[ObjectSpec, ...]
+    """The objects (``[object]`` or ``[[object]]``); one gripper is designed for all."""
+    contact: ContactSpec
+    """``[contact]``."""
+    gripper: GripperSpec
+    """``[gripper]``."""
+    control: ControlSpec = field(default_factory=ControlSpec)
+    """``[control]``."""
+    loads: LoadsSpec = field(default_factory=LoadsSpec)
+    """``[loads]``."""
+    search: SearchSpec = field(default_factory=SearchSpec)
+    """``[search]``."""
+    solver: SolverSpec = field(default_factory=SolverSpec)
+    """``[solver]``."""
+    maps: MapsSpec = field(default_factory=MapsSpec)
+    """``[maps]``."""
+    output: OutputSpec = field(default_factory=OutputSpec)
+    """``[output]``."""
+    name: str | None = None
+    """Study name (file names of the results); default the study file's stem, or ``"study"``."""
+    description: str = ""
+    """Free text."""
+    path: Path | None = field(default=None, compare=False)
+    """The study file (None for a string); relative input paths were resolved against it."""
+    source_text: str = field(default="", compare=False, repr=False)
+    """The verbatim TOML text the study was loaded from ("" if built in Python)."""
+
+    def __post_init__(self) -> None:
+        put = object.__setattr__
+        put(self, "objects", tuple(self.objects))
+        if not self.objects or not all(isinstance(o, ObjectSpec) for o in self.objects):
+            raise InvalidStudyKey("object", None, "needs at least one object (ObjectSpec)")
+        seen: set[str] = set()
+        for i, o in enumerate(self.objects):
+            if o.name in seen:
+                raise InvalidStudyKey(f"object[{i}].name", o.name, "duplicate object name")
+            seen.add(o.name)
+        for key, cls in (
+            ("contact", ContactSpec),
+            ("gripper", GripperSpec),
+            ("control", ControlSpec),
+            ("loads", LoadsSpec),
+            ("search", SearchSpec),
+            ("solver", SolverSpec),
+            ("maps", MapsSpec),
+            ("output", OutputSpec),
+        ):
+            if not isinstance(getattr(self, key), cls):
+                raise InvalidStudyKey(key, None, f"must be a {cls.__name__}")
+        name = self.name
+        if name is None:
+            name = self.path.stem if self.path is not None else "study"
+        _text("name", name)
+        if not name or "/" in name or os.sep in name:
+            raise InvalidStudyKey("name", name, "must be a non-empty name without '/'")
+        put(self, "name", name)
+        _text("description", self.description)
+        topo = self.gripper.model
+        k = topo.n_pads if self.search.k is None else self.search.k
+        if k != topo.n_pads:
+            raise InvalidStudyKey(
+                "search.k", k, f"topology {topo.name!r} has {topo.n_pads} pads; k must equal it"
+            )
+        put(self, "search", dataclasses.replace(self.search, k=k))
+        gains = self.gain_names
+        sections = self.maps.sections
+        if sections is None:
+            sections = _default_sections(gains)
+        for i, pair in enumerate(sections):
+            for j, g in enumerate(pair):
+                if g not in gains:
+                    valid = ", ".join(gains) if gains else "none: the gripper has no joints"
+                    raise InvalidStudyKey(
+                        f"maps.sections[{i}][{j}]",
+                        g,
+                        f"not a gain of the {self.control.structure!r} structure"
+                        f"{_suggest(g, gains)} (gains: {valid})",
+                    )
+        put(self, "maps", dataclasses.replace(self.maps, sections=tuple(sections)))
+        out = self.output
+        path = out.path if out.path is not None else Path("results") / f"{name}.h5"
+        figures = out.figures if out.figures is not None else Path("results") / f"{name}_figures"
+        put(self, "output", dataclasses.replace(out, path=path, figures=figures))
+
+    @property
+    def topology(self) -> Topology:
+        """The effective gripper topology (:attr:`GripperSpec.model`)."""
+        return self.gripper.model
+
+    @property
+    def gain_names(self) -> tuple[str, ...]:
+        """Controller gain names for ``control.structure`` and the topology's joints."""
+        return Controller(self.control.structure, self.topology.n_joints).gain_names
+
+    @property
+    def base_dir(self) -> Path:
+        """Directory that relative input paths are resolved against."""
+        return self.path.parent if self.path is not None else Path.cwd()
+
+    def summary(self) -> str:
+        """One line: objects, topology, contacts, control, dimension cells, samples."""
+        n, cells = len(self.objects), self.gripper.n_cells
+        gains = f"{self.control.structure} gains" if self.gain_names else "no gains"
+        return (
+            f"{n} object{'s' * (n != 1)}, topology {self.topology.name}, {self.search.k} contacts,"
+            f" {self.contact.law} contact, {gains}, {self.control.stability} stability,"
+            f" {len(self.gripper.free_dimensions)} free dimensions in {cells}"
+            f" cell{'s' * (cells != 1)}, {self.search.samples} samples"
+        )
+
+
+def _default_sections(gains: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
+    if not gains:
+        return ()
+    if gains == ("kps", "kpas", "kds", "kdas"):
+        return (("kpas", "kdas"), ("kps", "kds"))
+    return ((gains[0], gains[len(gains) // 2]),)
+
+
+# ---------------------------------------------------------------------------
+# loading
+# ---------------------------------------------------------------------------
+
+_REQUIRED_TABLES = ("object", "contact", "gripper")
+_TOP_KEYS = (
+    "name",
+    "description",
+    "object",
+    "contact",
+    "gripper",
+    "control",
+    "loads",
+    "search",
+    "solver",
+    "maps",
+    "output",
+)
+
+
+def _keys(cls: type) -> tuple[str, ...]:
+    """The TOML keys of a spec dataclass: its init fields (and GripperSpec's InitVars)."""
+    names = tuple(f.name for f in dataclasses.fields(cls) if f.init)
+    return (*names, "fixed", "unlisted") if cls is GripperSpec else names
+
+
+def _field_doc(cls: type, name: str) -> str:
+    """The attribute docstring of field ``name`` of ``cls`` ("" if unavailable)."""
+    import ast
+    import inspect
+    import textwrap
+
+    try:
+        body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body  # type: ignore[attr-defined]
+    except (OSError, TypeError, SyntaxError, IndexError, AttributeError):
+        return ""
+    for node, doc in itertools.pairwise(body):
+        target = getattr(node, "target", None)
+        if isinstance(target, ast.Name) and target.id == name:
+            value = getattr(doc, "value", None)
+            if isinstance(value, ast.Constant) and isinstance(value.value, str):
+                return " ".join(value.value.split())
+    return ""
+
+
+def _check_keys(table: Mapping[str, Any], prefix: str, allowed: tuple[str, ...]) -> None:
+    for key, value in table.items():
+        if key not in allowed:
+            hint = _suggest(key, allowed) or f" (valid keys: {', '.join(allowed)})"
+            where = f"{prefix}.{_toml_key(key)}" if prefix else _toml_key(key)
+            shown = None if isinstance(value, Mapping) else value
+            raise InvalidStudyKey(where, shown, f"unknown key{hint}")
+
+
+def _as_table(value: Any, key: str) -> dict[str, Any]:
+    if not isinstance(value, Mapping):
+        raise InvalidStudyKey(key, value, f"must be a table [{key}], got {_kind(value)}")
+    return dict(value)
+
+
+def _spec(cls: type, table: Mapping[str, Any], prefix: str, **extra: Any) -> Any:
+    """Check ``table``'s keys against ``cls`` and build it (missing keys named with their doc)."""
+    _check_keys(table, prefix, _keys(cls))
+    for f in dataclasses.fields(cls):
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if f.init and required and f.name not in table and f.name not in extra:
+            doc = _field_doc(cls, f.name)
+            raise InvalidStudyKey(
+                f"{prefix}.{f.name}", None, "missing required key" + (f" ({doc})" if doc else "")
+            )
+    return cls(**table, **extra)
+
+
+def _relative(base_dir: Path, value: Any) -> Any:
+    """``value`` made absolute against ``base_dir`` if it is a relative path string."""
+    if isinstance(value, str) and value and not Path(value).is_absolute():
+        return str(base_dir / value)
+    return value
+
+
+def _objects(raw: Any, base_dir: Path) -> tuple[ObjectSpec, ...]:
+    if isinstance(raw, Mapping):
+        entries = [("object", raw, "object")]
+    elif isinstance(raw, list) and raw:
+        entries = [(f"object[{i}]", t, f"object{i}") for i, t in enumerate(raw)]
+    else:
+        raise InvalidStudyKey(
+            "object", raw, "must be a table [object] or a non-empty array of tables [[object]]"
+        )
+    out = []
+    for prefix, table, default_name in entries:
+        table = _as_table(table, prefix)
+        table.setdefault("name", default_name)
+        if "csv" in table:
+            table["csv"] = _relative(base_dir, table["csv"])
+        try:
+            out.append(_spec(ObjectSpec, table, "object"))
+        except InvalidStudyKey as exc:
+            raise exc.located(None, "object", prefix) from None
+    return tuple(out)
+
+
+def _gripper(raw: Any, base_dir: Path) -> GripperSpec:
+    table = _as_table(raw, "gripper")
+    _check_keys(table, "gripper", _keys(GripperSpec))
+    dims = []
+    for name, dim in _as_table(table.pop("dimensions", {}), "gripper.dimensions").items():
+        prefix = f"gripper.dimensions.{_toml_key(name)}"
+        if not isinstance(dim, Mapping):
+            raise InvalidStudyKey(
+                prefix,
+                dim,
+                f"must be a table [{prefix}] with lower and upper; to fix the dimension"
+                f" write [gripper.fixed] {_toml_key(name)} = value",
+            )
+        dims.append(_spec(DimensionSpec, dim, prefix, name=name))
+    for key in ("options", "fixed"):
+        if key in table:
+            table[key] = _as_table(table[key], f"gripper.{key}")
+    if isinstance(table.get("topology"), str) and _is_topology_path(table["topology"]):
+        table["topology"] = _relative(base_dir, table["topology"])
+    return _spec(GripperSpec, table, "gripper", dimensions=tuple(dims))
+
+
+def _build(data: dict[str, Any], text: str, path: Path | None, base_dir: Path) -> Study:
+    _check_keys(data, "", _TOP_KEYS)
+    missing = [t for t in _REQUIRED_TABLES if t not in data]
+    if missing:
+        also = f" (also missing: {', '.join(f'[{t}]' for t in missing[1:])})" if missing[1:] else ""
+        raise InvalidStudyKey(missing[0], None, f"missing required table [{missing[0]}]{also}")
+    specs: dict[str, Any] = {
+        "objects": _objects(data["object"], base_dir),
+        "contact": _spec(ContactSpec, _as_table(data["contact"], "contact"), "contact"),
+        "gripper": _gripper(data["gripper"], base_dir),
+    }
+    for key, cls in (
+        ("control", ControlSpec),
+        ("loads", LoadsSpec),
+        ("search", SearchSpec),
+        ("maps", MapsSpec),
+        ("output", OutputSpec),
+    ):
+        if key in data:
+            specs[key] = _spec(cls, _as_table(data[key], key), key)
+    if "solver" in data:
+        specs["solver"] = SolverSpec(options=_as_table(data["solver"], "solver"))
+    for key in ("name", "description"):
+        if key in data:
+            specs[key] = data[key]
+    return Study(**specs, path=path, source_text=text)
+
+
+def loads(text: str, source: str = "<string>", base_dir: str | os.PathLike | None = None) -> Study:
+    """Parse and validate a study from TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    source : str, optional
+        Name used in error messages.
+    base_dir : path-like, optional
+        Directory that relative input paths (``object.csv``, a topology module)
+        are resolved against; default the current directory.
+
+    Returns
+    -------
+    Study
+
+    Raises
+    ------
+    StudyError
+        Invalid TOML (with tomllib's line and column) or an invalid study
+        (:class:`InvalidStudyKey`: the source, the dotted key, the value, the reason).
+    """
+    return _parse(text, source, None, Path.cwd() if base_dir is None else Path(base_dir))
+
+
+def load(path: str | os.PathLike) -> Study:
+    """Read, parse and validate a study file.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.toml`` study file; relative input paths inside it are resolved
+        against its directory.
+
+    Returns
+    -------
+    Study
+        With :attr:`Study.path` and :attr:`Study.source_text` set.
+
+    Raises
+    ------
+    StudyError
+        The file is missing or unreadable, or as :func:`loads`.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise StudyError(f"{p}: study file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StudyError(f"{p}: cannot read the study file: {exc}") from None
+    return _parse(text, str(p), p, p.resolve().parent)
+
+
+def _parse(text: str, source: str, path: Path | None, base_dir: Path) -> Study:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(f"{source}: invalid TOML: {exc}") from None
+    try:
+        return _build(data, text, path, base_dir)
+    except InvalidStudyKey as exc:
+        raise exc.located(source) from None
+
+
+def _table_lines(header: str, spec: Any, skip: tuple[str, ...] = ()) -> list[str]:
+    lines = ["", header]
+    for f in dataclasses.fields(spec):
+        value = getattr(spec, f.name)
+        if f.init and f.name not in skip and value is not None:
+            lines.append(f"{f.name} = {_toml_value(value)}")
+    return lines
+
+
+def dumps(study: Study) -> str:
+    """The study in canonical TOML: every default written out, every dimension listed.
+
+    ``loads(dumps(s)) == s`` for any valid study ``s`` (input paths are written
+    absolute, so the text can be loaded from anywhere).
+
+    Parameters
+    ----------
+    study : Study
+
+    Returns
+    -------
+    str
+        A TOML document.
+    """
+    lines = [f"name = {_toml_value(study.name)}"]
+    if study.description:
+        lines.append(f"description = {_toml_value(study.description)}")
+    header = "[object]" if len(study.objects) == 1 else "[[object]]"
+    for obj in study.objects:
+        lines += _table_lines(header, obj)
+    lines += _table_lines("[contact]", study.contact)
+    g = study.gripper
+    lines += _table_lines("[gripper]", g, skip=("options", "dimensions"))
+    if g.options:
+        lines += ["", "[gripper.options]"]
+        lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in g.options]
+    for d in g.dimensions:
+        lines += _table_lines(f"[gripper.dimensions.{_toml_key(d.name)}]", d, skip=("name",))
+    for header, spec in (
+        ("[control]", study.control),
+        ("[loads]", study.loads),
+        ("[search]", study.search),
+    ):
+        lines += _table_lines(header, spec)
+    lines += ["", "[solver]"]
+    lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in study.solver.options]
+    lines += _table_lines("[maps]", study.maps)
+    lines += _table_lines("[output]", study.output)
+    return "\n".join(lines) + "\n"

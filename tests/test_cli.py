@@ -1,0 +1,94 @@
+"""Tests of codesign.cli: help on every verb, `check` on the shipped studies, exit codes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from codesign import __version__
+from codesign.cli import EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_OK, build_parser, main
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDIES = sorted((ROOT / "studies").glob("*.toml"))
+
+
+def _verbs() -> list[str]:
+    """The verbs the parser knows, read from argparse itself."""
+    parser = build_parser()
+    (action,) = [a for a in parser._actions if a.dest == "verb"]
+    return sorted(action.choices)
+
+
+def test_exit_codes_are_the_documented_ones():
+    assert (EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT) == (0, 1, 2)
+
+
+def test_top_level_help_exits_0_and_lists_every_verb(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: codesign")
+    for verb in _verbs():
+        assert verb in out
+
+
+@pytest.mark.parametrize("verb", _verbs())
+def test_help_on_every_verb_exits_0(verb, capsys):
+    assert main([verb, "--help"]) == 0
+    assert capsys.readouterr().out.startswith(f"usage: codesign {verb}")
+
+
+def test_version_prints_the_package_version(capsys):
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"codesign {__version__}"
+
+
+@pytest.mark.parametrize("argv", [[], ["frobnicate"], ["check"]], ids=["none", "unknown", "bare"])
+def test_usage_errors_exit_2(argv, capsys):
+    assert main(argv) == 2
+    assert "usage: codesign" in capsys.readouterr().err
+
+
+def test_check_on_all_shipped_studies_returns_0(capsys):
+    assert STUDIES
+    assert main(["check", *map(str, STUDIES)]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    lines = out.splitlines()
+    assert len(lines) == len(STUDIES)
+    for line, path in zip(lines, STUDIES, strict=True):
+        assert line.startswith(f"ok: {path} (")
+    assert "topology whole_arm_2r" in out and "3 objects" in out
+
+
+def test_check_quiet_prints_nothing_on_success(capsys):
+    assert main(["check", "--quiet", str(STUDIES[0])]) == 0
+    assert capsys.readouterr() == ("", "")
+
+
+def test_check_reports_each_file_and_fails_if_any_is_bad(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[object]\nshape = 'circle'\n")
+    missing = tmp_path / "missing.toml"
+    assert main(["check", str(STUDIES[0]), str(bad), str(missing)]) == 2
+    out, err = capsys.readouterr()
+    assert out.startswith(f"ok: {STUDIES[0]}")
+    errors = err.splitlines()
+    assert len(errors) == 2
+    assert errors[0].startswith(f"codesign check: error: {bad}: ")
+    assert errors[1] == f"codesign check: error: {missing}: study file not found"
+
+
+def test_python_dash_m_codesign_runs_the_cli():
+    done = subprocess.run(
+        [sys.executable, "-m", "codesign", "check", str(STUDIES[0])],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("ok: ")
