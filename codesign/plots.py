@@ -1,0 +1,612 @@
+"""Figures for reports: stability maps, grasps, sweeps, grasp regions and coverage.
+
+Every function takes ``ax=None`` and returns the :class:`matplotlib.figure.Figure`
+it drew on: with ``ax=None`` it makes a new figure (a plain ``Figure`` with
+constrained layout, not registered with pyplot, so nothing accumulates in
+batch runs), otherwise it draws on ``ax`` and returns ``ax.figure``. Nothing
+here touches ``rcParams``. Figures print in grey: regions are told apart by fill
+grey levels and hatching, lines by style, and colour maps are ``viridis`` or
+``Greys`` (monotone in lightness).
+
+- :func:`plot_gain_section`: a :class:`codesign.maps.GainMap` section, Figure-2
+  style (certified region filled, exactly stable region hatched and outlined at
+  ``σ = 0``, design point and its distances to the certified edges);
+- :func:`plot_grasp`: object, links, joints, pads, contact forces, friction
+  cones and approach directions, to scale;
+- :func:`plot_sweep`: margin and decay rate along a gain (:class:`codesign.maps.GainSweep`);
+- :func:`plot_regions`: a grasp-region map over two contact positions;
+- :func:`plot_coverage`: coverage of a 1-D or 2-D grid of dimension cells.
+
+Import convention::
+
+    import codesign as cds
+    from codesign.plots import plot_gain_section
+
+    fig = plot_gain_section(gmap)
+    fig.savefig("section.png", dpi=150)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch, Polygon, Rectangle, Wedge
+
+from codesign.maps import GainMap, GainSweep, stable_regions
+
+__all__ = [
+    "plot_coverage",
+    "plot_gain_section",
+    "plot_grasp",
+    "plot_regions",
+    "plot_sweep",
+]
+
+_CERTIFIED_GREY = "0.72"
+_HATCH_COLOUR = "0.25"
+
+
+def _figure(ax, figsize=(6.4, 4.8)):
+    """``(fig, ax)``: a new constrained-layout figure when ``ax`` is None."""
+    if ax is None:
+        fig = Figure(figsize=figsize, layout="constrained")
+        return fig, fig.add_subplot()
+    return ax.figure, ax
+
+
+def _unit(unit: str) -> str:
+    """``"N*m/rad"`` → ``"N·m/rad"`` for labels."""
+    return unit.replace("*", "·")
+
+
+def _label(name: str, unit: str) -> str:
+    return f"{name} [{_unit(unit)}]"
+
+
+def _clipped_margin(margin: np.ndarray) -> np.ndarray:
+    """Margin in [−1, 1] (``-inf`` where α ≤ 0 or β ≤ 0 becomes −1)."""
+    return np.clip(np.nan_to_num(np.asarray(margin, dtype=float), neginf=-1.0), -1.0, 1.0)
+
+
+def _crosses(z: np.ndarray, level: float) -> bool:
+    return bool(np.nanmin(z) < level < np.nanmax(z))
+
+
+def _hatched_region(ax, x, y, z, level, top, hatch):
+    """Hatched, unfilled region ``z > level`` (contourf with a transparent face)."""
+    cs = ax.contourf(x, y, z, levels=[level, top], colors="none", hatches=[hatch])
+    cs.set_edgecolor(_HATCH_COLOUR)
+    cs.set_linewidth(0.0)
+    return cs
+
+
+# ---------------------------------------------------------------------------
+# (a) gain section
+# ---------------------------------------------------------------------------
+
+
+def plot_gain_section(
+    gain_map: GainMap,
+    ax=None,
+    *,
+    margin_colorbar: bool = False,
+    show_robustness: bool = True,
+    title: str | None = None,
+) -> Figure:
+    """Figure-2 style cross-section of the stability regions in a gain plane.
+
+    The criterion's certified region (``m > 0``) is filled light grey, the
+    exactly stable region (``σ > sigma_tol``) is hatched and outlined by the
+    contour ``σ = sigma_tol``; the design point is a star, with its distances to
+    the certified region's edges as bars along both axes.
+
+    Parameters
+    ----------
+    gain_map : codesign.maps.GainMap
+        A 2-D section (``gain_section``); axis 0 is drawn along x.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; default a new figure.
+    margin_colorbar : bool
+        Also show the criterion margin (clipped to [−1, 1]) as a ``viridis``
+        image with a colour bar.
+    show_robustness : bool
+        Draw the design's distances to the certified edges.
+    title : str, optional
+        Default: the fixed gains.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if not isinstance(gain_map, GainMap) or len(gain_map.axes) != 2:
+        raise ValueError("plot_gain_section: gain_map must be a 2-D GainMap (gain_section)")
+    fig, ax = _figure(ax, figsize=(8.4, 4.8) if margin_colorbar else (6.8, 4.8))
+    x, y = gain_map.values
+    margin = _clipped_margin(gain_map.margin).T
+    sigma = np.asarray(gain_map.decay_rate, dtype=float).T
+    tol = gain_map.sigma_tol
+    handles = []
+    if margin_colorbar:
+        mesh = ax.pcolormesh(x, y, margin, cmap="viridis", vmin=-1, vmax=1, shading="nearest")
+        fig.colorbar(mesh, ax=ax, label="criterion margin m [-], clipped at −1")
+    if np.any(gain_map.certified):
+        alpha = 0.6 if margin_colorbar else 1.0
+        ax.contourf(x, y, margin, levels=[0.0, 1.5], colors=[_CERTIFIED_GREY], alpha=alpha)
+        if _crosses(margin, 0.0):
+            ax.contour(x, y, margin, levels=[0.0], colors="0.35", linewidths=0.8)
+        label = "criterion certifies (m > 0)"
+        handles.append(Patch(facecolor=_CERTIFIED_GREY, edgecolor="0.35", label=label))
+    if np.any(sigma > tol):
+        _hatched_region(ax, x, y, sigma, tol, max(float(np.nanmax(sigma)), tol) + 1.0, "//")
+        label = "exactly stable (σ > 0)"
+        handles.append(Patch(facecolor="none", edgecolor=_HATCH_COLOUR, hatch="//", label=label))
+    if _crosses(sigma, tol):
+        ax.contour(x, y, sigma, levels=[tol], colors="k", linewidths=1.6)
+        handles.append(Line2D([], [], color="k", lw=1.6, label="exact edge (σ = 0)"))
+    x0, y0 = gain_map.design
+    if show_robustness:
+        drawn = False
+        for r, horizontal in zip(gain_map.robustness, (True, False), strict=True):
+            e = r.certified
+            if not e.inside:
+                continue
+            lo = r.value - min(e.down, r.value - r.extent[0])
+            hi = r.value + min(e.up, r.extent[1] - r.value)
+            xs, ys = ([lo, hi], [y0, y0]) if horizontal else ([x0, x0], [lo, hi])
+            ax.plot(xs, ys, color="k", lw=1.0, marker="|" if horizontal else "_", ms=9)
+            drawn = True
+        if drawn:
+            label = "design's distance to certified edge"
+            handles.append(Line2D([], [], color="k", lw=1.0, marker="|", ms=9, label=label))
+    style = {"ls": "none", "marker": "*", "ms": 13, "mfc": "white", "mec": "k", "mew": 1.2}
+    ax.plot([x0], [y0], label="design", zorder=5, **style)
+    handles.append(Line2D([], [], label="design", **style))
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(y[0], y[-1])
+    ax.set_xlabel(_label(gain_map.axes[0], gain_map.units[0]))
+    ax.set_ylabel(_label(gain_map.axes[1], gain_map.units[1]))
+    if title is None:
+        title = ", ".join(f"{n} = {v:.4g} {_unit(u)}" for n, v, u in gain_map.fixed_gains)
+    if title:
+        ax.set_title(title, fontsize="medium")
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        borderaxespad=0,
+        fontsize="small",
+        framealpha=0.9,
+    )
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# (b) grasp
+# ---------------------------------------------------------------------------
+
+
+def _nice(value: float) -> float:
+    """The largest 1, 2 or 5 × 10^k not above ``value``."""
+    if not value > 0:
+        return 1.0
+    k = 10.0 ** math.floor(math.log10(value))
+    return max(m * k for m in (1.0, 2.0, 5.0) if m * k <= value * (1 + 1e-12))
+
+
+def plot_grasp(model, point, shape=None, ax=None, *, force_scale: float | None = None) -> Figure:
+    """The grasp to scale: object, links, joints, pads, forces, friction cones, approaches.
+
+    Parameters
+    ----------
+    model : codesign.model.GraspModel
+    point : codesign.model.GraspPoint
+    shape : codesign.objects.Shape, optional
+        The object's shape, drawn at the pose ``point.q[:3]`` with its centroid
+        at the body-frame origin. Without it the object is shown by its
+        osculating arcs (or flat segments) at the contacts.
+    ax : matplotlib.axes.Axes, optional
+    force_scale : float, optional
+        Arrow length per newton [m/N]; default: the largest force is 0.15
+        of the scene's extent. A reference arrow gives the scale.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, ax = _figure(ax, figsize=(7.2, 5.4))
+    q = np.asarray(point.q, dtype=float)
+    pose = model.kinematics.pose(q_g=q[3:], dims=point.dims)
+    cs = model.contacts(point, q)
+    centres, radii = np.asarray(pose.pad_centres).T, np.asarray(pose.pad_radii)
+    handles = []
+    # ---- object ----
+    if shape is not None:
+        boundary = shape.point_at(np.linspace(0.0, 1.0, 720, endpoint=False))
+        centroid = shape.mass_properties(1.0, 1.0).centroid
+        outline = boundary.in_world(q[:3], origin=centroid).points
+        ax.add_patch(Polygon(outline, closed=True, facecolor="0.93", edgecolor="k", lw=1.2))
+        handles.append(Patch(facecolor="0.93", edgecolor="k", label="object"))
+    else:
+        half = 2.0 * float(np.max(radii))
+        for i in range(model.k):
+            x, n, t = cs.object_points[i], cs.normals[i], cs.tangents[i]
+            kappa = float(point.geometry.curvature[i])
+            if kappa > 0:
+                rho = 1.0 / kappa
+                c = x + rho * n  # centre of curvature: into the object
+                phi = np.linspace(-half / rho, half / rho, 60)
+                base = math.atan2(-n[1], -n[0])
+                arc = c + rho * np.column_stack([np.cos(base + phi), np.sin(base + phi)])
+            else:
+                arc = x + np.outer(np.linspace(-half, half, 2), t)
+            ax.plot(arc[:, 0], arc[:, 1], color="k", lw=1.2)
+        handles.append(Line2D([], [], color="k", lw=1.2, label="object (at the contacts)"))
+    # ---- gripper ----
+    starts, ends = np.asarray(pose.link_start).T, np.asarray(pose.link_end).T
+    for a, b in zip(starts, ends, strict=True):
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="0.35", lw=6, solid_capstyle="round", zorder=2)
+    if len(starts):
+        handles.append(Line2D([], [], color="0.35", lw=6, label="links"))
+    joint_r = 0.3 * float(np.min(radii))
+    for o in np.asarray(pose.joint_origins).T:
+        ax.add_patch(Circle(o, joint_r, facecolor="white", edgecolor="k", lw=1.2, zorder=3))
+    if model.n_g:
+        handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec="k", label="joints"))
+    for c, r in zip(centres, radii, strict=True):
+        ax.add_patch(Circle(c, r, facecolor="0.8", edgecolor="k", lw=1.0, zorder=3, label="_pad"))
+    handles.append(Patch(facecolor="0.8", edgecolor="k", label="pads"))
+    # ---- forces, cones, approach ----
+    forces = np.asarray(cs.forces)
+    f_max = float(np.max(np.linalg.norm(forces, axis=1), initial=0.0))
+    pts = np.vstack([centres, starts, ends, cs.object_points])
+    scene = float(np.max(np.ptp(pts, axis=0))) if len(pts) > 1 else float(np.max(radii)) * 4
+    if force_scale is None:
+        force_scale = 0.15 * scene / f_max if f_max > 0 else 1.0
+    if not (isinstance(force_scale, int | float) and force_scale > 0):
+        raise ValueError(f"plot_grasp: force_scale must be > 0 [m/N], got {force_scale!r}")
+    mu = float(getattr(model.contact_law, "mu", 0.0))
+    cone_len = 1.5 * float(np.max(radii))
+    for i in range(model.k):
+        x, n = cs.object_points[i], cs.normals[i]
+        axis = math.degrees(math.atan2(n[1], n[0]))
+        half = math.degrees(math.atan(mu))
+        ax.add_patch(
+            Wedge(
+                x,
+                cone_len,
+                axis - half,
+                axis + half,
+                facecolor=(0.5, 0.5, 0.5, 0.22),
+                edgecolor="0.45",
+                lw=0.8,
+                zorder=4,
+            )
+        )
+    handles.append(
+        Patch(
+            facecolor=(0.5, 0.5, 0.5, 0.22), edgecolor="0.45", label=f"friction cones (μ = {mu:g})"
+        )
+    )
+    quiver = ax.quiver(
+        cs.object_points[:, 0],
+        cs.object_points[:, 1],
+        forces[:, 0],
+        forces[:, 1],
+        angles="xy",
+        scale_units="xy",
+        scale=1.0 / force_scale,
+        color="k",
+        width=0.005,
+        zorder=6,
+    )
+    ref = _nice(f_max) if f_max > 0 else 1.0
+    ax.quiverkey(quiver, 0.12, 0.06, ref, f"{ref:g} N", labelpos="E", coordinates="axes")
+    handles.append(Line2D([], [], color="k", marker=">", ms=6, lw=1.5, label="contact forces"))
+    approach_len = 2.5 * float(np.max(radii))
+    for i in range(model.k):
+        d = cs.normals[i] + float(point.slopes[i]) * cs.tangents[i]
+        d = d / np.linalg.norm(d)
+        c = centres[i]
+        ax.annotate(
+            "",
+            xy=c,
+            xytext=c - approach_len * d,
+            zorder=5,
+            arrowprops={"arrowstyle": "->", "linestyle": "--", "color": "k", "lw": 1.0},
+        )
+    handles.append(Line2D([], [], color="k", ls="--", lw=1.0, label="approach directions"))
+    # ---- frame ----
+    extra = np.vstack([pts, centres - approach_len, centres + approach_len])
+    lo, hi = extra.min(axis=0), extra.max(axis=0)
+    pad = 0.08 * float(np.max(hi - lo))
+    ax.update_datalim(np.vstack([lo - pad, hi + pad]))
+    ax.autoscale_view()
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        borderaxespad=0,
+        fontsize="small",
+    )
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# (e) sweep
+# ---------------------------------------------------------------------------
+
+
+def plot_sweep(sweep: GainSweep, ax=None) -> Figure:
+    """Criterion margin (left axis) and exact decay rate (right axis) along one gain.
+
+    The zero lines of both axes coincide; the margin's sign changes are dotted
+    verticals, the decay rate's dash-dotted, the design value a grey band line.
+
+    Parameters
+    ----------
+    sweep : codesign.maps.GainSweep
+    ax : matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if not isinstance(sweep, GainSweep):
+        raise ValueError(f"plot_sweep: sweep must be a GainSweep, got {type(sweep).__name__}")
+    fig, ax = _figure(ax)
+    v = sweep.values
+    (h1,) = ax.plot(v, _clipped_margin(sweep.margin), color="k", lw=1.6, label="criterion margin m")
+    ax.set_ylim(-1.1, 1.1)
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel(_label(sweep.gain, sweep.unit))
+    ax.set_ylabel("criterion margin m [-], clipped at −1")
+    ax2 = ax.twinx()
+    sigma = np.asarray(sweep.decay_rate, dtype=float)
+    (h2,) = ax2.plot(v, sigma, color="tab:blue", ls="--", lw=1.6, label="decay rate σ")
+    s = 1.1 * float(np.max(np.abs(sigma), initial=0.0)) or 1.0
+    ax2.set_ylim(-s, s)
+    ax2.set_ylabel("exact decay rate σ [1/s]")
+    handles = [h1, h2]
+    for x in sweep.sign_changes("margin"):
+        ax.axvline(x, color="k", ls=":", lw=1.2)
+    if len(sweep.sign_changes("margin")):
+        handles.append(Line2D([], [], color="k", ls=":", lw=1.2, label="m changes sign"))
+    for x in sweep.sign_changes("decay_rate"):
+        ax.axvline(x, color="tab:blue", ls="-.", lw=1.2)
+    if len(sweep.sign_changes("decay_rate")):
+        handles.append(Line2D([], [], color="tab:blue", ls="-.", lw=1.2, label="σ changes sign"))
+    if v.min() <= sweep.design_value <= v.max():
+        handles.append(ax.axvline(sweep.design_value, color="0.5", lw=3, alpha=0.5, label="design"))
+    ax.set_xlim(v.min(), v.max())
+    ax.legend(
+        handles=handles,
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.02),
+        ncol=3,
+        fontsize="small",
+        borderaxespad=0,
+    )
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# (d) grasp regions
+# ---------------------------------------------------------------------------
+
+
+def _cell_bounds(c: np.ndarray) -> np.ndarray:
+    """Cell edges around cell centres ``c`` (half-way between neighbours)."""
+    if c.size == 1:
+        return np.array([c[0] - 0.5, c[0] + 0.5])
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+
+
+def _cell_edges(x: np.ndarray, y: np.ndarray, mask: np.ndarray) -> LineCollection:
+    """Segments on the cell boundaries between ``mask`` and not ``mask`` (staircase outline)."""
+    bx, by = _cell_bounds(x), _cell_bounds(y)
+    segments = []
+    for i, j in np.argwhere(mask[1:, :] != mask[:-1, :]):  # between columns i and i+1
+        segments.append([(bx[i + 1], by[j]), (bx[i + 1], by[j + 1])])
+    for i, j in np.argwhere(mask[:, 1:] != mask[:, :-1]):  # between rows j and j+1
+        segments.append([(bx[i], by[j + 1]), (bx[i + 1], by[j + 1])])
+    return LineCollection(segments, colors="k", linewidths=1.2, label="_region edge")
+
+
+def plot_regions(
+    s1,
+    s2,
+    mask_or_margin,
+    ax=None,
+    *,
+    labels: tuple[str, str] = ("s₁: contact 1", "s₂: contact 2"),
+    periodic: tuple[bool, bool] = (True, True),
+) -> Figure:
+    """Grasp-region map over two contact positions (k = 2), regions numbered.
+
+    Parameters
+    ----------
+    s1, s2 : array_like (n1,), (n2,)
+        Arc-length fractions of the grid [-].
+    mask_or_margin : array_like (n1, n2)
+        Boolean feasibility, or the best margin per cell (``nan``/``-inf`` where
+        infeasible); with a margin the regions are the cells with ``m > 0``.
+    ax : matplotlib.axes.Axes, optional
+    labels : (str, str)
+        Axis names; "[arc-length fraction]" is appended.
+    periodic : (bool, bool)
+        Passed to :func:`codesign.maps.stable_regions`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    s1, s2 = np.asarray(s1, dtype=float), np.asarray(s2, dtype=float)
+    z = np.asarray(mask_or_margin)
+    if z.shape != (s1.size, s2.size):
+        raise ValueError(
+            f"plot_regions: mask_or_margin must be {(s1.size, s2.size)}, got {z.shape}"
+        )
+    fig, ax = _figure(ax, figsize=(6.4, 5.2))
+    if z.dtype == bool:
+        mask = z
+        ax.pcolormesh(
+            s1, s2, mask.T.astype(float), cmap="Greys", vmin=0, vmax=1.8, shading="nearest"
+        )
+        handles = [Patch(facecolor=(0.55, 0.55, 0.55), label="feasible")]
+    else:
+        margin = np.where(np.isfinite(z.astype(float)), z.astype(float), np.nan)
+        mask = np.nan_to_num(margin, nan=-1.0) > 0
+        mesh = ax.pcolormesh(
+            s1, s2, np.ma.masked_invalid(margin).T, cmap="viridis", shading="nearest"
+        )
+        fig.colorbar(mesh, ax=ax, label="best criterion margin m [-]")
+        handles = [Patch(facecolor="white", edgecolor="0.5", label="infeasible (blank)")]
+    regions = stable_regions(mask, periodic=periodic)
+    if mask.any() and not mask.all():
+        ax.add_collection(_cell_edges(s1, s2, mask))
+        label = "region edge" if z.dtype == bool else "region edge (m > 0)"
+        handles.append(Line2D([], [], color="k", lw=1.2, label=label))
+    for r in regions.regions:
+        i, j = r.interior_cell
+        ax.text(
+            s1[i],
+            s2[j],
+            str(r.label),
+            ha="center",
+            va="center",
+            fontsize="small",
+            bbox={"boxstyle": "circle,pad=0.2", "fc": "white", "ec": "k", "lw": 0.6},
+        )
+    if regions.regions:
+        handles.append(
+            Line2D(
+                [],
+                [],
+                ls="none",
+                marker="o",
+                mfc="white",
+                mec="k",
+                label="region no. (most interior cell)",
+            )
+        )
+    ax.set_xlabel(f"{labels[0]} [arc-length fraction]")
+    ax.set_ylabel(f"{labels[1]} [arc-length fraction]")
+    ax.set_aspect("equal", adjustable="box")
+    ax.legend(
+        handles=handles,
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.02),
+        ncol=2,
+        fontsize="small",
+        borderaxespad=0,
+    )
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# (c) coverage
+# ---------------------------------------------------------------------------
+
+
+def plot_coverage(
+    cell_values,
+    axis_names,
+    axis_values,
+    ax=None,
+    *,
+    value_label: str = "feasible combinations",
+    annotate: bool | None = None,
+) -> Figure:
+    """Coverage of a 1-D (bars) or 2-D (heat map) grid of dimension cells; best cell marked.
+
+    Parameters
+    ----------
+    cell_values : array_like (n1,) or (n1, n2)
+        Coverage per cell (e.g. the number of feasible combinations).
+    axis_names : str or sequence of str
+        Axis labels with units, e.g. ``"link1_length [m]"``.
+    axis_values : array_like or sequence of array_like
+        Cell centres along each axis.
+    ax : matplotlib.axes.Axes, optional
+    value_label : str
+        What the values count (colour bar / y label).
+    annotate : bool, optional
+        Write the values into the cells (default: for up to 150 cells).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    v = np.asarray(cell_values, dtype=float)
+    names = (axis_names,) if isinstance(axis_names, str) else tuple(axis_names)
+    if v.ndim == 1 and len(names) == 1 and np.ndim(axis_values[0]) == 0:
+        axis_values = (axis_values,)
+    values = tuple(np.asarray(a, dtype=float) for a in axis_values)
+    if v.ndim not in (1, 2) or len(names) != v.ndim or len(values) != v.ndim:
+        raise ValueError(
+            f"plot_coverage: need a 1-D or 2-D cell_values with one name and one value array per "
+            f"axis, got shape {v.shape}, {len(names)} names, {len(values)} axes"
+        )
+    if tuple(a.size for a in values) != v.shape:
+        raise ValueError(f"plot_coverage: axis sizes {[a.size for a in values]} != {v.shape}")
+    fig, ax = _figure(ax)
+    best = np.unravel_index(int(np.nanargmax(v)), v.shape)
+    annotate = v.size <= 150 if annotate is None else annotate
+    if v.ndim == 1:
+        x = values[0]
+        width = 0.85 * (float(np.min(np.diff(x))) if x.size > 1 else 1.0)
+        bars = ax.bar(x, v, width=width, color="0.7", edgecolor="k", lw=0.8)
+        bars[best[0]].set_hatch("//")
+        bars[best[0]].set_facecolor("0.45")
+        ax.set_xlabel(names[0])
+        ax.set_ylabel(value_label)
+        if annotate:
+            ax.bar_label(bars, fmt="%g", fontsize="small", padding=2)
+        ax.margins(y=0.12)
+        ax.legend(
+            handles=[Patch(facecolor="0.45", edgecolor="k", hatch="//", label="best cell")],
+            loc="best",
+            fontsize="small",
+        )
+        return fig
+    x, y = values
+    mesh = ax.pcolormesh(x, y, v.T, cmap="viridis", shading="nearest")
+    fig.colorbar(mesh, ax=ax, label=value_label)
+    if annotate:
+        mid = 0.5 * (np.nanmin(v) + np.nanmax(v))
+        for i in range(x.size):
+            for j in range(y.size):
+                ax.text(
+                    x[i],
+                    y[j],
+                    f"{v[i, j]:g}",
+                    ha="center",
+                    va="center",
+                    fontsize="x-small",
+                    color="k" if v[i, j] > mid else "white",
+                )
+    dx = float(np.min(np.diff(x))) if x.size > 1 else 1.0
+    dy = float(np.min(np.diff(y))) if y.size > 1 else 1.0
+    ax.add_patch(
+        Rectangle(
+            (x[best[0]] - dx / 2, y[best[1]] - dy / 2),
+            dx,
+            dy,
+            fill=False,
+            edgecolor="k",
+            lw=2.5,
+            label="best cell",
+        )
+    )
+    ax.set_xlabel(names[0])
+    ax.set_ylabel(names[1])
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.02), fontsize="small", borderaxespad=0)
+    return fig

@@ -1,0 +1,512 @@
+"""Tests of codesign.maps: gain-space stability maps and grasp-region extraction.
+
+References that are not the code under test: a per-point loop through
+``model.linearize`` (AD at the set gains) with the criterion and
+``numpy.linalg.eigvals`` of the state matrix; a 2-DoF toy whose matrices are all
+``xI + yĴ`` (≅ complex numbers), so its criterion quantities and eigenvalues are
+closed forms; an independent minimiser of the skew norm; brute-force flood fills
+of periodic masks.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import scipy.linalg
+from problems import RUBBER, random_grasp
+from scipy.optimize import minimize_scalar
+
+import gripper_topologies
+from codesign.maps import (
+    AffineGains,
+    auto_range,
+    gain_grid,
+    gain_section,
+    gain_units,
+    robustness,
+    stable_arcs,
+    stable_regions,
+    sweep,
+)
+from codesign.model import GraspModel
+from codesign.stability import criterion
+
+J = np.array([[0.0, -1.0], [1.0, 0.0]])
+NAMES = ("kps", "kpas", "kds", "kdas")
+MODELS = {
+    name: GraspModel(gripper_topologies.load(name), RUBBER)
+    for name in ("whole_arm_2r", "whole_arm_3r", "parallel_jaw")
+}
+
+
+def _design(model, seed, gains=(2000.0, 0.0, 100.0, 0.0), slopes=None):
+    """A balanced random grasp of ``model`` with the given scalar gains."""
+    point = random_grasp(model, np.random.default_rng(seed), slopes=slopes)
+    return replace(point, gains=np.array(gains, dtype=float))
+
+
+def _reference(model, point, gains):
+    """Criterion and σ of one gain vector: AD linearisation at those gains, eigvals of A."""
+    lin = model.linearize(replace(point, gains=np.asarray(gains, dtype=float)))
+    lam = np.linalg.eigvals(lin.A)
+    return criterion(lin.D, lin.Kp, lin.Kd), -np.max(lam.real), np.max(np.abs(lam))
+
+
+def _toy(m=1.0, k=60.0, c=30.0, b=5.0, gains=(0.0, 0.0, 0.0, 0.0)):
+    """2-DoF system ``m q'' + (b I + kds I + kdas Ĵ) q' + ((k + kps) I + (c + kpas) Ĵ) q = 0``."""
+    eye, zero = np.eye(2), np.zeros((2, 2))
+    return AffineGains(
+        D=m * eye,
+        Kp0=k * eye + c * J,
+        Kd0=b * eye,
+        Kp_basis=[eye, J, zero, zero],
+        Kd_basis=[zero, zero, eye, J],
+        gain_names=NAMES,
+        gains=gains,
+        gain_units=("N*m/rad", "N*m/rad", "N*m*s/rad", "N*m*s/rad"),
+        label="toy",
+    )
+
+
+def _toy_closed_form(m, k, c, b, kps, kpas, kds, kdas):
+    """α, β, γ, δ, margin, σ and the exact stability test of the toy (complex quadratics).
+
+    ``xI + yĴ`` acts as ``x ± iy`` on the eigenvectors ``(1, ∓i)`` of Ĵ, so the
+    modes solve ``m λ² + (B ± iE) λ + (K ± iC) = 0``.
+    """
+    K, C, B, E = k + kps, c + kpas, b + kds, kdas
+    alpha, beta, gamma, delta = K / m, B / m, np.abs(C) / m, np.abs(E) / m
+    margin = 1 - (gamma**2 + beta * gamma * delta) / (alpha * beta**2)
+    roots = []
+    for sign in (1, -1):
+        a1, a0 = (B + sign * 1j * E) / m, (K + sign * 1j * C) / m
+        disc = np.sqrt(a1**2 - 4 * a0 + 0j)
+        roots += [(-a1 + disc) / 2, (-a1 - disc) / 2]
+    sigma = -np.max(np.real(roots), axis=0)
+    # MODEL.md §6: s² + (a1 + i b1)s + (a0 + i b0) is Hurwitz iff a1 > 0, a1²a0 + a1b1b0 − b0² > 0
+    a1, b1, a0, b0 = B / m, E / m, K / m, C / m
+    hurwitz = a1**2 * a0 + a1 * b1 * b0 - b0**2
+    return alpha, beta, gamma, delta, margin, sigma, hurwitz
+
+
+# ---------------------------------------------------------------------------
+# the vectorised map against independent references
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+@pytest.mark.parametrize("axes", [("kps", "kdas"), ("kpas", "kds")])
+def test_vectorised_section_equals_per_point_linearisation_and_eigenvalues(name, axes):
+    model = MODELS[name]
+    point = _design(model, 3, gains=(800.0, 40.0, 30.0, 5.0))
+    gmap = gain_section(model, point, axes=axes, resolution=(7, 9), robust_resolution=5)
+    rng = np.random.default_rng(0)
+    cols = [model.controller.gain_names.index(a) for a in axes]
+    for i, j in zip(rng.integers(0, 7, 5), rng.integers(0, 9, 5), strict=True):
+        gains = np.array(point.gains)
+        gains[cols] = gmap.values[0][i], gmap.values[1][j]
+        ref, sigma, radius = _reference(model, point, gains)
+        for field in ("alpha", "beta", "gamma", "delta"):
+            np.testing.assert_allclose(getattr(gmap, field)[i, j], getattr(ref, field), rtol=1e-9)
+        np.testing.assert_allclose(gmap.margin[i, j], ref.margin, rtol=1e-9, atol=1e-9)
+        assert gmap.certified[i, j] == ref.certified
+        np.testing.assert_allclose(gmap.decay_rate[i, j], sigma, rtol=1e-9, atol=1e-10 * radius)
+
+
+@pytest.mark.parametrize(
+    ("structure", "axes"), [("diagonal", ("kp_1", "kd_0")), ("full", ("kp_s_01", "kp_as_01"))]
+)
+def test_sections_of_other_controller_structures_equal_the_per_point_loop(structure, axes):
+    model = GraspModel(gripper_topologies.load("whole_arm_2r"), RUBBER, structure)
+    point = random_grasp(model, np.random.default_rng(6))
+    gmap = gain_section(model, point, axes=axes, resolution=(5, 6), robust_resolution=5)
+    assert gmap.units == ("N*m/rad", "N*m*s/rad" if structure == "diagonal" else "N*m/rad")
+    cols = [model.controller.gain_names.index(a) for a in axes]
+    for i, j in ((0, 0), (4, 5), (2, 3)):
+        gains = np.array(point.gains)
+        gains[cols] = gmap.values[0][i], gmap.values[1][j]
+        ref, sigma, radius = _reference(model, point, gains)
+        np.testing.assert_allclose(gmap.margin[i, j], ref.margin, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(gmap.alpha[i, j], ref.alpha, rtol=1e-9)
+        np.testing.assert_allclose(gmap.gamma[i, j], ref.gamma, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(gmap.decay_rate[i, j], sigma, rtol=1e-9, atol=1e-10 * radius)
+
+
+def test_four_dimensional_grid_equals_per_point_linearisation():
+    model = MODELS["whole_arm_2r"]
+    point = _design(model, 5, gains=(900.0, 20.0, 60.0, 3.0))
+    grid = gain_grid(model, point, resolution=(3, 4, 3, 5), robust_resolution=5)
+    assert grid.axes == NAMES and grid.shape == (3, 4, 3, 5)
+    rng = np.random.default_rng(1)
+    for _ in range(4):
+        cell = tuple(int(rng.integers(0, n)) for n in grid.shape)
+        gains = [grid.values[a][cell[a]] for a in range(4)]
+        ref, sigma, radius = _reference(model, point, gains)
+        np.testing.assert_allclose(grid.margin[cell], ref.margin, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(grid.gamma[cell], ref.gamma, rtol=1e-9)
+        np.testing.assert_allclose(grid.decay_rate[cell], sigma, rtol=1e-9, atol=1e-10 * radius)
+
+
+def test_toy_section_matches_the_closed_form_criterion_and_eigenvalues():
+    m, k, c, b = 1.5, 60.0, 30.0, 5.0
+    aff = _toy(m, k, c, b, gains=(10.0, -30.0, 1.0, 0.0))
+    gmap = gain_section(aff, None, ranges=((-110.0, 50.0), (-25.0, 25.0)), resolution=(33, 21))
+    kpas, kdas = np.meshgrid(*gmap.values, indexing="ij")
+    alpha, beta, gamma, delta, margin, sigma, hurwitz = _toy_closed_form(
+        m, k, c, b, 10.0, kpas, 1.0, kdas
+    )
+    for field, ref in zip(
+        ("alpha", "beta", "gamma", "delta"), (alpha, beta, gamma, delta), strict=True
+    ):
+        np.testing.assert_allclose(getattr(gmap, field), ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(gmap.margin, margin, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(gmap.decay_rate, sigma, rtol=1e-9, atol=1e-11)
+    clear = np.abs(hurwitz) > 1e-6 * np.max(np.abs(hurwitz))
+    np.testing.assert_array_equal(gmap.stable[clear], hurwitz[clear] > 0)
+    assert 0.05 < gmap.certified.mean() < 0.95 and 0.05 < gmap.stable.mean() < 0.95
+
+
+# ---------------------------------------------------------------------------
+# the published qualitative results (seed 000 §7, MODEL.md §9)
+# ---------------------------------------------------------------------------
+
+
+def test_toy_criterion_region_is_centred_at_minus_the_skew_part_and_mirror_symmetric():
+    c = 50.0  # > b √(k/m) = 38.7: the origin kpas = 0 lies outside the region
+    aff = _toy(c=c, gains=(0.0, -c, 0.0, 0.0))
+    gmap = gain_section(aff, None, ranges=((-c - 70, -c + 70), (-20.0, 20.0)), resolution=41)
+    cert = gmap.certified
+    assert 0.05 < cert.mean() < 0.95
+    np.testing.assert_array_equal(cert, cert[::-1, :])  # symmetric about kpas = −c, not 0
+    np.testing.assert_array_equal(cert, cert[:, ::-1])  # only |kdas| enters
+    assert not cert[np.argmin(np.abs(gmap.values[0])), 20]  # kpas = 0 is outside: shifted
+    # the exact region carries the signed product δ̃γ̃: point-symmetric, not mirror-symmetric
+    stable = gmap.stable
+    np.testing.assert_array_equal(stable, stable[::-1, ::-1])
+    assert not np.array_equal(stable, stable[:, ::-1])
+
+
+def test_grasp_criterion_region_is_mirror_symmetric_in_kdas():
+    model = MODELS["whole_arm_2r"]
+    point = _design(model, 0)
+    gmap = gain_section(
+        model, point, ranges=((-1500.0, 1500.0), (-150.0, 150.0)), resolution=41,
+        robust_resolution=5,
+    )  # fmt: skip
+    np.testing.assert_array_equal(gmap.values[1], -gmap.values[1][::-1])
+    assert 0.005 < gmap.certified.mean() < 0.5
+    np.testing.assert_allclose(gmap.margin, gmap.margin[:, ::-1], rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(gmap.certified, gmap.certified[:, ::-1])
+
+
+@pytest.mark.parametrize("skewed", [True, False])
+def test_grasp_criterion_region_shifts_along_kpas_with_the_contact_skew_part(skewed):
+    model = MODELS["whole_arm_2r"]
+    slopes = None if skewed else np.zeros(model.k)  # c = 0: Kp is symmetric (MODEL.md §2)
+    point = _design(model, 0, slopes=slopes)
+    lin0 = model.linearize(replace(point, gains=np.zeros(4)))
+    root = np.real(scipy.linalg.inv(scipy.linalg.sqrtm(lin0.D)))
+
+    def gamma(kpas):  # independent: D^-1/2 by sqrtm, spectral norm by numpy
+        K = np.array(lin0.Kp)
+        K[3:, 3:] += kpas * model.S
+        return np.linalg.norm(root @ (K - K.T) / 2 @ root, 2)
+
+    best = minimize_scalar(gamma, bounds=(-1500, 1500), method="bounded", options={"xatol": 1e-8})
+    gmap = gain_section(
+        model, point, ranges=((-1500.0, 1500.0), (-150.0, 150.0)), resolution=(601, 3),
+        robust_resolution=5,
+    )  # fmt: skip
+    kpas, row = gmap.values[0], gmap.margin[:, 1]  # the kdas = 0 line
+    step = kpas[1] - kpas[0]
+    assert abs(kpas[np.argmax(row)] - best.x) <= step
+    inside = kpas[gmap.certified[:, 1]]
+    centre = 0.5 * (inside[0] + inside[-1])
+    if skewed:
+        assert abs(best.x) > 10 * step  # the best kpas is off the origin …
+        assert np.sign(centre) == np.sign(best.x) and abs(centre) > 10 * step  # … and the region
+        assert np.sign(best.x) == -np.sign(lin0.Kp[4, 3] - lin0.Kp[3, 4])
+    else:
+        assert abs(best.x) < 1e-6 and abs(centre) <= step
+        np.testing.assert_allclose(row, row[::-1], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_every_certified_grid_point_is_exactly_stable(name):
+    model = MODELS[name]
+    sections = (
+        (1, ("kpas", "kdas"), ((-1500.0, 1500.0), (-150.0, 150.0))),
+        (1, ("kps", "kds"), None),
+        (2, ("kps", "kpas"), ((0.0, 6000.0), (-1500.0, 1500.0))),
+    )
+    for seed, axes, ranges in sections:
+        point = _design(model, seed)
+        gmap = gain_section(model, point, axes, ranges, resolution=41, robust_resolution=5)
+        assert gmap.certified.any(), (seed, axes)
+        assert np.all(gmap.decay_rate[gmap.certified] > 0)
+    toy = gain_section(_toy(), None, ranges=((-110.0, 50.0), (-25.0, 25.0)), resolution=41)
+    assert toy.certified.any() and np.all(toy.decay_rate[toy.certified] > 0)
+
+
+# ---------------------------------------------------------------------------
+# robustness distances and sweeps
+# ---------------------------------------------------------------------------
+
+
+def _first_crossing_loop(model, point, index, values, quantity):
+    """Independent loop: the bracket and the interpolated edge of the first sign change."""
+    f = []
+    for v in values:
+        gains = np.array(point.gains)
+        gains[index] = v
+        ref, sigma, _ = _reference(model, point, gains)
+        f.append(ref.margin if quantity == "margin" else sigma)
+        if f[-1] <= 0:
+            break
+    f = np.array(f)
+    k = len(f) - 1
+    assert f[0] > 0 and f[k] <= 0, "the loop must leave the region within the sweep"
+    a, b = values[k - 1], values[k]
+    edge = a + f[k - 1] / (f[k - 1] - f[k]) * (b - a) if np.isfinite(f[k]) else 0.5 * (a + b)
+    return (min(a, b), max(a, b)), edge
+
+
+def test_certified_distances_are_the_first_sign_change_of_an_independent_loop():
+    model = MODELS["whole_arm_2r"]
+    point = _design(model, 0)
+    lin0 = model.linearize(replace(point, gains=np.zeros(4)))
+    point = replace(point, gains=np.array([2000.0, -(lin0.Kp[4, 3] - lin0.Kp[3, 4]) / 2, 100, 0]))
+    v = point.gains[1]
+    rob = robustness(model, point, "kpas", extent=(-2500.0, 2500.0), resolution=151)
+    assert rob.certified.inside and rob.stable.inside
+    for direction, end in (("up", 2500.0), ("down", -2500.0)):
+        (lo, hi), edge = _first_crossing_loop(model, point, 1, np.linspace(v, end, 151), "margin")
+        distance = getattr(rob.certified, direction)
+        assert lo <= v + np.sign(end) * distance <= hi
+        np.testing.assert_allclose(distance, abs(edge - v), rtol=1e-9)
+        np.testing.assert_allclose(
+            getattr(rob.certified, f"{direction}_relative"), distance / abs(v)
+        )
+
+
+def test_stable_distance_is_the_first_sign_change_of_the_eigenvalue_loop():
+    model = MODELS["whole_arm_2r"]
+    point = _design(model, 0, gains=(50.0, 0.0, 5.0, 0.0))
+    rob = robustness(model, point, "kps", extent=(0.0, 100.0), resolution=101)
+    assert not rob.certified.inside and rob.certified.down == rob.certified.up == 0.0
+    assert rob.stable.inside and rob.stable.up == np.inf  # no edge up to 100 N·m/rad
+    (lo, hi), edge = _first_crossing_loop(model, point, 0, np.linspace(50, 0, 101), "decay_rate")
+    assert lo <= 50 - rob.stable.down <= hi
+    np.testing.assert_allclose(rob.stable.down, 50 - edge, rtol=1e-7)
+
+
+def test_section_reports_the_robustness_of_its_design_point_on_both_axes():
+    aff = _toy(c=30.0, gains=(0.0, -30.0, 0.0, 0.0))
+    gmap = gain_section(aff, None, ranges=((-100, 40), (-20, 20)), resolution=11)
+    (r_kpas, r_kdas) = gmap.robustness
+    assert (r_kpas.gain, r_kdas.gain) == ("kpas", "kdas")
+    # closed form at kdas = 0: certified and stable iff |c + kpas| < b √(k/m) = 5√60
+    edge = 5 * np.sqrt(60.0)
+    for e in (r_kpas.certified, r_kpas.stable):
+        np.testing.assert_allclose([e.down, e.up], [edge, edge], rtol=1e-5)
+    assert r_kdas.certified.down == r_kdas.certified.up  # |kdas| only
+    assert np.isnan(r_kdas.certified.up_relative)  # design value 0: no relative distance
+
+
+def test_sweep_sign_changes_are_at_the_closed_form_edges():
+    m, k, c, b = 1.0, 60.0, 30.0, 5.0
+    sw = sweep(_toy(m, k, c, b), None, "kpas", np.linspace(-120.0, 60.0, 2001))
+    edges = -c + np.array([-1.0, 1.0]) * b * np.sqrt(k / m)  # γ² = αβ² and a1²a0 = b0²
+    np.testing.assert_allclose(sw.sign_changes("margin"), edges, atol=1e-4)
+    np.testing.assert_allclose(sw.sign_changes("decay_rate"), edges, atol=1e-4)
+    assert sw.unit == "N*m/rad" and sw.design_value == 0.0
+
+
+# ---------------------------------------------------------------------------
+# ranges, units, serialisation, bad input
+# ---------------------------------------------------------------------------
+
+
+def test_automatic_ranges_follow_the_documented_rule():
+    aff = _toy(gains=(10.0, 3.0, 1.0, 0.0))
+    assert auto_range(aff, "kpas") == (-23.0, 23.0)  # both signs: |3| + 2·max(3, kps = 10)
+    assert auto_range(aff, "kps") == (0.0, 30.0)  # 10 ± 2·10, cut at 0
+    assert auto_range(aff, "kdas") == (-2.0, 2.0)  # scale from kds = 1
+    assert auto_range(aff, "kds") == (0.0, 21.0)  # other d-gain is 0: scale from all gains
+    zero = _toy(gains=(0.0, 0.0, 0.0, 0.0))
+    assert auto_range(zero, "kps", span=3.0) == (0.0, 3.0)
+    values = gain_section(aff, None, axes=("kpas", "kps"), resolution=(11, 5)).values
+    np.testing.assert_array_equal(values[0], -values[0][::-1])
+    assert values[0][5] == 0.0 and values[1][0] == 0.0 and values[1][-1] == 30.0
+
+
+def test_gain_units_follow_the_joint_kinds():
+    assert gain_units(MODELS["whole_arm_2r"]) == ("N*m/rad",) * 2 + ("N*m*s/rad",) * 2
+    assert gain_units(MODELS["parallel_jaw"]) == ("N/m",) * 2 + ("N*s/m",) * 2
+    diagonal = GraspModel(gripper_topologies.load("whole_arm_2r"), RUBBER, "diagonal")
+    assert gain_units(diagonal) == ("N*m/rad",) * 2 + ("N*m*s/rad",) * 2
+
+
+def test_to_arrays_names_every_array_with_units_and_axes():
+    gmap = gain_section(_toy(gains=(1.0, 0.0, 1.0, 0.0)), None, resolution=(5, 7))
+    bundle = gmap.to_arrays()
+    assert bundle.array("kpas").dims == ("kpas",) and bundle.array("kpas").units == "N*m/rad"
+    margin = bundle.array("margin")
+    assert margin.dims == ("kpas", "kdas") and margin.data.shape == (5, 7)
+    assert bundle.array("decay_rate").units == "1/s" and bundle.array("alpha").units == "1/s^2"
+    assert bundle.attrs["axes"] == ["kpas", "kdas"]
+    assert "robustness_kpas_certified_up" in bundle.attrs
+    with pytest.raises(ValueError, match="nope"):
+        bundle.array("nope")
+
+
+def test_bad_map_input_raises_value_errors_naming_the_problem():
+    model = MODELS["whole_arm_2r"]
+    point = _design(model, 0)
+    with pytest.raises(ValueError, match="bogus"):
+        gain_section(model, point, axes=("kps", "bogus"))
+    with pytest.raises(ValueError, match="distinct"):
+        gain_section(model, point, axes=("kps", "kps"))
+    with pytest.raises(ValueError, match="lo < hi"):
+        gain_section(model, point, ranges=((5.0, 1.0), None))
+    with pytest.raises(ValueError, match="resolution"):
+        gain_section(model, point, resolution=1)
+    with pytest.raises(ValueError, match="point"):
+        gain_section(model, None)
+    with pytest.raises(ValueError, match="span"):
+        gain_section(model, point, span=-1.0)
+    with pytest.raises(ValueError, match="exceed"):
+        gain_grid(model, point, resolution=100)
+    fixture = GraspModel(gripper_topologies.load("fixture", k=2, pad_radius=0.01), RUBBER)
+    with pytest.raises(ValueError, match="no joints"):
+        gain_section(fixture, replace(point, gains=np.zeros(0)))
+    with pytest.raises(ValueError, match="D must"):
+        AffineGains(D=np.ones(3), Kp0=np.eye(3), Kd0=np.eye(3), Kp_basis=np.zeros((0, 3, 3)),
+                    Kd_basis=np.zeros((0, 3, 3)), gain_names=(), gains=np.zeros(0))  # fmt: skip
+
+
+# ---------------------------------------------------------------------------
+# grasp regions on a closed boundary
+# ---------------------------------------------------------------------------
+
+
+def test_stable_arcs_join_runs_across_s_equal_one():
+    s = np.arange(8) / 8
+    mask = np.array([1, 1, 0, 0, 1, 0, 1, 1], dtype=bool)
+    wrap, single = stable_arcs(s, mask)
+    assert wrap.indices == (6, 7, 0, 1)
+    assert (wrap.start, wrap.end, wrap.lower, wrap.upper) == (0.75, 0.125, 0.6875, 0.1875)
+    assert wrap.extent == 0.5 and wrap.midpoint == 0.9375 and not wrap.full
+    assert single.indices == (4,) and single.start == single.end == 0.5
+    assert (single.lower, single.upper, single.extent) == (0.4375, 0.5625, 0.125)
+    assert wrap.contains(0.0) and wrap.contains(0.95) and not wrap.contains(0.3)
+    (full,) = stable_arcs(s, np.ones(8, dtype=bool))
+    assert full.full and full.extent == 1.0 and full.indices == tuple(range(8))
+    assert stable_arcs(s, np.zeros(8, dtype=bool)) == ()
+
+
+def test_stable_arc_extent_uses_the_cells_of_non_uniform_samples():
+    (arc,) = stable_arcs([0.0, 0.1, 0.5, 0.6], np.array([False, True, True, False]))
+    assert arc.indices == (1, 2)
+    np.testing.assert_allclose([arc.lower, arc.upper, arc.extent], [0.05, 0.55, 0.5])
+    (arc,) = stable_arcs([0.0, 0.1, 0.5, 0.9], np.array([True, False, False, True]))
+    np.testing.assert_allclose([arc.lower, arc.upper, arc.extent], [0.7, 0.05, 0.35])
+
+
+def test_stable_arcs_partition_the_feasible_samples_of_random_masks():
+    rng = np.random.default_rng(4)
+    n = 17
+    for _ in range(60):
+        mask = rng.random(n) < 0.6
+        arcs = stable_arcs(np.arange(n) / n, mask)
+        covered = [i for a in arcs for i in a.indices]
+        assert sorted(covered) == list(np.flatnonzero(mask))  # disjoint and complete
+        for a in arcs:
+            steps = np.diff(a.indices) % n
+            assert np.all(steps == 1)  # consecutive modulo n
+            if not a.full:  # maximal: both neighbours are infeasible
+                assert not mask[(a.indices[0] - 1) % n] and not mask[(a.indices[-1] + 1) % n]
+        np.testing.assert_allclose(sum(a.extent for a in arcs), mask.mean())
+
+
+def test_stable_arcs_reject_unsorted_positions_and_non_boolean_masks():
+    with pytest.raises(ValueError, match="increasing"):
+        stable_arcs([0.0, 0.5, 0.2], np.ones(3, dtype=bool))
+    with pytest.raises(ValueError, match="boolean"):
+        stable_arcs([0.0, 0.5], [1, 0])
+    with pytest.raises(ValueError, match="boolean"):
+        stable_regions(np.ones(5, dtype=bool))
+
+
+def _torus_components(mask, periodic, diagonal=False):
+    """Brute-force flood fill: the partition of True cells into connected sets."""
+    n1, n2 = mask.shape
+    steps = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+    if diagonal:
+        steps += [(1, 1), (1, -1), (-1, 1), (-1, -1)]
+    seen, parts = set(), set()
+    for start in map(tuple, np.argwhere(mask)):
+        if start in seen:
+            continue
+        part, queue = set(), deque([start])
+        seen.add(start)
+        while queue:
+            i, j = queue.popleft()
+            part.add((i, j))
+            for di, dj in steps:
+                a, b = i + di, j + dj
+                if periodic[0]:
+                    a %= n1
+                if periodic[1]:
+                    b %= n2
+                if 0 <= a < n1 and 0 <= b < n2 and mask[a, b] and (a, b) not in seen:
+                    seen.add((a, b))
+                    queue.append((a, b))
+        parts.add(frozenset(part))
+    return parts
+
+
+def test_stable_regions_merge_components_across_both_periodic_edges():
+    mask = np.zeros((6, 8), dtype=bool)
+    mask[0, 2:4] = mask[5, 3] = True  # joined across axis 0
+    mask[2:4, 0] = mask[2:4, 7] = True  # joined across axis 1
+    mask[2, 4] = True  # alone
+    result = stable_regions(mask)
+    assert [r.size for r in result.regions] == [4, 3, 1]
+    assert {tuple(map(tuple, r.cells)) for r in result.regions} == {
+        ((2, 0), (2, 7), (3, 0), (3, 7)),
+        ((0, 2), (0, 3), (5, 3)),
+        ((2, 4),),
+    }
+    np.testing.assert_array_equal(result.labels > 0, mask)
+    assert len(stable_regions(mask, periodic=(False, False)).regions) == 5
+    corner = np.zeros((5, 5), dtype=bool)
+    corner[0, 0] = corner[4, 4] = True
+    assert len(stable_regions(corner).regions) == 2
+    assert len(stable_regions(corner, connectivity=2).regions) == 1  # diagonal through the corner
+
+
+@pytest.mark.parametrize("periodic", [(True, True), (True, False), (False, True)])
+@pytest.mark.parametrize("connectivity", [1, 2])
+def test_stable_regions_equal_a_brute_force_flood_fill(periodic, connectivity):
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        mask = rng.random((9, 7)) < 0.45
+        result = stable_regions(mask, periodic=periodic, connectivity=connectivity)
+        got = {frozenset(map(tuple, r.cells)) for r in result.regions}
+        assert got == _torus_components(mask, periodic, diagonal=connectivity == 2)
+        for r in result.regions:
+            assert np.all(result.labels[tuple(r.cells.T)] == r.label)
+            assert r.fraction == r.size / mask.size
+
+
+def test_region_interior_cell_is_the_deepest_cell_even_across_the_wrap():
+    mask = np.zeros((9, 9), dtype=bool)
+    mask[np.ix_([7, 8, 0, 1, 2], range(2, 7))] = True  # a 5×5 block through row 0
+    (region,) = stable_regions(mask).regions
+    assert region.interior_cell == (0, 4) and region.interior_depth == 3.0
+    (whole,) = stable_regions(np.ones((3, 4), dtype=bool)).regions
+    assert whole.size == 12 and whole.interior_depth == np.inf

@@ -1,0 +1,159 @@
+"""Tests of codesign.plots: every figure draws what it claims and saves to PNG (Agg)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.collections import LineCollection
+from matplotlib.contour import ContourSet
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
+from matplotlib.quiver import Quiver
+from problems import RUBBER, random_grasp
+
+import gripper_topologies
+from codesign.maps import AffineGains, gain_section, sweep
+from codesign.model import GraspModel
+from codesign.objects import Ellipse
+from codesign.plots import (
+    plot_coverage,
+    plot_gain_section,
+    plot_grasp,
+    plot_regions,
+    plot_sweep,
+)
+
+J = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Close every pyplot figure a test opened (plain Figures are garbage collected)."""
+    yield
+    plt.close("all")
+
+
+def _toy(c=50.0, gains=(0.0, -50.0, 0.0, 0.0)):
+    eye, zero = np.eye(2), np.zeros((2, 2))
+    return AffineGains(
+        D=eye, Kp0=60 * eye + c * J, Kd0=5 * eye, Kp_basis=[eye, J, zero, zero],
+        Kd_basis=[zero, zero, eye, J], gain_names=("kps", "kpas", "kds", "kdas"), gains=gains,
+        gain_units=("N*m/rad", "N*m/rad", "N*m*s/rad", "N*m*s/rad"),
+    )  # fmt: skip
+
+
+def _contour_levels(ax):
+    return [list(c.levels) for c in ax.get_children() if isinstance(c, ContourSet) and not c.filled]
+
+
+def _saves(fig, tmp_path, name):
+    path = tmp_path / f"{name}.png"
+    fig.savefig(path, dpi=60)
+    assert path.stat().st_size > 1000
+
+
+def test_gain_section_plot_fills_outlines_and_marks_the_design(tmp_path):
+    gmap = gain_section(_toy(), None, ranges=((-120.0, 20.0), (-25.0, 25.0)), resolution=41)
+    fig = plot_gain_section(gmap)
+    assert isinstance(fig, Figure)
+    (ax,) = fig.axes
+    assert [0.0] in _contour_levels(ax)  # σ = 0 (and m = 0) outlines
+    (design,) = [ln for ln in ax.get_lines() if ln.get_label() == "design"]
+    np.testing.assert_allclose(design.get_xydata(), [[-50.0, 0.0]])
+    assert ax.get_xlabel() == "kpas [N·m/rad]" and ax.get_ylabel() == "kdas [N·m·s/rad]"
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert {"criterion certifies (m > 0)", "exactly stable (σ > 0)", "design"} <= set(labels)
+    assert "exact edge (σ = 0)" in labels
+    assert "kps = 0 N·m/rad" in ax.get_title()
+    _saves(fig, tmp_path, "section")
+    fig = plot_gain_section(gmap, margin_colorbar=True)
+    assert len(fig.axes) == 2 and "margin" in fig.axes[1].get_ylabel()
+    _saves(fig, tmp_path, "section_colorbar")
+
+
+def test_gain_section_plot_draws_on_a_given_axes_and_rejects_other_input():
+    fig, ax = plt.subplots()
+    gmap = gain_section(_toy(), None, resolution=9, robust_resolution=5)
+    assert plot_gain_section(gmap, ax=ax) is fig
+    with pytest.raises(ValueError, match="2-D GainMap"):
+        plot_gain_section(sweep(_toy(), None, "kpas"))
+
+
+def test_grasp_plot_draws_every_pad_joint_force_cone_and_approach(tmp_path):
+    model = GraspModel(gripper_topologies.load("whole_arm_2r"), RUBBER)
+    point = random_grasp(model, np.random.default_rng(2))
+    fig = plot_grasp(model, point, shape=Ellipse(a=0.12, b=0.08))
+    (ax,) = fig.axes
+    circles = [p for p in ax.patches if isinstance(p, Circle)]
+    pads = [c for c in circles if c.get_label() == "_pad"]
+    assert len(pads) == model.k and len(circles) == model.k + model.n_g
+    np.testing.assert_allclose(sorted(c.radius for c in pads), [0.03, 0.03])
+    assert len([p for p in ax.patches if isinstance(p, Wedge)]) == model.k  # friction cones
+    assert len([p for p in ax.patches if isinstance(p, Polygon)]) == 1  # the object
+    (quiver,) = [c for c in ax.get_children() if isinstance(c, Quiver)]
+    np.testing.assert_allclose(quiver.U, model.contacts(point, point.q).forces[:, 0])
+    assert len(ax.texts) == model.k  # dashed approach arrows (annotations)
+    assert ax.get_xlabel() == "x [m]" and ax.get_aspect() == 1.0
+    _saves(fig, tmp_path, "grasp")
+    fig = plot_grasp(model, replace(point), force_scale=0.002)  # object from its contacts
+    assert not [p for p in fig.axes[0].patches if isinstance(p, Polygon)]
+    _saves(fig, tmp_path, "grasp_contacts")
+    with pytest.raises(ValueError, match="force_scale"):
+        plot_grasp(model, point, force_scale=-1.0)
+
+
+def test_sweep_plot_marks_the_sign_changes_on_twin_axes(tmp_path):
+    sw = sweep(_toy(), None, "kpas", np.linspace(-120.0, 20.0, 401))
+    fig = plot_sweep(sw)
+    assert len(fig.axes) == 2
+    ax, ax2 = fig.axes
+    assert ax2.get_ylabel() == "exact decay rate σ [1/s]"
+    vertical = [ln for ln in ax.get_lines() if ln.get_linestyle() in (":", "-.")]
+    assert len(vertical) == len(sw.sign_changes("margin")) + len(sw.sign_changes("decay_rate"))
+    assert len(vertical) == 4
+    np.testing.assert_allclose(sorted(ln.get_xdata()[0] for ln in vertical[:2]),
+                               sw.sign_changes("margin"))  # fmt: skip
+    _saves(fig, tmp_path, "sweep")
+
+
+def test_region_plot_numbers_each_region_and_outlines_it(tmp_path):
+    s = np.arange(24) / 24
+    mask = np.zeros((24, 24), dtype=bool)
+    mask[np.ix_([22, 23, 0, 1, 2], range(3, 9))] = True  # wraps through s1 = 0
+    mask[10:14, 14:20] = True
+    fig = plot_regions(s, s, mask)
+    (ax,) = fig.axes
+    assert sorted(t.get_text() for t in ax.texts) == ["1", "2"]
+    assert any(isinstance(c, LineCollection) for c in ax.collections)
+    assert "arc-length fraction" in ax.get_xlabel()
+    _saves(fig, tmp_path, "regions_mask")
+    margin = np.where(mask, 0.5, np.nan)
+    fig = plot_regions(s, s, margin)
+    assert len(fig.axes) == 2  # with a colour bar
+    _saves(fig, tmp_path, "regions_margin")
+    with pytest.raises(ValueError, match="must be"):
+        plot_regions(s, s[:5], mask)
+
+
+def test_coverage_plot_marks_the_best_cell_in_one_and_two_dimensions(tmp_path):
+    x, y = np.linspace(0.3, 0.7, 5), np.linspace(0.2, 0.5, 4)
+    cov = np.arange(20.0).reshape(5, 4)
+    fig = plot_coverage(cov, ["link1_length [m]", "link2_length [m]"], [x, y])
+    ax = fig.axes[0]
+    (best,) = [p for p in ax.patches if isinstance(p, Rectangle) and p.get_label() == "best cell"]
+    np.testing.assert_allclose(best.get_xy(), (0.7 - 0.05, 0.5 - 0.05))
+    assert len(ax.texts) == 20 and ax.get_ylabel() == "link2_length [m]"
+    _saves(fig, tmp_path, "coverage_2d")
+    fig = plot_coverage(cov[:, 0], "link1_length [m]", x)
+    bars = fig.axes[0].patches
+    assert len(bars) == 5 and bars[4].get_hatch() == "//"
+    _saves(fig, tmp_path, "coverage_1d")
+    with pytest.raises(ValueError, match="axis"):
+        plot_coverage(cov, ["a"], [x])
