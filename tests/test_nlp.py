@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import codesign.nlp as nlp_module
+import codesign.nlp._codesign as nlp_module
 import gripper_topologies
 from codesign.contact import HertzWalton, rubber_like
 from codesign.errors import ModelError

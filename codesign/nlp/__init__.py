@@ -1,0 +1,56 @@
+"""The co-design NLP: gripper dimensions, configuration and PD gains for one grasp.
+
+MODEL.md §§6–7 (step 3 of Algorithm 6.1). For one combination of contact points
+on the object, IPOPT searches over the gripper's design dimensions, its joint
+configuration ``q_g``, the controller gains and the contact penetrations ``δn``
+and loading slopes ``c`` so that the pads sit where the contact model puts them,
+the object is in equilibrium, the contacts are inside their friction cones and
+force bounds, the feed-forward torques are within the actuator limits, no link
+crosses the object, and the linearised grasp is stable — by the seeds' criterion
+(``stability="criterion"``) or by a Lyapunov certificate of a decay rate
+(``stability="exact"``).
+
+The NLP is built **once** per (model, options). Everything that changes between
+combinations — contact geometry, object pose and mass, loads, the object outline
+for the clearance test — is a parameter; dimension cells, fixed dimensions
+(Algorithm 6.2), fixed gains and the staged mode (penetrations fixed by the force
+stage) are variable bounds given at solve time. Every success is re-verified
+numerically from the model (equilibrium residual, eigenvalues of A, the numeric
+criterion), never from the NLP's own expressions.
+
+Import convention::
+
+    import codesign as cds
+    nlp = cds.nlp.build_nlp(problem, cds.nlp.NLPOptions())
+    result = nlp.solve(combination, cell_lower, cell_upper)
+"""
+
+from __future__ import annotations
+
+from codesign.nlp._codesign import CodesignNLP, build_nlp
+from codesign.nlp._gains import GainsNLP, GainsResult
+from codesign.nlp._problem import (
+    OBJECTIVES,
+    STABILITY_MODES,
+    CodesignResult,
+    Combination,
+    GraspProblem,
+    NLPOptions,
+    estimate_omega0,
+    verify,
+)
+
+__all__ = [
+    "OBJECTIVES",
+    "STABILITY_MODES",
+    "CodesignNLP",
+    "CodesignResult",
+    "Combination",
+    "GainsNLP",
+    "GainsResult",
+    "GraspProblem",
+    "NLPOptions",
+    "build_nlp",
+    "estimate_omega0",
+    "verify",
+]

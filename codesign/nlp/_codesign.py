@@ -1,0 +1,421 @@
+"""The co-design NLP itself: built once per (problem, options), solved per combination.
+
+Import convention::
+
+    import codesign as cds
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+
+from codesign.errors import ModelError
+from codesign.model import GraspPoint
+from codesign.nlp._gains import GainsNLP
+from codesign.nlp._problem import (
+    CodesignResult,
+    Combination,
+    GraspProblem,
+    NLPOptions,
+    verify,
+)
+from codesign.stability import criterion_constraints
+
+__all__ = ["CodesignNLP", "build_nlp"]
+
+
+class CodesignNLP:
+    """The co-design NLP, built once; :meth:`solve` many times.
+
+    Use :func:`build_nlp` to create it.
+    """
+
+    def __init__(self, problem: GraspProblem, options: NLPOptions):
+        self.problem = problem
+        self.options = options
+        self._build()
+
+    # ------------------------------------------------------------------
+    def _build(self):
+        prob, opt = self.problem, self.options
+        model = prob.model
+        topo = model.topology
+        k, n_g, nd, ng = model.k, model.n_g, topo.n_dims, model.controller.n_gains
+        nb = prob.outline_samples
+        SX = ca.SX
+
+        # ---- decision variables (scaled so that all are O(1)) ----
+        self._dn_scale = 1e-3  # [m]
+        self._gain_scale = np.maximum(
+            np.maximum(np.abs(prob.gain_lower), np.abs(prob.gain_upper)), 1e-12
+        )
+        dims = SX.sym("dims", nd)  # design dimensions [m]
+        q_g = SX.sym("q_g", n_g)  # joint configuration [rad or m]
+        gains_hat = SX.sym("gains_hat", ng)  # gains / gain scale [-]
+        dn_hat = SX.sym("dn_hat", k)  # penetrations / 1 mm [-]
+        slopes = SX.sym("slopes", k)  # loading slopes c [-]
+        gains = gains_hat * self._gain_scale
+        dn = dn_hat * self._dn_scale
+
+        # ---- parameters (one combination and its loads) ----
+        points = SX.sym("points", 2, k)  # contact points, body frame [m]
+        normals = SX.sym("normals", 2, k)  # outward normals, body frame
+        curvature = SX.sym("curvature", k)  # [1/m]
+        pose = SX.sym("pose", 3)  # object pose [m, m, rad]
+        mass, inertia = SX.sym("mass"), SX.sym("inertia")
+        wrench, gravity = SX.sym("wrench", 3), SX.sym("gravity", 2)
+        outline_p = SX.sym("outline_points", 2, nb)
+        outline_n = SX.sym("outline_normals", 2, nb)
+        p = ca.vertcat(
+            ca.vec(points), ca.vec(normals), curvature, pose, mass, inertia, wrench, gravity,
+            ca.vec(outline_p), ca.vec(outline_n),
+        )  # fmt: skip
+
+        q_star = ca.vertcat(pose, q_g)
+        c, s = ca.cos(pose[2]), ca.sin(pose[2])
+        rot = ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
+        geo = {"points": points, "normals": normals, "curvature": curvature}
+        fk = model.kinematics.forward(q_g=q_g, dims=dims)
+        state = model.contact_state(
+            q=q_star, qd=SX.zeros(model.n), q_star=q_star, dims=dims, slopes=slopes, **geo
+        )
+        eq = model.equilibrium_function(
+            q_star=q_star,
+            dims=dims,
+            slopes=slopes,
+            wrench=wrench,
+            gravity=gravity,
+            mass=mass,
+            **geo,
+        )
+        lin = model.linearization(
+            q_star=q_star, dims=dims, gains=gains, slopes=slopes, tau_star=eq["tau_star"],
+            wrench=wrench, gravity=gravity, mass=mass, inertia=inertia, **geo,
+        )  # fmt: skip
+        f_n, f_t = state["f_n"], state["f_t"]
+
+        g, lbg, ubg, g_names = [], [], [], []
+
+        def add(expr, lo, hi, name):
+            expr = ca.vec(expr)
+            g.append(expr)
+            lbg.extend(np.broadcast_to(lo, (expr.numel(),)).tolist())
+            ubg.extend(np.broadcast_to(hi, (expr.numel(),)).tolist())
+            g_names.extend(f"{name}[{i}]" for i in range(expr.numel()))
+
+        # ---- constraints ----
+        for i in range(k):
+            p_w = pose[:2] + rot @ points[:, i]
+            nu_w = rot @ normals[:, i]
+            target = p_w + (fk["pad_radii"][i] - dn[i]) * nu_w
+            add(
+                (fk["pad_centres"][:, i] - target) / self._dn_scale, 0, 0, f"closure{i}"
+            )  # pad centre where the contact model puts it
+        force_scale = max(prob.f_max, 1.0)
+        add(
+            eq["object_residual"] / force_scale, 0, 0, "equilibrium"
+        )  # object force and moment balance
+        add((f_n - prob.f_min) / force_scale, 0, math.inf, "f_min")  # least normal force
+        add(
+            (f_n**2 + f_t**2) / force_scale**2,
+            -math.inf,
+            1.0 * (prob.f_max / force_scale) ** 2,
+            "f_max",
+        )  # greatest contact force
+        if n_g:
+            add(
+                eq["tau_star"] / prob.torque_limits, -1, 1, "torque"
+            )  # actuator limits on the feed-forward torque
+        if topo.links:
+            self._add_clearance(
+                add, fk, pose, rot, outline_p, outline_n
+            )  # no link crossing the object
+
+        # ---- stability ----
+        D, Kp, Kd = lin["D"], lin["Kp"], lin["Kd"]
+        if opt.stability == "criterion":
+            block = criterion_constraints(D, Kp, Kd, opt.omega0, opt.margin_min)
+            stab_objective = -block.margin
+        elif opt.stability == "none":
+            block = _EmptyBlock()
+            stab_objective = SX(0)
+        else:
+            # exact mode is staged: this NLP finds geometry and forces, then
+            # GainsNLP certifies the decay rate with a Lyapunov block (see solve)
+            block = _EmptyBlock()
+            stab_objective = SX(0)
+        self._block = block
+        self._gains_nlp = None
+        if opt.stability == "exact":
+            self._gains_nlp = GainsNLP(
+                model, prob.gain_lower, prob.gain_upper, "exact", opt.omega0_exact,
+                objective="min_gains" if opt.objective == "min_gains" else "max",
+                sigma_min=opt.sigma_min, kappa=opt.kappa,
+            )  # fmt: skip
+
+        # ---- objective ----
+        if opt.objective == "forces":
+            J = ca.sumsqr(ca.vertcat(f_n, f_t)) / (k * prob.f_min**2)  # Σ|F_i|² (the seeds'), O(1)
+        elif opt.objective == "max_margin":
+            J = stab_objective
+        elif opt.objective == "min_size":
+            J = ca.sumsqr(dims)
+        elif opt.objective == "min_torque":
+            J = ca.sumsqr(eq["tau_star"] / prob.torque_limits) if n_g else SX(0)
+        else:
+            J = ca.sumsqr(gains_hat)
+
+        x_own = ca.vertcat(dims, q_g, gains_hat, dn_hat, slopes)
+        self._n_own = x_own.numel()
+        self._slices = {
+            "dims": slice(0, nd),
+            "q_g": slice(nd, nd + n_g),
+            "gains": slice(nd + n_g, nd + n_g + ng),
+            "dn": slice(nd + n_g + ng, nd + n_g + ng + k),
+            "slopes": slice(nd + n_g + ng + k, nd + n_g + ng + 2 * k),
+        }
+        x = ca.vertcat(x_own, block.x)
+        g_all = ca.vertcat(*g, block.g)
+        self._lbg = np.concatenate([np.asarray(lbg, dtype=float), block.lbg])
+        self._ubg = np.concatenate([np.asarray(ubg, dtype=float), block.ubg])
+        self.g_names = tuple(g_names) + block.g_names
+        ipopt = {"print_level": 0, "sb": "yes", "max_iter": 500, "tol": 1e-8,
+                 "hessian_approximation": "limited-memory"}  # fmt: skip
+        ipopt.update(dict(opt.ipopt))
+        solver_options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        self.solver = ca.nlpsol(
+            "codesign", "ipopt", {"x": x, "p": p, "f": J, "g": g_all}, solver_options
+        )
+        self.n_x, self.n_p = x.numel(), p.numel()
+        self._p_layout = (
+            points,
+            normals,
+            curvature,
+            pose,
+            mass,
+            inertia,
+            wrench,
+            gravity,
+            outline_p,
+            outline_n,
+        )
+
+    def _add_clearance(self, add, fk, pose, rot, outline_p, outline_n):
+        """Smooth, conservative clearance of sampled link points from the object."""
+        prob, beta = self.problem, self.options.smoothing
+        nb = prob.outline_samples
+        b_w = ca.repmat(pose[:2], 1, nb) + rot @ outline_p
+        n_w = rot @ outline_n
+        offset = math.log(nb) / beta  # LSE − log(N)/β ≤ max: conservative
+        start, end = fk["link_start"], fk["link_end"]
+        for j in range(start.shape[1]):
+            for t in np.linspace(0.0, 1.0, prob.link_samples):
+                z = (1 - t) * start[:, j] + t * end[:, j]
+                h = ca.sum1(
+                    n_w * (ca.repmat(z, 1, nb) - b_w)
+                ).T  # signed distances to the support lines
+                smooth_max = ca.logsumexp(beta * h) / beta - offset
+                add(smooth_max - prob.clearance, 0, math.inf, f"clearance_link{j}")
+
+    # ------------------------------------------------------------------
+    def parameters(self, comb: Combination) -> np.ndarray:
+        """The parameter vector of a combination."""
+        k, nb = self.problem.model.k, self.problem.outline_samples
+        if comb.geometry.k != k:
+            raise ModelError(
+                f"CodesignNLP: the topology has {k} pads, the combination {comb.geometry.k}"
+            )
+        if comb.outline_points.shape != (nb, 2) or comb.outline_normals.shape != (nb, 2):
+            raise ModelError(f"CodesignNLP: the outline must have {nb} points and normals (N, 2)")
+        return np.concatenate([
+            comb.geometry.points.T.ravel(order="F"), comb.geometry.normals.T.ravel(order="F"),
+            comb.geometry.curvature, comb.pose, [comb.mass, comb.inertia], comb.wrench,
+            comb.gravity, comb.outline_points.T.ravel(order="F"),
+            comb.outline_normals.T.ravel(order="F"),
+        ])  # fmt: skip
+
+    def solve(
+        self,
+        comb: Combination,
+        dims_lower=None,
+        dims_upper=None,
+        *,
+        dims0=None,
+        q_g0=None,
+        gains0=None,
+        fixed_gains=None,
+        staged: bool = False,
+    ) -> CodesignResult:
+        """Solve for one combination within one cell of the dimension space.
+
+        Parameters
+        ----------
+        comb : Combination
+            Contacts, object and loads; its ``dn``/``slopes`` are the initial guess
+            (fixed when ``staged``).
+        dims_lower, dims_upper : array_like (n_dims,), optional
+            The cell [m]; default the topology's bounds. Equal bounds fix a dimension
+            (Algorithm 6.2 with a given gripper).
+        dims0, q_g0, gains0 : array_like, optional
+            Initial guess (default: cell centre, the topology's nominal joints,
+            mid-range gains).
+        fixed_gains : array_like (n_gains,), optional
+            Gains to hold fixed (entries NaN stay free).
+        staged : bool
+            Fix penetrations and slopes at the force stage's values.
+        """
+        prob, model = self.problem, self.problem.model
+        topo = model.topology
+        lo = topo.dimension_lower if dims_lower is None else np.asarray(dims_lower, dtype=float)
+        hi = topo.dimension_upper if dims_upper is None else np.asarray(dims_upper, dtype=float)
+        if lo.shape != (topo.n_dims,) or hi.shape != (topo.n_dims,) or np.any(lo > hi):
+            raise ModelError(
+                "CodesignNLP.solve: dimension bounds must be n_dims values with lower <= upper"
+            )
+        sl = self._slices
+        lbx = np.full(self.n_x, -np.inf)
+        ubx = np.full(self.n_x, np.inf)
+        x0 = np.zeros(self.n_x)
+        lbx[sl["dims"]], ubx[sl["dims"]] = lo, hi
+        d0 = np.clip(topo.dimension_nominal if dims0 is None else np.asarray(dims0, float), lo, hi)
+        x0[sl["dims"]] = d0
+        lbx[sl["q_g"]], ubx[sl["q_g"]] = topo.joint_lower, topo.joint_upper
+        qg0 = np.asarray(topo.q_nominal if q_g0 is None else q_g0, dtype=float)
+        x0[sl["q_g"]] = np.clip(qg0, topo.joint_lower, topo.joint_upper)
+        g_lo, g_hi = prob.gain_lower / self._gain_scale, prob.gain_upper / self._gain_scale
+        if fixed_gains is not None:
+            fixed = np.asarray(fixed_gains, dtype=float) / self._gain_scale
+            mask = np.isfinite(fixed)
+            g_lo, g_hi = np.where(mask, fixed, g_lo), np.where(mask, fixed, g_hi)
+        lbx[sl["gains"]], ubx[sl["gains"]] = g_lo, g_hi
+        gain_guess = (
+            0.5 * (g_lo + g_hi) if gains0 is None else np.asarray(gains0) / self._gain_scale
+        )
+        x0[sl["gains"]] = np.clip(gain_guess, g_lo, g_hi)
+        dn_hat0 = comb.dn / self._dn_scale
+        x0[sl["dn"]], x0[sl["slopes"]] = dn_hat0, comb.slopes
+        if staged:
+            lbx[sl["dn"]] = ubx[sl["dn"]] = dn_hat0
+            lbx[sl["slopes"]] = ubx[sl["slopes"]] = comb.slopes
+        else:
+            lbx[sl["dn"]], ubx[sl["dn"]] = 1e-4, np.inf  # δn ≥ 0.1 µm keeps √δn real
+            lbx[sl["slopes"]], ubx[sl["slopes"]] = (
+                -prob.slope_max,
+                prob.slope_max,
+            )  # friction and slope bounds
+        blk = slice(self._n_own, self.n_x)
+        lbx[blk], ubx[blk] = self._block.lbx, self._block.ubx
+        # warm start of the stability slacks from the numeric linearisation at x0
+        point0 = self._point(comb, x0)
+        try:
+            lin0 = model.linearize(point0)
+            x0[blk] = self._block.initial_guess(lin0.D, lin0.Kp, lin0.Kd)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
+            x0[blk] = self._block.x0
+        x0 = np.clip(x0, lbx, ubx)
+
+        start = time.perf_counter()
+        sol = self.solver(
+            x0=x0, p=self.parameters(comb), lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg
+        )
+        elapsed = time.perf_counter() - start
+        stats = self.solver.stats()
+        status = str(stats.get("return_status", "unknown"))
+        iterations = int(stats.get("iter_count", -1))
+        x = np.asarray(sol["x"]).ravel()
+        converged = bool(stats.get("success", False))
+        if converged and self._gains_nlp is not None:
+            # exact mode, second stage: gains with a Lyapunov certificate of σ ≥ σ_min
+            point = self._point(comb, x)
+            lin0 = model.linearize(replace(point, gains=np.zeros(model.controller.n_gains)))
+            gres = self._gains_nlp.solve(lin0.D, lin0.Kp, lin0.Kd, fixed_gains=fixed_gains)
+            if not gres.success:  # retry from the mid-range gains of the first stage
+                retry = self._gains_nlp.solve(lin0.D, lin0.Kp, lin0.Kd, gains0=point.gains,
+                                              fixed_gains=fixed_gains)  # fmt: skip
+                gres = retry if retry.success else gres
+            x[sl["gains"]] = gres.gains / self._gain_scale
+            iterations += gres.iterations
+            elapsed += gres.solve_time
+            if not gres.success:
+                converged, status = False, f"Gains_{gres.status}"
+        return self._result(comb, x, converged, status, iterations, elapsed, float(sol["f"]))
+
+    def _point(self, comb: Combination, x) -> GraspPoint:
+        sl = self._slices
+        return GraspPoint(
+            q=np.concatenate([comb.pose, x[sl["q_g"]]]),
+            dims=x[sl["dims"]],
+            gains=x[sl["gains"]] * self._gain_scale,
+            geometry=comb.geometry,
+            slopes=x[sl["slopes"]],
+            mass=comb.mass,
+            inertia=comb.inertia,
+            wrench=comb.wrench,
+            gravity=comb.gravity,
+        )
+
+    def _result(self, comb, x, converged, status, iterations, elapsed, objective) -> CodesignResult:
+        sl = self._slices
+        point = self._point(comb, x)
+        message = ""
+        try:
+            ok, why, lin, crit, contacts, tau, residual = verify(self.problem, self.options, point)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+            ok, why = False, f"re-verification raised {exc}"
+            lin = crit = contacts = None
+            tau, residual = np.full(self.problem.model.n_g, np.nan), math.nan
+        if not converged:
+            message = f"IPOPT: {status}"
+        elif not ok:
+            status, message = "Verification_Failed", why
+        nan_k = np.full(self.problem.model.k, np.nan)
+        return CodesignResult(
+            success=bool(converged and ok),
+            status=status,
+            message=message,
+            iterations=iterations,
+            solve_time=elapsed,
+            objective=objective,
+            dims=x[sl["dims"]],
+            q_g=x[sl["q_g"]],
+            gains=x[sl["gains"]] * self._gain_scale,
+            dn=contacts.dn if contacts is not None else x[sl["dn"]] * self._dn_scale,
+            slopes=x[sl["slopes"]],
+            f_n=contacts.f_n if contacts is not None else nan_k,
+            f_t=contacts.f_t if contacts is not None else nan_k,
+            forces=contacts.forces
+            if contacts is not None
+            else np.full((self.problem.model.k, 2), np.nan),
+            tau_star=tau,
+            alpha=float(crit.alpha) if crit is not None else math.nan,
+            beta=float(crit.beta) if crit is not None else math.nan,
+            gamma=float(crit.gamma) if crit is not None else math.nan,
+            delta=float(crit.delta) if crit is not None else math.nan,
+            margin=float(crit.margin) if crit is not None else math.nan,
+            certified=bool(crit.certified) if crit is not None else False,
+            decay_rate=lin.decay_rate if lin is not None else math.nan,
+            residual=residual,
+            point=replace(point, tau_star=tau) if lin is not None else point,
+        )
+
+
+class _EmptyBlock:
+    """No stability constraint (reachability and force feasibility only)."""
+
+    x = ca.SX(0, 1)
+    x0 = lbx = ubx = lbg = ubg = np.zeros(0)
+    g = ca.SX(0, 1)
+    g_names = ()
+
+    def initial_guess(self, D, Kp, Kd):
+        return np.zeros(0)
+
+
+def build_nlp(problem: GraspProblem, options: NLPOptions | None = None) -> CodesignNLP:
+    """Build the co-design NLP once for a problem and options."""
+    return CodesignNLP(problem, NLPOptions() if options is None else options)

@@ -1,0 +1,353 @@
+"""Descriptions, results and the numeric re-verification of the co-design NLP.
+
+Import convention::
+
+    import codesign as cds
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from codesign.errors import ModelError
+from codesign.model import ContactGeometry, GraspModel, GraspPoint
+from codesign.stability import criterion
+
+__all__ = ["OBJECTIVES", "STABILITY_MODES", "CodesignResult", "Combination", "GraspProblem",
+           "NLPOptions", "estimate_omega0", "verify"]  # fmt: skip
+
+STABILITY_MODES = ("criterion", "exact", "none")
+OBJECTIVES = ("forces", "max_margin", "min_size", "min_torque", "min_gains")
+
+
+@dataclass(frozen=True)
+class GraspProblem:
+    """Physics of a co-design problem (no solver settings).
+
+    Parameters
+    ----------
+    model : GraspModel
+        Topology, contact law and controller structure.
+    f_min, f_max : float
+        Least normal and greatest total contact force per contact [N].
+    friction_margin : float
+        Fraction of Walton's friction bound on the loading slope that may be used,
+        in (0, 1]; keeps the pads off the cone's edge.
+    gain_lower, gain_upper : array_like (n_gains,)
+        Finite bounds of the controller gains (see ``model.controller.gain_names``).
+        Finite bounds are required: a margin-maximising search otherwise runs to
+        locked joints, where eigenvalues are rounding noise.
+    torque_limits : array_like (n_g,), optional
+        Actuator limits on the feed-forward torques [N·m or N]; default the
+        topology's.
+    clearance : float
+        Least distance between the links and the object [m] (0 = links may touch).
+    outline_samples : int
+        Number of object boundary points used by the clearance test.
+    link_samples : int
+        Points per link tested for clearance.
+    """
+
+    model: GraspModel
+    f_min: float
+    f_max: float
+    gain_lower: np.ndarray
+    gain_upper: np.ndarray
+    friction_margin: float = 0.9
+    torque_limits: np.ndarray | None = None
+    clearance: float = 0.0
+    outline_samples: int = 32
+    link_samples: int = 9
+
+    def __post_init__(self):
+        n_gains = self.model.controller.n_gains
+        lo = np.array(self.gain_lower, dtype=float, ndmin=1).reshape(-1)
+        hi = np.array(self.gain_upper, dtype=float, ndmin=1).reshape(-1)
+        if lo.size != n_gains or hi.size != n_gains:
+            raise ModelError(
+                f"GraspProblem: gain bounds need {n_gains} entries"
+                f" {self.model.controller.gain_names}"
+                f", got {lo.size} and {hi.size}"
+            )
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))) or np.any(lo > hi):
+            raise ModelError(
+                f"GraspProblem: gain bounds must be finite with lower <= upper, got {lo}, {hi}"
+            )
+        object.__setattr__(self, "gain_lower", lo)
+        object.__setattr__(self, "gain_upper", hi)
+        if not self.f_min > 0:
+            raise ModelError(f"GraspProblem: f_min must be > 0 [N], got {self.f_min}")
+        if not self.f_max > 0:
+            raise ModelError(f"GraspProblem: f_max must be > 0 [N], got {self.f_max}")
+        if not 0 < self.friction_margin <= 1:
+            raise ModelError(
+                f"GraspProblem: friction_margin must be in (0, 1], got {self.friction_margin}"
+            )
+        if self.clearance < 0:
+            raise ModelError(f"GraspProblem: clearance must be >= 0 [m], got {self.clearance}")
+        torque = (
+            self.model.topology.torque_limits
+            if self.torque_limits is None
+            else np.array(self.torque_limits, dtype=float, ndmin=1)
+        )
+        if torque.shape != (self.model.n_g,) or np.any(torque <= 0):
+            raise ModelError(f"GraspProblem: torque_limits must be {self.model.n_g} values > 0")
+        object.__setattr__(self, "torque_limits", torque)
+
+    @property
+    def slope_max(self) -> float:
+        """Greatest |c| allowed: the friction margin times Walton's bound [-]."""
+        return self.friction_margin * float(self.model.contact_law.slope_bound())
+
+
+@dataclass(frozen=True)
+class NLPOptions:
+    """Solver-side choices of the co-design NLP.
+
+    Parameters
+    ----------
+    stability : {"criterion", "exact"}
+        ``criterion``: the seeds' sufficient inequality in non-dimensional form with
+        margin ≥ ``margin_min``; ``exact``: a Lyapunov certificate of decay rate
+        ≥ ``sigma_min``.
+    objective : {"forces", "max_margin", "min_size", "min_torque", "min_gains"}
+        ``forces``: Σ|F_i|² (the seeds'); ``max_margin``: maximise the criterion's
+        margin (or the certified decay rate in exact mode); ``min_size``: Σ dims²;
+        ``min_torque``: Σ τ*²; ``min_gains``: Σ (gain / gain bound)².
+    margin_min : float
+        Least criterion margin m [-] (criterion mode).
+    sigma_min : float
+        Least certified decay rate [1/s] (exact mode).
+    omega0 : float
+        Time scale of the non-dimensional stability encoding [rad/s]; see
+        :func:`estimate_omega0`.
+    smoothing : float
+        Sharpness of the smooth maximum in the clearance test [1/m]; the test is
+        conservative by ``log(outline_samples)/smoothing``.
+    ipopt : tuple of (str, value)
+        IPOPT options passed verbatim (without the ``ipopt.`` prefix).
+    verify_tol : float
+        Relative tolerance of the numeric re-verification.
+    kappa : float
+        Conditioning bound of the Lyapunov certificate (exact mode), see
+        :func:`codesign.stability.lyapunov_constraints`.
+    omega0_exact : float
+        Time scale of the exact mode's gains stage [rad/s]: choose it near the
+        decay rates to certify (the slow modes), not near the contact frequencies.
+
+    Notes
+    -----
+    Exact mode is staged: the co-design NLP finds dimensions, configuration and
+    forces (equilibrium, cones, limits, clearance), then :class:`GainsNLP` finds
+    gains with a Lyapunov certificate of decay rate ≥ ``sigma_min``. Putting the
+    free Lyapunov certificate (a 2n×2n LMI) into the co-design NLP itself did not
+    converge reliably on stiff contact systems (frequencies spanning three
+    decades), so it is not offered.
+    """
+
+    stability: str = "criterion"
+    objective: str = "forces"
+    margin_min: float = 1e-3
+    sigma_min: float = 0.0
+    omega0: float = 1.0
+    smoothing: float = 2000.0
+    ipopt: tuple = field(default_factory=tuple)
+    verify_tol: float = 1e-6
+    kappa: float = 100.0
+    omega0_exact: float = 30.0
+
+    def __post_init__(self):
+        if self.stability not in STABILITY_MODES:
+            raise ModelError(
+                f"NLPOptions: stability must be one of {STABILITY_MODES}, got {self.stability!r}"
+            )
+        if self.objective not in OBJECTIVES:
+            raise ModelError(
+                f"NLPOptions: objective must be one of {OBJECTIVES}, got {self.objective!r}"
+            )
+        if not 0 <= self.margin_min < 1:
+            raise ModelError(f"NLPOptions: margin_min must be in [0, 1), got {self.margin_min}")
+        if self.sigma_min < 0:
+            raise ModelError(f"NLPOptions: sigma_min must be >= 0 [1/s], got {self.sigma_min}")
+        for name in ("omega0", "omega0_exact", "kappa"):
+            if not getattr(self, name) > 0:
+                raise ModelError(f"NLPOptions: {name} must be > 0, got {getattr(self, name)}")
+        object.__setattr__(self, "ipopt", tuple((str(k), v) for k, v in dict(self.ipopt).items()))
+
+
+@dataclass(frozen=True)
+class Combination:
+    """One combination of contacts and the loads of the grasp, all numeric.
+
+    Parameters
+    ----------
+    geometry : ContactGeometry
+        Contact points, outward normals and curvature on the object (body frame).
+    pose : array_like (3,)
+        Object pose (dx, dy, θ) [m, m, rad].
+    mass, inertia : float
+        Object mass [kg] and inertia about its centre of mass [kg·m²].
+    outline_points, outline_normals : array_like (N, 2)
+        Object boundary samples and outward normals (body frame) for the clearance
+        test; N must equal the problem's ``outline_samples``.
+    wrench : array_like (3,)
+        External force [N] and moment [N·m] on the object.
+    gravity : array_like (2,)
+        Gravitational acceleration [m/s²].
+    dn : array_like (k,)
+        Initial (staged: fixed) penetrations [m], e.g. from the force stage.
+    slopes : array_like (k,)
+        Initial (staged: fixed) loading slopes [-].
+    """
+
+    geometry: ContactGeometry
+    pose: np.ndarray
+    mass: float
+    inertia: float
+    outline_points: np.ndarray
+    outline_normals: np.ndarray
+    dn: np.ndarray
+    slopes: np.ndarray
+    wrench: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    gravity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    def __post_init__(self):
+        for name in (
+            "pose",
+            "outline_points",
+            "outline_normals",
+            "dn",
+            "slopes",
+            "wrench",
+            "gravity",
+        ):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
+        if np.any(self.dn <= 0):
+            raise ModelError(f"Combination: penetrations dn must be > 0 [m], got {self.dn}")
+
+
+@dataclass(frozen=True)
+class CodesignResult:
+    """Outcome of one co-design solve, re-verified from the model.
+
+    Attributes
+    ----------
+    success : bool
+        IPOPT converged *and* the numeric re-verification passed.
+    status : str
+        IPOPT's return status (e.g. ``Solve_Succeeded``,
+        ``Infeasible_Problem_Detected``), or ``Verification_Failed``.
+    message : str
+        Why a solve is not a success (empty when it is).
+    iterations : int
+        IPOPT iterations.
+    solve_time : float
+        Wall time of the solve [s].
+    objective : float
+        Objective value at the returned point.
+    dims : ndarray (n_dims,)
+        Design dimensions [m].
+    q_g : ndarray (n_g,)
+        Joint configuration [rad or m].
+    gains : ndarray (n_gains,)
+        Controller gains.
+    dn, slopes : ndarray (k,)
+        Penetrations [m] and loading slopes [-].
+    f_n, f_t : ndarray (k,)
+        Normal and tangential contact forces [N].
+    forces : ndarray (k, 2)
+        Contact forces on the object (world) [N].
+    tau_star : ndarray (n_g,)
+        Feed-forward torques [N·m or N].
+    alpha, beta, gamma, delta, margin : float
+        Numeric criterion quantities of the linearisation (MODEL.md §6).
+    certified : bool
+        The numeric criterion certifies the grasp.
+    decay_rate : float
+        −max Re λ(A) [1/s] from the model's eigenvalues.
+    residual : float
+        Largest equilibrium residual |Q(q*, 0)| [N or N·m].
+    point : GraspPoint or None
+        The grasp as a model input (for maps, plots and simulation).
+    """
+
+    success: bool
+    status: str
+    message: str
+    iterations: int
+    solve_time: float
+    objective: float
+    dims: np.ndarray
+    q_g: np.ndarray
+    gains: np.ndarray
+    dn: np.ndarray
+    slopes: np.ndarray
+    f_n: np.ndarray
+    f_t: np.ndarray
+    forces: np.ndarray
+    tau_star: np.ndarray
+    alpha: float
+    beta: float
+    gamma: float
+    delta: float
+    margin: float
+    certified: bool
+    decay_rate: float
+    residual: float
+    point: GraspPoint | None = None
+
+
+def estimate_omega0(model: GraspModel, point: GraspPoint) -> float:
+    """A time scale [rad/s] for the stability encoding: √λmax(D⁻¹ Kp_s) at a grasp."""
+    lin = model.linearize(point)
+    ks = (lin.Kp + lin.Kp.T) / 2
+    lam = np.linalg.eigvals(np.linalg.solve(lin.D, ks)).real
+    return float(math.sqrt(max(np.max(lam), 1e-12)))
+
+
+def verify(problem: GraspProblem, options: NLPOptions, point: GraspPoint, tau_star=None):
+    """Numeric re-check of a grasp from the model alone.
+
+    Returns
+    -------
+    tuple
+        ``(ok, message, linearization, criterion, contacts, tau_star, residual)``.
+    """
+    model = problem.model
+    eq = model.equilibrium(point)
+    tau = eq.tau_star if tau_star is None else tau_star
+    lin = model.linearize(replace(point, tau_star=tau))
+    crit = criterion(lin.D, lin.Kp, lin.Kd)
+    sigma = lin.decay_rate
+    contacts = eq.contacts
+    residual = float(np.max(np.abs(lin.residual))) if lin.residual.size else 0.0
+    scale = max(1.0, float(np.max(np.abs(contacts.forces)))) if contacts.forces.size else 1.0
+    tol = options.verify_tol
+    problems = []
+    if residual > 1e3 * tol * scale:
+        problems.append(f"equilibrium residual {residual:.3g}")
+    if np.any(contacts.dn <= 0):
+        problems.append(f"contact lost (dn = {contacts.dn})")
+    if np.any(contacts.f_n < problem.f_min * (1 - 1e3 * tol)):
+        problems.append(f"f_n below f_min ({contacts.f_n})")
+    if np.any(np.hypot(contacts.f_n, contacts.f_t) > problem.f_max * (1 + 1e3 * tol)):
+        problems.append("contact force above f_max")
+    if np.any(np.abs(contacts.f_t) > model.contact_law.mu * contacts.f_n * (1 + tol)):
+        problems.append("outside the friction cone")
+    if model.n_g and np.any(np.abs(tau) > problem.torque_limits * (1 + 1e3 * tol)):
+        problems.append(f"feed-forward torque {tau} beyond the limits")
+    if not sigma > 0 and options.stability != "none":
+        problems.append(f"not stable: decay rate {sigma:.3g} 1/s")
+    if options.stability == "none":
+        pass
+    elif options.stability == "criterion":
+        if not bool(crit.certified):
+            problems.append("the numeric criterion does not certify the grasp")
+        elif float(crit.margin) < options.margin_min * (1 - 1e-3) - tol:
+            problems.append(f"margin {float(crit.margin):.3g} below margin_min")
+    elif sigma < options.sigma_min * (1 - 1e-3) - tol:
+        problems.append(f"decay rate {sigma:.3g} below sigma_min {options.sigma_min}")
+    return not problems, "; ".join(problems), lin, crit, contacts, tau, residual
