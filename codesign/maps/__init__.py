@@ -1,0 +1,92 @@
+"""Stability-region maps: the criterion and the exact decay rate over the gain space.
+
+MODEL.md §9 (seed 000 §7, Figure 2). The PD gains enter the linearised grasp
+affinely and only in the gripper block,
+
+.. math::
+
+    K_p(g) = K_p(0) + \\mathrm{blkdiag}(0_3, K_{p,c}(g)), \\qquad
+    K_d(g) = K_d(0) + \\mathrm{blkdiag}(0_3, K_{d,c}(g)),
+
+while ``D`` does not depend on them. So the grasp is linearised **once** (at zero
+gains, :func:`affine_gains`), and the matrices of a whole grid are built by numpy
+broadcasting and handed to the batched :func:`codesign.stability.criterion` and
+:func:`codesign.stability.decay_rate` — no Python loop over grid points. A
+quantity that does not depend on an axis keeps a length-1 axis there: in the
+(kpas, kdas) section α and β are computed once, γ per column and δ per row;
+only the eigenvalues need every grid point.
+
+What this module makes:
+
+- :func:`gain_section`: a 2-D cross-section through the design's gains
+  (:class:`GainMap`, Figure-2 style), with the design's distances to the edges of
+  the certified and the exactly stable regions (:class:`Robustness`);
+- :func:`gain_grid`: the same on an N-D grid (all gains by default);
+- :func:`sweep`: one gain swept, margin and decay rate (:class:`GainSweep`);
+- :func:`robustness`: edge distances along one gain from a fine 1-D sweep (not a
+  bisection: the exact boundary is not monotone, MODEL.md §6);
+- :func:`stable_arcs` and :func:`stable_regions`: contiguous feasible *regions*
+  of a periodic 1-D or 2-D mask over contact positions (seed 004), not isolated
+  points.
+
+Every gain map evaluates, per grid point, the criterion margin ``m``, whether
+it certifies, ``α, β, γ, δ`` and the exact decay rate ``σ = −max Re λ(A)``.
+
+Import convention::
+
+    import codesign as cds
+    from codesign.maps import gain_section
+
+    gmap = gain_section(model, point, axes=("kpas", "kdas"), resolution=101)
+    gmap.certified.mean(), gmap.robustness[0].certified.down
+"""
+
+from codesign.maps._gains import (
+    AffineGains,
+    affine_gains,
+    auto_range,
+    gain_units,
+    is_antisymmetric,
+)
+from codesign.maps._regions import (
+    Arc,
+    Region,
+    RegionMap,
+    stable_arcs,
+    stable_regions,
+)
+from codesign.maps._sections import (
+    ArrayBundle,
+    EdgeDistance,
+    GainMap,
+    GainSweep,
+    NamedArray,
+    Robustness,
+    gain_grid,
+    gain_section,
+    robustness,
+    sweep,
+)
+
+__all__ = [
+    "AffineGains",
+    "Arc",
+    "ArrayBundle",
+    "EdgeDistance",
+    "GainMap",
+    "GainSweep",
+    "NamedArray",
+    "Region",
+    "RegionMap",
+    "Robustness",
+    "affine_gains",
+    "auto_range",
+    "gain_grid",
+    "gain_section",
+    "gain_units",
+    "is_antisymmetric",
+    "robustness",
+    "stable_arcs",
+    "stable_regions",
+    "sweep",
+]
