@@ -1,0 +1,633 @@
+"""One executor interface for the work units of a study: serial, process pool or Dask.
+
+A study is cut into *work units* (chunks of combinations). Each unit is run by a
+module-level function ``fn(state, unit)``, where ``state = setup(*setup_args)`` is
+the expensive per-process preparation — building the CasADi Functions and IPOPT
+solvers of a study — done **once per worker process** and cached there, never
+per task (DESIGN.md, "Scale"). The same call runs
+
+- serially in this process (``workers=1``, no pool, easiest to debug),
+- on a local :class:`concurrent.futures.ProcessPoolExecutor` (``workers > 1``,
+  default: all cores), or
+- on a Dask distributed cluster (``scheduler="tcp://host:8786"``, or an existing
+  ``distributed.Client`` / ``LocalCluster``),
+
+with the same results in the same order::
+
+    import codesign as cds
+    from codesign.parallel import make_executor
+
+    with make_executor(workers=4) as executor:
+        results = executor.map_units(
+            solve_chunk, chunks, setup=build_solvers, setup_args=(study,),
+            on_result=lambda i, r: writer.write(i, r),
+        )
+
+Notes
+-----
+**Pickling.** Everything that crosses to a worker — ``fn``, ``setup``,
+``setup_args`` and each unit — is pickled with the standard :mod:`pickle`, in
+every executor including the serial one, so that code that works serially also
+works on a pool or a cluster. Functions must therefore be importable module-level
+functions (no lambdas or closures), and ``setup_args`` and units should be
+*descriptions* (a study, a topology, indices of combinations, plain arrays), not
+CasADi objects: ``setup`` rebuilds the CasADi Functions in each worker. Workers
+import ``fn`` and ``setup`` by module name; spawned pool workers and Dask
+``LocalCluster`` workers inherit the parent's :data:`sys.path`, remote Dask
+workers need the package installed.
+
+**Once per process.** The state is cached in a module-level dictionary of each
+worker process, keyed by the SHA-256 digest of the pickled ``(setup,
+setup_args)``, holding the last few keys (least recently used are dropped), so
+repeated :meth:`Executor.map_units` calls on the same study reuse the solvers. The
+serial executor uses the same cache in the calling process. Two equal
+descriptions that pickle to different bytes only cost an extra build.
+
+**No threads for IPOPT.** MUMPS and IPOPT are not thread-safe, so units never run
+on threads: the pool runs one unit per process at a time, and every unit (and its
+``setup``) runs under a per-process lock, so a Dask worker started with several
+threads still runs one unit at a time (start workers with ``--nthreads 1``; a
+``LocalCluster`` with ``threads_per_worker=1, processes=True``).
+
+**Start method.** The pool uses the ``"spawn"`` start method, never ``"fork"``:
+forking a parent that has loaded CasADi (its plugins, OpenMP/BLAS thread pools)
+or runs threads (tqdm, h5py, Dask's event loop) can deadlock or corrupt the
+child. ``"spawn"`` starts a fresh interpreter that imports only what the pickled
+task needs; it is portable (the only method on Windows, the default on macOS) and
+hands each child the parent's *current* ``sys.path`` and main module, whereas
+``"forkserver"`` freezes them when its server first starts, for every later pool
+of the process. Its cost — one interpreter start and imports per worker, once
+per executor (about 0.5 s) — is negligible next to a study.
+"""
+
+from __future__ import annotations
+
+import abc
+import concurrent.futures as cf
+import hashlib
+import multiprocessing
+import numbers
+import os
+import pickle
+import reprlib
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+from urllib.parse import urlsplit
+
+__all__ = [
+    "DaskExecutor",
+    "Executor",
+    "ProcessExecutor",
+    "SerialExecutor",
+    "SetupError",
+    "UnitError",
+    "available_cores",
+    "make_executor",
+]
+
+START_METHOD = "spawn"
+"""Start method of the local process pool (see the module Notes)."""
+
+STATE_CACHE_SIZE = 4
+"""Number of distinct ``(setup, setup_args)`` states each worker process keeps."""
+
+SCHEDULER_SCHEMES = ("tcp", "tls", "ucx", "ws", "wss")
+"""Dask address schemes accepted by :func:`make_executor`."""
+
+
+# ---------------------------------------------------------------------------
+# errors
+# ---------------------------------------------------------------------------
+
+
+class UnitError(RuntimeError):
+    """A work unit raised; re-raised in the parent with the unit's index.
+
+    The original exception (with the worker's traceback) is ``__cause__``.
+
+    Parameters
+    ----------
+    message : str
+        Message naming the unit and the original error.
+    index : int
+        Position of the failed unit in the ``units`` given to ``map_units``.
+    unit : Any
+        The failed unit itself.
+    """
+
+    def __init__(self, message: str, index: int, unit: Any) -> None:
+        super().__init__(message)
+        self.index = index
+        self.unit = unit
+
+    def __reduce__(self):
+        return (type(self), (self.args[0], self.index, self.unit))
+
+
+class SetupError(RuntimeError):
+    """``setup(*setup_args)`` raised in a worker (the cause of a :class:`UnitError`)."""
+
+
+# ---------------------------------------------------------------------------
+# worker side: per-process state cache and the task wrapper
+# ---------------------------------------------------------------------------
+
+_STATE_CACHE: OrderedDict[str, Any] = OrderedDict()
+_PROCESS_LOCK = threading.RLock()  # one unit (or setup) at a time per process
+
+
+def _worker_state(key: str, payload: bytes) -> Any:
+    """Return this process's state for ``key``, building it from ``payload`` once."""
+    if key in _STATE_CACHE:
+        _STATE_CACHE.move_to_end(key)
+        return _STATE_CACHE[key]
+    setup, setup_args = pickle.loads(payload)
+    try:
+        state = setup(*setup_args)
+    except Exception as exc:
+        name = getattr(setup, "__qualname__", repr(setup))
+        raise SetupError(
+            f"setup {name}{reprlib.repr(setup_args)} raised {type(exc).__name__}: {exc}"
+        ) from exc
+    _STATE_CACHE[key] = state
+    while len(_STATE_CACHE) > STATE_CACHE_SIZE:
+        _STATE_CACHE.popitem(last=False)
+    return state
+
+
+def _run_unit(fn: Callable[[Any, Any], Any], unit: Any, key: str | None, payload: Any) -> Any:
+    """Task run by every executor: get the process's cached state, apply ``fn``."""
+    with _PROCESS_LOCK:
+        state = None if key is None else _worker_state(key, payload)
+        return fn(state, unit)
+
+
+def _unit_error(index: int, count: int, unit: Any, exc: BaseException) -> UnitError:
+    """Build the parent-side error for unit ``index`` (the caller chains ``exc``)."""
+    return UnitError(
+        f"unit {index} of {count} ({reprlib.repr(unit)}) failed: {type(exc).__name__}: {exc}",
+        index,
+        unit,
+    )
+
+
+# ---------------------------------------------------------------------------
+# executors
+# ---------------------------------------------------------------------------
+
+
+def _check_picklable(name: str, value: Any) -> bytes:
+    try:
+        return pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception as exc:
+        raise ValueError(
+            f"map_units: {name} must be picklable (module-level functions and plain "
+            f"descriptions, not lambdas or CasADi objects), got {reprlib.repr(value)}: "
+            f"{type(exc).__name__}: {exc}"
+        ) from exc
+
+
+class Executor(abc.ABC):
+    """Runs the work units of a study; a context manager (``close()`` on exit).
+
+    Build one with :func:`make_executor`. Subclasses differ only in where units
+    run; results, their order, ``on_result`` and error reporting are identical.
+    """
+
+    _closed: bool = False
+
+    @property
+    @abc.abstractmethod
+    def n_workers(self) -> int:
+        """Number of worker processes that run units concurrently."""
+
+    def map_units(
+        self,
+        fn: Callable[[Any, Any], Any],
+        units: Iterable[Any],
+        *,
+        setup: Callable[..., Any] | None = None,
+        setup_args: tuple = (),
+        on_result: Callable[[int, Any], None] | None = None,
+    ) -> list:
+        """Run ``fn(state, unit)`` for every unit; return the results in unit order.
+
+        Parameters
+        ----------
+        fn : callable
+            Module-level function ``fn(state, unit) -> result``; it and its
+            results must be picklable.
+        units : iterable
+            The work units (picklable descriptions, e.g. chunks of combination
+            indices).
+        setup : callable, optional
+            Module-level function; ``state = setup(*setup_args)`` is built once
+            per worker process and cached there (see the module Notes). Without
+            it ``state`` is ``None``.
+        setup_args : tuple
+            Picklable arguments of ``setup`` (e.g. ``(study,)``).
+        on_result : callable, optional
+            ``on_result(index, result)``, called in this process as each unit
+            finishes, in completion order (progress bars, chunk-by-chunk
+            writing). If it raises, the remaining units are cancelled and its
+            exception propagates unchanged.
+
+        Returns
+        -------
+        list
+            ``[fn(state, unit) for unit in units]``, in the order of ``units``.
+
+        Raises
+        ------
+        UnitError
+            A unit (or ``setup``, as a :class:`SetupError` cause) raised; the
+            message names the unit's index and the original error, which is the
+            ``__cause__``. The units not yet started are cancelled.
+        ValueError
+            ``fn``, ``setup`` or ``on_result`` is not callable, ``setup_args`` is
+            not a tuple, or ``fn`` / ``(setup, setup_args)`` cannot be pickled.
+        RuntimeError
+            The executor is closed.
+        """
+        if self._closed:
+            raise RuntimeError(f"map_units: {self!r} is closed")
+        if not callable(fn):
+            raise ValueError(f"map_units: fn must be callable, got {fn!r}")
+        if setup is not None and not callable(setup):
+            raise ValueError(f"map_units: setup must be callable or None, got {setup!r}")
+        if not isinstance(setup_args, tuple):
+            raise ValueError(
+                f"map_units: setup_args must be a tuple, got {type(setup_args).__name__}"
+            )
+        if on_result is not None and not callable(on_result):
+            raise ValueError(f"map_units: on_result must be callable or None, got {on_result!r}")
+        _check_picklable("fn", fn)
+        key = payload = None
+        if setup is not None:
+            payload = _check_picklable("(setup, setup_args)", (setup, setup_args))
+            key = hashlib.sha256(payload).hexdigest()
+        units = list(units)
+        if not units:
+            return []
+        return self._map(fn, units, key, payload, on_result)
+
+    @abc.abstractmethod
+    def _map(
+        self,
+        fn: Callable[[Any, Any], Any],
+        units: list,
+        key: str | None,
+        payload: bytes | None,
+        on_result: Callable[[int, Any], None] | None,
+    ) -> list:
+        """Run ``_run_unit(fn, unit, key, payload)`` for every unit (checked inputs)."""
+
+    def close(self) -> None:
+        """Release the workers (idempotent)."""
+        self._closed = True
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else f"n_workers={self.n_workers}"
+        return f"{type(self).__name__}({state})"
+
+
+class SerialExecutor(Executor):
+    """Runs every unit in this process, in order; no pool (``workers=1``)."""
+
+    @property
+    def n_workers(self) -> int:
+        """Always 1."""
+        return 1
+
+    def _map(self, fn, units, key, payload, on_result):
+        results = []
+        for index, unit in enumerate(units):
+            try:
+                result = _run_unit(fn, unit, key, payload)
+            except Exception as exc:
+                raise _unit_error(index, len(units), unit, exc) from exc
+            results.append(result)
+            if on_result is not None:
+                on_result(index, result)
+        return results
+
+
+class ProcessExecutor(Executor):
+    """A local pool of ``workers`` spawned processes, one unit per process at a time.
+
+    Processes start on the first :meth:`map_units` and live until :meth:`close`,
+    so the per-process state survives across calls. If a worker dies (e.g. a
+    crash inside a solver) the pool is broken: the unit is reported as a
+    :class:`UnitError` and a new executor is needed.
+
+    Parameters
+    ----------
+    workers : int
+        Number of worker processes (≥ 2).
+    """
+
+    def __init__(self, workers: int) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 2:
+            raise ValueError(f"ProcessExecutor: workers must be an integer >= 2, got {workers!r}")
+        self._workers = int(workers)
+        self._pool = cf.ProcessPoolExecutor(
+            max_workers=self._workers, mp_context=multiprocessing.get_context(START_METHOD)
+        )
+
+    @property
+    def n_workers(self) -> int:
+        """Number of worker processes."""
+        return self._workers
+
+    def _map(self, fn, units, key, payload, on_result):
+        index_of: dict[cf.Future, int] = {}
+        results: list = [None] * len(units)
+        try:
+            for index, unit in enumerate(units):
+                index_of[self._pool.submit(_run_unit, fn, unit, key, payload)] = index
+            for future in cf.as_completed(index_of):
+                index = index_of[future]
+                exc = future.exception()
+                if exc is not None:
+                    raise _unit_error(index, len(units), units[index], exc) from exc
+                results[index] = future.result()
+                if on_result is not None:
+                    on_result(index, results[index])
+        finally:
+            for future in index_of:
+                future.cancel()
+        return results
+
+    def close(self) -> None:
+        """Cancel queued units and shut the processes down (idempotent)."""
+        if not self._closed:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+        super().close()
+
+
+class DaskExecutor(Executor):
+    """Runs units as tasks on a Dask distributed cluster.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        Connected client.
+    owns_client : bool
+        Whether :meth:`close` closes the client (True when :func:`make_executor`
+        created it; a client given by the caller is left open).
+
+    Notes
+    -----
+    The setup payload is scattered to the workers once per call; each task then
+    carries only ``fn``, its unit and the payload's key. ``n_workers`` counts the
+    workers connected now (a remote cluster may still be starting).
+
+    A Dask task costs about 3 ms of scheduling and transfer on a local cluster,
+    against about 0.2 ms for the process pool (``benchmarks/bench_parallel.py``),
+    so units should be chunks of many solves, not single solves.
+    """
+
+    def __init__(self, client: Any, owns_client: bool) -> None:
+        self._client = client
+        self._owns_client = bool(owns_client)
+
+    @property
+    def client(self) -> Any:
+        """The ``distributed.Client`` the units are submitted through."""
+        return self._client
+
+    @property
+    def n_workers(self) -> int:
+        """Number of Dask workers currently connected to the scheduler."""
+        return len(self._client.nthreads())
+
+    def _map(self, fn, units, key, payload, on_result):
+        from distributed import as_completed
+
+        client = self._client
+        count = len(units)
+        shared = None if payload is None else client.scatter(payload, broadcast=True, hash=False)
+        futures = client.map(
+            _run_unit,
+            [fn] * count,
+            units,
+            [key] * count,
+            [shared] * count,
+            pure=False,
+        )
+        index_of = {future.key: index for index, future in enumerate(futures)}
+        results: list = [None] * count
+        try:
+            for future, result in as_completed(futures, with_results=True, raise_errors=False):
+                index = index_of[future.key]
+                if future.status == "error":
+                    exc = future.exception()
+                    raise _unit_error(index, count, units[index], exc) from exc
+                if future.status != "finished":
+                    exc = RuntimeError(f"Dask task ended with status {future.status!r}")
+                    raise _unit_error(index, count, units[index], exc) from exc
+                results[index] = result
+                if on_result is not None:
+                    on_result(index, result)
+        finally:
+            client.cancel([future for future in futures if not future.done()])
+        return results
+
+    def close(self) -> None:
+        """Close the client if this executor created it (idempotent)."""
+        if not self._closed and self._owns_client:
+            self._client.close()
+        super().close()
+
+
+# ---------------------------------------------------------------------------
+# factory
+# ---------------------------------------------------------------------------
+
+
+def available_cores() -> int:
+    """Cores this process may use (CPU affinity when known, else ``os.cpu_count()``)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def _check_address(address: str) -> None:
+    problem = None
+    try:
+        parts = urlsplit(address)
+        port = parts.port
+    except ValueError as exc:
+        problem = str(exc)
+    else:
+        if parts.scheme not in SCHEDULER_SCHEMES:
+            problem = f"scheme must be one of {SCHEDULER_SCHEMES}"
+        elif not parts.hostname:
+            problem = "no host"
+        elif port is None:
+            problem = "no port"
+        elif not 0 < port < 65536:
+            problem = "port out of range"
+        elif parts.path or parts.query or parts.fragment:
+            problem = "unexpected path or query"
+    if problem is not None:
+        raise ValueError(
+            f"make_executor: scheduler must be an address like 'tcp://HOST:PORT', "
+            f"got {address!r} ({problem})"
+        )
+
+
+def make_executor(workers: int | None = None, scheduler: Any = None) -> Executor:
+    """Build the executor for ``--workers N`` or ``--scheduler ADDRESS``.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of local processes: ``None`` → all available cores, ``1`` →
+        serial in this process (no pool), ``> 1`` → a spawned process pool.
+    scheduler : str or distributed.Client or distributed.LocalCluster, optional
+        A Dask scheduler address ``"tcp://HOST:PORT"`` (a client is created and
+        closed with the executor), an existing client (left open on close), or a
+        cluster object such as ``LocalCluster`` (a client is created for it;
+        the cluster is left running).
+
+    Returns
+    -------
+    Executor
+        :class:`SerialExecutor`, :class:`ProcessExecutor` or :class:`DaskExecutor`.
+
+    Raises
+    ------
+    ValueError
+        ``workers`` is not an integer ≥ 1, both ``workers`` and ``scheduler`` are
+        given, the address is malformed, or ``scheduler`` is of another type.
+    ImportError
+        A scheduler is given but ``dask[distributed]`` is not installed.
+    """
+    if workers is not None and scheduler is not None:
+        raise ValueError(
+            f"make_executor: give workers or scheduler, not both; got workers={workers!r}, "
+            f"scheduler={scheduler!r}"
+        )
+    if scheduler is not None:
+        return _dask_executor(scheduler)
+    if workers is None:
+        workers = available_cores()
+    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral):
+        raise ValueError(f"make_executor: workers must be an integer >= 1, got {workers!r}")
+    if workers < 1:
+        raise ValueError(f"make_executor: workers must be >= 1, got {workers!r}")
+    return SerialExecutor() if workers == 1 else ProcessExecutor(int(workers))
+
+
+def _dask_executor(scheduler: Any) -> DaskExecutor:
+    if isinstance(scheduler, str):
+        _check_address(scheduler)
+    try:
+        import distributed
+        from distributed.deploy.cluster import Cluster
+    except ImportError as exc:
+        if not isinstance(scheduler, str):
+            raise ValueError(
+                f"make_executor: scheduler must be an address string, got {scheduler!r}"
+            ) from exc
+        raise ImportError(
+            "make_executor: a Dask scheduler needs dask[distributed] "
+            "(pip install 'codesign[distributed]')"
+        ) from exc
+    if isinstance(scheduler, str | Cluster):
+        return DaskExecutor(distributed.Client(scheduler), owns_client=True)
+    if isinstance(scheduler, distributed.Client):
+        return DaskExecutor(scheduler, owns_client=False)
+    raise ValueError(
+        "make_executor: scheduler must be an address 'tcp://HOST:PORT', a "
+        f"distributed.Client or a Dask cluster, got {type(scheduler).__name__}"
+    )
+
+
+# ---------------------------------------------------------------------------
+# self-test pair (used by tests/test_parallel.py and benchmarks/bench_parallel.py)
+# ---------------------------------------------------------------------------
+#
+# They live here, not in the test module, so that any worker that can import
+# codesign can run them: spawned pool workers, LocalCluster workers and remote
+# Dask workers alike, whatever pytest's import mode. They also smoke-test a
+# real cluster: ``make_executor(scheduler=...).map_units(_selftest_unit, [0.5],
+# setup=_selftest_setup, setup_args=(1e-10,))``.
+
+_SELFTEST_BUILDS: dict[tuple, int] = {}
+
+
+@dataclass(frozen=True)
+class _SelftestState:
+    """What ``_selftest_setup`` builds once per process."""
+
+    setup_args: tuple
+    pid: int
+    build: int  # how many times setup ran for these args in this process, this one included
+    solver: Any  # casadi.Function (nlpsol, IPOPT)
+
+
+@dataclass(frozen=True)
+class _SelftestResult:
+    """One solve of min_x (x − p)² + x⁴ [-]."""
+
+    p: float
+    x: float
+    f: float
+    success: bool
+    pid: int
+    builds: int  # setup runs for these args in this process when the unit ran
+
+
+def _selftest_setup(tol: float) -> _SelftestState:
+    """Build the IPOPT solver of min_x (x − p)² + x⁴ with parameter p; count the builds."""
+    import casadi as ca
+
+    if not tol > 0.0:
+        raise ValueError(f"_selftest_setup: tol must be > 0, got {tol!r}")
+    x = ca.SX.sym("x")
+    p = ca.SX.sym("p")
+    solver = ca.nlpsol(
+        "selftest_solver",
+        "ipopt",
+        {"x": x, "p": p, "f": (x - p) ** 2 + x**4},
+        {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": tol},
+    )
+    args = (tol,)
+    _SELFTEST_BUILDS[args] = _SELFTEST_BUILDS.get(args, 0) + 1
+    return _SelftestState(args, os.getpid(), _SELFTEST_BUILDS[args], solver)
+
+
+def _selftest_unit(state: _SelftestState, p: float) -> _SelftestResult:
+    """Solve the self-test problem for parameter ``p`` with the cached solver."""
+    p = float(p)
+    if p != p or p in (float("inf"), float("-inf")):
+        raise ValueError(f"_selftest_unit: p must be finite, got {p!r}")
+    sol = state.solver(x0=0.0, p=p)
+    return _SelftestResult(
+        p=p,
+        x=float(sol["x"]),
+        f=float(sol["f"]),
+        success=bool(state.solver.stats()["success"]),
+        pid=os.getpid(),
+        builds=_SELFTEST_BUILDS[state.setup_args],
+    )
+
+
+def _selftest_sleep(state: Any, seconds: float) -> tuple[float, int]:
+    """Sleep ``seconds`` [s] and return ``(seconds, pid)``: makes completion order differ."""
+    import time
+
+    time.sleep(seconds)
+    return seconds, os.getpid()
