@@ -69,6 +69,10 @@ def test_criterion_design_is_certified_and_stable_when_reevaluated_from_the_mode
     assert np.all(state.f_n >= problem.f_min * (1 - 1e-6))
     assert np.all(np.abs(state.f_t) <= model.contact_law.mu * state.f_n)
     assert np.all(np.abs(res.tau_star) <= problem.torque_limits)
+    # each pad stays on its link
+    dims = dict(zip(model.topology.dimension_names, res.dims, strict=True))
+    assert dims["pad1_along"] <= dims["link1_length"] + 1e-9
+    assert dims["pad2_along"] <= dims["link2_length"] + 1e-9
     # the pads really sit on the contacts the combination asked for
     np.testing.assert_allclose(state.dn, res.dn, rtol=1e-9)
 

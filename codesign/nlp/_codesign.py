@@ -116,6 +116,8 @@ class CodesignNLP:
             add(
                 (fk["pad_centres"][:, i] - target) / self._dn_scale, 0, 0, f"closure{i}"
             )  # pad centre where the contact model puts it
+        for name, along, length in self._pads_on_links(dims):
+            add(along - length, -math.inf, 0, f"on_link_{name}")  # a pad stays on its link
         force_scale = max(prob.f_max, 1.0)
         add(
             eq["object_residual"] / force_scale, 0, 0, "equilibrium"
@@ -204,6 +206,21 @@ class CodesignNLP:
             outline_p,
             outline_n,
         )
+
+    def _pads_on_links(self, dims):
+        """(pad name, offset along its link, link length) for pads fixed to a link [m]."""
+        topo = self.problem.model.topology
+
+        def value(v):
+            return dims[topo.dimension_index(v)] if isinstance(v, str) else float(v)
+
+        out = []
+        for chain in topo.chains:
+            for j, pad in enumerate(chain.pads):
+                if pad.link >= 0:
+                    name = pad.name or f"{chain.name}_{j}"
+                    out.append((name, value(pad.along), value(chain.links[pad.link].length)))
+        return out
 
     def _add_clearance(self, add, fk, pose, rot, outline_p, outline_n):
         """Smooth, conservative clearance of sampled link points from the object."""
