@@ -1,0 +1,73 @@
+"""Results files: one self-describing HDF5 file per study run (h5py), written and read back.
+
+DESIGN.md "Results" and STYLE.md §7. The layout — every group, dataset, shape,
+dtype and unit — is documented in ``results/README.md``. In short:
+
+- root attributes ``format_version``, ``codesign_version``, ``git_hash``,
+  ``study_toml`` (verbatim), ``study_name``, ``created`` (ISO 8601 UTC) and
+  ``status`` (``running`` → ``complete`` | ``failed: <reason>``);
+- ``/object/<name>`` boundary samples and mass properties, ``/combinations/<name>``
+  the combinations and their force stage, ``/feasibility`` the combination ×
+  cell tables (one entry per work unit, with a ``done`` mask),
+  ``/designs/<id>`` the designs with their linearisation and per-contact data,
+  ``/maps/<name>`` the stability maps (axes are HDF5 dimension scales),
+  ``/timings`` named wall times;
+- every dataset has a ``units`` attribute (``"1"`` dimensionless, ``""`` labels;
+  a comma-separated list gives one unit per entry of the last axis).
+
+:class:`ResultsWriter` writes chunk by chunk and flushes after each; the status
+says ``complete`` only after :meth:`ResultsWriter.complete`, so a killed run never
+looks finished, and :meth:`ResultsWriter.resume` continues it. Work units are
+stored at their (combination, cell) in preallocated tables, so a resumed file
+equals an uninterrupted one (up to timings and timestamps).
+:func:`open` returns a :class:`ResultsFile` with typed, frozen views.
+
+Import convention::
+
+    import codesign as cds
+    from codesign.results import ResultsWriter
+
+    with ResultsWriter("results/x.h5", study.source_text, study.name) as out:
+        ...
+        out.complete()
+    with cds.results.open("results/x.h5") as res:
+        res.designs["best"].Kp, res.maps["best_kpas_kdas"].to_xarray()
+"""
+
+from __future__ import annotations
+
+from codesign.results._layout import FORMAT_VERSION
+from codesign.results._reader import (
+    CombinationsView,
+    ContactsView,
+    DesignView,
+    FeasibilityTable,
+    FeasibilityView,
+    IncompleteResultsWarning,
+    MapView,
+    ObjectView,
+    ResultsFile,
+    SimulationView,
+    map_dataset,
+    open,
+)
+from codesign.results._writer import RESERVED_NAMES, FeasibilityRow, ResultsWriter
+
+__all__ = [
+    "FORMAT_VERSION",
+    "RESERVED_NAMES",
+    "CombinationsView",
+    "ContactsView",
+    "DesignView",
+    "FeasibilityRow",
+    "FeasibilityTable",
+    "FeasibilityView",
+    "IncompleteResultsWarning",
+    "MapView",
+    "ObjectView",
+    "ResultsFile",
+    "ResultsWriter",
+    "SimulationView",
+    "map_dataset",
+    "open",
+]

@@ -1,0 +1,282 @@
+"""Layout constants and the low-level HDF5 helpers shared by the writer and the reader.
+
+Private module of :mod:`codesign.results`: dataset writing with a ``units``
+attribute, string and boolean handling, reading back into read-only numpy
+arrays, timestamps, the package's git hash and the recursive comparison used to
+make re-declarations on resume idempotent.
+
+Import convention::
+
+    import codesign as cds
+    from codesign import results
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+__all__ = [
+    "FORMAT_VERSION",
+    "STATUS_COMPLETE",
+    "STATUS_FAILED",
+    "STATUS_RUNNING",
+    "check_name",
+    "coordinate_names",
+    "coordinate_units",
+    "create_table",
+    "force_units",
+    "git_hash",
+    "groups_equal",
+    "join_units",
+    "optional_float",
+    "put",
+    "read",
+    "read_attr",
+    "utc_now",
+]
+
+FORMAT_VERSION = "1.0"
+"""Layout version written to the root attribute ``format_version`` (major.minor)."""
+
+STATUS_RUNNING = "running"
+STATUS_COMPLETE = "complete"
+STATUS_FAILED = "failed"
+
+_STR = h5py.string_dtype("utf-8")
+_COMPRESS_ABOVE = 4096  # arrays with more elements are stored chunked and gzip-compressed
+
+
+def utc_now() -> str:
+    """The current time, ISO 8601 in UTC to the second (``2025-01-31T12:00:00+00:00``)."""
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+
+
+def git_hash() -> str:
+    """``git rev-parse HEAD`` of the checkout holding the package, ``"unknown"`` otherwise.
+
+    A ``"+dirty"`` suffix marks uncommitted changes to tracked files.
+    """
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
+        )
+        if head.returncode != 0 or not head.stdout.strip():
+            return "unknown"
+        dirty = subprocess.run(
+            ["git", "diff", "--quiet", "HEAD", "--"], cwd=here, capture_output=True, timeout=5
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return head.stdout.strip() + ("+dirty" if dirty.returncode == 1 else "")
+
+
+def check_name(owner: str, what: str, name: Any) -> str:
+    """A group name: a non-empty str without ``/`` that is not ``.`` (ints are converted)."""
+    if isinstance(name, bool) or not isinstance(name, str | int | np.integer):
+        raise ValueError(f"{owner}: {what} must be a str or int, got {name!r}")
+    text = str(name)
+    if not text or "/" in text or text in (".", ".."):
+        raise ValueError(f"{owner}: {what} must be a non-empty name without '/', got {name!r}")
+    return text
+
+
+def _is_text(arr: np.ndarray) -> bool:
+    return arr.dtype.kind in ("U", "S") or (
+        arr.dtype == object and all(isinstance(v, str) for v in arr.flat)
+    )
+
+
+def put(group: h5py.Group, name: str, data: Any, units: str, **attrs: Any) -> h5py.Dataset:
+    """Create dataset ``group[name]`` from ``data`` with a ``units`` attribute.
+
+    Strings become UTF-8 variable-length strings, booleans HDF5's boolean enum,
+    complex numbers h5py's ``(r, i)`` compound; numbers keep their dtype (ints as
+    int64, floats as float64). Large arrays are chunked and gzip-compressed.
+
+    Parameters
+    ----------
+    group : h5py.Group
+    name : str
+    data : array_like or scalar
+    units : str
+        ``"1"`` for dimensionless numbers, ``""`` for labels and strings.
+    **attrs
+        Further attributes of the dataset.
+    """
+    arr = np.asarray(data)
+    kwargs: dict[str, Any] = {}
+    if _is_text(arr):
+        arr = np.array(arr.astype(str), dtype=object)
+        kwargs["dtype"] = _STR
+    elif arr.dtype.kind == "b":
+        arr = arr.astype(bool)
+    elif arr.dtype.kind in ("i", "u"):
+        arr = arr.astype(np.int64)
+    elif arr.dtype.kind == "f":
+        arr = arr.astype(np.float64)
+    elif arr.dtype.kind == "c":
+        arr = arr.astype(np.complex128)
+    else:
+        raise ValueError(f"put: cannot store {name!r} of dtype {arr.dtype}")
+    if arr.size > _COMPRESS_ABOVE:
+        kwargs.update(chunks=True, compression="gzip", shuffle=True)
+    ds = group.create_dataset(name, data=arr, **kwargs)
+    ds.attrs["units"] = units
+    for key, value in attrs.items():
+        ds.attrs[key] = value
+    return ds
+
+
+def create_table(
+    group: h5py.Group, name: str, shape: tuple[int, ...], kind: str, units: str
+) -> h5py.Dataset:
+    """Preallocated, chunked dataset filled with the neutral value of ``kind``.
+
+    ``kind`` is ``"float"`` (NaN), ``"int"`` (0), ``"bool"`` (False) or ``"str"`` ("").
+    """
+    dtype, fill = {
+        "float": (np.float64, np.nan),
+        "int": (np.int64, 0),
+        "bool": (np.bool_, False),
+        "str": (_STR, b""),
+    }[kind]
+    chunks = tuple(max(1, min(n, 256 if i == 0 else n)) for i, n in enumerate(shape)) or None
+    ds = group.create_dataset(
+        name,
+        shape=shape,
+        dtype=dtype,
+        fillvalue=fill,
+        chunks=chunks if all(shape) else None,
+        compression="gzip" if all(shape) else None,
+    )
+    ds.attrs["units"] = units
+    return ds
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    arr = np.array(arr)
+    arr.flags.writeable = False
+    return arr
+
+
+def read(ds: h5py.Dataset) -> Any:
+    """Dataset contents: a read-only numpy array, or a Python scalar for 0-d data.
+
+    Strings come back as ``str`` (arrays of dtype ``<U``), booleans as ``bool``.
+    """
+    if h5py.check_string_dtype(ds.dtype) is not None:
+        value = ds.asstr()[()]
+        if np.ndim(value) == 0:
+            return str(value)
+        return _frozen(np.array(value, dtype=str))
+    value = ds[()]
+    if np.ndim(value) == 0:
+        return np.asarray(value).item()
+    return _frozen(value)
+
+
+def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
+    """Attribute ``key`` as a Python value (str, float, int, bool, tuple or array)."""
+    if key not in obj.attrs:
+        return default
+    value = obj.attrs[key]
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind in ("O", "S", "U"):
+            return tuple(v.decode() if isinstance(v, bytes) else str(v) for v in value)
+        return _frozen(value)
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def coordinate_names(topology) -> tuple[str, ...]:
+    """Names of the entries of ``q``: ``dx, dy, theta`` then the joints."""
+    return ("dx", "dy", "theta", *topology.joint_names)
+
+
+def coordinate_units(topology) -> tuple[str, ...]:
+    """Units of the entries of ``q``: ``m, m, rad`` then ``rad`` or ``m`` per joint."""
+    return ("m", "m", "rad", *("rad" if j.kind == "revolute" else "m" for j in topology.joints))
+
+
+def force_units(topology) -> tuple[str, ...]:
+    """Units of the generalised force ``Q``: ``N, N, N*m`` then ``N*m`` or ``N`` per joint."""
+    return ("N", "N", "N*m", *("N*m" if j.kind == "revolute" else "N" for j in topology.joints))
+
+
+def join_units(units: Sequence[str]) -> str:
+    """One ``units`` string for a vector: the common unit, or one per entry, comma-separated.
+
+    An empty vector (e.g. the gains of a fixture) gets ``"1"``: ``""`` marks strings only.
+    """
+    units = tuple(units)
+    if not units:
+        return "1"
+    if units and all(u == units[0] for u in units):
+        return units[0]
+    return ", ".join(units)
+
+
+def _values_equal(a: Any, b: Any) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        return False
+    if a.dtype.kind in "fc" and b.dtype.kind in "fc":
+        return bool(np.array_equal(a, b, equal_nan=True))
+    if a.dtype.kind == "O" or b.dtype.kind == "O":
+        return [str(x) for x in a.flat] == [str(x) for x in b.flat]
+    return bool(np.array_equal(a, b))
+
+
+_REFERENCE_ATTRS = ("DIMENSION_LIST", "REFERENCE_LIST")  # object references differ per file
+
+
+def _attrs_equal(a: h5py.HLObject, b: h5py.HLObject, skip: Sequence[str], subset: bool) -> bool:
+    keys_a = set(a.attrs) - set(skip) - set(_REFERENCE_ATTRS)
+    keys_b = set(b.attrs) - set(skip) - set(_REFERENCE_ATTRS)
+    if not (keys_a <= keys_b if subset else keys_a == keys_b):
+        return False
+    return all(_values_equal(a.attrs[k], b.attrs[k]) for k in keys_a)
+
+
+def groups_equal(
+    a: h5py.Group, b: h5py.Group, skip_attrs: Sequence[str] = (), subset: bool = False
+) -> bool:
+    """True iff two groups hold the same members, values, dtypes and attributes.
+
+    With ``subset=True`` only the members and attributes of ``a`` are required in
+    ``b`` (and must be equal there). Dimension-scale references are not compared.
+    """
+    if not _attrs_equal(a, b, skip_attrs, subset):
+        return False
+    if not (set(a) <= set(b) if subset else set(a) == set(b)):
+        return False
+    for key in a:
+        x, y = a[key], b[key]
+        if isinstance(x, h5py.Group) != isinstance(y, h5py.Group):
+            return False
+        if isinstance(x, h5py.Group):
+            if not groups_equal(x, y):
+                return False
+            continue
+        if x.shape != y.shape or x.dtype != y.dtype or not _attrs_equal(x, y, (), False):
+            return False
+        if not _values_equal(x[()], y[()]):
+            return False
+    return True
+
+
+def optional_float(value: Any) -> float:
+    """``float(value)``, NaN for None."""
+    return math.nan if value is None else float(value)

@@ -1,0 +1,576 @@
+"""The results reader: typed, frozen views of a results file.
+
+Private module of :mod:`codesign.results` (see there and ``results/README.md``
+for the layout).
+
+Import convention::
+
+    import codesign as cds
+
+    with cds.results.open("results/study.h5") as res:
+        best = res.designs["best"]
+"""
+
+from __future__ import annotations
+
+import types
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from codesign.results import _layout as L
+
+__all__ = [
+    "CombinationsView",
+    "ContactsView",
+    "DesignView",
+    "FeasibilityTable",
+    "FeasibilityView",
+    "IncompleteResultsWarning",
+    "MapView",
+    "ObjectView",
+    "ResultsFile",
+    "SimulationView",
+    "map_dataset",
+    "open",
+]
+
+
+class IncompleteResultsWarning(UserWarning):
+    """A results file whose ``status`` is not ``"complete"`` was opened."""
+
+
+def _fields(group: h5py.Group, names) -> dict[str, Any]:
+    return {n: L.read(group[n]) for n in names}
+
+
+def _attrs(obj: h5py.HLObject) -> Mapping[str, Any]:
+    skip = ("DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME")
+    return types.MappingProxyType({k: L.read_attr(obj, k) for k in obj.attrs if k not in skip})
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectView:
+    """``/object/<name>``: boundary samples (body frame) and mass properties.
+
+    ``s`` [-], ``points`` [m], ``normals`` [-], ``curvature`` [1/m], ``rho`` [m]
+    (inf: flat), ``centres`` [m], ``kind`` (str), ``mass`` [kg], ``inertia``
+    [kg·m²], ``pose`` [m, m, rad], ``centroid`` [m], ``wrench`` [N, N, N·m],
+    ``gravity`` [m/s²].
+    """
+
+    name: str
+    index: int
+    description: str
+    s: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    curvature: np.ndarray
+    rho: np.ndarray
+    centres: np.ndarray
+    kind: np.ndarray
+    mass: float
+    inertia: float
+    pose: np.ndarray
+    centroid: np.ndarray
+    wrench: np.ndarray
+    gravity: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class CombinationsView:
+    """``/combinations/<name>``: combinations and their force stage (body frame).
+
+    ``indices`` (m, k); ``preselected``, ``force_feasible`` (m,) bool;
+    ``preselect_reason``, ``force_status``, ``force_reason`` (m,) str;
+    ``objective`` (m,) [N²]; ``f_n``, ``f_t`` (m, k) [N]; ``forces`` (m, k, 2) [N];
+    ``dn`` (m, k) [m]; ``c`` (m, k) [-]; ``pad_centres`` (m, k, 2) [m];
+    ``approach`` (m, k, 2) unit vectors.
+    """
+
+    scenario: str
+    mu_eff: float
+    indices: np.ndarray
+    preselected: np.ndarray
+    preselect_reason: np.ndarray
+    force_feasible: np.ndarray
+    force_status: np.ndarray
+    force_reason: np.ndarray
+    objective: np.ndarray
+    f_n: np.ndarray
+    f_t: np.ndarray
+    forces: np.ndarray
+    dn: np.ndarray
+    c: np.ndarray
+    pad_centres: np.ndarray
+    approach: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityTable:
+    """``/feasibility/<name>``: one entry per work unit (combination, cell).
+
+    ``done`` says which units are stored; the others hold NaN / False / "" / 0.
+    Scalars (m, n_cells): ``feasible``, ``certified`` (bool), ``margin`` [-],
+    ``decay_rate`` [1/s], ``status``, ``message`` (str), ``iterations``,
+    ``attempts`` (int), ``solve_time`` [s], ``objective``, ``reach_residual`` [m].
+    Points (m, n_cells, ·): ``dims``, ``q_g``, ``gains``, ``dn``, ``slopes``,
+    ``f_n``, ``f_t``, ``tau_star``.
+    """
+
+    scenario: str
+    done: np.ndarray
+    feasible: np.ndarray
+    certified: np.ndarray
+    margin: np.ndarray
+    decay_rate: np.ndarray
+    status: np.ndarray
+    message: np.ndarray
+    iterations: np.ndarray
+    attempts: np.ndarray
+    solve_time: np.ndarray
+    objective: np.ndarray
+    reach_residual: np.ndarray
+    dims: np.ndarray
+    q_g: np.ndarray
+    gains: np.ndarray
+    dn: np.ndarray
+    slopes: np.ndarray
+    f_n: np.ndarray
+    f_t: np.ndarray
+    tau_star: np.ndarray
+
+    @property
+    def complete(self) -> bool:
+        """Every work unit is stored."""
+        return bool(np.all(self.done))
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityView:
+    """``/feasibility``: the dimension cells and one table per object.
+
+    ``cell_lower``, ``cell_upper`` (n_cells, n_dims) [dimension units]; ``edges``
+    the per-dimension interval edges; ``tables`` by object name (also ``view[name]``).
+    """
+
+    dimension_names: tuple[str, ...]
+    dimension_units: tuple[str, ...]
+    cells: np.ndarray
+    cell_lower: np.ndarray
+    cell_upper: np.ndarray
+    edges: Mapping[str, np.ndarray]
+    tables: Mapping[str, FeasibilityTable]
+
+    def __getitem__(self, scenario: str) -> FeasibilityTable:
+        return self.tables[scenario]
+
+    @property
+    def n_cells(self) -> int:
+        """Number of dimension cells."""
+        return int(self.cell_lower.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class ContactsView:
+    """``/designs/<id>/contacts``: per contact (k rows), enough to rebuild the object's Kp.
+
+    ``point`` [m] and outward ``normal`` in the object's body frame (the object end
+    of the overlap and the outward normal there); ``sample_point``,
+    ``sample_normal`` the boundary sample of the combination; ``curvature`` [1/m],
+    ``radius_of_curvature`` [m] (inf: flat); ``pad_radius``, ``effective_radius``
+    [m]; ``pad_centre`` [m] (world); ``dn``, ``dt`` [m]; ``c`` [-]; ``f_n``,
+    ``f_t`` [N]; ``force`` [N], ``contact_normal`` (pad → object), ``tangent``
+    (world); ``stiffness`` (k, 2, 2) [N/m], rows (f_t, f_n), columns (δt, δn);
+    ``law`` the contact law's parameters (SI).
+    """
+
+    pad_names: tuple[str, ...]
+    law: Mapping[str, Any]
+    point: np.ndarray
+    normal: np.ndarray
+    sample_point: np.ndarray
+    sample_normal: np.ndarray
+    curvature: np.ndarray
+    radius_of_curvature: np.ndarray
+    pad_radius: np.ndarray
+    effective_radius: np.ndarray
+    pad_centre: np.ndarray
+    dn: np.ndarray
+    dt: np.ndarray
+    c: np.ndarray
+    f_n: np.ndarray
+    f_t: np.ndarray
+    force: np.ndarray
+    contact_normal: np.ndarray
+    tangent: np.ndarray
+    stiffness: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationView:
+    """``/designs/<id>/simulation``: the nonlinear check.
+
+    ``verdict`` (str), fitted ``rate`` and linear ``predicted_rate`` [1/s],
+    ``success``, ``message``, ``wall_time`` [s], ``perturbation`` (n,), and the
+    trajectory ``t`` [s], ``q``, ``qd`` (samples, n), ``dn`` [m], ``slipping``
+    (samples, k).
+    """
+
+    verdict: str
+    rate: float
+    predicted_rate: float
+    success: bool
+    message: str
+    wall_time: float
+    perturbation: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    dn: np.ndarray
+    slipping: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class DesignView:
+    """``/designs/<id>``: one design, its linearisation and its checks.
+
+    ``dims`` [dimension units] with ``dimension_names``; ``gains`` with
+    ``gain_names``; configuration ``q`` with ``coordinate_names``; ``tau_star``;
+    ``D``, ``Kp``, ``Kd`` (n, n) in SI (see ``results/README.md``);
+    ``eigenvalues`` of A [1/s] (complex); ``alpha`` [1/s²], ``beta`` [1/s],
+    ``gamma`` [1/s²], ``delta`` [1/s], ``margin`` [-], ``certified``,
+    ``decay_rate`` [1/s]; ``contacts``; ``simulation`` (None if not run).
+    """
+
+    id: str
+    success: bool
+    status: str
+    message: str
+    scenario: str
+    combination: int
+    cell: int
+    topology: str
+    controller: str
+    dimension_names: tuple[str, ...]
+    dims: np.ndarray
+    gain_names: tuple[str, ...]
+    gains: np.ndarray
+    coordinate_names: tuple[str, ...]
+    q: np.ndarray
+    tau_star: np.ndarray
+    D: np.ndarray
+    Kp: np.ndarray
+    Kd: np.ndarray
+    eigenvalues: np.ndarray
+    equilibrium_residual: np.ndarray
+    alpha: float
+    beta: float
+    gamma: float
+    delta: float
+    margin: float
+    certified: bool
+    decay_rate: float
+    residual: float
+    iterations: int
+    solve_time: float
+    objective: float
+    contacts: ContactsView
+    simulation: SimulationView | None
+
+
+@dataclass(frozen=True, eq=False)
+class MapView:
+    """``/maps/<name>``: a stability map on a grid of gains.
+
+    ``axes`` (gain names), ``values`` (1-D axis values by axis), ``units`` (by
+    axis and by value), and on the grid (axis 0 = ``axes[0]``): ``margin`` [-],
+    ``certified`` (bool), ``decay_rate`` [1/s], ``alpha`` [1/s²], ``beta``
+    [1/s], ``gamma`` [1/s²], ``delta`` [1/s]; ``attrs`` holds the rest (design
+    gains, robustness distances).
+    """
+
+    name: str
+    path: Path
+    design: str
+    axes: tuple[str, ...]
+    values: Mapping[str, np.ndarray]
+    units: Mapping[str, str]
+    margin: np.ndarray
+    certified: np.ndarray
+    decay_rate: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    delta: np.ndarray
+    attrs: Mapping[str, Any]
+
+    def to_xarray(self):
+        """The map as an ``xarray.Dataset`` with the gains as named coordinates (loaded)."""
+        return map_dataset(self.path, self.name)
+
+
+def map_dataset(path, name: str):
+    """Open ``/maps/<name>`` of a results file with xarray (engine h5netcdf), loaded in memory.
+
+    The axes come out as dimension coordinates named after the gains, each value
+    as a data variable on them, with their ``units`` attributes.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    import xarray as xr
+
+    with xr.open_dataset(path, group=f"maps/{name}", engine="h5netcdf", phony_dims="access") as ds:
+        return ds.load()
+
+
+_MAP_FIELDS = ("margin", "certified", "decay_rate", "alpha", "beta", "gamma", "delta")
+
+
+class ResultsFile:
+    """A results file opened for reading; use :func:`open`.
+
+    Every property returns frozen views holding numpy arrays (read-only copies),
+    read on first access. A file whose status is not ``"complete"`` opens with an
+    :class:`IncompleteResultsWarning`; :attr:`complete` tells it too.
+    """
+
+    def __init__(self, path, *, warn: bool = True):
+        self.path = Path(path)
+        if not self.path.exists():
+            raise FileNotFoundError(f"codesign.results.open: no file {self.path}")
+        self._f = h5py.File(self.path, "r")
+        version = L.read_attr(self._f, "format_version")
+        if version is None:
+            self._f.close()
+            raise ValueError(f"codesign.results.open: {self.path} is not a codesign results file")
+        if str(version).split(".")[0] != L.FORMAT_VERSION.split(".")[0]:
+            self._f.close()
+            raise ValueError(
+                f"codesign.results.open: {self.path} has format_version {version}, this codesign "
+                f"reads {L.FORMAT_VERSION}"
+            )
+        if warn and not self.complete:
+            warnings.warn(
+                f"{self.path}: status is {self.status!r}, not 'complete' — the run was "
+                "interrupted or failed; its results are partial",
+                IncompleteResultsWarning,
+                stacklevel=3,
+            )
+
+    # ---- root attributes ------------------------------------------------------
+
+    def _root(self, key: str) -> Any:
+        return L.read_attr(self._f, key)
+
+    @property
+    def status(self) -> str:
+        """``"running"``, ``"complete"`` or ``"failed: <reason>"``."""
+        return self._root("status")
+
+    @property
+    def complete(self) -> bool:
+        """The run finished (``status == "complete"``)."""
+        return self.status == L.STATUS_COMPLETE
+
+    @property
+    def study_toml(self) -> str:
+        """The verbatim study TOML."""
+        return self._root("study_toml")
+
+    @property
+    def study_name(self) -> str:
+        """The study's name."""
+        return self._root("study_name")
+
+    @property
+    def version(self) -> str:
+        """The codesign version that wrote the file."""
+        return self._root("codesign_version")
+
+    @property
+    def git_hash(self) -> str:
+        """The git commit of the codesign checkout that wrote the file (or ``"unknown"``)."""
+        return self._root("git_hash")
+
+    @property
+    def format_version(self) -> str:
+        """The layout version."""
+        return self._root("format_version")
+
+    @property
+    def created(self) -> str:
+        """Creation time, ISO 8601 UTC."""
+        return self._root("created")
+
+    # ---- groups -------------------------------------------------------------------
+
+    @cached_property
+    def objects(self) -> Mapping[str, ObjectView]:
+        """``/object``: the objects (scenarios) by name."""
+        out = {}
+        for name, g in self._f["object"].items():
+            out[name] = ObjectView(
+                name=name, index=int(g.attrs["index"]),
+                description=L.read_attr(g, "description", ""),
+                **_fields(g, ("s", "points", "normals", "curvature", "rho", "centres", "kind",
+                              "mass", "inertia", "pose", "centroid", "wrench", "gravity")),
+            )  # fmt: skip
+        return types.MappingProxyType(dict(sorted(out.items(), key=lambda kv: kv[1].index)))
+
+    @cached_property
+    def combinations(self) -> Mapping[str, CombinationsView]:
+        """``/combinations``: combinations and force stage by object name."""
+        names = ("indices", "preselected", "preselect_reason", "force_feasible", "force_status",
+                 "force_reason", "objective", "f_n", "f_t", "forces", "dn", "c", "pad_centres",
+                 "approach")  # fmt: skip
+        return types.MappingProxyType({
+            name: CombinationsView(scenario=name, mu_eff=float(L.read_attr(g, "mu_eff")),
+                                   **_fields(g, names))
+            for name, g in self._f["combinations"].items()
+        })  # fmt: skip
+
+    @cached_property
+    def feasibility(self) -> FeasibilityView | None:
+        """``/feasibility``, or None if no feasibility stage was started."""
+        g = self._f["feasibility"]
+        if "cell_lower" not in g:
+            return None
+        names = tuple(L.read(g["dimension_names"]))
+        table_fields = [f for f in FeasibilityTable.__dataclass_fields__ if f != "scenario"]
+        tables = {
+            key: FeasibilityTable(scenario=key, **_fields(g[key], table_fields))
+            for key in g
+            if isinstance(g[key], h5py.Group) and key != "edges"
+        }
+        return FeasibilityView(
+            dimension_names=names,
+            dimension_units=tuple(L.read(g["dimension_units"])),
+            cells=L.read(g["cells"]),
+            cell_lower=L.read(g["cell_lower"]),
+            cell_upper=L.read(g["cell_upper"]),
+            edges=types.MappingProxyType({n: L.read(g["edges"][n]) for n in names}),
+            tables=types.MappingProxyType(tables),
+        )
+
+    @cached_property
+    def designs(self) -> Mapping[str, DesignView]:
+        """``/designs``: the designs by id."""
+        return types.MappingProxyType(
+            {k: self._design(k, g) for k, g in self._f["designs"].items()}
+        )
+
+    @staticmethod
+    def _design(key: str, g: h5py.Group) -> DesignView:
+        c = g["contacts"]
+        law_keys = [k for k in c.attrs if k == "law" or k.startswith("law_")]
+        contacts = ContactsView(
+            pad_names=tuple(L.read_attr(c, "pad_names")),
+            law=types.MappingProxyType(
+                {("law" if k == "law" else k[4:]): L.read_attr(c, k) for k in law_keys}
+            ),
+            **_fields(c, [f for f in ContactsView.__dataclass_fields__
+                          if f not in ("pad_names", "law")]),
+        )  # fmt: skip
+        sim = None
+        if "simulation" in g:
+            s = g["simulation"]
+            sim = SimulationView(
+                message=L.read_attr(s, "message", ""),
+                **_fields(s, [f for f in SimulationView.__dataclass_fields__ if f != "message"]),
+            )
+        keys = ("success", "status", "message", "scenario", "combination", "cell", "topology",
+                "controller")  # fmt: skip
+        attrs = {k: L.read_attr(g, k) for k in keys}
+        names = ("dims", "gains", "q", "tau_star", "D", "Kp", "Kd", "eigenvalues",
+                 "equilibrium_residual", "alpha", "beta", "gamma", "delta", "margin", "certified",
+                 "decay_rate", "residual", "iterations", "solve_time", "objective")  # fmt: skip
+        return DesignView(
+            id=key,
+            dimension_names=tuple(L.read(g["dimension_names"])),
+            gain_names=tuple(L.read(g["gain_names"])),
+            coordinate_names=tuple(L.read(g["coordinate_names"])),
+            contacts=contacts,
+            simulation=sim,
+            **{k: (bool(v) if k == "success" else v) for k, v in attrs.items()},
+            **_fields(g, names),
+        )
+
+    @cached_property
+    def maps(self) -> Mapping[str, MapView]:
+        """``/maps``: the stability maps by name."""
+        out = {}
+        for name, g in self._f["maps"].items():
+            axes = tuple(L.read_attr(g, "axes"))
+            out[name] = MapView(
+                name=name,
+                path=self.path,
+                design=L.read_attr(g, "design", ""),
+                axes=axes,
+                values=types.MappingProxyType({a: L.read(g[a]) for a in axes}),
+                units=types.MappingProxyType({k: L.read_attr(g[k], "units") for k in g}),
+                attrs=types.MappingProxyType(
+                    {k: v for k, v in _attrs(g).items() if k not in ("axes", "design")}
+                ),
+                **_fields(g, _MAP_FIELDS),
+            )
+        return types.MappingProxyType(out)
+
+    @cached_property
+    def timings(self) -> Mapping[str, float]:
+        """``/timings``: named wall times [s]."""
+        return types.MappingProxyType({k: float(L.read(d)) for k, d in self._f["timings"].items()})
+
+    def map_dataset(self, name: str):
+        """``/maps/<name>`` as an ``xarray.Dataset`` with named axes (see :func:`map_dataset`)."""
+        if name not in self._f["maps"]:
+            raise ValueError(f"{self.path}: no map {name!r}; have {sorted(self._f['maps'])}")
+        return map_dataset(self.path, name)
+
+    # ---- context manager ------------------------------------------------------------
+
+    def close(self) -> None:
+        """Close the file (views already read stay valid)."""
+        if self._f.id.valid:
+            self._f.close()
+
+    def __enter__(self) -> ResultsFile:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        self.close()
+        return False
+
+    def __repr__(self) -> str:
+        return f"ResultsFile({str(self.path)!r}, status={self.status!r})"
+
+
+def open(path, *, warn: bool = True) -> ResultsFile:
+    """Open a results file for reading (a context manager).
+
+    Parameters
+    ----------
+    path : str or Path
+    warn : bool
+        Warn (:class:`IncompleteResultsWarning`) when the run is not complete.
+
+    Returns
+    -------
+    ResultsFile
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Not a codesign results file, or another major format version.
+    """
+    return ResultsFile(path, warn=warn)

@@ -1,0 +1,808 @@
+"""The results writer: one self-describing HDF5 file per study run, written chunk by chunk.
+
+Private module of :mod:`codesign.results` (see there and ``results/README.md``
+for the layout).
+
+Import convention::
+
+    import codesign as cds
+    from codesign.results import ResultsWriter
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from collections import defaultdict
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+import codesign
+from codesign.results import _layout as L
+from codesign.results._design import check_bundle, design_record, fill_design, fill_map
+
+__all__ = ["RESERVED_NAMES", "FeasibilityRow", "ResultsWriter"]
+
+RESERVED_NAMES = frozenset(
+    {"dimension_names", "dimension_units", "cells", "cell_lower", "cell_upper", "edges"}
+)
+"""Names a scenario may not have (they are members of ``/feasibility``)."""
+
+_GROUPS = ("object", "combinations", "feasibility", "designs", "maps", "timings")
+_count = itertools.count()
+
+
+@dataclass(frozen=True)
+class FeasibilityRow:
+    """Outcome of one work unit, a (scenario, combination, cell) of Algorithm 6.1.
+
+    :meth:`ResultsWriter.append_feasibility` accepts these or any object with the
+    same attribute names (e.g. :class:`codesign.synthesis.CellRecord`); the
+    attributes with defaults may be missing there.
+
+    Parameters
+    ----------
+    scenario : int or str
+        Index (order of :meth:`ResultsWriter.write_object`) or name of the object.
+    combination : int
+        Row of the scenario's ``/combinations`` table.
+    cell : int
+        Dimension cell (row of ``/feasibility/cell_lower``).
+    success : bool
+        Feasible: IPOPT converged and the numeric re-verification passed.
+    status : str
+        IPOPT's return status, ``Verification_Failed`` or ``Unreachable``.
+    message : str
+        Why it is not a success.
+    iterations, attempts : int
+        IPOPT iterations and NLP starts.
+    solve_time : float
+        Wall time [s].
+    objective : float
+        NLP objective (its units depend on the objective chosen).
+    margin : float
+        Criterion margin m [-].
+    decay_rate : float
+        −max Re λ(A) [1/s].
+    certified : bool
+        The criterion certifies the grasp.
+    reach_residual : float
+        Pad-placement residual of the reach search [m].
+    dims, q_g, gains, dn, slopes, f_n, f_t, tau_star : array_like or None
+        The last attempt's point: dimensions [m], joints [rad or m], gains, penetrations
+        [m], slopes [-], forces [N], feed-forward torques [N·m or N]; None = NaN.
+    """
+
+    scenario: int | str
+    combination: int
+    cell: int
+    success: bool
+    status: str
+    message: str = ""
+    iterations: int = 0
+    attempts: int = 0
+    solve_time: float = math.nan
+    objective: float = math.nan
+    margin: float = math.nan
+    decay_rate: float = math.nan
+    certified: bool = False
+    reach_residual: float = math.nan
+    dims: Any = None
+    q_g: Any = None
+    gains: Any = None
+    dn: Any = None
+    slopes: Any = None
+    f_n: Any = None
+    f_t: Any = None
+    tau_star: Any = None
+
+
+# per-cell scalar tables: (dataset, row attribute, kind, units)
+_SCALARS = (
+    ("feasible", "success", "bool", "1"),
+    ("certified", "certified", "bool", "1"),
+    ("margin", "margin", "float", "1"),
+    ("decay_rate", "decay_rate", "float", "1/s"),
+    ("status", "status", "str", ""),
+    ("message", "message", "str", ""),
+    ("iterations", "iterations", "int", "1"),
+    ("attempts", "attempts", "int", "1"),
+    ("solve_time", "solve_time", "float", "s"),
+    ("objective", "objective", "float", "SI (depends on the NLP objective)"),
+    ("reach_residual", "reach_residual", "float", "m"),
+)
+_VECTORS = ("dims", "q_g", "gains", "dn", "slopes", "f_n", "f_t", "tau_star")
+_FIELDS = dataclasses.fields(FeasibilityRow)
+_REQUIRED = tuple(f.name for f in _FIELDS if f.default is dataclasses.MISSING)
+_DEFAULTS = {f.name: f.default for f in _FIELDS if f.default is not dataclasses.MISSING}
+
+
+def _single_line(text: str, limit: int = 400) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class ResultsWriter:
+    """Writer of one results file (HDF5), as a context manager.
+
+    Create the file, declare the objects and their combinations, start the
+    feasibility tables, append the work units chunk by chunk, then write designs,
+    maps and timings, and call :meth:`complete` last::
+
+        with ResultsWriter(path, study.source_text, study.name) as out:
+            out.write_object("ellipse", boundary, mass=m, inertia=I, pose=pose)
+            out.write_combinations("ellipse", combos, stage)
+            out.start_feasibility(model, cell_lower, cell_upper, cells)
+            for records in chunks:
+                out.append_feasibility(records)   # flushed after every chunk
+            out.write_design("best", result, model, simulation)
+            out.write_map("best_kpas_kdas", gain_map, design="best")
+            out.write_timings(total=12.3)
+            out.complete()
+
+    The root attribute ``status`` is ``"running"`` until :meth:`complete`; an
+    exception inside the ``with`` block sets ``"failed: <reason>"`` and
+    re-raises; a killed process leaves ``"running"``. :meth:`resume` reopens such
+    a file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to create (parent folders are made).
+    study_text : str
+        The verbatim study TOML (root attribute ``study_toml``).
+    name : str
+        Study name (root attribute ``study_name``).
+    overwrite : bool
+        Replace an existing file; otherwise an existing file is an error.
+
+    Raises
+    ------
+    FileExistsError
+        ``path`` exists and ``overwrite`` is False.
+    ValueError
+        ``study_text`` or ``name`` is not a str.
+    """
+
+    def __init__(self, path, study_text: str, name: str, *, overwrite: bool = False):
+        path = Path(path)
+        if not isinstance(study_text, str):
+            raise ValueError(f"ResultsWriter: study_text must be a str, got {type(study_text)}")
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"ResultsWriter: name must be a non-empty str, got {name!r}")
+        if path.exists() and not overwrite:
+            raise FileExistsError(
+                f"ResultsWriter: {path} exists; pass overwrite=True to replace it or "
+                f"ResultsWriter.resume({str(path)!r}) to continue it"
+            )
+        path.parent.mkdir(parents=True, exist_ok=True)
+        f = h5py.File(path, "w")
+        f.attrs["format_version"] = L.FORMAT_VERSION
+        f.attrs["codesign_version"] = codesign.__version__
+        f.attrs["git_hash"] = L.git_hash()
+        f.attrs["study_toml"] = study_text
+        f.attrs["study_name"] = name
+        f.attrs["created"] = L.utc_now()
+        f.attrs["resumed_at"] = ""
+        f.attrs["finished"] = ""
+        f.attrs["status"] = L.STATUS_RUNNING
+        for group in _GROUPS:
+            f.create_group(group)
+        f.flush()
+        self._attach(f, path, resumed=False)
+
+    def _attach(self, f: h5py.File, path: Path, resumed: bool) -> None:
+        self._f = f
+        self.path = path
+        self.resumed = resumed
+        objects = f["object"]
+        order = sorted(objects, key=lambda n: int(objects[n].attrs["index"]))
+        self._scenarios = list(order)
+
+    @classmethod
+    def resume(cls, path) -> ResultsWriter:
+        """Reopen a file that is not complete (``running`` or ``failed: …``) to continue it.
+
+        Re-declaring objects, combinations and the feasibility tables checks them
+        against the stored ones (an error if the study changed) and writes
+        nothing; :meth:`done` and :meth:`pending` tell which work units are
+        stored; designs and maps written again replace the stored ones.
+
+        Raises
+        ------
+        FileNotFoundError
+            No such file.
+        ValueError
+            Not a codesign results file, another major format version, or the run
+            is already complete.
+        """
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"ResultsWriter.resume: no file {path}")
+        f = h5py.File(path, "r+")
+        try:
+            version = L.read_attr(f, "format_version")
+            if version is None or str(version).split(".")[0] != L.FORMAT_VERSION.split(".")[0]:
+                raise ValueError(
+                    f"ResultsWriter.resume: {path} has format_version {version!r}, this "
+                    f"codesign writes {L.FORMAT_VERSION}"
+                )
+            status = L.read_attr(f, "status", "")
+            if status == L.STATUS_COMPLETE:
+                raise ValueError(f"ResultsWriter.resume: {path} is already complete")
+            f.attrs["status"] = L.STATUS_RUNNING
+            f.attrs["resumed_at"] = L.utc_now()
+            f.attrs["finished"] = ""
+            f.flush()
+        except BaseException:
+            f.close()
+            raise
+        writer = cls.__new__(cls)
+        writer._attach(f, path, resumed=True)
+        return writer
+
+    # ---- state -------------------------------------------------------------
+
+    @property
+    def status(self) -> str:
+        """The root attribute ``status``."""
+        return L.read_attr(self._file, "status")
+
+    @property
+    def scenarios(self) -> tuple[str, ...]:
+        """Names of the declared objects, in index order."""
+        return tuple(self._scenarios)
+
+    @property
+    def _file(self) -> h5py.File:
+        if not self._f.id.valid:
+            raise ValueError(f"ResultsWriter: {self.path} is closed")
+        return self._f
+
+    def _writable(self) -> h5py.File:
+        f = self._file
+        if L.read_attr(f, "status") == L.STATUS_COMPLETE:
+            raise ValueError(f"ResultsWriter: {self.path} is complete; nothing more may be written")
+        return f
+
+    def _scenario(self, scenario) -> str:
+        if isinstance(scenario, int | np.integer) and not isinstance(scenario, bool):
+            if not 0 <= int(scenario) < len(self._scenarios):
+                raise ValueError(
+                    f"ResultsWriter: scenario index {scenario} out of range; declared "
+                    f"{self._scenarios}"
+                )
+            return self._scenarios[int(scenario)]
+        if scenario not in self._scenarios:
+            raise ValueError(
+                f"ResultsWriter: unknown scenario {scenario!r}; declared {self._scenarios} "
+                "(write_object first)"
+            )
+        return scenario
+
+    def _declare(self, parent: str, name: str, fill, *, subset: bool = False) -> bool:
+        """Create ``/parent/name`` with ``fill(group)``, or on resume check it is unchanged.
+
+        Returns True if it was written now.
+        """
+        f = self._writable()
+        if name not in f[parent]:
+            fill(f[parent].create_group(name))
+            f.flush()
+            return True
+        if not self.resumed:
+            raise ValueError(f"ResultsWriter: /{parent}/{name} is already written")
+        with h5py.File(
+            f"codesign-scratch-{next(_count)}.h5", "w", driver="core", backing_store=False
+        ) as scratch:
+            fill(scratch.create_group(name))
+            if not L.groups_equal(scratch[name], f[parent][name], subset=subset):
+                raise ValueError(
+                    f"ResultsWriter.resume: /{parent}/{name} in {self.path} differs from the "
+                    "one declared now; the study or the code changed since the interrupted run"
+                )
+        return False
+
+    def _replace(self, parent: str, name: str) -> h5py.Group:
+        f = self._writable()
+        if name in f[parent]:
+            if not self.resumed:
+                raise ValueError(f"ResultsWriter: /{parent}/{name} is already written")
+            del f[parent][name]
+        return f[parent].create_group(name)
+
+    # ---- objects and combinations -----------------------------------------
+
+    def write_object(
+        self, name: str, boundary, *, mass: float, inertia: float, pose, centroid=(0.0, 0.0),
+        wrench=(0.0, 0.0, 0.0), gravity=(0.0, 0.0), description: str = "",
+    ) -> int:  # fmt: skip
+        """Declare an object (scenario) and store its boundary samples: ``/object/<name>``.
+
+        Parameters
+        ----------
+        name : str
+            Object name (unique; not one of :data:`RESERVED_NAMES`).
+        boundary : codesign.objects.Boundary
+            Samples in the body frame (origin at the centre of mass).
+        mass : float
+            Mass [kg].
+        inertia : float
+            Inertia about the centre of mass [kg·m²].
+        pose : array_like (3,)
+            Pose ``(dx, dy, θ)`` of the body frame in the world [m, m, rad].
+        centroid : array_like (2,)
+            Centre of mass in the shape's own frame [m].
+        wrench : array_like (3,)
+            External force [N] and moment [N·m], world frame.
+        gravity : array_like (2,)
+            Gravitational acceleration [m/s²], world frame.
+        description : str
+            The shape, e.g. ``boundary.shape_name``.
+
+        Returns
+        -------
+        int
+            The scenario index (rows of :meth:`append_feasibility` may use it).
+        """
+        name = L.check_name("write_object", "name", name)
+        if name in RESERVED_NAMES:
+            raise ValueError(f"write_object: name {name!r} is reserved ({sorted(RESERVED_NAMES)})")
+        index = self._scenarios.index(name) if name in self._scenarios else len(self._scenarios)
+        values = {}
+        given = {"pose": pose, "centroid": centroid, "wrench": wrench, "gravity": gravity}
+        for key, n, unit in (("pose", 3, "m, m, rad"), ("centroid", 2, "m"),
+                             ("wrench", 3, "N, N, N*m"), ("gravity", 2, "m/s^2")):  # fmt: skip
+            v = np.asarray(given[key], dtype=float).reshape(-1)
+            if v.shape != (n,) or not np.all(np.isfinite(v)):
+                raise ValueError(
+                    f"write_object: {key} must be {n} finite numbers [{unit}], got {v}"
+                )
+            values[key] = (v, unit)
+        for key, value, unit in (("mass", mass, "kg"), ("inertia", inertia, "kg*m^2")):
+            if not (math.isfinite(float(value)) and float(value) > 0):
+                raise ValueError(
+                    f"write_object: {key} must be finite and > 0 [{unit}], got {value}"
+                )
+
+        def fill(g: h5py.Group) -> None:
+            g.attrs["index"] = index
+            g.attrs["description"] = str(description or getattr(boundary, "shape_name", ""))
+            g.attrs["frame"] = "body"
+            L.put(g, "s", boundary.s, "1")
+            L.put(g, "points", boundary.points, "m")
+            L.put(g, "normals", boundary.normals, "1")
+            L.put(g, "curvature", boundary.curvature, "1/m")
+            L.put(g, "rho", boundary.rho, "m")
+            L.put(g, "centres", boundary.centres, "m")
+            L.put(g, "kind", np.asarray(boundary.kind, dtype=str), "")
+            L.put(g, "mass", float(mass), "kg")
+            L.put(g, "inertia", float(inertia), "kg*m^2")
+            for key, (v, unit) in values.items():
+                L.put(g, key, v, unit)
+
+        self._declare("object", name, fill)
+        if name not in self._scenarios:
+            self._scenarios.append(name)
+        return index
+
+    def write_combinations(self, scenario, combinations, force_stage) -> None:
+        """Store the enumerated combinations and their force stage: ``/combinations/<name>``.
+
+        Parameters
+        ----------
+        scenario : int or str
+            A declared object.
+        combinations : codesign.planning.CombinationSet or alike
+            ``indices`` (m, k) sample indices (column i → pad i), ``kept`` (m,)
+            passed the pre-selection, ``reasons`` (m,) why not.
+        force_stage : codesign.planning.ForceStage or alike
+            ``feasible, status, reason, objective`` (m,), ``f_n, f_t, dn, slopes``
+            (m, k), ``forces, pad_centres, approach`` (m, k, 2), body frame.
+        """
+        name = self._scenario(scenario)
+        idx = np.asarray(combinations.indices, dtype=np.int64)
+        if idx.ndim != 2:
+            raise ValueError(f"write_combinations: indices must be (m, k), got {idx.shape}")
+        m, k = idx.shape
+        shapes = {
+            "kept": (m,), "reasons": (m,), "feasible": (m,), "status": (m,), "reason": (m,),
+            "objective": (m,), "f_n": (m, k), "f_t": (m, k), "dn": (m, k), "slopes": (m, k),
+            "forces": (m, k, 2), "pad_centres": (m, k, 2), "approach": (m, k, 2),
+        }  # fmt: skip
+        data = {}
+        for key, shape in shapes.items():
+            source = combinations if key in ("kept", "reasons") else force_stage
+            value = np.asarray(getattr(source, key))
+            if value.shape != shape:
+                raise ValueError(
+                    f"write_combinations: {key} must have shape {shape}, got {value.shape}"
+                )
+            data[key] = value
+
+        def fill(g: h5py.Group) -> None:
+            g.attrs["mu_eff"] = float(getattr(force_stage, "mu_eff", math.nan))
+            g.attrs["frame"] = "body"
+            L.put(g, "indices", idx, "1")
+            L.put(g, "preselected", data["kept"].astype(bool), "1")
+            L.put(g, "preselect_reason", data["reasons"].astype(str), "")
+            L.put(g, "force_feasible", data["feasible"].astype(bool), "1")
+            L.put(g, "force_status", data["status"].astype(str), "")
+            L.put(g, "force_reason", data["reason"].astype(str), "")
+            L.put(g, "objective", data["objective"], "N^2")
+            L.put(g, "f_n", data["f_n"], "N")
+            L.put(g, "f_t", data["f_t"], "N")
+            L.put(g, "forces", data["forces"], "N")
+            L.put(g, "dn", data["dn"], "m")
+            L.put(g, "c", data["slopes"], "1")
+            L.put(g, "pad_centres", data["pad_centres"], "m")
+            L.put(g, "approach", data["approach"], "1")
+
+        self._declare("combinations", name, fill)
+
+    # ---- feasibility -------------------------------------------------------
+
+    def start_feasibility(self, model, cell_lower, cell_upper, cells) -> None:
+        """Create the combination × cell tables of every declared object: ``/feasibility``.
+
+        Each table is preallocated with one entry per work unit (combination,
+        cell) and a ``done`` mask, so the rows are in canonical order whatever
+        order the units arrive in. Declare every object (:meth:`write_object`,
+        :meth:`write_combinations`) before calling it.
+
+        Parameters
+        ----------
+        model : codesign.model.GraspModel
+            Names and units of dimensions, joints and gains, and k.
+        cell_lower, cell_upper : array_like (n_cells, n_dims)
+            Dimension bounds of every cell [dimension units].
+        cells : sequence of int (n_dims,)
+            Cells per dimension; the cells must be the Cartesian product of the
+            per-dimension intervals in C order (the last dimension fastest).
+        """
+        from codesign.maps import gain_units
+
+        topo = model.topology
+        nd, n_g, k = topo.n_dims, model.n_g, model.k
+        lower = np.asarray(cell_lower, dtype=float)
+        upper = np.asarray(cell_upper, dtype=float)
+        counts = np.asarray(cells, dtype=np.int64).reshape(-1)
+        n_cells = int(np.prod(counts)) if counts.size else 1
+        if lower.shape != (n_cells, nd) or upper.shape != (n_cells, nd):
+            raise ValueError(
+                f"start_feasibility: cell_lower and cell_upper must be ({n_cells}, {nd}) for "
+                f"cells={counts.tolist()}, got {lower.shape} and {upper.shape}"
+            )
+        if counts.shape != (nd,) or np.any(counts < 1):
+            raise ValueError(f"start_feasibility: cells must be {nd} integers >= 1, got {cells!r}")
+        edges = []
+        for d in range(nd):
+            e = np.concatenate([np.unique(lower[:, d]), np.unique(upper[:, d])[-1:]])
+            if e.size != counts[d] + 1:
+                raise ValueError(
+                    f"start_feasibility: dimension {topo.dimension_names[d]!r} has "
+                    f"{e.size - 1} distinct intervals, cells says {counts[d]}"
+                )
+            edges.append(e)
+        grid = np.array(list(itertools.product(*(range(c) for c in counts)))).reshape(-1, nd)
+        expect_lo = np.array([[edges[d][i] for d, i in enumerate(row)] for row in grid])
+        expect_hi = np.array([[edges[d][i + 1] for d, i in enumerate(row)] for row in grid])
+        if not (np.array_equal(expect_lo, lower) and np.array_equal(expect_hi, upper)):
+            raise ValueError(
+                "start_feasibility: the cells are not the Cartesian product of the per-"
+                "dimension intervals in C order (last dimension fastest)"
+            )
+        dim_units = tuple(d.unit for d in topo.dimensions)
+        joint_units = L.coordinate_units(topo)[3:]
+        torque_units = L.force_units(topo)[3:]
+
+        def header(g: h5py.Group) -> None:
+            L.put(g, "dimension_names", np.array(topo.dimension_names, dtype=str), "")
+            L.put(g, "dimension_units", np.array(dim_units, dtype=str), "")
+            L.put(g, "cells", counts, "1")
+            L.put(g, "cell_lower", lower, L.join_units(dim_units), components=topo.dimension_names)
+            L.put(g, "cell_upper", upper, L.join_units(dim_units), components=topo.dimension_names)
+            eg = g.create_group("edges")
+            for d, e in enumerate(edges):
+                L.put(eg, topo.dimension_names[d], e, dim_units[d])
+
+        f = self._writable()
+        if "cell_lower" not in f["feasibility"]:
+            header(f["feasibility"])
+        elif not self.resumed:
+            raise ValueError("ResultsWriter: /feasibility is already started")
+        else:
+            with h5py.File(
+                f"codesign-scratch-{next(_count)}.h5", "w", driver="core", backing_store=False
+            ) as scratch:
+                header(scratch)
+                if not L.groups_equal(scratch["/"], f["feasibility"], subset=True):
+                    raise ValueError(
+                        f"ResultsWriter.resume: /feasibility in {self.path} has other cells "
+                        "than declared now; the study changed since the interrupted run"
+                    )
+        vectors = {
+            "dims": (nd, L.join_units(dim_units), topo.dimension_names),
+            "q_g": (n_g, L.join_units(joint_units), topo.joint_names),
+            "gains": (model.controller.n_gains, L.join_units(gain_units(model)),
+                      model.controller.gain_names),
+            "dn": (k, "m", topo.pad_names), "slopes": (k, "1", topo.pad_names),
+            "f_n": (k, "N", topo.pad_names), "f_t": (k, "N", topo.pad_names),
+            "tau_star": (n_g, L.join_units(torque_units), topo.joint_names),
+        }  # fmt: skip
+        for name in self._scenarios:
+            if name not in f["combinations"]:
+                raise ValueError(f"start_feasibility: write_combinations({name!r}, ...) first")
+            m = f["combinations"][name]["indices"].shape[0]
+
+            def tables(g: h5py.Group, m=m) -> None:
+                g.attrs["n_units"] = m * n_cells
+                L.create_table(g, "done", (m, n_cells), "bool", "1")
+                for ds, _, kind, unit in _SCALARS:
+                    L.create_table(g, ds, (m, n_cells), kind, unit)
+                for ds, (n, unit, names) in vectors.items():
+                    L.create_table(g, ds, (m, n_cells, n), "float", unit)
+                    g[ds].attrs["components"] = list(names)
+
+            if name not in f["feasibility"]:
+                tables(f["feasibility"].create_group(name))
+            else:
+                g = f["feasibility"][name]
+                if g["done"].shape != (m, n_cells) or g["dims"].shape != (m, n_cells, nd):
+                    raise ValueError(
+                        f"ResultsWriter.resume: /feasibility/{name} has shape {g['done'].shape},"
+                        f" expected {(m, n_cells)}"
+                    )
+        f.flush()
+
+    def _table(self, scenario) -> h5py.Group:
+        name = self._scenario(scenario)
+        f = self._file
+        if name not in f["feasibility"]:
+            raise ValueError("ResultsWriter: start_feasibility(...) first")
+        return f["feasibility"][name]
+
+    def done(self, scenario) -> np.ndarray:
+        """Which work units (combination, cell) of ``scenario`` are stored, bool (m, n_cells)."""
+        return np.array(self._table(scenario)["done"][()], dtype=bool)
+
+    def pending(self, scenario) -> np.ndarray:
+        """Combination indices of ``scenario`` with some cell not stored yet."""
+        return np.flatnonzero(~self.done(scenario).all(axis=1))
+
+    def stored_rows(self, scenario, combinations) -> list[dict] | None:
+        """The stored units of some combinations (every cell), for resuming a run.
+
+        Parameters
+        ----------
+        scenario : int or str
+            The object (index or name).
+        combinations : array_like of int
+            Combination rows of the work unit.
+
+        Returns
+        -------
+        list of dict or None
+            One dict per (combination, cell), in that order, with the attributes of
+            :class:`FeasibilityRow` (``scenario`` as the index given); None if any of
+            those units is not stored yet.
+        """
+        g = self._table(scenario)
+        rows = np.asarray(combinations, dtype=int).reshape(-1)
+        done = np.asarray(g["done"][()], dtype=bool)
+        if rows.size and not done[rows].all():
+            return None
+        n_cells = done.shape[1]
+        scalars = {}
+        for ds, attr, kind, _ in _SCALARS:
+            data = g[ds].asstr()[()] if kind == "str" else g[ds][()]
+            scalars[attr] = (data, kind)
+        vectors = {ds: g[ds][()] for ds in _VECTORS}
+        out = []
+        for j in rows.tolist():
+            for c in range(n_cells):
+                row = {"scenario": scenario, "combination": j, "cell": c}
+                for attr, (data, kind) in scalars.items():
+                    value = data[j, c]
+                    row[attr] = {"bool": bool, "int": int, "float": float, "str": str}[kind](value)
+                for ds, data in vectors.items():
+                    row[ds] = np.array(data[j, c], dtype=float)
+                out.append(row)
+        return out
+
+    def append_feasibility(self, rows: Iterable) -> int:
+        """Store a chunk of work units at their (scenario, combination, cell) and flush.
+
+        The unit's values are written first and its ``done`` flag last, so a unit
+        interrupted half-way is not marked done. Storing a unit again replaces it.
+
+        Parameters
+        ----------
+        rows : iterable of FeasibilityRow (or objects with its attributes)
+
+        Returns
+        -------
+        int
+            Number of units written.
+        """
+        f = self._writable()
+        groups: dict[str, list] = defaultdict(list)
+        for row in rows:
+            missing = [a for a in _REQUIRED if not hasattr(row, a)]
+            if missing:
+                raise ValueError(f"append_feasibility: a row lacks {missing}: {row!r}")
+            g = self._table(row.scenario)
+            m, n_cells = g["done"].shape
+            j, c = int(row.combination), int(row.cell)
+            if not (0 <= j < m and 0 <= c < n_cells):
+                raise ValueError(
+                    f"append_feasibility: unit (combination {j}, cell {c}) of "
+                    f"{self._scenario(row.scenario)!r} outside its ({m}, {n_cells}) table"
+                )
+            groups[self._scenario(row.scenario)].append((j, c, row))
+        written = 0
+        for name, units in groups.items():
+            g = f["feasibility"][name]
+            lo = min(j for j, _, _ in units)
+            hi = max(j for j, _, _ in units) + 1
+            for ds, attr, kind, _ in _SCALARS:
+                block = g[ds].asstr()[lo:hi] if kind == "str" else g[ds][lo:hi]
+                block = np.array(block, dtype=object if kind == "str" else block.dtype)
+                for j, c, row in units:
+                    value = getattr(row, attr, _DEFAULTS.get(attr))
+                    if kind == "float":
+                        value = L.optional_float(value)
+                    elif kind == "str":
+                        value = str(value)
+                    block[j - lo, c] = value
+                g[ds][lo:hi] = block
+            for ds in _VECTORS:
+                n = g[ds].shape[2]
+                block = g[ds][lo:hi]
+                for j, c, row in units:
+                    value = getattr(row, ds, None)
+                    v = np.full(n, np.nan) if value is None else np.asarray(value, dtype=float)
+                    if v.shape != (n,):
+                        raise ValueError(
+                            f"append_feasibility: {ds} of unit ({j}, {c}) of {name!r} must have "
+                            f"{n} entries, got shape {v.shape}"
+                        )
+                    block[j - lo, c] = v
+                g[ds][lo:hi] = block
+            done = g["done"][lo:hi]
+            for j, c, _ in units:
+                done[j - lo, c] = True
+            g["done"][lo:hi] = done
+            written += len(units)
+        f.flush()
+        return written
+
+    # ---- designs, maps, timings ---------------------------------------------
+
+    def write_design(
+        self, design_id, result, model, simulation=None, *, scenario=None,
+        combination: int = -1, cell: int = -1,
+    ) -> None:  # fmt: skip
+        """Store a design and everything needed to check it: ``/designs/<id>``.
+
+        The linearisation, eigenvalues and contact state are recomputed from
+        ``result.point`` with ``model``; the per-contact data (object-frame point
+        and normal, curvature, pad radius, δn, δt, c, forces, stiffness, and the
+        contact law's parameters) suffice to rebuild the object block of Kp
+        without codesign (see ``results/README.md``).
+
+        Parameters
+        ----------
+        design_id : str or int
+            Group name.
+        result : codesign.nlp.CodesignResult
+            The design; ``result.point`` must be set.
+        model : codesign.model.GraspModel
+            The model the design was solved with.
+        simulation : codesign.simulate.SimulationResult, optional
+            The nonlinear check.
+        scenario : int or str, optional
+            The object the design grasps.
+        combination, cell : int
+            Its combination and cell (-1: none).
+        """
+        name = L.check_name("write_design", "design_id", design_id)
+        if result.point is None:
+            raise ValueError(f"write_design: result.point of design {name!r} is None")
+        record = design_record(result, model)  # computed before anything is replaced
+        scen = "" if scenario is None else self._scenario(scenario)
+        g = self._replace("designs", name)
+        fill_design(g, record, result, model, simulation, scen, int(combination), int(cell))
+        self._file.flush()
+
+    def write_map(self, name, gain_map, *, design=None) -> None:
+        """Store a stability map on its grid: ``/maps/<name>``.
+
+        The axes are 1-D datasets named after the gains and made HDF5 dimension
+        scales; every value on the grid has them attached, so xarray (engine
+        h5netcdf), h5web and HDFView show named axes.
+
+        Parameters
+        ----------
+        name : str
+            Group name.
+        gain_map : codesign.maps.GainMap
+            Anything with ``to_arrays() -> ArrayBundle``.
+        design : str, optional
+            The design the map goes through.
+        """
+        name = L.check_name("write_map", "name", name)
+        design = "" if design is None else L.check_name("write_map", "design", design)
+        bundle = gain_map.to_arrays()
+        check_bundle(bundle)
+        fill_map(self._replace("maps", name), bundle, design)
+        self._file.flush()
+
+    def write_timings(self, timings: Mapping[str, float] | None = None, /, **named: float) -> None:
+        """Store (or replace) named wall times [s]: ``/timings/<name>``."""
+        items = {**(timings or {}), **named}
+        g = self._writable()["timings"]
+        for key, value in items.items():
+            key = L.check_name("write_timings", "name", key)
+            seconds = float(value)
+            if not (math.isfinite(seconds) and seconds >= 0):
+                raise ValueError(f"write_timings: {key} must be finite and >= 0 [s], got {value!r}")
+            if key in g:
+                del g[key]
+            L.put(g, key, seconds, "s")
+        self._file.flush()
+
+    # ---- the end -------------------------------------------------------------
+
+    def complete(self, *, require_all_units: bool = True) -> None:
+        """Mark the run complete (root ``status = "complete"``); call it last.
+
+        Parameters
+        ----------
+        require_all_units : bool
+            Refuse when a started feasibility table has units not stored
+            (pass False for searches that stop early, e.g. first-feasible mode).
+        """
+        f = self._writable()
+        if require_all_units:
+            for name in self._scenarios:
+                if name in f["feasibility"]:
+                    done = f["feasibility"][name]["done"][()]
+                    if not np.all(done):
+                        raise ValueError(
+                            f"complete: {int(np.sum(~done))} of {done.size} work units of "
+                            f"{name!r} are not stored (require_all_units=False to accept)"
+                        )
+        f.attrs["status"] = L.STATUS_COMPLETE
+        f.attrs["finished"] = L.utc_now()
+        f.flush()
+
+    def fail(self, reason: str) -> None:
+        """Mark the run failed: root ``status = "failed: <reason>"`` (one line)."""
+        f = self._file
+        f.attrs["status"] = f"{L.STATUS_FAILED}: {_single_line(reason)}"
+        f.attrs["finished"] = L.utc_now()
+        f.flush()
+
+    def close(self) -> None:
+        """Flush and close the file (the status is left as it is)."""
+        if self._f.id.valid:
+            self._f.flush()
+            self._f.close()
+
+    def __enter__(self) -> ResultsWriter:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        try:
+            if exc_type is not None and self._f.id.valid and self.status != L.STATUS_COMPLETE:
+                self.fail(f"{exc_type.__name__}: {exc}")
+        finally:
+            self.close()
+        return False
