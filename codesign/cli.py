@@ -76,9 +76,184 @@ def _add_check(subparsers: argparse._SubParsersAction, common: argparse.Argument
     p.set_defaults(handler=_check)
 
 
+# ---- run ----
+def _run(args: argparse.Namespace) -> int:
+    """Run a study (Algorithm 6.1) and write its HDF5 results file."""
+    from codesign.runner import run_study
+
+    s = study.load(args.study)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=0, unit="solve", desc=s.name, file=sys.stderr, dynamic_ncols=True)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.total = total
+            bar.n = done
+            bar.refresh()
+
+    try:
+        outcome = run_study(s, workers=args.workers, scheduler=args.scheduler,
+                            resume=args.resume, progress=progress, output=args.output)  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    if not args.quiet:
+        print(f"{outcome.path}: {len(outcome.designs)} design(s) "
+              f"{', '.join(outcome.designs)}; {outcome.n_units} work units"
+              f" ({outcome.n_resumed} resumed) in {outcome.wall_time:.1f} s"
+              + (f"; {outcome.message}" if outcome.message else ""))  # fmt: skip
+    return EXIT_OK if outcome.success else EXIT_INFEASIBLE
+
+
+def _add_run(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "run", parents=[common], help="run a design study (Algorithm 6.1)",
+        description="Run a study: combinations, force stage, the co-design NLP per "
+        "(combination, dimension cell), intersection and refinement; writes the HDF5 "
+        "results file chunk by chunk and marks it complete at the end.",
+    )  # fmt: skip
+    p.add_argument("study", type=Path, metavar="STUDY", help="study file (.toml)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="local worker processes (default: all cores; 1 = serial)")  # fmt: skip
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="Dask scheduler address, e.g. tcp://host:8786")  # fmt: skip
+    p.add_argument("--resume", action="store_true",
+                   help="continue a killed run from its results file")  # fmt: skip
+    p.add_argument("--output", type=Path, default=None, metavar="FILE",
+                   help="results file (default: the study's [output] path)")  # fmt: skip
+    p.set_defaults(handler=_run)
+
+
+# ---- show ----
+def _show(args: argparse.Namespace) -> int:
+    from codesign.runner import design_summary, summary
+
+    print(design_summary(args.results, args.design) if args.design else summary(args.results))
+    return EXIT_OK
+
+
+def _add_show(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "show", parents=[common], help="summarise a results file",
+        description="Summarise a results file: study, status, counts, best designs, timings; "
+        "--design ID describes one design.",
+    )  # fmt: skip
+    p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
+    p.add_argument("--design", default=None, metavar="ID", help="one design, e.g. design0")
+    p.set_defaults(handler=_show)
+
+
+# ---- plan ----
+def _plan(args: argparse.Namespace) -> int:
+    from codesign.runner import plan_study
+
+    ok, text = plan_study(study.load(args.study))
+    if not args.quiet:
+        print(text)
+    return EXIT_OK if ok else EXIT_INFEASIBLE
+
+
+def _add_plan(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "plan", parents=[common], help="plan a grasp for a given gripper (Algorithm 6.2)",
+        description="Plan the least-force stable grasp of each object for the study's "
+        "gripper (its fixed dimensions; free ones, e.g. the base, are placed).",
+    )  # fmt: skip
+    p.add_argument("study", type=Path, metavar="STUDY", help="study file (.toml)")
+    p.set_defaults(handler=_plan)
+
+
+# ---- simulate ----
+def _simulate(args: argparse.Namespace) -> int:
+    from codesign.runner import simulate_design
+
+    print(simulate_design(args.results, args.design, args.perturbation))
+    return EXIT_OK
+
+
+def _add_simulate(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "simulate", parents=[common], help="nonlinear simulation of a stored design",
+        description="Rebuild a stored design from the results file and simulate the "
+        "nonlinear grasp from a small perturbation (separation and slip included).",
+    )  # fmt: skip
+    p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
+    p.add_argument("--design", required=True, metavar="ID", help="design id, e.g. design0")
+    p.add_argument(
+        "--perturbation", type=float, default=0.01,
+        help="initial deviation, fraction of the smallest overlap (default 0.01)",
+    )  # fmt: skip
+    p.set_defaults(handler=_simulate)
+
+
+# ---- map ----
+def _map(args: argparse.Namespace) -> int:
+    from codesign.figures import compute_map
+
+    axes = tuple(a.strip() for a in args.axes.split(","))
+    if len(axes) != 2:
+        raise CodesignError(f"--axes must name two gains separated by a comma, got {args.axes!r}")
+    name = compute_map(args.results, args.design, axes=axes, resolution=args.res,
+                       span=args.span, overwrite=True)  # fmt: skip
+    if not args.quiet:
+        print(f"{args.results}: stored /maps/{name}")
+    return EXIT_OK
+
+
+def _add_map(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "map", parents=[common], help="compute and store a stability map of a design",
+        description="Compute a 2-D gain-space cross-section (criterion margin and exact "
+        "decay rate) through a stored design and store it under /maps/<name>.",
+    )  # fmt: skip
+    p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
+    p.add_argument("--design", required=True, metavar="ID", help="design id, e.g. design0")
+    p.add_argument("--axes", default="kpas,kdas", help="two gains, e.g. kpas,kdas")
+    p.add_argument("--res", type=int, default=61, metavar="N", help="grid points per axis")
+    p.add_argument("--span", type=float, default=2.0, help="relative half-range of the axes")
+    p.set_defaults(handler=_map)
+
+
+# ---- plot ----
+def _plot(args: argparse.Namespace) -> int:
+    from codesign.figures import write_figures
+
+    out = (
+        args.out
+        if args.out is not None
+        else args.results.with_suffix("").parent / (args.results.stem + "_figures")
+    )
+    files = write_figures(args.results, out)
+    if not args.quiet:
+        print(f"{len(files)} files in {out}")
+    return EXIT_OK
+
+
+def _add_plot(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "plot", parents=[common], help="write the figures of a results file",
+        description="Write PNG and PDF figures for everything stored: stability maps, "
+        "grasps, gain sweeps, coverage over the dimension cells, grasp regions.",
+    )  # fmt: skip
+    p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default: RESULTS without .h5 + _figures)")  # fmt: skip
+    p.set_defaults(handler=_plot)
+
+
 # ---- the parser ----
 
 VERBS: tuple[Callable[[argparse._SubParsersAction, argparse.ArgumentParser], None], ...] = (
+    _add_run,
+    _add_show,
+    _add_plan,
+    _add_simulate,
+    _add_map,
+    _add_plot,
     _add_check,
 )
 """The ``_add_<verb>`` functions, in the order ``--help`` lists them."""

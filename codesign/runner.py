@@ -338,3 +338,121 @@ def _write_designs(writer, spec, study, result) -> tuple[str, ...]:
                 )  # fmt: skip
                 writer.write_map(f"{design_id}_{axes[0]}_{axes[1]}", gmap, design=design_id)
     return tuple(ids)
+
+
+# ---------------------------------------------------------------------------
+# show, plan, simulate: the library side of the other CLI verbs
+# ---------------------------------------------------------------------------
+
+
+def summary(path) -> str:
+    """A text summary of a results file: study, status, counts, best designs, timings."""
+    lines = []
+    with results_io.open(path, warn=False) as f:
+        lines.append(f"{path}: study {f.study_name!r}, status {f.status}, codesign {f.version}")
+        feas = f.feasibility
+        for name in f.objects:
+            if feas is None:
+                break
+            table = feas[name]
+            n_ok = int(np.count_nonzero(table.feasible))
+            m, n_cells = table.feasible.shape
+            per_cell = np.count_nonzero(table.feasible, axis=0)
+            lines.append(f"  object {name!r}: {m} combinations x {n_cells} cells, {n_ok} feasible;"
+                         f" feasible per cell {per_cell.tolist()}")  # fmt: skip
+            statuses, counts = np.unique(np.asarray(table.status, dtype=str), return_counts=True)
+            top = sorted(zip(counts.tolist(), statuses.tolist(), strict=True), reverse=True)[:4]
+            lines.append("    statuses: " + ", ".join(f"{s} x {c}" for c, s in top))
+        for design_id, d in f.designs.items():
+            lines.append(f"  {design_id}: margin {d.margin:.4g}, certified {bool(d.certified)},"
+                         f" decay rate {d.decay_rate:.4g} 1/s,"
+                         f" success {bool(d.success)}")  # fmt: skip
+        if f.maps:
+            lines.append("  maps: " + ", ".join(f.maps))
+        if f.timings:
+            lines.append(
+                "  timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())
+            )
+    return "\n".join(lines)
+
+
+def design_summary(path, design_id: str) -> str:
+    """A text description of one stored design."""
+    with results_io.open(path, warn=False) as f:
+        if design_id not in f.designs:
+            raise StudyError(f"{path}: no design {design_id!r}; stored: {list(f.designs)}")
+        d = f.designs[design_id]
+        lines = [f"{design_id} of {f.study_name!r} ({d.status}): success {bool(d.success)}"]
+        lines.append("  dimensions [m]: " + ", ".join(
+            f"{n} = {v:.4f}" for n, v in zip(d.dimension_names, d.dims, strict=True)))  # fmt: skip
+        lines.append("  gains: " + ", ".join(
+            f"{n} = {v:.4g}" for n, v in zip(d.gain_names, d.gains, strict=True)))  # fmt: skip
+        lines.append(f"  q = {np.round(d.q, 5).tolist()}")
+        lines.append(f"  alpha {d.alpha:.4g}, beta {d.beta:.4g}, gamma {d.gamma:.4g},"
+                     f" delta {d.delta:.4g}, margin {d.margin:.4g},"
+                     f" certified {bool(d.certified)}")  # fmt: skip
+        lines.append(f"  decay rate {d.decay_rate:.4g} 1/s; eigenvalues (max real part)"
+                     f" {np.max(np.real(d.eigenvalues)):.4g}")  # fmt: skip
+        c = d.contacts
+        lines.append(f"  contacts: f_n {np.round(c.f_n, 4).tolist()} N, f_t"
+                     f" {np.round(c.f_t, 4).tolist()} N,"
+                     f" dn {np.round(c.dn * 1e3, 4).tolist()} mm")  # fmt: skip
+        if d.simulation is not None:
+            s = d.simulation
+            lines.append(f"  simulation: {s.verdict}, rate {s.rate:.4g} 1/s"
+                         f" (eigenvalues {s.predicted_rate:.4g} 1/s)")  # fmt: skip
+    return "\n".join(lines)
+
+
+def simulate_design(path, design_id: str, perturbation: float = 0.01) -> str:
+    """Simulate a stored design nonlinearly from the file alone; a one-paragraph report."""
+    from codesign.figures import design_point
+
+    with results_io.open(path, warn=False) as f:
+        if design_id not in f.designs:
+            raise StudyError(f"{path}: no design {design_id!r}; stored: {list(f.designs)}")
+        model, point, _shape = design_point(f, design_id)
+    sim = Simulator(model).run(point, perturbation=perturbation)
+    return (f"{design_id}: {sim.verdict}; fitted rate {sim.rate:.4g} 1/s"
+            f" vs {sim.predicted_rate:.4g}"
+            f" 1/s from the eigenvalues; {sim.t[-1]:.3g} s simulated in {sim.wall_time:.2f} s;"
+            f" integrator: {sim.message}")  # fmt: skip
+
+
+def plan_study(study) -> tuple[bool, str]:
+    """Algorithm 6.2 for the study's gripper (its fixed dimensions) and first object.
+
+    Dimensions with ``lower < upper`` in the study stay free (e.g. the gripper's
+    base, placed by the robot); the others are the given gripper.
+    """
+    from codesign.planning import Planner, PlanOptions
+
+    spec = synthesis_spec(study)
+    solvers = solvers_for(spec)
+    dims = [d.nominal if d.fixed else 0.5 * (d.lower + d.upper) for d in study.gripper.dimensions]
+    free = tuple(study.gripper.free_dimensions)
+    bounds = {d.name: (d.lower, d.upper) for d in study.gripper.dimensions if not d.fixed}
+    options = PlanOptions(samples=study.search.samples, mode=study.search.mode,
+                          preselect=study.search.preselect,
+                          first_feasible=study.search.first_feasible,
+                          multistart=study.search.multistart)  # fmt: skip
+    planner = Planner(solvers.nlp, options)
+    lines = []
+    ok_all = True
+    for scen in spec.scenarios:
+        plan = planner.plan(scen, np.asarray(dims, dtype=float), free, bounds)
+        ok_all &= bool(plan.success)
+        if not plan.success:
+            lines.append(f"{scen.name}: no stable grasp: {plan.reason}")
+            continue
+        best = plan.best
+        res = best.result
+        where = np.round(best.s, 4).tolist()
+        lines.append(f"{scen.name}: best grasp at boundary fractions {where},"
+                     f" total force {best.total_force:.4g} N^2, margin {res.margin:.4g},"
+                     f" decay rate {res.decay_rate:.4g} 1/s; {plan.n_solves} NLP solves,"
+                     f" {len(plan.ranking)} stable grasps ranked")  # fmt: skip
+        lines.append(
+            f"  gains {np.round(res.gains, 4).tolist()}, q_g {np.round(res.q_g, 4).tolist()}"
+        )
+    return ok_all, "\n".join(lines)
