@@ -13,8 +13,15 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test,dev,distributed]"
 	touch $(STAMP)
 
+DEMO    := whole_arm_ellipse
+
 demo: $(STAMP)
 	$(BIN)/python -m codesign.demo
+	rm -f results/$(DEMO).h5
+	$(BIN)/codesign run studies/$(DEMO).toml
+	$(BIN)/codesign show results/$(DEMO).h5
+	$(BIN)/codesign plot results/$(DEMO).h5 --out results/$(DEMO)_figures
+	@echo "results: results/$(DEMO).h5 (layout: results/README.md), figures: results/$(DEMO)_figures/"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -175,8 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     _bounds_report()
     _criterion_report()
     status = _whole_arm_report()
-    print("\n(the study runner — TOML studies, HDF5 and figures under results/ — is the"
-          " subject of the next issues)")  # fmt: skip
+    print("\n(next: `codesign run studies/whole_arm_ellipse.toml` runs the full design study)")
     return status
 
 

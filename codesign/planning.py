@@ -523,8 +523,10 @@ class ReachSolver:
         lo, hi = np.maximum(topo.joint_lower, -math.pi), np.minimum(topo.joint_upper, math.pi)
         levels = levels or (4 if ng <= 2 else 3 if ng == 3 else 2)
         axes = [np.linspace(a, b, levels + 2)[1:-1] for a, b in zip(lo, hi, strict=True)]
-        grid = np.array(list(itertools.product(*axes))).reshape(-1, ng)
-        self._starts = np.vstack([np.asarray(topo.q_nominal, float).reshape(1, ng), grid])
+        combos = list(itertools.product(*axes))  # [()] for a fixture (no joints)
+        grid = np.array(combos, dtype=float).reshape(len(combos), ng)
+        starts = np.vstack([np.asarray(topo.q_nominal, float).reshape(1, ng), grid])
+        self._starts = starts if ng else starts[:1]
         self._maps: dict[int, ca.Function] = {}
 
     def _eval(self, z, p, nu):

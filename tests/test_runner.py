@@ -1,0 +1,146 @@
+"""End-to-end tests of the study runner and the command line (run, show, resume, plot)."""
+
+from __future__ import annotations
+
+import os
+import re
+import select
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from codesign import results as results_io
+from codesign import study
+from codesign.cli import main
+from codesign.runner import run_study
+
+TINY = Path(__file__).parent / "data" / "tiny_fixture.toml"
+COMPARED = ("feasible", "certified", "margin", "decay_rate", "status", "message", "iterations",
+            "attempts", "objective", "reach_residual", "dims", "q_g", "gains", "dn", "slopes",
+            "f_n", "f_t", "tau_star")  # fmt: skip
+
+
+def _tables(path):
+    """Feasibility tables and stored designs, without timings."""
+    out = {}
+    with results_io.open(path, warn=False) as f:
+        assert f.complete
+        table = f.feasibility["ellipse"]
+        for name in COMPARED:
+            out[name] = np.asarray(getattr(table, name))
+        for design_id, d in f.designs.items():
+            for name in ("dims", "gains", "q", "Kp", "Kd", "D", "margin", "decay_rate"):
+                out[f"{design_id}.{name}"] = np.asarray(getattr(d, name))
+    return out
+
+
+def _assert_same(a, b):
+    assert a.keys() == b.keys()
+    for key in a:
+        if a[key].dtype.kind in "fc":
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+        else:
+            assert (a[key] == b[key]).all(), key
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("run") / "tiny.h5"
+    assert main(["run", str(TINY), "--workers", "1", "--quiet", "--output", str(path)]) == 0
+    return path
+
+
+def test_run_writes_a_complete_self_describing_file(tiny_run):
+    with h5py.File(tiny_run, "r") as f:
+        assert f.attrs["status"] == "complete"
+        assert f.attrs["study_toml"] == TINY.read_text()
+        for group in ("object", "combinations", "feasibility", "designs", "timings"):
+            assert group in f, group
+        missing = []
+        f.visititems(lambda name, obj: missing.append(name)
+                     if isinstance(obj, h5py.Dataset) and "units" not in obj.attrs else None)  # fmt: skip
+        assert not missing, missing
+    with results_io.open(tiny_run) as r:
+        design = r.designs["design0"]
+        assert design.success and design.certified and design.decay_rate > 0
+        # the stored design re-verifies from its stored matrices: eigenvalues of A
+        n = design.D.shape[0]
+        A = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-np.linalg.solve(design.D, design.Kp), -np.linalg.solve(design.D, design.Kd)]])  # fmt: skip  # noqa: E501
+        np.testing.assert_allclose(-np.max(np.linalg.eigvals(A).real), design.decay_rate, rtol=1e-9)
+
+
+def test_show_and_resume_of_a_complete_run_are_no_ops(tiny_run, capsys):
+    before = _tables(tiny_run)
+    assert main(["show", str(tiny_run)]) == 0
+    assert "complete" in capsys.readouterr().out
+    assert main(["show", str(tiny_run), "--design", "design0"]) == 0
+    assert "margin" in capsys.readouterr().out
+    assert main(["run", str(TINY), "--resume", "--output", str(tiny_run), "--quiet"]) == 0
+    _assert_same(before, _tables(tiny_run))
+
+
+def test_running_over_an_existing_file_without_resume_is_refused(tiny_run, capsys):
+    assert main(["run", str(TINY), "--output", str(tiny_run), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--resume" in err and len(err.splitlines()) == 1
+
+
+def test_plot_writes_figures(tiny_run, tmp_path, capsys):
+    assert main(["plot", str(tiny_run), "--out", str(tmp_path / "figs")]) == 0
+    files = list((tmp_path / "figs").iterdir())
+    assert any(p.suffix == ".png" for p in files) and any(p.suffix == ".pdf" for p in files)
+    assert all(p.stat().st_size > 0 for p in files)
+
+
+@pytest.mark.slow
+def test_killed_run_resumes_to_the_uninterrupted_result(tiny_run, tmp_path):
+    path = tmp_path / "killed.h5"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "codesign", "run", str(TINY), "--workers", "1", "--output",
+         str(path)], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, env=env,
+    )  # fmt: skip
+    seen, deadline = b"", time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([proc.stderr], [], [], 1.0)
+            if ready:
+                chunk = os.read(proc.stderr.fileno(), 4096)
+                if not chunk:
+                    break
+                seen += chunk
+                done = [int(m) for m in re.findall(rb"(\d+)/\d+ \[", seen)]
+                if done and max(done) >= 8:  # the first work unit (4 combinations x 2 cells)
+                    proc.send_signal(signal.SIGKILL)
+                    break
+    finally:
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL, seen[-500:]
+    with results_io.open(path, warn=False) as f:
+        assert not f.complete and f.status == "running"
+    assert main(["run", str(TINY), "--resume", "--workers", "1", "--quiet",
+                 "--output", str(path)]) == 0  # fmt: skip
+    _assert_same(_tables(tiny_run), _tables(path))
+
+
+@pytest.mark.slow
+def test_serial_process_pool_and_dask_give_identical_results(tiny_run, tmp_path):
+    from dask.distributed import LocalCluster
+
+    s = study.load(TINY)
+    pool = tmp_path / "pool.h5"
+    run_study(s, workers=2, output=pool)
+    _assert_same(_tables(tiny_run), _tables(pool))
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:  # fmt: skip
+        dask = tmp_path / "dask.h5"
+        run_study(s, scheduler=cluster, output=dask)
+    _assert_same(_tables(tiny_run), _tables(dask))
+
