@@ -20,7 +20,7 @@ from codesign.contact import rubber_like
 from codesign.model import GraspModel
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from problems import random_grasp  # noqa: E402
+from problems import random_grasp
 
 
 def main() -> None:

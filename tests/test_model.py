@@ -35,10 +35,10 @@ def _fd_jacobians(model, point, rel_step=1e-3):
         e[j] = 1.0
         Kp[:, j] = -(
             model.force(point, point.q + h * e, zero) - model.force(point, point.q - h * e, zero)
-        ) / (2 * h)  # noqa: E501
+        ) / (2 * h)
         Kd[:, j] = (
             -(model.force(point, point.q, 1e-3 * e) - model.force(point, point.q, -1e-3 * e)) / 2e-3
-        )  # noqa: E501
+        )
     return Kp, Kd
 
 
@@ -160,7 +160,7 @@ def test_walton_slope_makes_stiffness_asymmetric_and_skew_grows_with_slope():
         point = replace(base, slopes=np.array([c, -0.5 * c]))
         point = replace(
             point, wrench=-model.equilibrium(replace(point, wrench=np.zeros(3))).object_residual
-        )  # noqa: E501
+        )
         Kp = model.linearize(point).Kp
         skews.append(_skew_norm(Kp) / np.linalg.norm(Kp))
     assert skews[0] < 1e-12

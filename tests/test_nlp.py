@@ -189,7 +189,7 @@ def test_fixture_optimum_matches_a_brute_force_grid_search(margin_min):
 def test_reverification_catches_a_wrong_nlp_expression(monkeypatch, whole_arm):
     """An NLP whose criterion sees a wrongly stiffened system claims a design that
     the model refutes: zero gains leave the finger unstable."""
-    model, problem, comb = whole_arm
+    _, problem, comb = whole_arm
     original = nlp_module.criterion_constraints
 
     def wrong(D, Kp, Kd, *args, **kwargs):

@@ -63,16 +63,20 @@ def test_run_writes_a_complete_self_describing_file(tiny_run):
         for group in ("object", "combinations", "feasibility", "designs", "timings"):
             assert group in f, group
         missing = []
-        f.visititems(lambda name, obj: missing.append(name)
-                     if isinstance(obj, h5py.Dataset) and "units" not in obj.attrs else None)  # fmt: skip
+
+        def check(name, obj):
+            if isinstance(obj, h5py.Dataset) and "units" not in obj.attrs:
+                missing.append(name)
+
+        f.visititems(check)
         assert not missing, missing
     with results_io.open(tiny_run) as r:
         design = r.designs["design0"]
         assert design.success and design.certified and design.decay_rate > 0
         # the stored design re-verifies from its stored matrices: eigenvalues of A
         n = design.D.shape[0]
-        A = np.block([[np.zeros((n, n)), np.eye(n)],
-                      [-np.linalg.solve(design.D, design.Kp), -np.linalg.solve(design.D, design.Kd)]])  # fmt: skip  # noqa: E501
+        Dinv = np.linalg.inv(design.D)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Dinv @ design.Kp, -Dinv @ design.Kd]])
         np.testing.assert_allclose(-np.max(np.linalg.eigvals(A).real), design.decay_rate, rtol=1e-9)
 
 
@@ -143,4 +147,3 @@ def test_serial_process_pool_and_dask_give_identical_results(tiny_run, tmp_path)
         dask = tmp_path / "dask.h5"
         run_study(s, scheduler=cluster, output=dask)
     _assert_same(_tables(tiny_run), _tables(dask))
-
