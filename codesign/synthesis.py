@@ -78,6 +78,8 @@ from codesign.planning import (
     ForceStage,
     ObjectScenario,
     ReachTask,
+    _frozen,
+    _vector,
     body_boundary,
     enumerate_combinations,
     force_stage,
@@ -112,19 +114,6 @@ __all__ = [
     "solve_unit",
     "solvers_for",
 ]
-
-
-def _frozen(value, dtype=float) -> np.ndarray:
-    arr = np.array(value, dtype=dtype)
-    arr.setflags(write=False)
-    return arr
-
-
-def _vector(owner: str, name: str, value, n: int, unit: str) -> np.ndarray:
-    arr = np.array(value, dtype=float).reshape(-1)
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise ModelError(f"{owner}: {name} must be {n} finite numbers [{unit}], got {value!r}")
-    return _frozen(arr)
 
 
 @dataclass(frozen=True, eq=False)
