@@ -245,6 +245,36 @@ def _add_plot(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
     p.set_defaults(handler=_plot)
 
 
+# ---- thresholds ----
+def _thresholds(args: argparse.Namespace) -> int:
+    from codesign.thresholds import study_threshold_curves, write_threshold_outputs
+
+    s = study.load(args.study)
+    out = args.out if args.out is not None else Path("results") / f"{s.name}_thresholds"
+    curves = study_threshold_curves(s)
+    table, files = write_threshold_outputs(curves, out, s.name)
+    if not args.quiet:
+        print(table)
+        print(f"{len(files)} files in {out}")
+    return EXIT_OK
+
+
+def _add_thresholds(
+    subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser
+) -> None:
+    p = subparsers.add_parser(
+        "thresholds", parents=[common], help="stability thresholds in the force angle (seed 001)",
+        description="For a two-contact fixture study of a trapezoid (seed 001): the force "
+        "angle at which the criterion stops certifying and at which the exact eigenvalues "
+        "lose stability, over the unknown aspect ratio and contact height; writes a CSV "
+        "table and the curves (PNG, PDF).",
+    )  # fmt: skip
+    p.add_argument("study", type=Path, metavar="STUDY", help="study file (.toml)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default: results/<study>_thresholds)")  # fmt: skip
+    p.set_defaults(handler=_thresholds)
+
+
 # ---- the parser ----
 
 VERBS: tuple[Callable[[argparse._SubParsersAction, argparse.ArgumentParser], None], ...] = (
@@ -254,6 +284,7 @@ VERBS: tuple[Callable[[argparse._SubParsersAction, argparse.ArgumentParser], Non
     _add_simulate,
     _add_map,
     _add_plot,
+    _add_thresholds,
     _add_check,
 )
 """The ``_add_<verb>`` functions, in the order ``--help`` lists them."""
