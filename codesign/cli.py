@@ -197,6 +197,13 @@ def _map(args: argparse.Namespace) -> int:
     axes = tuple(a.strip() for a in args.axes.split(","))
     if len(axes) != 2:
         raise CodesignError(f"--axes must name two gains separated by a comma, got {args.axes!r}")
+    if axes == ("s1", "s2"):
+        from codesign.figures import compute_region_map
+
+        name = compute_region_map(args.results, args.design, samples=args.res, overwrite=True)
+        if not args.quiet:
+            print(f"{args.results}: stored /regions/{name}")
+        return EXIT_OK
     name = compute_map(args.results, args.design, axes=axes, resolution=args.res,
                        span=args.span, overwrite=True)  # fmt: skip
     if not args.quiet:
@@ -212,8 +219,11 @@ def _add_map(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
     )  # fmt: skip
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
     p.add_argument("--design", required=True, metavar="ID", help="design id, e.g. design0")
-    p.add_argument("--axes", default="kpas,kdas", help="two gains, e.g. kpas,kdas")
-    p.add_argument("--res", type=int, default=61, metavar="N", help="grid points per axis")
+    p.add_argument("--axes", default="kpas,kdas",
+                   help="two gains, e.g. kpas,kdas; or s1,s2 for the grasp-region map of the "
+                   "design's gripper over the two contact positions (seed 004)")  # fmt: skip
+    p.add_argument("--res", type=int, default=61, metavar="N",
+                   help="grid points per axis (boundary samples for s1,s2)")  # fmt: skip
     p.add_argument("--span", type=float, default=2.0, help="relative half-range of the axes")
     p.set_defaults(handler=_map)
 

@@ -66,6 +66,7 @@ __all__ = [
     "CellCoverage",
     "cell_coverage",
     "compute_map",
+    "compute_region_map",
     "design_point",
     "gain_map_from_view",
     "sweep_values",
@@ -691,6 +692,7 @@ def write_figures(
             fig = plots.plot_gain_section(gmap, show_robustness=len(gmap.robustness) == 2,
                                           title=title)  # fmt: skip
             written += _save(fig, out / f"map_{_safe(name)}", fmts, dpi)
+        written += _write_region_maps(path, out, fmts, dpi)
         designs = res.designs
         study = _load_study(res, study_dir) if designs else None
         models: dict = {}
@@ -724,4 +726,57 @@ def write_figures(
                 fig = _regions_figure(res, feas, scenario)
                 if fig is not None:
                     written += _save(fig, out / f"regions_{_safe(scenario)}", fmts, dpi)
+    return written
+
+
+def compute_region_map(path, design_id, samples: int = 24, name=None, *, study_dir=None,
+                       overwrite: bool = False) -> str:  # fmt: skip
+    """Grasp-region map (seed 004) of a stored design's gripper: ``/regions/<name>``.
+
+    Every ordered pair of ``samples`` boundary samples of the design's object is tried
+    with the design's dimensions held fixed (:func:`codesign.regions.grasp_region_map`);
+    the file's status is left as it is.
+
+    Returns
+    -------
+    str
+        The name the map was stored under (default ``<design>_regions``).
+    """
+    import h5py
+
+    from codesign.regions import GROUP, grasp_region_map
+    from codesign.runner import synthesis_spec
+    from codesign.synthesis import solvers_for
+
+    with cres.open(path, warn=False) as res:
+        study = _load_study(res, study_dir)
+        if str(design_id) not in res.designs:
+            raise ValueError(f"{path}: no design {design_id!r}; stored: {list(res.designs)}")
+        design = res.designs[str(design_id)]
+        scenario_name = design.scenario
+    spec = synthesis_spec(study)
+    scenario = next((s for s in spec.scenarios if s.name == scenario_name), spec.scenarios[0])
+    nlp = solvers_for(spec).nlp
+    region = grasp_region_map(nlp, scenario, np.asarray(design.dims, dtype=float), samples=samples)
+    name = f"{design_id}_regions" if name is None else str(name)
+    with h5py.File(path, "a") as f:
+        if overwrite and name in f.get(GROUP, {}):
+            del f[GROUP][name]
+        region.write(f, name)
+    return name
+
+
+def _write_region_maps(path, out, fmts, dpi) -> list[Path]:
+    """Figures of the stored grasp-region maps (``/regions/<name>``)."""
+    import h5py
+
+    from codesign.regions import GROUP
+
+    written: list[Path] = []
+    with h5py.File(path, "r") as f:
+        for name, g in f[GROUP].items() if GROUP in f else ():
+            s1, s2 = g["s1"][()], g["s2"][()]
+            fig = plots.plot_regions(s1, s2, np.asarray(g["feasible"][()], dtype=bool))
+            fig.axes[0].set_title(f"grasp regions: {name}")
+            written += _save(fig, out / f"regions_{_safe(name)}", fmts, dpi)
     return written

@@ -147,3 +147,23 @@ def test_serial_process_pool_and_dask_give_identical_results(tiny_run, tmp_path)
         dask = tmp_path / "dask.h5"
         run_study(s, scheduler=cluster, output=dask)
     _assert_same(_tables(tiny_run), _tables(dask))
+
+
+def test_region_map_of_a_design_contains_its_own_grasp(tiny_run, tmp_path):
+    """Seed 004's grasp regions for the stored gripper: with its pads fixed, the grasp
+    the design was made for must be in a stable region (and stored with named axes)."""
+    import shutil
+
+    path = tmp_path / "regions.h5"
+    shutil.copy(tiny_run, path)
+    assert main(["map", str(path), "--design", "design0", "--axes", "s1,s2", "--res", "8",
+                 "--quiet"]) == 0  # fmt: skip
+    with h5py.File(path, "r") as f:
+        assert f.attrs["status"] == "complete"  # adding a map does not touch the status
+        g = f["regions/design0_regions"]
+        combination = int(f["designs/design0"].attrs["combination"])
+        i, j = f["combinations/ellipse/indices"][combination]
+        assert g["feasible"][i, j]
+        assert g["feasible"].dims[0][0].name.endswith("s1")
+    assert main(["plot", str(path), "--out", str(tmp_path / "figs"), "--quiet"]) == 0
+    assert (tmp_path / "figs" / "regions_design0_regions.png").stat().st_size > 0

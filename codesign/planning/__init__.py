@@ -1,0 +1,115 @@
+"""Algorithm 6.2 — grasp planning for a given gripper, and the per-grasp steps it shares with 6.1.
+
+MODEL.md §8 (seed 000 §6, seed 003). The gripper's dimensions are given (the
+caller may leave some free, e.g. the base position). For each k-combination of
+boundary samples: the force distribution (``min Σ|F_i|²``), the reachability of
+the pad placements and stabilising gains by the co-design NLP with fixed
+dimensions (lower = upper bounds); the stable grasp with the least total force
+``Σ|F_i|²`` is selected and the others are ranked.
+
+Search options (seed 003):
+
+- ``preselect``: two cheap necessary tests before the force stage — the pad-pair
+  distances a combination needs must lie within the gripper's range (sampled over
+  the joints and free dimensions, widened by the sampling error and the
+  penetration range), and the load must be balanceable inside the friction cones
+  (:func:`codesign.forces.preselect`);
+- ``first_feasible``: evaluate in ascending force-stage order and stop at the
+  first grasp that meets every limit (verified by :func:`codesign.nlp.verify`
+  inside :meth:`CodesignNLP.solve`);
+- ``mode="continuous"``: the NLP takes the contact geometry as parameters, so
+  contact positions cannot be NLP variables without changing :mod:`codesign.nlp`.
+  Continuous mode is therefore a **local refinement** of the arc-length positions:
+  from each of the ``multistart`` best discrete grasps, the k positions are moved
+  on a ``3^k`` pattern of steps ``±h`` (``h`` = half the sample spacing, halved
+  each round, ``rounds`` times) through :meth:`Shape.point_at`; each pattern is
+  force-staged in one batch and at most ``local_solves`` of its points are solved,
+  in ascending force order; the centre moves to the first improvement. It finds
+  grasps between the samples, not a gradient optimum over positions.
+
+Exactness of the search: the force stage uses exactly the NLP's friction cone and
+force bounds, so it is a relaxation of the NLP and its ``Σ|F|²`` is a lower bound
+of the NLP's. Combinations are solved in ascending order of that bound and the
+search stops when the bound reaches the best verified grasp: the result is the
+one exhaustive evaluation of every combination by the same NLP would select (up
+to ``bound_tol`` and to the NLP finding each combination's optimum from its
+starts). By default (``staged=False``) the NLP re-optimises penetrations and
+slopes; ``staged=True`` fixes them at the force stage's least-force distribution
+(seed 000's algorithm literally; it misses grasps whose least-force
+distribution cannot be stabilised, and on the whole-arm benchmark it needs more
+solves, not fewer).
+
+Before the NLP, a batched reach search (:class:`ReachSolver`) places the pads
+on the contacts; a combination it cannot reach is ``Unreachable``, and when the
+placements are isolated (free joints and dimensions ≤ 2k) and all of them put a
+link inside the object it is a ``Collision`` — neither costs an NLP solve.
+
+The shared steps: :class:`ObjectScenario`, :func:`enumerate_combinations`,
+:func:`force_stage` and :class:`ReachSolver` (projected Levenberg–Marquardt
+placements of the pads on the contacts, batched over a grid of joint starts).
+
+Import convention::
+
+    import codesign as cds
+    nlp = cds.nlp.build_nlp(problem, options)             # once
+    planner = cds.planning.Planner(nlp, cds.planning.PlanOptions(samples=36))
+    plan = planner.plan(scenario, dims, free=("base_x", "base_y"))
+"""
+
+from __future__ import annotations
+
+# ``name as name`` imports: re-exports outside ``__all__`` (used by other modules, tests).
+from codesign.planning._planner import (
+    PlanGrasp,
+    Planner,
+    PlanOptions,
+    PlanResult,
+    PlanTimings,
+    plan_grasp,
+)
+from codesign.planning._reach import Placements, ReachSolver, reach_solver
+from codesign.planning._reach import ReachTask as ReachTask
+from codesign.planning._reach import total_force as total_force
+from codesign.planning._reach import world_contacts as world_contacts
+from codesign.planning._scenario import (
+    PLAN_MODES,
+    CombinationSet,
+    ForceStage,
+    ObjectScenario,
+    body_boundary,
+    enumerate_combinations,
+    force_stage,
+    friction_coefficient,
+    pad_radii,
+    penetration_bounds,
+)
+from codesign.planning._scenario import STATUS_COLLISION as STATUS_COLLISION
+from codesign.planning._scenario import STATUS_FORCE as STATUS_FORCE
+from codesign.planning._scenario import STATUS_PRESELECT as STATUS_PRESELECT
+from codesign.planning._scenario import STATUS_PRUNED as STATUS_PRUNED
+from codesign.planning._scenario import STATUS_SKIPPED as STATUS_SKIPPED
+from codesign.planning._scenario import STATUS_UNREACHABLE as STATUS_UNREACHABLE
+from codesign.planning._scenario import _frozen as _frozen
+from codesign.planning._scenario import _vector as _vector
+
+__all__ = [
+    "PLAN_MODES",
+    "CombinationSet",
+    "ForceStage",
+    "ObjectScenario",
+    "Placements",
+    "PlanGrasp",
+    "PlanOptions",
+    "PlanResult",
+    "PlanTimings",
+    "Planner",
+    "ReachSolver",
+    "body_boundary",
+    "enumerate_combinations",
+    "force_stage",
+    "friction_coefficient",
+    "pad_radii",
+    "penetration_bounds",
+    "plan_grasp",
+    "reach_solver",
+]

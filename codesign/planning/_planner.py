@@ -1,0 +1,537 @@
+"""The grasp planner of Algorithm 6.2: :class:`PlanOptions`, :class:`PlanResult`,
+:class:`Planner` and :func:`plan_grasp` (private; re-exported by :mod:`codesign.planning`).
+
+Import convention::
+
+    import codesign as cds
+    from codesign.planning import ObjectScenario, Planner, PlanOptions
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections import Counter, OrderedDict
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from codesign import forces
+from codesign.errors import ModelError
+from codesign.model import ContactGeometry
+from codesign.nlp import CodesignNLP, CodesignResult
+from codesign.planning._reach import (
+    Placements,
+    ReachTask,
+    reach_solver,
+    total_force,
+    world_contacts,
+)
+from codesign.planning._scenario import (
+    PLAN_MODES,
+    STATUS_COLLISION,
+    STATUS_FORCE,
+    STATUS_PRESELECT,
+    STATUS_PRUNED,
+    STATUS_SKIPPED,
+    STATUS_UNREACHABLE,
+    CombinationSet,
+    ObjectScenario,
+    _frozen,
+    _to_body,
+    _vector,
+    body_boundary,
+    enumerate_combinations,
+    force_stage,
+    friction_coefficient,
+    pad_radii,
+    penetration_bounds,
+)
+
+# ---------------------------------------------------------------------------
+# Algorithm 6.2
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """Search options of :class:`Planner` (seed 003's modes).
+
+    Parameters
+    ----------
+    samples : int
+        Boundary samples N.
+    mode : {"discrete", "continuous"}
+        Samples only, or a local refinement of the positions (module notes).
+    preselect : bool
+        Geometric and friction-cone pre-selection before the force stage.
+    first_feasible : bool
+        Stop at the first grasp (in ascending force-stage order) that meets every limit.
+    ordered : bool
+        Ordered k-tuples (pad i gets the i-th sample).
+    attempts : int
+        NLP starts (distinct reach placements) per combination.
+    reach_tol : float
+        Largest pad-placement residual [m] counted as reachable.
+    multistart : int
+        Continuous mode: how many of the best discrete grasps are refined.
+    rounds : int
+        Continuous mode: step halvings.
+    bound_tol : float
+        Relative tolerance of the force lower bound used to stop the search [-].
+    max_solves : int, optional
+        Cap on NLP solves (the rest stay ``Not_Evaluated``).
+    staged : bool
+        True: seed 000's algorithm literally — penetrations and slopes fixed at the
+        force stage's least-force distribution (a success has its combination's
+        least force, so the first success in ascending order is the best). False
+        (default): the NLP re-optimises the forces too and also finds stable grasps
+        whose least-force distribution is not stabilisable; the force stage's
+        ``Σ|F|²`` is still a lower bound, so the search stays exact.
+    clearance_slack : float
+        When the kinematics are determined (free joints and dimensions ≤ 2k
+        closure equations, so the placements are isolated) and every placement's
+        links cross the object deeper than ``clearance + clearance_slack`` [m] (plus
+        twice the penetration range when the forces are free), the combination is
+        recorded as ``Collision`` without an NLP solve.
+    local_solves : int
+        Continuous mode: most combinations handed to the NLP per pattern round.
+    """
+
+    samples: int = 36
+    mode: str = "discrete"
+    preselect: bool = True
+    first_feasible: bool = False
+    ordered: bool = True
+    attempts: int = 2
+    reach_tol: float = 1e-5
+    multistart: int = 3
+    rounds: int = 3
+    bound_tol: float = 1e-6
+    max_solves: int | None = None
+    staged: bool = False
+    clearance_slack: float = 5e-3
+    local_solves: int = 3
+
+    def __post_init__(self):
+        if self.mode not in PLAN_MODES:
+            raise ModelError(f"PlanOptions: mode must be one of {PLAN_MODES}, got {self.mode!r}")
+        for name, low in (("samples", 3), ("attempts", 1), ("multistart", 1), ("rounds", 0),
+                          ("local_solves", 1)):  # fmt: skip
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ModelError(f"PlanOptions: {name} must be an integer >= {low}, got {value!r}")
+        if not self.reach_tol > 0:
+            raise ModelError(f"PlanOptions: reach_tol must be > 0 [m], got {self.reach_tol}")
+        if not 0 <= self.bound_tol < 1:
+            raise ModelError(f"PlanOptions: bound_tol must be in [0, 1), got {self.bound_tol}")
+
+
+@dataclass(frozen=True, eq=False)
+class PlanGrasp:
+    """A verified stable grasp.
+
+    Parameters
+    ----------
+    combination : int
+        Row in :attr:`PlanResult.combinations`; -1 for a continuous-mode grasp.
+    s : ndarray (k,)
+        Arc-length fractions of the contacts [-].
+    geometry : ContactGeometry
+        Contacts in the body frame.
+    total_force : float
+        ``Σ|F_i|²`` of the verified grasp [N²].
+    force_bound : float
+        Force stage's ``Σ|F_i|²`` of the contacts (a lower bound) [N²].
+    result : CodesignResult
+        The NLP's verified solution (joints, gains, forces, margin, decay rate, point).
+    """
+
+    combination: int
+    s: np.ndarray
+    geometry: ContactGeometry
+    total_force: float
+    force_bound: float
+    result: CodesignResult
+
+
+@dataclass(frozen=True)
+class PlanTimings:
+    """Wall times of the stages of one plan [s]."""
+
+    sampling: float
+    preselect: float
+    force_stage: float
+    reach: float
+    nlp: float
+    continuous: float
+    total: float
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """Outcome of :meth:`Planner.plan`.
+
+    Parameters
+    ----------
+    success : bool
+        A stable grasp within every limit was found.
+    reason : str
+        Why not (empty on success).
+    best : PlanGrasp or None
+        The least-force verified grasp.
+    ranking : tuple of PlanGrasp
+        Every verified grasp found, by ascending total force.
+    combinations : ndarray of int (m, k)
+        The enumerated combinations (sample indices per pad).
+    status : ndarray of str (m,)
+        ``Preselect_Rejected``, ``Force_Infeasible``, ``Unreachable``, IPOPT's status
+        (``Solve_Succeeded``, ...), ``Verification_Failed``, ``Pruned_By_Bound`` (its
+        force lower bound cannot beat the best grasp) or ``Not_Evaluated``.
+    message : ndarray of str (m,)
+        Details per combination.
+    force_bound, total_force : ndarray (m,)
+        Force-stage and verified ``Σ|F_i|²`` [N²] (NaN where none).
+    n_solves, n_reach : int
+        NLP solves and reach searches done.
+    mode : str
+        Search mode.
+    timings : PlanTimings
+    """
+
+    success: bool
+    reason: str
+    best: PlanGrasp | None
+    ranking: tuple
+    combinations: np.ndarray
+    status: np.ndarray
+    message: np.ndarray
+    force_bound: np.ndarray
+    total_force: np.ndarray
+    n_solves: int
+    n_reach: int
+    mode: str
+    timings: PlanTimings
+
+
+class Planner:
+    """Algorithm 6.2 with one NLP built once (the online algorithm).
+
+    Parameters
+    ----------
+    nlp : CodesignNLP
+        The co-design NLP (objective ``forces`` for the seed's least-force choice).
+    options : PlanOptions, optional
+    """
+
+    _block = 4  # combinations per batched reach search
+
+    def __init__(self, nlp: CodesignNLP, options: PlanOptions | None = None):
+        self.nlp, self.options = nlp, PlanOptions() if options is None else options
+        self.problem, self.model = nlp.problem, nlp.problem.model
+        self.reach = reach_solver(nlp)
+        self._ranges: OrderedDict = OrderedDict()  # small LRU caches (online use)
+        self._samples: OrderedDict = OrderedDict()
+        q, d = ca.SX.sym("q_g", self.model.n_g), ca.SX.sym("dims", self.model.topology.n_dims)
+        centres = self.model.kinematics.forward(q_g=q, dims=d)["pad_centres"]
+        self._centres = ca.Function("pad_centres", [q, d], [ca.vec(centres)], ["q_g", "dims"],
+                                    ["pad_centres"])  # fmt: skip
+
+    def bounds(self, dims, free=(), free_bounds=None) -> tuple[np.ndarray, np.ndarray]:
+        """Dimension bounds of a given gripper: ``dims`` fixed except the ``free`` names.
+
+        ``free_bounds`` maps a free name to ``(lower, upper)`` [m] (default the topology's).
+        """
+        topo = self.model.topology
+        lo = _vector("Planner", "dims", dims, topo.n_dims, "m").copy()
+        hi = lo.copy()
+        for name in free:
+            i = topo.dimension_index(name)
+            a, b = (free_bounds or {}).get(name, (topo.dimension_lower[i], topo.dimension_upper[i]))
+            if not a <= b:
+                raise ModelError(f"Planner: free_bounds[{name!r}] must have lower <= upper")
+            lo[i], hi[i] = a, b
+        return lo, hi
+
+    # ---- cached per gripper / object ----
+    def _distance_ranges(self, lo, hi):
+        """Pad-pair distance ranges [m] over joints and free dims, or None (not applicable)."""
+        key = (lo.tobytes(), hi.tobytes())
+        if key in self._ranges:
+            return self._ranges[key]
+        model, topo = self.model, self.model.topology
+        ng, k, free = model.n_g, model.k, np.flatnonzero(hi > lo)
+        out = None
+        same_radii = np.allclose(pad_radii(model, lo), pad_radii(model, hi))
+        if k >= 2 and ng <= 3 and free.size <= 4 and same_radii:
+            levels = (41, 41, 15)[ng - 1] if ng else 1
+            axes = [np.linspace(max(a, -math.pi), min(b, math.pi), levels)
+                    for a, b in zip(topo.joint_lower, topo.joint_upper, strict=True)]  # fmt: skip
+            grid = list(itertools.product(*axes))  # [()] for a fixture (no joints)
+            q = np.array(grid, dtype=float).reshape(len(grid), ng)
+            d_axes = [np.linspace(lo[i], hi[i], 3) if i in free else [lo[i]]
+                      for i in range(topo.n_dims)]  # fmt: skip
+            d = np.array(list(itertools.product(*d_axes)))
+            qq, dd = np.repeat(q, len(d), axis=0), np.tile(d, (len(q), 1))
+            c = np.array(self._centres.map(len(qq))(qq.T, dd.T)).T.reshape(len(q), len(d), k, 2)
+            pairs = list(itertools.combinations(range(k), 2))
+            dist = np.stack([np.linalg.norm(c[:, :, a] - c[:, :, b], axis=-1) for a, b in pairs])
+            grid = dist.reshape(len(pairs), *([levels] * ng), len(d))
+            err = np.zeros(len(pairs))
+            for ax in range(1, ng + 1):  # half the largest step between grid neighbours
+                err = np.maximum(err, 0.5 * np.max(np.abs(np.diff(grid, axis=ax)), axis=tuple(
+                    range(1, grid.ndim))))  # fmt: skip
+            flat = dist.reshape(len(pairs), -1)
+            out = (pairs, flat.min(axis=1) - err - 1e-6, flat.max(axis=1) + err + 1e-6)
+        self._ranges[key] = out
+        if len(self._ranges) > 16:
+            self._ranges.popitem(last=False)
+        return out
+
+    def _boundary(self, scenario: ObjectScenario, n: int):
+        key = (id(scenario), n)
+        if key not in self._samples:
+            self._samples[key] = (
+                scenario,  # keeps id(scenario) alive while cached
+                body_boundary(scenario, n),
+                scenario.outline(self.problem.outline_samples),
+            )
+        self._samples.move_to_end(key)
+        if len(self._samples) > 8:
+            self._samples.popitem(last=False)
+        return self._samples[key][1:]
+
+    # ---- one combination ----
+    def _reach(self, combs, lo, hi, dn_lo, dn_hi, count, clock) -> list:
+        """Placements of several combinations in one batched search (staged: δn fixed)."""
+        tasks = []
+        for comb, a, b in zip(combs, dn_lo, dn_hi, strict=True):
+            points, normals, outline = world_contacts(comb)
+            a, b = (comb.dn, comb.dn) if self.options.staged else (a, b)
+            tasks.append(
+                ReachTask(points, normals, lo, hi, 0.5 * (lo + hi), comb.dn, a, b, outline)
+            )
+        start = time.perf_counter()
+        found = self.reach.search_batch(tasks)
+        clock["reach"] += time.perf_counter() - start
+        count["reach"] += len(tasks)
+        return found
+
+    def _solve(self, comb, found: Placements, lo, hi, dn_lo, dn_hi, count, clock):
+        """Reachability verdict, then the NLP from the best placements."""
+        opt = self.options
+        best = float(found.residual[0]) if found.residual.size else math.inf
+        if not best <= opt.reach_tol:
+            return None, STATUS_UNREACHABLE, f"closest pad placement misses by {best * 1e3:.3g} mm"
+        ok = found.residual <= opt.reach_tol
+        n_free = int(np.sum(hi > lo)) + self.model.n_g  # penetrations: in the slack
+        slack = opt.clearance_slack + (0.0 if opt.staged else 2.0 * float(np.max(np.ptp(
+            [dn_lo, dn_hi], axis=0))))  # fmt: skip
+        deepest = float(np.max(found.clearance[ok]))
+        if n_free <= 2 * self.model.k and deepest < self.problem.clearance - slack:
+            return (
+                None,
+                STATUS_COLLISION,
+                (f"every placement has a link {-deepest * 1e3:.3g} mm inside the object"),
+            )
+        result = None
+        for a in range(min(opt.attempts, int(np.sum(ok)))):
+            start = time.perf_counter()
+            result = self.nlp.solve(replace(comb, dn=found.dn[a]), lo, hi, dims0=found.dims[a],
+                                    q_g0=found.q_g[a], staged=opt.staged)  # fmt: skip
+            clock["nlp"] += time.perf_counter() - start
+            count["solves"] += 1
+            if result.success:
+                break
+        return result, result.status, result.message
+
+    def _search(self, b, idx, order, fs, scenario, outline, lo, hi, dn_lo, dn_hi, count, clock,
+                status=None, message=None, first=False, keep=1, best_force=math.inf,
+                limit=None):  # fmt: skip
+        """Solve ``order`` (ascending force bound) while a bound can still enter the best ``keep``.
+
+        Returns the verified grasps; fills ``status``/``message`` when given.
+        """
+        opt, found, grasps, top = self.options, {}, [], [best_force]
+        status = np.full(len(fs.feasible), "", dtype=object) if status is None else status
+        message = np.full(len(fs.feasible), "", dtype=object) if message is None else message
+        for pos, j in enumerate(order):
+            if len(top) >= keep and fs.objective[j] >= top[keep - 1] * (1 - opt.bound_tol):
+                status[order[pos:]] = STATUS_PRUNED
+                message[order[pos:]] = "force lower bound >= the best verified grasp"
+                break
+            if opt.max_solves is not None and count["solves"] >= opt.max_solves:
+                message[order[pos:]] = "max_solves reached"
+                break
+            if limit is not None and pos >= limit:
+                message[order[pos:]] = "local solve limit reached"
+                break
+            if j not in found:
+                block = order[pos : pos + self._block]
+                combs = [scenario.combination(ContactGeometry.from_boundary(b, idx[i]), outline,
+                                              fs.dn[i], fs.slopes[i]) for i in block]  # fmt: skip
+                places = self._reach(combs, lo, hi, dn_lo[block], dn_hi[block], count, clock)
+                found.update(zip(block.tolist(), zip(combs, places, strict=True), strict=True))
+            comb, place = found.pop(int(j))
+            result, status[j], message[j] = self._solve(comb, place, lo, hi, dn_lo[j], dn_hi[j],
+                                                        count, clock)  # fmt: skip
+            if result is not None and result.success:
+                grasp = PlanGrasp(int(j), _frozen(b.s[idx[j]]), comb.geometry,
+                                  total_force(result), float(fs.objective[j]), result)  # fmt: skip
+                grasps.append(grasp)
+                top = sorted([*top, grasp.total_force])
+                if first:
+                    message[order[pos + 1 :]] = "stopped at the first feasible grasp"
+                    break
+        return grasps
+
+    def _bounds_for(self, rho, radii):
+        lo, hi = penetration_bounds(
+            self.problem, rho.ravel(), np.broadcast_to(radii, rho.shape).ravel()
+        )
+        return lo.reshape(rho.shape), hi.reshape(rho.shape)
+
+    def _preselect(self, b, idx, lo, hi, radii, dn_lo, dn_hi, scenario):
+        """Mask and reasons of the geometric and friction-cone pre-selection."""
+        m = idx.shape[0]
+        kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
+        ranges = self._distance_ranges(lo, hi)
+        if ranges is not None:
+            pairs, d_min, d_max = ranges
+            mid = 0.5 * (dn_lo + dn_hi)
+            centres = b.points[idx] + (radii - mid)[..., None] * b.normals[idx]
+            for p, (a, c) in enumerate(pairs):
+                need = np.linalg.norm(centres[:, a] - centres[:, c], axis=1)
+                slack = 0.5 * ((dn_hi - dn_lo)[:, a] + (dn_hi - dn_lo)[:, c])
+                bad = kept & ((need + slack < d_min[p]) | (need - slack > d_max[p]))
+                kept &= ~bad
+                reasons[bad] = (
+                    f"the gripper cannot place pads {a} and {c} at that distance (its range:"
+                    f" [{d_min[p]:.4g}, {d_max[p]:.4g}] m)"
+                )
+        rows = np.flatnonzero(kept)
+        if rows.size:
+            sel = forces.preselect(b.points[idx[rows]], b.normals[idx[rows]],
+                                   friction_coefficient(self.problem), scenario.body_wrench(),
+                                   f_min=self.problem.f_min)  # fmt: skip
+            kept[rows] = sel.feasible
+            reasons[rows] = np.array(sel.reasons, dtype=object)
+        return kept, reasons
+
+    def plan(self, scenario: ObjectScenario, dims, free=(), free_bounds=None) -> PlanResult:
+        """Plan the least-force stable grasp of ``scenario`` with the gripper ``dims``.
+
+        Parameters
+        ----------
+        scenario : ObjectScenario
+            The object (pose from perception), its mass and loads.
+        dims : array_like (n_dims,)
+            The gripper's dimensions [m].
+        free : sequence of str
+            Dimension names left free for the NLP (e.g. ``("base_x", "base_y")``).
+        free_bounds : mapping, optional
+            ``name -> (lower, upper)`` [m] of the free dimensions.
+
+        Returns
+        -------
+        PlanResult
+            Never raises for an infeasible task: ``success`` is False and ``reason``
+            says why.
+        """
+        opt, model, problem = self.options, self.model, self.problem
+        t_all = time.perf_counter()
+        clock = dict.fromkeys(("sampling", "preselect", "force_stage", "reach", "nlp"), 0.0)
+        count = {"reach": 0, "solves": 0}
+        lo, hi = self.bounds(dims, free, free_bounds)
+        start = time.perf_counter()
+        b, outline = self._boundary(scenario, opt.samples)
+        combos = enumerate_combinations(b, model.k, ordered=opt.ordered)
+        idx, m = combos.indices, len(combos)
+        radii = pad_radii(model, 0.5 * (lo + hi))
+        dn_lo, dn_hi = self._bounds_for(b.rho[idx], radii)
+        clock["sampling"] = time.perf_counter() - start
+        status = np.full(m, STATUS_SKIPPED, dtype=object)
+        message = np.full(m, "", dtype=object)
+        kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
+        if opt.preselect and m and problem.f_min <= problem.f_max:  # else: say f_min > f_max
+            start = time.perf_counter()
+            kept, reasons = self._preselect(b, idx, lo, hi, radii, dn_lo, dn_hi, scenario)
+            clock["preselect"] = time.perf_counter() - start
+        status[~kept], message[~kept] = STATUS_PRESELECT, reasons[~kept]
+        start = time.perf_counter()
+        fs = force_stage(b, CombinationSet(idx, kept, tuple(reasons)), scenario, problem, radii)
+        clock["force_stage"] = time.perf_counter() - start
+        bad = kept & ~fs.feasible
+        status[bad], message[bad] = STATUS_FORCE, fs.reason[bad]
+        order = np.flatnonzero(fs.feasible)
+        order = order[np.argsort(fs.objective[order], kind="stable")]
+        keep = opt.multistart if opt.mode == "continuous" and not opt.first_feasible else 1
+        grasps = self._search(b, idx, order, fs, scenario, outline, lo, hi, dn_lo, dn_hi,
+                              count, clock, status, message, opt.first_feasible, keep)  # fmt: skip
+        forces_found = np.full(m, np.nan)
+        for g in grasps:
+            forces_found[g.combination] = g.total_force
+        start = time.perf_counter()
+        if opt.mode == "continuous" and grasps:
+            seeds = sorted(grasps, key=lambda g: g.total_force)
+            seeds = seeds[: 1 if opt.first_feasible else opt.multistart]
+            for seed in seeds:
+                grasps += self._refine(scenario, seed, lo, hi, radii, outline, count, clock)
+        t_cont = time.perf_counter() - start
+        ranking = tuple(sorted(grasps, key=lambda g: g.total_force))
+        best = ranking[0] if ranking else None
+        return PlanResult(
+            success=best is not None,
+            reason="" if best is not None else _why(status, message),
+            best=best, ranking=ranking, combinations=idx, status=_frozen(status, str),
+            message=_frozen(message, str), force_bound=fs.objective,
+            total_force=_frozen(forces_found), n_solves=count["solves"],
+            n_reach=count["reach"], mode=opt.mode,
+            timings=PlanTimings(**clock, continuous=t_cont, total=time.perf_counter() - t_all),
+        )  # fmt: skip
+
+    def _refine(self, scenario, seed, lo, hi, radii, outline, count, clock) -> list[PlanGrasp]:
+        """Continuous mode: pattern search of the arc-length positions around ``seed``."""
+        opt, k = self.options, self.model.k
+        steps = np.array([o for o in itertools.product((-1.0, 0.0, 1.0), repeat=k) if any(o)])
+        centre, best_force, h = np.array(seed.s), seed.total_force, 0.5 / opt.samples
+        found = []
+        for _ in range(opt.rounds):
+            s = np.mod(centre + h * steps, 1.0)
+            b = _to_body(scenario.shape.point_at(s.ravel()), scenario.centroid)
+            idx = np.arange(s.size).reshape(s.shape)
+            valid = np.all(np.isin(b.kind[idx], ("curved", "flat")), axis=1)
+            combos = CombinationSet(idx, valid, tuple("feasible" if v else "not a contact candidate"
+                                                      for v in valid))  # fmt: skip
+            fs = force_stage(b, combos, scenario, self.problem, radii)
+            dn_lo, dn_hi = self._bounds_for(b.rho[idx], radii)
+            order = np.flatnonzero(fs.feasible)
+            order = order[np.argsort(fs.objective[order], kind="stable")]
+            better = self._search(b, idx, order, fs, scenario, outline, lo, hi, dn_lo, dn_hi,
+                                  count, clock, first=True, best_force=best_force,
+                                  limit=opt.local_solves)  # fmt: skip
+            for g in better:  # first improvement: move the centre there
+                best_force, centre = g.total_force, s[g.combination]
+                found.append(replace(g, combination=-1))
+            h *= 0.5
+        return found
+
+
+def _why(status: np.ndarray, message: np.ndarray) -> str:
+    """A one-line account of why no combination gave a grasp."""
+    if status.size == 0:
+        return "the boundary has no contact candidates for k pads"
+    parts = []
+    for st, n in Counter(status.tolist()).most_common():
+        rows = np.flatnonzero(status == st)
+        common = [m for m, _ in Counter(message[rows].tolist()).most_common(2) if m]
+        parts.append(f"{n} {st}" + (f" ({'; '.join(common)})" if common else ""))
+    return "no stable grasp within the limits: " + "; ".join(parts)
+
+
+def plan_grasp(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), free_bounds=None,
+               options: PlanOptions | None = None) -> PlanResult:  # fmt: skip
+    """One-shot :meth:`Planner.plan` (build a :class:`Planner` to plan repeatedly)."""
+    return Planner(nlp, options).plan(scenario, dims, free, free_bounds)

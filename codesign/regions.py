@@ -1,0 +1,382 @@
+"""Grasp regions of a given gripper: feasibility over the two contact positions (seed 004).
+
+For a two-pad gripper (k = 2) whose dimensions are given (some may be left
+free, e.g. the palm position), every ordered pair ``(i, j)`` of ``N`` boundary
+samples — pad 1 at arc-length fraction ``s₁ = s[i]``, pad 2 at ``s₂ = s[j]`` —
+goes through the steps of Algorithm 6.2 (:mod:`codesign.planning`) without any
+pruning: the optional pre-selection, the force stage (least ``Σ|F_i|²`` inside
+the NLP's friction cones and force bounds), the batched reach search (a pair it
+cannot reach is ``Unreachable`` and costs no NLP solve) and the co-design NLP
+with the fixed dimensions as equal bounds. A cell is *feasible* when the NLP
+succeeded, i.e. IPOPT converged and the numeric re-verification from the model
+passed (:meth:`codesign.nlp.CodesignNLP.solve`).
+
+The feasible mask on the torus ``[0, 1)²`` is split into connected regions
+(:func:`codesign.maps.stable_regions`, periodic both ways) and its projections
+(the ``s₁`` with any feasible partner ``s₂``, and likewise ``s₂``) into arcs
+(:func:`codesign.maps.stable_arcs`): regions, not isolated points, so that a
+grasp can tolerate a placement error.
+
+Statuses per cell: ``Same_Sample`` (the diagonal ``i = j``),
+``Not_A_Candidate`` (a corner or concave sample), ``Preselect_Rejected``,
+``Force_Infeasible``, ``Unreachable``, ``Collision``, IPOPT's return status
+(``Solve_Succeeded`` on the feasible cells) or ``Verification_Failed``; the
+``message`` says why. ``margin`` and ``decay_rate`` are those of the NLP's last
+attempt (NaN where no NLP was solved); they are the *best* margin when the NLP
+was built with ``objective="max_margin"``.
+
+Import convention::
+
+    import codesign as cds
+    from codesign.regions import grasp_region_map
+    gmap = grasp_region_map(nlp, scenario, dims, free=("palm_x", "palm_y"), samples=24)
+    gmap.regions.regions[0].size, gmap.arcs1[0].midpoint
+    gmap.write("results/plan.h5", "apple_regions")  # /regions/apple_regions
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from codesign.maps import Arc, ArrayBundle, NamedArray, RegionMap, stable_arcs, stable_regions
+from codesign.model import ContactGeometry
+from codesign.nlp import CodesignNLP
+from codesign.planning import (
+    CombinationSet,
+    ObjectScenario,
+    Planner,
+    PlanOptions,
+    enumerate_combinations,
+    force_stage,
+    pad_radii,
+)
+from codesign.results import _layout as L
+
+__all__ = ["GROUP", "GraspRegionMap", "RegionTimings", "grasp_region_map"]
+
+GROUP = "regions"
+"""HDF5 group of the grasp-region maps (``/regions/<name>``; gain maps are in ``/maps``)."""
+
+STATUS_SAME = "Same_Sample"
+STATUS_NOT_CANDIDATE = "Not_A_Candidate"
+STATUS_PRESELECT = "Preselect_Rejected"
+STATUS_FORCE = "Force_Infeasible"
+AXES = ("s1", "s2")
+
+_BLOCK = 32  # pairs per batched reach search
+
+
+def _frozen(value, dtype=float) -> np.ndarray:
+    arr = np.array(value, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class RegionTimings:
+    """Wall times of the stages of one :func:`grasp_region_map` [s]."""
+
+    sampling: float
+    preselect: float
+    force_stage: float
+    reach: float
+    nlp: float
+    regions: float
+    total: float
+
+
+@dataclass(frozen=True, eq=False)
+class GraspRegionMap:
+    """Feasibility and margin of a given gripper over the contact positions ``(s₁, s₂)``.
+
+    Attributes
+    ----------
+    s : ndarray (N,)
+        Arc-length fractions of the boundary samples [-] (both axes).
+    feasible : ndarray of bool (N, N)
+        ``[i, j]``: pad 1 at ``s[i]`` and pad 2 at ``s[j]`` is a verified stable grasp.
+    margin : ndarray (N, N)
+        Criterion margin of the NLP's solution [-] (NaN where no NLP was solved).
+    decay_rate : ndarray (N, N)
+        ``−max Re λ(A)`` of the NLP's solution [1/s] (NaN where no NLP was solved).
+    total_force : ndarray (N, N)
+        ``Σ|F_i|²`` of the feasible grasps [N²] (NaN elsewhere).
+    force_bound : ndarray (N, N)
+        Force stage's least ``Σ|F_i|²`` [N²] (NaN where force-infeasible).
+    status, message : ndarray of str (N, N)
+        Outcome per cell and why (module notes).
+    regions : codesign.maps.RegionMap
+        Connected components of ``feasible`` on the torus (periodic both ways).
+    arcs1, arcs2 : tuple of codesign.maps.Arc
+        Contiguous runs of the ``s₁`` (``s₂``) values with at least one feasible partner.
+    object_name : str
+        The scenario's name.
+    dims_lower, dims_upper : ndarray (n_dims,)
+        Dimension bounds of the solves [m] (equal except the free dimensions).
+    dimension_names : tuple of str
+    objective : str
+        The NLP's objective (``"max_margin"``: ``margin`` is the best margin).
+    n_solves, n_reach : int
+        NLP solves and reach searches done.
+    timings : RegionTimings
+    """
+
+    s: np.ndarray
+    feasible: np.ndarray
+    margin: np.ndarray
+    decay_rate: np.ndarray
+    total_force: np.ndarray
+    force_bound: np.ndarray
+    status: np.ndarray
+    message: np.ndarray
+    regions: RegionMap
+    arcs1: tuple[Arc, ...]
+    arcs2: tuple[Arc, ...]
+    object_name: str
+    dims_lower: np.ndarray
+    dims_upper: np.ndarray
+    dimension_names: tuple[str, ...]
+    objective: str
+    n_solves: int
+    n_reach: int
+    timings: RegionTimings
+
+    @property
+    def feasible1(self) -> np.ndarray:
+        """``s₁`` samples with any feasible partner (N,) (the mask of :attr:`arcs1`)."""
+        return self.feasible.any(axis=1)
+
+    @property
+    def feasible2(self) -> np.ndarray:
+        """``s₂`` samples with any feasible partner (N,) (the mask of :attr:`arcs2`)."""
+        return self.feasible.any(axis=0)
+
+    def to_arrays(self) -> ArrayBundle:
+        """Named arrays with units and axes ``("s1", "s2")`` for ``/regions/<name>``.
+
+        The 1-D arrays ``s1`` and ``s2`` are the axes (dimension scales); every
+        other array lies on them. Arcs and regions are summarised in ``attrs``
+        (``arcs1_lower``, ``arcs1_upper``, ``arcs1_extent``, ``arcs1_midpoint``,
+        likewise ``arcs2_*``; ``region_size``, ``region_fraction``,
+        ``region_interior_s1``, ``region_interior_s2``).
+        """
+        grid = AXES
+        arrays = (
+            NamedArray("s1", self.s, "1", ("s1",)),
+            NamedArray("s2", self.s, "1", ("s2",)),
+            NamedArray("feasible", self.feasible, "1", grid),
+            NamedArray("margin", self.margin, "1", grid),
+            NamedArray("decay_rate", self.decay_rate, "1/s", grid),
+            NamedArray("total_force", self.total_force, "N^2", grid),
+            NamedArray("force_bound", self.force_bound, "N^2", grid),
+            NamedArray("status", self.status, "", grid),
+            NamedArray("message", self.message, "", grid),
+            NamedArray("region", self.regions.labels, "1", grid),
+            NamedArray("s1_feasible", self.feasible1, "1", ("s1",)),
+            NamedArray("s2_feasible", self.feasible2, "1", ("s2",)),
+        )
+        attrs: dict[str, Any] = {
+            "kind": "grasp_regions",
+            "axes": AXES,
+            "label": f"grasp regions of {self.object_name}",
+            "object": self.object_name,
+            "objective": self.objective,
+            "dimension_names": self.dimension_names,
+            "dims_lower": self.dims_lower,
+            "dims_upper": self.dims_upper,
+            "periodic": tuple(int(p) for p in self.regions.periodic),
+            "n_regions": len(self.regions.regions),
+            "n_solves": self.n_solves,
+        }
+        for key, arcs in (("arcs1", self.arcs1), ("arcs2", self.arcs2)):
+            for field in ("lower", "upper", "extent", "midpoint"):
+                attrs[f"{key}_{field}"] = np.array([getattr(a, field) for a in arcs], float)
+        regs = self.regions.regions
+        attrs["region_size"] = np.array([r.size for r in regs], dtype=np.int64)
+        attrs["region_fraction"] = np.array([r.fraction for r in regs], dtype=float)
+        attrs["region_interior_s1"] = np.array([self.s[r.interior_cell[0]] for r in regs], float)
+        attrs["region_interior_s2"] = np.array([self.s[r.interior_cell[1]] for r in regs], float)
+        return ArrayBundle(arrays, attrs)
+
+    def write(self, target: str | Path | h5py.Group, name: str) -> None:
+        """Store the map under ``/regions/<name>`` (axes ``s1``, ``s2`` as dimension scales).
+
+        Parameters
+        ----------
+        target : str, Path or h5py.Group
+            An open file (or group: ``regions`` is created in its file's root), or a
+            path opened in ``"a"`` mode. Root attributes (``status``) are untouched.
+        name : str
+            Group name under ``/regions`` (must not exist yet).
+        """
+        name = L.check_name("GraspRegionMap.write", "name", name)
+        if isinstance(target, h5py.Group):
+            self._fill(target.file, name)
+            return
+        if not isinstance(target, str | Path):
+            raise ValueError(
+                f"GraspRegionMap.write: target must be a path or an h5py File/Group, got {target!r}"
+            )
+        with h5py.File(target, "a") as f:
+            self._fill(f, name)
+
+    def _fill(self, f: h5py.File, name: str) -> None:
+        maps = f.require_group(GROUP)
+        if name in maps:
+            raise ValueError(f"GraspRegionMap.write: /{GROUP}/{name} already exists")
+        g = maps.create_group(name)
+        bundle = self.to_arrays()
+        for key, value in bundle.attrs.items():
+            g.attrs[key] = list(value) if isinstance(value, tuple | list) else value
+        scales = {}
+        for a in bundle.arrays:
+            if a.dims == (a.name,):
+                ds = L.put(g, a.name, np.asarray(a.data), a.units)
+                ds.make_scale(a.name)
+                scales[a.name] = ds
+        for a in bundle.arrays:
+            if a.name not in scales:
+                ds = L.put(g, a.name, np.asarray(a.data), a.units)
+                for axis, dim in enumerate(a.dims):
+                    ds.dims[axis].attach_scale(scales[dim])
+
+
+def grasp_region_map(
+    nlp: CodesignNLP,
+    scenario: ObjectScenario,
+    dims,
+    free=(),
+    free_bounds=None,
+    samples: int = 24,
+    *,
+    preselect: bool = True,
+    attempts: int = 2,
+    reach_tol: float = 1e-5,
+) -> GraspRegionMap:
+    """Evaluate every ordered pair of ``samples`` contact positions for a given two-pad gripper.
+
+    Parameters
+    ----------
+    nlp : CodesignNLP
+        The co-design NLP (built once; ``objective="max_margin"`` for the best margin).
+    scenario : ObjectScenario
+        The object, its pose, mass and loads.
+    dims : array_like (n_dims,)
+        The gripper's dimensions [m].
+    free : sequence of str
+        Dimension names left free (e.g. ``("palm_x", "palm_y")``).
+    free_bounds : mapping, optional
+        ``name -> (lower, upper)`` [m] of the free dimensions (default the topology's).
+    samples : int
+        Boundary samples N, uniform in arc length (N ≥ 3).
+    preselect : bool
+        Run the planner's cheap necessary tests (pad distances, friction cones) first.
+    attempts : int
+        NLP starts (distinct reach placements) per pair.
+    reach_tol : float
+        Largest pad-placement residual counted as reachable [m].
+
+    Returns
+    -------
+    GraspRegionMap
+
+    Raises
+    ------
+    ValueError
+        If the gripper does not have exactly two pads, or an option is out of range.
+    """
+    t_all = time.perf_counter()
+    model = nlp.problem.model
+    if model.k != 2:
+        raise ValueError(
+            f"grasp_region_map: the gripper must have k = 2 pads (a map over s1, s2),"
+            f" got k = {model.k} ({model.topology.name})"
+        )
+    if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 3:
+        raise ValueError(f"grasp_region_map: samples must be an integer >= 3, got {samples!r}")
+    samples = int(samples)
+    options = PlanOptions(samples=samples, preselect=preselect, attempts=attempts,
+                          reach_tol=reach_tol)  # fmt: skip
+    planner = Planner(nlp, options)
+    problem = planner.problem
+    clock = dict.fromkeys(("sampling", "preselect", "force_stage", "reach", "nlp"), 0.0)
+    count = {"reach": 0, "solves": 0}
+    lo, hi = planner.bounds(dims, free, free_bounds)
+
+    # ---- samples and pairs ----
+    start = time.perf_counter()
+    b, outline = planner._boundary(scenario, samples)
+    combos = enumerate_combinations(b, 2, ordered=True)
+    idx, m = combos.indices, len(combos)
+    radii = pad_radii(model, 0.5 * (lo + hi))
+    dn_lo, dn_hi = planner._bounds_for(b.rho[idx], radii)
+    clock["sampling"] = time.perf_counter() - start
+    shape = (samples, samples)
+    status = np.full(shape, STATUS_NOT_CANDIDATE, dtype=object)
+    message = np.full(shape, "a sample is not a contact candidate (corner or concave)", object)
+    np.fill_diagonal(status, STATUS_SAME)
+    np.fill_diagonal(message, "both pads on the same sample")
+    margin, decay = np.full(shape, np.nan), np.full(shape, np.nan)
+    forces_found, bound = np.full(shape, np.nan), np.full(shape, np.nan)
+    feasible = np.zeros(shape, dtype=bool)
+    rows, cols = (idx[:, 0], idx[:, 1]) if m else (np.zeros(0, int), np.zeros(0, int))
+
+    # ---- pre-selection and force stage ----
+    kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
+    if preselect and m and problem.f_min <= problem.f_max:
+        start = time.perf_counter()
+        kept, reasons = planner._preselect(b, idx, lo, hi, radii, dn_lo, dn_hi, scenario)
+        clock["preselect"] = time.perf_counter() - start
+    pair_status = np.full(m, "", dtype=object)
+    pair_message = np.full(m, "", dtype=object)
+    pair_status[~kept], pair_message[~kept] = STATUS_PRESELECT, reasons[~kept]
+    start = time.perf_counter()
+    fs = force_stage(b, CombinationSet(idx, kept, tuple(reasons)), scenario, problem, radii)
+    clock["force_stage"] = time.perf_counter() - start
+    bad = kept & ~fs.feasible
+    pair_status[bad], pair_message[bad] = STATUS_FORCE, fs.reason[bad]
+    bound[rows, cols] = fs.objective
+
+    # ---- reach search and NLP, every force-feasible pair ----
+    todo = np.flatnonzero(fs.feasible)
+    for first in range(0, todo.size, _BLOCK):
+        block = todo[first : first + _BLOCK]
+        combs = [scenario.combination(ContactGeometry.from_boundary(b, idx[p]), outline,
+                                      fs.dn[p], fs.slopes[p]) for p in block]  # fmt: skip
+        places = planner._reach(combs, lo, hi, dn_lo[block], dn_hi[block], count, clock)
+        for p, comb, place in zip(block, combs, places, strict=True):
+            result, pair_status[p], pair_message[p] = planner._solve(
+                comb, place, lo, hi, dn_lo[p], dn_hi[p], count, clock
+            )
+            if result is None:
+                continue
+            i, j = rows[p], cols[p]
+            margin[i, j], decay[i, j] = float(result.margin), float(result.decay_rate)
+            if result.success:
+                feasible[i, j] = True
+                forces_found[i, j] = float(np.sum(np.square(result.f_n) + np.square(result.f_t)))
+    status[rows, cols], message[rows, cols] = pair_status, pair_message
+
+    # ---- regions and arcs ----
+    start = time.perf_counter()
+    regions = stable_regions(feasible, periodic=(True, True))
+    arcs1 = stable_arcs(b.s, feasible.any(axis=1))
+    arcs2 = stable_arcs(b.s, feasible.any(axis=0))
+    t_regions = time.perf_counter() - start
+    topo = model.topology
+    return GraspRegionMap(
+        s=_frozen(b.s), feasible=_frozen(feasible, bool), margin=_frozen(margin),
+        decay_rate=_frozen(decay), total_force=_frozen(forces_found), force_bound=_frozen(bound),
+        status=_frozen(status.astype(str), str), message=_frozen(message.astype(str), str),
+        regions=regions, arcs1=arcs1, arcs2=arcs2, object_name=str(scenario.name),
+        dims_lower=_frozen(lo), dims_upper=_frozen(hi),
+        dimension_names=tuple(topo.dimension_names), objective=str(nlp.options.objective),
+        n_solves=count["solves"], n_reach=count["reach"],
+        timings=RegionTimings(**clock, regions=t_regions, total=time.perf_counter() - t_all),
+    )  # fmt: skip

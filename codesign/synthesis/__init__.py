@@ -1,0 +1,97 @@
+"""Algorithm 6.1 — gripper and controller synthesis over a grid of dimension cells.
+
+MODEL.md §7 (seed 000 §6). For every object (scenario) the boundary is sampled,
+the k-combinations of contact samples are enumerated (optionally pre-selected,
+seed 003), the contact forces of each combination are distributed
+(``min Σ|F_i|²``, :mod:`codesign.forces`; :func:`prepare`), and the co-design NLP
+(:mod:`codesign.nlp`) is solved for every (combination, dimension cell) of the
+grid. Cells are the Cartesian product of per-dimension intervals; each solve
+gets its cell as dimension bounds. The feasibility/margin matrix is then
+*intersected* (:func:`intersect`): cells feasible for every object come first,
+ranked by the fewest feasible combinations of any object, then the total, then
+the worst object's best margin (for one object: most feasible combinations,
+ties by margin). The winner is *refined* (:func:`refine`) by a multi-scenario
+NLP with shared dimensions (and, optionally, gains), per-scenario joints, gains
+and forces, maximising the worst-case margin; every scenario of the refined
+design is re-verified from the model (:func:`codesign.nlp.verify`: equilibrium,
+limits, eigenvalues, criterion) and by the nonlinear simulation
+(:mod:`codesign.simulate`).
+
+Conventions
+-----------
+- Combinations are **ordered**: row ``(i, j)`` puts sample ``i`` under pad 1 and
+  ``j`` under pad 2. For topologies whose pads are not interchangeable both
+  orders are distinct grasps; ``ordered=False`` enumerates each set once.
+- Boundary coverage of a cell is the fraction of the ``N`` boundary samples that
+  appear in at least one feasible combination of the cell. Samples are uniform
+  in arc length, so it is the covered fraction of the perimeter to within one
+  sample spacing (each sample stands for ``perimeter / N``).
+- Work units are chunks of combinations × all cells; :func:`solve_unit` is pure
+  and results do not depend on the chunking (warm starts only pass from one
+  cell to the next of the *same* combination). A worker gets its NLP from
+  :func:`solvers_for`, a per-process cache keyed by the spec's content, so it
+  builds it once, not per task.
+- Each solve starts from a pad placement found by the batched projected
+  Levenberg–Marquardt search of :class:`codesign.planning.ReachSolver` (joints,
+  dimensions in the cell and penetrations between the ``f_min`` and ``f_max``
+  ones, from a grid of joint starts; the reach search itself starts at the cell
+  centre). A (combination, cell) it cannot reach within ``reach_tol`` is recorded
+  as ``Unreachable`` without an NLP solve; the others try up to ``attempts``
+  distinct placements in turn.
+- Statuses in the matrix: IPOPT's return status, ``Verification_Failed``,
+  ``Unreachable``, or for combinations that never reached the NLP
+  ``Preselect_Rejected`` / ``Force_Infeasible`` (the reason is in ``message``).
+
+Import convention::
+
+    import codesign as cds
+    spec = cds.synthesis.SynthesisSpec(topology, law, scenarios, f_min=1.0, f_max=50.0, ...)
+    result = cds.synthesis.run_synthesis(spec)
+"""
+
+from __future__ import annotations
+
+# ``name as name`` imports: re-exports outside ``__all__`` used by benchmarks.
+from codesign.planning import (
+    CombinationSet,
+    ForceStage,
+    ObjectScenario,
+    enumerate_combinations,
+    force_stage,
+)
+from codesign.synthesis._cells import Intersection, intersect, run_unit, solve_unit, solvers_for
+from codesign.synthesis._driver import (
+    ScenarioStudy,
+    SynthesisResult,
+    SynthesisTimings,
+    prepare,
+    run_synthesis,
+)
+from codesign.synthesis._refine import T_MAX as T_MAX
+from codesign.synthesis._refine import RefinedDesign, RefinedScenario, refine
+from codesign.synthesis._refine import _solve_inputs as _solve_inputs
+from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
+
+__all__ = [
+    "CellRecord",
+    "CombinationSet",
+    "ForceStage",
+    "Intersection",
+    "ObjectScenario",
+    "RefinedDesign",
+    "RefinedScenario",
+    "ScenarioStudy",
+    "SynthesisResult",
+    "SynthesisSpec",
+    "SynthesisTimings",
+    "SynthesisUnit",
+    "enumerate_combinations",
+    "force_stage",
+    "intersect",
+    "prepare",
+    "refine",
+    "run_synthesis",
+    "run_unit",
+    "solve_unit",
+    "solvers_for",
+]

@@ -1,0 +1,229 @@
+"""Work units over the cell grid, the cached solvers and the intersection of the
+feasibility matrix (private; re-exported by :mod:`codesign.synthesis`).
+
+Import convention::
+
+    import codesign as cds
+    from codesign.synthesis import SynthesisSpec, run_synthesis
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import OrderedDict
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from codesign.model import GraspModel
+from codesign.nlp import CodesignNLP, GraspProblem, build_nlp
+from codesign.planning import STATUS_UNREACHABLE, ReachTask, _frozen, reach_solver, world_contacts
+from codesign.simulate import Simulator
+from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
+
+
+def _nan_record(model: GraspModel, **fields) -> CellRecord:
+    nan = lambda n: np.full(n, np.nan)  # noqa: E731
+    k, ng = model.k, model.n_g
+    return CellRecord(
+        **fields, success=False, iterations=0, attempts=0, solve_time=0.0, objective=math.nan,
+        margin=math.nan, decay_rate=math.nan, certified=False,
+        dims=nan(model.topology.n_dims), q_g=nan(ng), gains=nan(model.controller.n_gains),
+        dn=nan(k), slopes=nan(k), f_n=nan(k), f_t=nan(k), tau_star=nan(ng),
+    )  # fmt: skip
+
+
+def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
+    """Solve every (combination, cell) of a unit; pure (no state kept between calls).
+
+    The pad placements of all cells of a combination are searched in one batch;
+    the cells are then solved in order, and a success passes its gains and slopes
+    on to the next cell of the same combination (warm start).
+    """
+    reach, model = reach_solver(nlp), nlp.problem.model
+    lower, upper = unit.cells_lower, unit.cells_upper
+    records = []
+    for row, (j, comb) in enumerate(zip(unit.combination_ids, unit.combinations, strict=True)):
+        points, normals, outline = world_contacts(comb)
+        tasks = [
+            ReachTask(
+                points,
+                normals,
+                lo,
+                hi,
+                0.5 * (lo + hi),
+                comb.dn,
+                unit.dn_lower[row],
+                unit.dn_upper[row],
+                outline,
+            )
+            for lo, hi in zip(lower, upper, strict=True)
+        ]
+        prev = None
+        for c, found in enumerate(reach.search_batch(tasks)):
+            head = {"scenario": unit.scenario, "combination": int(j), "cell": c}
+            best = float(found.residual[0]) if found.residual.size else math.inf
+            if not best <= unit.reach_tol:
+                records.append(_nan_record(
+                    model, **head, status=STATUS_UNREACHABLE, reach_residual=best,
+                    message=f"closest pad placement misses by {best * 1e3:.3g} mm",
+                ))  # fmt: skip
+                continue
+            n_try = min(unit.attempts, int(np.sum(found.residual <= unit.reach_tol)))
+            iterations, elapsed = 0, 0.0
+            for a in range(n_try):
+                slopes = comb.slopes if prev is None else prev.slopes
+                result = nlp.solve(
+                    replace(comb, dn=found.dn[a], slopes=slopes), lower[c], upper[c],
+                    dims0=found.dims[a], q_g0=found.q_g[a],
+                    gains0=None if prev is None else prev.gains,
+                )  # fmt: skip
+                iterations, elapsed = iterations + result.iterations, elapsed + result.solve_time
+                if result.success:
+                    break
+            records.append(CellRecord(
+                **head, success=result.success, status=result.status, message=result.message,
+                iterations=iterations, attempts=a + 1, solve_time=elapsed,
+                objective=result.objective, margin=result.margin, decay_rate=result.decay_rate,
+                certified=result.certified, reach_residual=best, dims=result.dims,
+                q_g=result.q_g, gains=result.gains, dn=result.dn, slopes=result.slopes,
+                f_n=result.f_n, f_t=result.f_t, tau_star=result.tau_star,
+            ))  # fmt: skip
+            if result.success:
+                prev = result
+    return records
+
+
+@dataclass(eq=False)
+class _Solvers:
+    """The per-process NLPs of a spec (built once)."""
+
+    model: GraspModel
+    problem: GraspProblem
+    nlp: CodesignNLP
+    build_time: float
+    _margin_nlp: CodesignNLP | None = None
+
+    _simulator: Simulator | None = None
+
+    @property
+    def simulator(self) -> Simulator:
+        """The nonlinear simulator of the model, built on first use."""
+        if self._simulator is None:
+            self._simulator = Simulator(self.model)
+        return self._simulator
+
+    @property
+    def margin_nlp(self) -> CodesignNLP:
+        """The same NLP maximising the stability margin (refinement), built on first use."""
+        if self._margin_nlp is None:
+            self._margin_nlp = build_nlp(
+                self.problem, replace(self.nlp.options, objective="max_margin")
+            )
+        return self._margin_nlp
+
+
+_SOLVERS: OrderedDict = OrderedDict()
+
+
+def solvers_for(spec: SynthesisSpec) -> _Solvers:
+    """The model and NLPs of ``spec``, cached per process by :meth:`SynthesisSpec.key`."""
+    key = spec.key()
+    if key not in _SOLVERS:
+        start = time.perf_counter()
+        model = GraspModel(spec.topology, spec.contact_law, spec.controller)
+        problem = spec.problem(model)
+        nlp = build_nlp(problem, spec.options)
+        _SOLVERS[key] = _Solvers(model, problem, nlp, time.perf_counter() - start)
+        while len(_SOLVERS) > 4:
+            _SOLVERS.popitem(last=False)
+    _SOLVERS.move_to_end(key)
+    return _SOLVERS[key]
+
+
+def run_unit(spec: SynthesisSpec, unit: SynthesisUnit) -> list[CellRecord]:
+    """:func:`solve_unit` with the NLP of this process's cache (for executors)."""
+    return solve_unit(solvers_for(spec).nlp, unit)
+
+
+# ---------------------------------------------------------------------------
+# intersection
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Intersection:
+    """Coverage of the dimension cells and the winner (MODEL.md §7 step 4).
+
+    Parameters
+    ----------
+    count : ndarray of int (n_objects, n_cells)
+        Feasible combinations per object and cell.
+    coverage : ndarray (n_objects, n_cells)
+        Fraction of the N boundary samples in at least one feasible combination [-].
+    best_margin : ndarray (n_objects, n_cells)
+        Largest margin of a feasible combination (NaN: none) [-].
+    common : ndarray of bool (n_cells,)
+        Cells feasible for every object.
+    order : ndarray of int (n_cells,)
+        Cells ranked: common first, then by the fewest feasible combinations of any
+        object, the total number, and the worst object's best margin (all descending).
+    best_cell : int
+        ``order[0]`` if it is common, else -1.
+    reason : str
+        Why there is no best cell (empty otherwise).
+    """
+
+    count: np.ndarray
+    coverage: np.ndarray
+    best_margin: np.ndarray
+    common: np.ndarray
+    order: np.ndarray
+    best_cell: int
+    reason: str
+
+
+def intersect(feasible, indices, n_samples, margin) -> Intersection:
+    """Intersect the feasibility matrices of several objects.
+
+    Parameters
+    ----------
+    feasible : sequence of ndarray of bool, shape (m_s, n_cells)
+        Per object: combination × cell feasibility.
+    indices : sequence of ndarray of int, shape (m_s, k)
+        Per object: the combinations' sample indices.
+    n_samples : sequence of int
+        Per object: number of boundary samples N.
+    margin : sequence of ndarray, shape (m_s, n_cells)
+        Per object: criterion margins [-].
+    """
+    n_cells = np.asarray(feasible[0]).shape[1]
+    n_obj = len(feasible)
+    count = np.zeros((n_obj, n_cells), dtype=int)
+    coverage = np.zeros((n_obj, n_cells))
+    best = np.full((n_obj, n_cells), np.nan)
+    for s in range(n_obj):
+        f, idx, mar = np.asarray(feasible[s], bool), np.asarray(indices[s]), np.asarray(margin[s])
+        count[s] = f.sum(axis=0)
+        for c in range(n_cells):
+            rows = np.flatnonzero(f[:, c])
+            coverage[s, c] = np.unique(idx[rows]).size / n_samples[s]
+            if rows.size:
+                best[s, c] = np.max(mar[rows, c])
+    common = np.all(count > 0, axis=0)
+    worst = np.where(common, np.nanmin(np.where(count > 0, best, np.inf), axis=0), -np.inf)
+    order = np.lexsort((-worst, -count.sum(axis=0), -count.min(axis=0), ~common))
+    best_cell = int(order[0]) if common[order[0]] else -1
+    reason = ""
+    if best_cell < 0:
+        missing = [s for s in range(n_obj) if not np.any(count[s] > 0)]
+        reason = (
+            f"no feasible combination in any cell for object(s) {missing}"
+            if missing
+            else "no cell is feasible for every object"
+        )
+    return Intersection(
+        _frozen(count, int), _frozen(coverage), _frozen(best), _frozen(common, bool),
+        _frozen(order, int), best_cell, reason,
+    )  # fmt: skip

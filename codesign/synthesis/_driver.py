@@ -1,0 +1,268 @@
+"""Results and the driver of Algorithm 6.1: :func:`prepare` and :func:`run_synthesis`
+(private; re-exported by :mod:`codesign.synthesis`).
+
+Import convention::
+
+    import codesign as cds
+    from codesign.synthesis import SynthesisSpec, run_synthesis
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+
+from codesign.model import ContactGeometry
+from codesign.objects import Boundary
+from codesign.planning import (
+    STATUS_FORCE,
+    STATUS_PRESELECT,
+    CombinationSet,
+    ForceStage,
+    _frozen,
+    body_boundary,
+    enumerate_combinations,
+    force_stage,
+    friction_coefficient,
+    pad_radii,
+    penetration_bounds,
+)
+from codesign.synthesis._cells import Intersection, intersect, run_unit, solve_unit, solvers_for
+from codesign.synthesis._refine import RefinedDesign, refine
+from codesign.synthesis._spec import SynthesisSpec, SynthesisUnit
+
+# ---------------------------------------------------------------------------
+# results and the driver
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class ScenarioStudy:
+    """Algorithm 6.1's results for one object: combinations, force stage and the matrix.
+
+    Matrix arrays are (m, n_cells[, ...]) over all enumerated combinations;
+    combinations rejected before the NLP carry ``Preselect_Rejected`` or
+    ``Force_Infeasible`` in every cell (with the force stage's reason in
+    ``message``). ``dims`` [m], ``q_g``, ``gains``, ``dn`` [m], ``slopes`` [-],
+    ``f_n``/``f_t`` [N] are the solutions (NaN where none), ``margin`` [-] and
+    ``decay_rate`` [1/s] their re-verified stability.
+    """
+
+    name: str
+    boundary: Boundary
+    outline_points: np.ndarray
+    outline_normals: np.ndarray
+    combinations: CombinationSet
+    forces: ForceStage
+    feasible: np.ndarray
+    status: np.ndarray
+    message: np.ndarray
+    margin: np.ndarray
+    decay_rate: np.ndarray
+    iterations: np.ndarray
+    solve_time: np.ndarray
+    dims: np.ndarray
+    q_g: np.ndarray
+    gains: np.ndarray
+    dn: np.ndarray
+    slopes: np.ndarray
+    f_n: np.ndarray
+    f_t: np.ndarray
+
+    def combination(self, spec: SynthesisSpec, j: int):
+        """The NLP input of combination ``j`` (force-stage penetrations and slopes)."""
+        scen = next(s for s in spec.scenarios if s.name == self.name)
+        geometry = ContactGeometry.from_boundary(self.boundary, self.combinations.indices[j])
+        return scen.combination(geometry, (self.outline_points, self.outline_normals),
+                                self.forces.dn[j], self.forces.slopes[j])  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SynthesisTimings:
+    """Wall times [s] of a synthesis run (``nlp``: all units; ``build``: model + NLP)."""
+
+    build: float
+    force_stage: float
+    nlp: float
+    refine: float
+    total: float
+
+
+@dataclass(frozen=True, eq=False)
+class SynthesisResult:
+    """Everything a synthesis run produced (ready for HDF5 and plots).
+
+    Parameters
+    ----------
+    spec : SynthesisSpec
+    studies : tuple of ScenarioStudy
+        One per object.
+    cells_lower, cells_upper : ndarray (n_cells, n_dims)
+        The cells [m].
+    intersection : Intersection
+        Coverage, common cells and the ranking.
+    best_cell : int
+        The winning cell, -1 if none.
+    refined : RefinedDesign or None
+        The refined design (None when not refined).
+    success : bool
+        A best cell exists and (when refined) every refined scenario verified.
+    message : str
+        What went wrong, if anything.
+    n_solves : int
+        (combination, cell) pairs that reached the NLP stage.
+    timings : SynthesisTimings
+    """
+
+    spec: SynthesisSpec
+    studies: tuple
+    cells_lower: np.ndarray
+    cells_upper: np.ndarray
+    intersection: Intersection
+    best_cell: int
+    refined: RefinedDesign | None
+    success: bool
+    message: str
+    n_solves: int
+    timings: SynthesisTimings
+
+
+def _units(spec, s, boundary, combos, fs, outline, problem, radii, lower, upper):
+    todo = np.flatnonzero(fs.feasible)
+    scen = spec.scenarios[s]
+    units = []
+    for start in range(0, todo.size, spec.chunk_size):
+        ids = todo[start : start + spec.chunk_size]
+        rows = combos.indices[ids]
+        dn_lo, dn_hi = penetration_bounds(problem, boundary.rho[rows].ravel(),
+                                          np.tile(radii, len(ids)))  # fmt: skip
+        combs = tuple(
+            scen.combination(ContactGeometry.from_boundary(boundary, r), outline, fs.dn[j],
+                             fs.slopes[j])
+            for j, r in zip(ids, rows, strict=True)
+        )  # fmt: skip
+        units.append(SynthesisUnit(s, _frozen(ids, int), combs, dn_lo.reshape(rows.shape),
+                                   dn_hi.reshape(rows.shape), lower, upper, spec.attempts,
+                                   spec.reach_tol))  # fmt: skip
+    return units
+
+
+def _study(name, boundary, outline, combos, fs, records, n_cells, model) -> ScenarioStudy:
+    m, k, ng, nd = len(combos), model.k, model.n_g, model.topology.n_dims
+    arr = lambda *shape: np.full((m, n_cells, *shape), np.nan)  # noqa: E731
+    out = {key: arr() for key in ("margin", "decay_rate", "solve_time")}
+    out.update(dims=arr(nd), q_g=arr(ng), gains=arr(model.controller.n_gains), dn=arr(k),
+               slopes=arr(k), f_n=arr(k), f_t=arr(k))  # fmt: skip
+    iterations = np.zeros((m, n_cells), dtype=int)
+    feasible = np.zeros((m, n_cells), dtype=bool)
+    status = np.repeat(np.where(fs.status == STATUS_PRESELECT, STATUS_PRESELECT, STATUS_FORCE)
+                       .astype(object)[:, None], n_cells, axis=1)  # fmt: skip
+    message = np.repeat(fs.reason.astype(object)[:, None], n_cells, axis=1)
+    for r in records:
+        j, c = r.combination, r.cell
+        feasible[j, c], status[j, c], message[j, c] = r.success, r.status, r.message
+        iterations[j, c] = r.iterations
+        for key in out:
+            out[key][j, c] = getattr(r, key)
+    return ScenarioStudy(
+        name, boundary, outline[0], outline[1], combos, fs, _frozen(feasible, bool),
+        _frozen(status, str), _frozen(message, str), iterations=_frozen(iterations, int),
+        **{key: _frozen(v) for key, v in out.items()},
+    )  # fmt: skip
+
+
+def prepare(spec: SynthesisSpec) -> tuple:
+    """Steps 1–2 of Algorithm 6.1 for every object (deterministic, cheap).
+
+    Returns
+    -------
+    tuple of (name, boundary, outline, CombinationSet, ForceStage)
+        Per object: body-frame boundary samples, the clearance outline (points,
+        normals), the enumerated (pre-selected) combinations and the force stage.
+        With ``f_min > f_max`` the pre-selection is skipped so that every
+        combination carries the force stage's reason ``f_min > f_max``.
+    """
+    solvers = solvers_for(spec)
+    model, problem = solvers.model, solvers.problem
+    radii, out = pad_radii(model), []
+    for scen in spec.scenarios:
+        boundary = body_boundary(scen, spec.samples)
+        rule = (friction_coefficient(problem), scen.body_wrench(), problem.f_min)
+        pre = spec.preselect and problem.f_min <= problem.f_max
+        combos = enumerate_combinations(boundary, model.k, ordered=spec.ordered,
+                                        preselect=rule if pre else None)  # fmt: skip
+        fs = force_stage(boundary, combos, scen, problem, radii)
+        out.append((scen.name, boundary, scen.outline(spec.outline_samples), combos, fs))
+    return tuple(out)
+
+
+def run_synthesis(spec: SynthesisSpec, *, progress: Callable | None = None, executor=None):
+    """Run Algorithm 6.1 for ``spec``.
+
+    Parameters
+    ----------
+    spec : SynthesisSpec
+    progress : callable, optional
+        ``progress(done, total)`` after each unit, counting (combination, cell) pairs.
+    executor : callable, optional
+        ``executor(function, units) -> iterable of record lists`` (e.g. a process
+        pool's ``map``); ``function`` is ``partial(run_unit, spec)``, picklable.
+        Default: in this process.
+
+    Returns
+    -------
+    SynthesisResult
+        Never raises for an infeasible study: ``success`` is False and ``message``
+        says why.
+    """
+    t_all = time.perf_counter()
+    solvers = solvers_for(spec)
+    model, problem = solvers.model, solvers.problem
+    lower, upper = spec.cell_bounds()
+    n_cells = lower.shape[0]
+    start = time.perf_counter()
+    prepared, units, radii = prepare(spec), [], pad_radii(model)
+    for s, (_, boundary, outline, combos, fs) in enumerate(prepared):
+        units += _units(spec, s, boundary, combos, fs, outline, problem, radii, lower, upper)
+    t_force = time.perf_counter() - start
+    total = sum(len(u.combination_ids) for u in units) * n_cells
+    done, records = 0, [[] for _ in spec.scenarios]
+    start = time.perf_counter()
+    if progress is not None:
+        progress(0, total)
+    results = (executor(partial(run_unit, spec), units) if executor is not None
+               else (solve_unit(solvers.nlp, u) for u in units))  # fmt: skip
+    for recs in results:
+        for r in recs:
+            records[r.scenario].append(r)
+        done += len(recs)
+        if progress is not None:
+            progress(done, total)
+    t_nlp = time.perf_counter() - start
+    studies = tuple(_study(*prep, records[s], n_cells, model) for s, prep in enumerate(prepared))
+    inter = intersect([st.feasible for st in studies],
+                      [st.combinations.indices for st in studies],
+                      [st.boundary.n for st in studies], [st.margin for st in studies])  # fmt: skip
+    refined, start = None, time.perf_counter()
+    if spec.refine and inter.best_cell >= 0:
+        refined = refine(spec, studies, inter.best_cell)
+    t_refine = time.perf_counter() - start
+    message = inter.reason
+    if inter.best_cell < 0:
+        counts = Counter(v for st in studies for v in st.status.ravel().tolist())
+        why = Counter(v for st in studies for v in st.message.ravel().tolist() if v)
+        message += ": " + "; ".join(f"{n} x {key}" for key, n in counts.most_common())
+        if why:
+            message += f" (reasons: {'; '.join(w for w, _ in why.most_common(3))})"
+    elif refined is not None and not refined.success:
+        message = f"refinement failed: {refined.message or refined.status}"
+    return SynthesisResult(
+        spec, studies, lower, upper, inter, inter.best_cell, refined,
+        inter.best_cell >= 0 and (refined is None or refined.success), message, done,
+        SynthesisTimings(solvers.build_time, t_force, t_nlp, t_refine, time.perf_counter() - t_all),
+    )  # fmt: skip

@@ -1,0 +1,319 @@
+"""Refinement of the winning cell by one multi-scenario NLP, re-verified
+(private; re-exported by :mod:`codesign.synthesis`).
+
+Import convention::
+
+    import codesign as cds
+    from codesign.synthesis import SynthesisSpec, run_synthesis
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from codesign.model import GraspPoint
+from codesign.nlp import CodesignNLP, verify
+from codesign.planning import (
+    ReachTask,
+    _frozen,
+    pad_radii,
+    penetration_bounds,
+    reach_solver,
+    world_contacts,
+)
+from codesign.synthesis._cells import solvers_for
+from codesign.synthesis._spec import SynthesisSpec
+
+# ---------------------------------------------------------------------------
+# refinement: one multi-scenario NLP over the best cell
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class RefinedScenario:
+    """One (object, combination) of the refined design, re-verified from the model.
+
+    ``success`` is :func:`codesign.nlp.verify`'s verdict (equilibrium, forces,
+    friction, torques, eigenvalues and the criterion); ``simulation`` is the
+    nonlinear simulation's verdict (``decays``, ``grows``, ``contact lost``,
+    ``slipped``, ``not run`` or ``failed: ...``) with its fitted rate and the
+    eigenvalues' rate [1/s].
+    """
+
+    scenario: int
+    object_name: str
+    combination: int
+    indices: np.ndarray
+    success: bool
+    message: str
+    margin: float
+    decay_rate: float
+    certified: bool
+    q_g: np.ndarray
+    gains: np.ndarray
+    dn: np.ndarray
+    slopes: np.ndarray
+    f_n: np.ndarray
+    f_t: np.ndarray
+    tau_star: np.ndarray
+    point: GraspPoint | None
+    simulation: str = "not run"
+    simulated_rate: float = math.nan
+    predicted_rate: float = math.nan
+
+
+@dataclass(frozen=True, eq=False)
+class RefinedDesign:
+    """The refined gripper: shared dimensions for every scenario of the best cell.
+
+    ``method`` says what was solved: ``multi-scenario NLP, shared gains``,
+    ``multi-scenario NLP, per-scenario gains`` (one NLP, max worst-case margin) or
+    ``common dimensions, re-solved per scenario`` (the fallback when the
+    multi-scenario NLP fails: each candidate dims — each scenario's own and the
+    cell centre — fixed and every scenario re-solved). ``status`` is IPOPT's
+    status of the multi-scenario NLP.
+    """
+
+    method: str
+    status: str
+    message: str
+    success: bool
+    cell: int
+    dims: np.ndarray
+    worst_margin: float
+    iterations: int
+    solve_time: float
+    scenarios: tuple
+
+
+class _Capture:
+    """Stands in for the IPOPT solver of a copied NLP to capture one solve's inputs."""
+
+    def __call__(self, **kw):
+        self.args = {key: np.asarray(v, dtype=float).ravel() for key, v in kw.items()}
+        return {"x": self.args["x0"], "f": 0.0}
+
+    def stats(self):
+        return {"success": False, "return_status": "probe", "iter_count": 0}
+
+
+def _solve_inputs(nlp: CodesignNLP, comb, lo, hi, **start) -> dict:
+    """``x0, p, lbx, ubx, lbg, ubg`` that :meth:`CodesignNLP.solve` would pass to IPOPT.
+
+    Uses a shallow copy of the NLP whose solver only records its inputs, so the
+    bounds, scalings and slack warm start stay exactly those of ``solve``.
+    """
+    probe = copy.copy(nlp)
+    probe.solver = _Capture()
+    probe.solve(comb, lo, hi, **start)
+    return probe.solver.args
+
+
+def _decode(nlp: CodesignNLP, comb, x) -> GraspPoint:
+    sl = nlp._slices  # layout of the decision vector (see the report: wants a public hook)
+    return GraspPoint(
+        q=np.concatenate([comb.pose, x[sl["q_g"]]]), dims=x[sl["dims"]],
+        gains=x[sl["gains"]] * nlp._gain_scale, geometry=comb.geometry, slopes=x[sl["slopes"]],
+        mass=comb.mass, inertia=comb.inertia, wrench=comb.wrench, gravity=comb.gravity,
+    )  # fmt: skip
+
+
+def _multi_scenario(solvers, combs, starts, lo, hi, share_gains):
+    """Max worst-case margin over scenarios with shared dims (and gains): x per scenario."""
+    mnlp = solvers.margin_nlp
+    sl, oracle = mnlp._slices, mnlp.solver.oracle()
+    data = [_solve_inputs(mnlp, c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
+    xs = [ca.MX.sym(f"x_{r}", mnlp.n_x) for r in range(len(combs))]
+    t = ca.MX.sym("t")  # worst-case margin [-] (exact mode: certified σ/ω0)
+    shared = [sl["dims"]] + ([sl["gains"]] if share_gains else [])
+    g, lbg, ubg = [], [], []
+    x0 = [d["x0"].copy() for d in data]
+    for part in shared:
+        mean = np.mean([x[part] for x in x0], axis=0)
+        for x in x0:
+            x[part] = mean
+    margins = []
+    for r, (x, d) in enumerate(zip(xs, data, strict=True)):
+        f_r, g_r = oracle(x, ca.DM(d["p"]))
+        g += [g_r, f_r + t]  # scenario constraints; margin_r >= t
+        lbg += [d["lbg"], [-np.inf]]
+        ubg += [d["ubg"], [0.0]]
+        margins.append(-float(oracle(ca.DM(np.clip(x0[r], d["lbx"], d["ubx"])), d["p"])[0]))
+        for part in shared if r else ():
+            g.append(x[part] - xs[0][part])  # shared dimensions (and gains)
+            n = part.stop - part.start
+            lbg.append(np.zeros(n))
+            ubg.append(np.zeros(n))
+    ipopt = {"print_level": 0, "sb": "yes", "tol": 1e-8,
+             "hessian_approximation": "limited-memory"}  # fmt: skip
+    ipopt.update(dict(mnlp.options.ipopt))
+    # the criterion margin's supremum 1 is approached, not attained: cap the worst case
+    # at T_MAX (a proper KKT point when reachable) and stop on a plateau
+    ipopt.update(max_iter=300, acceptable_tol=1e-4, acceptable_iter=10)
+    solver = ca.nlpsol("refine", "ipopt", {"x": ca.vertcat(*xs, t), "f": -t, "g": ca.vertcat(*g)},
+                       {"ipopt": ipopt, "print_time": False, "error_on_fail": False})  # fmt: skip
+    t0 = float(np.clip(min(margins), -1.0, 1.0)) if margins else 0.0
+    start = time.perf_counter()
+    sol = solver(
+        x0=np.concatenate([*[np.clip(x, d["lbx"], d["ubx"]) for x, d in zip(x0, data, strict=True)],
+                           [t0]]),
+        lbx=np.concatenate([*[d["lbx"] for d in data], [-10.0]]),
+        ubx=np.concatenate([*[d["ubx"] for d in data], [T_MAX]]),
+        lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
+    )  # fmt: skip
+    stats, x = solver.stats(), np.asarray(sol["x"]).ravel()
+    n = mnlp.n_x
+    return (bool(stats.get("success", False)), str(stats.get("return_status", "unknown")),
+            int(stats.get("iter_count", -1)), time.perf_counter() - start,
+            [x[r * n : (r + 1) * n] for r in range(len(combs))], float(x[-1]))  # fmt: skip
+
+
+def _checked(spec, solvers, pick, _comb, point, simulate) -> RefinedScenario:
+    """Re-verify a refined grasp from the model and simulate it."""
+    s, j, indices = pick
+    try:
+        ok, why, lin, crit, contacts, tau, _ = verify(solvers.problem, spec.options, point)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        nan = np.full(solvers.model.k, np.nan)
+        return RefinedScenario(s, spec.scenarios[s].name, j, indices, False, f"verify raised {exc}",
+                               math.nan, math.nan, False, point.q[3:], point.gains, nan,
+                               point.slopes, nan, nan, np.full(solvers.model.n_g, np.nan),
+                               point)  # fmt: skip
+    point = replace(point, tau_star=tau)
+    verdict, rate, predicted = "not run", math.nan, math.nan
+    if simulate and ok:
+        try:
+            sim = solvers.simulator.run(point)
+            verdict, rate, predicted = sim.verdict, sim.rate, sim.predicted_rate
+        except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+            verdict = f"failed: {exc}"
+    return RefinedScenario(
+        s, spec.scenarios[s].name, j, indices, ok, why, float(crit.margin), lin.decay_rate,
+        bool(crit.certified), point.q[3:], point.gains, contacts.dn, point.slopes, contacts.f_n,
+        contacts.f_t, tau, point, verdict, rate, predicted,
+    )  # fmt: skip
+
+
+T_MAX = 0.999  # cap of the refinement's worst-case margin [-]
+_USABLE = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Maximum_Iterations_Exceeded",
+           "Search_Direction_Becomes_Too_Small")  # fmt: skip
+
+
+def _attempt(spec, solvers, picks, combs, starts, lo, hi, modes=None):
+    """Multi-scenario NLP (shared gains first if asked), verified; None if it fails."""
+    mnlp, status, iters, elapsed = solvers.margin_nlp, "", 0, 0.0
+    for share in modes or ([True, False] if spec.share_gains else [False]):
+        _, status, it, dt, xs, _ = _multi_scenario(solvers, combs, starts, lo, hi, share)
+        iters, elapsed = iters + it, elapsed + dt
+        if status in _USABLE:  # the point is judged by verify(), not by IPOPT's status
+            sl = mnlp._slices
+            for x in xs:  # decode with exactly the shared values of scenario 0
+                x[sl["dims"]] = xs[0][sl["dims"]]
+                if share:
+                    x[sl["gains"]] = xs[0][sl["gains"]]
+            checked = tuple(_checked(spec, solvers, pk, c, _decode(mnlp, c, x), False)
+                            for pk, c, x in zip(picks, combs, xs, strict=True))  # fmt: skip
+            if all(r.success for r in checked):
+                return share, status, iters, elapsed, xs[0][mnlp._slices["dims"]], checked
+    return None, status, iters, elapsed, None, None
+
+
+def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = None):
+    """Refine a cell: multi-scenario NLPs, then verification of every scenario.
+
+    The scenarios are the cell's feasible combinations, best margins first, up to
+    ``refine_per_object`` per object. The multi-scenario NLP is solved first for
+    the best combination of every object (the set one design must serve), then
+    each further combination is added in turn and kept if the enlarged NLP still
+    solves and verifies; the others are listed in the message. If the first NLP
+    fails, the fallback fixes common dimensions (each scenario's own, then the
+    cell centre) and re-solves every scenario with them.
+
+    Parameters
+    ----------
+    spec : SynthesisSpec
+    studies : sequence of ScenarioStudy
+        The per-object results of :func:`run_synthesis`.
+    cell : int
+        The cell to refine (its bounds bound the shared dimensions).
+    simulate : bool, optional
+        Override ``spec.simulate``.
+    """
+    solvers = solvers_for(spec)
+    simulate = spec.simulate if simulate is None else simulate
+    lower, upper = spec.cell_bounds()
+    lo, hi = lower[cell], upper[cell]
+    cands = []  # (rank within its object, pick, combination, start)
+    for s, st in enumerate(studies):
+        rows = np.flatnonzero(st.feasible[:, cell])
+        rows = rows[np.argsort(-st.margin[rows, cell], kind="stable")][: spec.refine_per_object]
+        for rank, j in enumerate(rows):
+            comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
+            start = {"dims0": st.dims[j, cell], "q_g0": st.q_g[j, cell],
+                     "gains0": st.gains[j, cell]}  # fmt: skip
+            cands.append((rank, (s, int(j), st.combinations.indices[j]), comb, start))
+    if not cands:
+        return RefinedDesign("none", "", f"cell {cell} has no feasible combination", False, cell,
+                             np.full(len(lo), np.nan), math.nan, 0, 0.0, ())  # fmt: skip
+    base = [c for c in cands if c[0] == 0]
+    extra = [c for c in cands if c[0] > 0]
+    share, status, iters, elapsed, dims, checked = _attempt(
+        spec, solvers, *zip(*[c[1:] for c in base], strict=True), lo, hi
+    )  # fmt: skip
+    if share is not None:
+        kept, dropped = list(base), []
+        reach = reach_solver(solvers.nlp)
+        for cand in extra:
+            # start the candidate where the pads reach it with the current shared dimensions
+            pts, nrm, outline = world_contacts(cand[2])
+            dn_lo, dn_hi = penetration_bounds(solvers.problem, 1 / np.maximum(
+                cand[2].geometry.curvature, 1e-12), pad_radii(solvers.model, dims))  # fmt: skip
+            place = reach.search(ReachTask(pts, nrm, dims, dims, dims, cand[2].dn, dn_lo, dn_hi,
+                                           outline))  # fmt: skip
+            if not place.residual.size or place.residual[0] > 0.05:
+                dropped.append(cand[1][:2])
+                continue
+            new = (cand[0], cand[1], replace(cand[2], dn=place.dn[0]),
+                   dict(cand[3], dims0=dims, q_g0=place.q_g[0]))  # fmt: skip
+            now = [(c[0], c[1], replace(c[2], dn=r.dn, slopes=r.slopes),
+                    {"dims0": dims, "q_g0": r.q_g, "gains0": r.gains})
+                   for c, r in zip(kept, checked, strict=True)]  # fmt: skip
+            trial = [*now, new]
+            res = _attempt(spec, solvers, *zip(*[c[1:] for c in trial], strict=True), lo, hi,
+                           modes=[share])  # fmt: skip
+            iters, elapsed = iters + res[2], elapsed + res[3]
+            if res[0] is None:
+                dropped.append(cand[1][:2])
+            else:
+                kept, (share, status, _, _, dims, checked) = trial, res
+        checked = tuple(_checked(spec, solvers, (r.scenario, r.combination, r.indices), None,
+                                 r.point, simulate) for r in checked)  # fmt: skip
+        method = f"multi-scenario NLP, {'shared' if share else 'per-scenario'} gains"
+        message = f"not served (object, combination): {dropped}" if dropped else ""
+        return RefinedDesign(method, status, message, all(r.success for r in checked), cell,
+                             _frozen(dims), min(r.margin for r in checked), iters, elapsed,
+                             checked)  # fmt: skip
+    # fallback: common dimensions, each base scenario re-solved with them fixed
+    picks, combs, starts = ([c[i] for c in base] for i in (1, 2, 3))
+    best = None
+    for d in [st["dims0"] for st in starts] + [0.5 * (lo + hi)]:
+        results = [solvers.nlp.solve(c, d, d, q_g0=st["q_g0"], gains0=st["gains0"])
+                   for c, st in zip(combs, starts, strict=True)]  # fmt: skip
+        score = (sum(r.success for r in results),
+                 min((r.margin for r in results if r.success), default=-math.inf))  # fmt: skip
+        if best is None or score > best[0]:
+            best = (score, d, results)
+    (n_ok, worst), dims, results = best
+    checked = tuple(_checked(spec, solvers, pk, None, r.point, simulate)
+                    for pk, r in zip(picks, results, strict=True))  # fmt: skip
+    message = (f"multi-scenario NLP failed ({status}); common dimensions serve {n_ok} of"
+               f" {len(picks)} scenarios")  # fmt: skip
+    return RefinedDesign("common dimensions, re-solved per scenario", status, message,
+                         all(r.success for r in checked), cell, _frozen(dims), worst, iters,
+                         elapsed, checked)  # fmt: skip

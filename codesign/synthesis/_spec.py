@@ -1,0 +1,258 @@
+"""The synthesis description: :class:`SynthesisSpec`, :class:`SynthesisUnit` and
+:class:`CellRecord` (private; re-exported by :mod:`codesign.synthesis`).
+
+Import convention::
+
+    import codesign as cds
+    from codesign.synthesis import SynthesisSpec, run_synthesis
+"""
+
+from __future__ import annotations
+
+import hashlib
+import pickle
+from dataclasses import dataclass, field
+from functools import partial
+
+import numpy as np
+
+from codesign.contact import ContactLaw
+from codesign.errors import ModelError
+from codesign.kinematics import Topology
+from codesign.model import GraspModel
+from codesign.nlp import GraspProblem, NLPOptions
+from codesign.planning import ObjectScenario, _frozen, _vector
+
+
+@dataclass(frozen=True, eq=False)
+class SynthesisSpec:
+    """Everything Algorithm 6.1 needs, frozen and picklable (workers rebuild from it).
+
+    Parameters
+    ----------
+    topology : Topology
+        The gripper topology (k = its number of pads).
+    contact_law : ContactLaw
+        Material of every contact.
+    scenarios : sequence of ObjectScenario
+        The objects; one design must serve all of them.
+    f_min, f_max : float
+        Least normal and greatest total force per contact [N].
+    gain_lower, gain_upper : sequence of float
+        Finite gain bounds (see :class:`codesign.nlp.GraspProblem`).
+    controller : str
+        PD structure (``scalar``, ``diagonal``, ``full``).
+    friction_margin, torque_limits, clearance, outline_samples, link_samples
+        As in :class:`codesign.nlp.GraspProblem` ([-], [N·m or N], [m], count, count).
+    options : NLPOptions
+        Stability mode, objective, ω0 and IPOPT options of the per-cell NLP.
+    dims_lower, dims_upper : sequence of float, optional
+        Dimension bounds [m]; default the topology's. Equal bounds fix a dimension.
+    cells : sequence of int, optional
+        Number of grid cells per dimension (default 1 each).
+    samples : int
+        Boundary samples N per object.
+    k : int, optional
+        Contacts per combination; must equal the topology's pads (default).
+    ordered : bool
+        Enumerate ordered k-tuples (pad i gets the i-th sample); see module notes.
+    preselect : bool
+        Reject combinations that cannot balance the load in the friction cones
+        (:func:`codesign.forces.preselect`) before the force stage.
+    chunk_size : int
+        Combinations per work unit.
+    attempts : int
+        NLP starts per (combination, cell): distinct reach placements tried in turn.
+    reach_tol : float
+        Largest pad-placement residual [m] accepted as reachable.
+    refine : bool
+        Refine the best cell with the multi-scenario NLP.
+    refine_per_object : int
+        Feasible combinations per object (best margins first) in the refinement.
+    share_gains : bool
+        The refinement shares the gains across scenarios (one controller).
+    simulate : bool
+        Check every refined scenario by the nonlinear simulation.
+    """
+
+    topology: Topology
+    contact_law: ContactLaw
+    scenarios: tuple
+    f_min: float
+    f_max: float
+    gain_lower: tuple
+    gain_upper: tuple
+    controller: str = "scalar"
+    friction_margin: float = 0.9
+    torque_limits: tuple | None = None
+    clearance: float = 0.0
+    outline_samples: int = 32
+    link_samples: int = 9
+    options: NLPOptions = field(default_factory=NLPOptions)
+    dims_lower: tuple | None = None
+    dims_upper: tuple | None = None
+    cells: tuple | None = None
+    samples: int = 36
+    k: int | None = None
+    ordered: bool = True
+    preselect: bool = True
+    chunk_size: int = 16
+    attempts: int = 3
+    reach_tol: float = 1e-5
+    refine: bool = True
+    refine_per_object: int = 3
+    share_gains: bool = True
+    simulate: bool = True
+
+    def __post_init__(self):
+        owner, topo = "SynthesisSpec", self.topology
+        put = partial(object.__setattr__, self)
+        scen = tuple(self.scenarios)
+        if not scen or not all(isinstance(s, ObjectScenario) for s in scen):
+            raise ModelError(f"{owner}: scenarios must be ObjectScenario values, got {scen!r}")
+        put("scenarios", scen)
+        nd = topo.n_dims
+        lo = topo.dimension_lower if self.dims_lower is None else self.dims_lower
+        hi = topo.dimension_upper if self.dims_upper is None else self.dims_upper
+        lo, hi = (
+            _vector(owner, "dims_lower", lo, nd, "m"),
+            _vector(owner, "dims_upper", hi, nd, "m"),
+        )
+        if np.any(lo > hi):
+            raise ModelError(f"{owner}: dims_lower must be <= dims_upper, got {lo} and {hi}")
+        put("dims_lower", tuple(lo.tolist()))
+        put("dims_upper", tuple(hi.tolist()))
+        cells = (1,) * nd if self.cells is None else tuple(int(c) for c in self.cells)
+        if len(cells) != nd or min(cells, default=1) < 1:
+            raise ModelError(f"{owner}: cells must be {nd} integers >= 1, got {self.cells!r}")
+        if any(c > 1 and a == b for c, a, b in zip(cells, lo, hi, strict=True)):
+            raise ModelError(f"{owner}: a fixed dimension has 1 cell, got cells={cells}")
+        put("cells", cells)
+        put("gain_lower", tuple(np.asarray(self.gain_lower, dtype=float).ravel().tolist()))
+        put("gain_upper", tuple(np.asarray(self.gain_upper, dtype=float).ravel().tolist()))
+        if self.k is not None and self.k != topo.n_pads:
+            raise ModelError(
+                f"{owner}: k must equal the topology's {topo.n_pads} pads, got {self.k}"
+            )
+        for name, low in (("samples", 3), ("chunk_size", 1), ("attempts", 1),
+                          ("refine_per_object", 1)):  # fmt: skip
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ModelError(f"{owner}: {name} must be an integer >= {low}, got {value!r}")
+        if not self.reach_tol > 0:
+            raise ModelError(f"{owner}: reach_tol must be > 0 [m], got {self.reach_tol}")
+        if not isinstance(self.options, NLPOptions):
+            raise ModelError(f"{owner}: options must be NLPOptions, got {self.options!r}")
+
+    @property
+    def n_cells(self) -> int:
+        """Number of cells of the dimension grid."""
+        return int(np.prod(self.cells))
+
+    def cell_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of every cell, shape (n_cells, n_dims) [m].
+
+        Cell ``c`` is ``np.unravel_index(c, cells)`` of the per-dimension intervals
+        (C order: the last dimension varies fastest).
+        """
+        lo, hi = np.asarray(self.dims_lower), np.asarray(self.dims_upper)
+        edges = [np.linspace(a, b, c + 1) for a, b, c in zip(lo, hi, self.cells, strict=True)]
+        lower, upper = [], []
+        for idx in np.ndindex(*self.cells):
+            lower.append([e[i] for e, i in zip(edges, idx, strict=True)])
+            upper.append([e[i + 1] for e, i in zip(edges, idx, strict=True)])
+        return _frozen(lower), _frozen(upper)
+
+    def problem(self, model: GraspModel | None = None) -> GraspProblem:
+        """The :class:`~codesign.nlp.GraspProblem` (builds the model unless given)."""
+        model = (
+            GraspModel(self.topology, self.contact_law, self.controller) if model is None else model
+        )
+        return GraspProblem(
+            model, self.f_min, self.f_max, np.asarray(self.gain_lower), np.asarray(self.gain_upper),
+            friction_margin=self.friction_margin,
+            torque_limits=None if self.torque_limits is None else np.asarray(self.torque_limits),
+            clearance=self.clearance, outline_samples=self.outline_samples,
+            link_samples=self.link_samples,
+        )  # fmt: skip
+
+    def key(self) -> str:
+        """Content hash of the spec (the worker cache key)."""
+        try:
+            return hashlib.sha256(pickle.dumps(self)).hexdigest()
+        except (pickle.PicklingError, TypeError, AttributeError):
+            return f"id-{id(self)}"
+
+
+# ---------------------------------------------------------------------------
+# work units
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class SynthesisUnit:
+    """A chunk of combinations of one object, to be solved in every cell.
+
+    Parameters
+    ----------
+    scenario : int
+        Index of the object in the spec.
+    combination_ids : ndarray of int (m,)
+        Rows of the object's :class:`CombinationSet`.
+    combinations : tuple of Combination
+        The NLP inputs (initial penetrations and slopes from the force stage).
+    dn_lower, dn_upper : ndarray (m, k)
+        Penetration range of the reach search [m] (f_min to f_max).
+    cells_lower, cells_upper : ndarray (n_cells, n_dims)
+        The dimension cells [m].
+    attempts : int
+        NLP starts per (combination, cell).
+    reach_tol : float
+        Accepted pad-placement residual [m].
+    """
+
+    scenario: int
+    combination_ids: np.ndarray
+    combinations: tuple
+    dn_lower: np.ndarray
+    dn_upper: np.ndarray
+    cells_lower: np.ndarray
+    cells_upper: np.ndarray
+    attempts: int = 3
+    reach_tol: float = 1e-5
+
+
+@dataclass(frozen=True, eq=False)
+class CellRecord:
+    """Outcome of one (combination, cell) of Algorithm 6.1.
+
+    ``status`` is IPOPT's return status of the last attempt, ``Verification_Failed``
+    (see :class:`codesign.nlp.CodesignResult`) or ``Unreachable`` (no NLP solved).
+    Arrays are the last attempt's point (NaN when unreachable): ``dims`` [m],
+    ``q_g`` [rad or m], ``gains``, ``dn`` [m], ``slopes`` [-], ``f_n``/``f_t`` [N],
+    ``tau_star`` [N·m or N]; ``margin`` [-] and ``decay_rate`` [1/s] are the
+    numeric re-verification's.
+    """
+
+    scenario: int
+    combination: int
+    cell: int
+    success: bool
+    status: str
+    message: str
+    iterations: int
+    attempts: int
+    solve_time: float
+    objective: float
+    margin: float
+    decay_rate: float
+    certified: bool
+    reach_residual: float
+    dims: np.ndarray
+    q_g: np.ndarray
+    gains: np.ndarray
+    dn: np.ndarray
+    slopes: np.ndarray
+    f_n: np.ndarray
+    f_t: np.ndarray
+    tau_star: np.ndarray
