@@ -80,7 +80,7 @@ def test_criterion_design_is_certified_and_stable_when_reevaluated_from_the_mode
 @pytest.mark.slow
 def test_exact_mode_certifies_the_decay_rate_it_claims(whole_arm):
     model, problem, comb = whole_arm
-    options = NLPOptions(stability="exact", objective="min_gains", omega0=900.0, sigma_min=5.0)
+    options = NLPOptions(stability="exact", objective="forces", omega0=900.0, sigma_min=5.0)
     res = build_nlp(problem, options).solve(comb)
     assert res.success, res.message
     assert model.linearize(res.point).decay_rate >= 5.0 * (1 - 1e-3)

@@ -554,3 +554,39 @@ def test_skew_bound_row_is_exact_for_n3_and_conservative_for_n4(n: int, gammas: 
         assert bound_row(spectral) == pytest.approx(
             (frobenius**2 - spectral**2) / (omega0**2 * beta_hat) ** 2, rel=1e-9
         )
+
+
+def _lyapunov_equation_nlp(D, Kp, Kd, sigma, omega0):
+    from codesign.stability import lyapunov_equation_constraints
+
+    n = D.shape[0]
+    block = lyapunov_equation_constraints(ca.DM(D), ca.DM(Kp), ca.DM(Kd), omega0, sigma)
+    # the matrices are constants here: the block is a pure feasibility problem in L
+    solver = ca.nlpsol("lyapeq", "ipopt", {"x": block.x, "f": ca.sumsqr(block.x) * 0, "g": block.g},
+                       {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                        "error_on_fail": False})  # fmt: skip
+    x0 = block.initial_guess(D, Kp, Kd)
+    solver(x0=x0, lbx=block.lbx, ubx=block.ubx, lbg=block.lbg, ubg=block.ubg)
+    return solver.stats()["success"], block, x0, n
+
+
+def test_lyapunov_equation_block_certifies_rates_below_the_true_decay_rate_only():
+    """The joint exact-mode block is feasible iff σ_min < −max Re λ(A) (eigenvalues)."""
+    rng = np.random.default_rng(3)
+    n = 4
+    M = rng.standard_normal((n, n))
+    D = M @ M.T + n * np.eye(n)
+    K = rng.standard_normal((n, n))
+    Kp = 50 * (K @ K.T + np.eye(n)) + 5 * (K - K.T)
+    Kd = 2 * np.eye(n) + 0.5 * (K - K.T)
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(D, Kp), -np.linalg.solve(D, Kd)]])  # fmt: skip
+    sigma = -np.max(np.linalg.eigvals(A).real)
+    assert sigma > 0
+    ok, block, x0, _ = _lyapunov_equation_nlp(D, Kp, Kd, 0.9 * sigma, omega0=5.0)
+    assert ok
+    # the numeric initial guess already solves the equation (scipy's Lyapunov solver)
+    residual = ca.Function("r", [block.x], [block.g])(x0)
+    assert np.max(np.abs(np.asarray(residual))) < 1e-8
+    ok_above, *_ = _lyapunov_equation_nlp(D, Kp, Kd, 1.1 * sigma, omega0=5.0)
+    assert not ok_above

@@ -16,7 +16,6 @@ import numpy as np
 
 from codesign.errors import ModelError
 from codesign.model import GraspPoint
-from codesign.nlp._gains import GainsNLP
 from codesign.nlp._problem import (
     CodesignResult,
     Combination,
@@ -24,9 +23,12 @@ from codesign.nlp._problem import (
     NLPOptions,
     verify,
 )
-from codesign.stability import criterion_constraints
+from codesign.stability import criterion_constraints, lyapunov_equation_constraints
 
-__all__ = ["CodesignNLP", "build_nlp"]
+__all__ = ["STAGED_OMEGA0", "CodesignNLP", "build_nlp"]
+
+STAGED_OMEGA0 = 30.0
+"""Time scale [rad/s] of the exact mode's staged fallback (the slow modes' scale)."""
 
 
 class CodesignNLP:
@@ -38,6 +40,7 @@ class CodesignNLP:
     def __init__(self, problem: GraspProblem, options: NLPOptions):
         self.problem = problem
         self.options = options
+        self._staged = None  # exact mode's fallback NLPs, built on first need
         self._build()
 
     # ------------------------------------------------------------------
@@ -146,19 +149,10 @@ class CodesignNLP:
         elif opt.stability == "none":
             block = _EmptyBlock()
             stab_objective = SX(0)
-        else:
-            # exact mode is staged: this NLP finds geometry and forces, then
-            # GainsNLP certifies the decay rate with a Lyapunov block (see solve)
-            block = _EmptyBlock()
-            stab_objective = SX(0)
+        else:  # exact: a Lyapunov certificate of decay rate ≥ σ_min in this same NLP
+            block = lyapunov_equation_constraints(D, Kp, Kd, opt.omega0, opt.sigma_min)
+            stab_objective = ca.trace(block.P) / block.P.shape[0]  # small P: far from the edge
         self._block = block
-        self._gains_nlp = None
-        if opt.stability == "exact":
-            self._gains_nlp = GainsNLP(
-                model, prob.gain_lower, prob.gain_upper, "exact", opt.omega0_exact,
-                objective="min_gains" if opt.objective == "min_gains" else "max",
-                sigma_min=opt.sigma_min, kappa=opt.kappa,
-            )  # fmt: skip
 
         # ---- objective ----
         if opt.objective == "forces":
@@ -346,21 +340,60 @@ class CodesignNLP:
         iterations = int(stats.get("iter_count", -1))
         x = np.asarray(sol["x"]).ravel()
         converged = bool(stats.get("success", False))
-        if converged and self._gains_nlp is not None:
-            # exact mode, second stage: gains with a Lyapunov certificate of σ ≥ σ_min
-            point = self._point(comb, x)
-            lin0 = model.linearize(replace(point, gains=np.zeros(model.controller.n_gains)))
-            gres = self._gains_nlp.solve(lin0.D, lin0.Kp, lin0.Kd, fixed_gains=fixed_gains)
-            if not gres.success:  # retry from the mid-range gains of the first stage
-                retry = self._gains_nlp.solve(lin0.D, lin0.Kp, lin0.Kd, gains0=point.gains,
-                                              fixed_gains=fixed_gains)  # fmt: skip
-                gres = retry if retry.success else gres
-            x[sl["gains"]] = gres.gains / self._gain_scale
-            iterations += gres.iterations
-            elapsed += gres.solve_time
-            if not gres.success:
-                converged, status = False, f"Gains_{gres.status}"
-        return self._result(comb, x, converged, status, iterations, elapsed, float(sol["f"]))
+        result = self._result(comb, x, converged, status, iterations, elapsed, float(sol["f"]))
+        if self.options.stability == "exact" and not result.success:
+            staged_result = self._staged_exact(comb, lo, hi, dims0, q_g0, gains0, fixed_gains,
+                                               staged, x, result)  # fmt: skip
+            if staged_result is not None:
+                return staged_result
+        return result
+
+    def _staged_exact(self, comb, lo, hi, dims0, q_g0, gains0, fixed_gains, staged, x, joint):
+        """Exact-mode fallback when the joint solve fails: geometry, then certified gains.
+
+        The co-design NLP without a stability block finds dimensions, configuration
+        and forces; :class:`~codesign.nlp.GainsNLP` then looks for gains with a
+        Lyapunov certificate of ``σ ≥ σ_min`` (a separate NLP, time scale
+        ``STAGED_OMEGA0``). The result is verified like any other; its status says
+        ``(staged)``. Returns None if the fallback does not verify either.
+        """
+        from codesign.nlp._gains import GainsNLP
+
+        if self._staged is None:
+            prob, opt = self.problem, self.options
+            self._staged = (
+                CodesignNLP(prob, replace(opt, stability="none")),
+                GainsNLP(
+                    prob.model,
+                    prob.gain_lower,
+                    prob.gain_upper,
+                    "exact",
+                    STAGED_OMEGA0,
+                    objective="max",
+                    sigma_min=opt.sigma_min,
+                ),
+            )
+        geometry_nlp, gains_nlp = self._staged
+        geo = geometry_nlp.solve(comb, lo, hi, dims0=dims0, q_g0=q_g0, gains0=gains0,
+                                 fixed_gains=fixed_gains, staged=staged)  # fmt: skip
+        if geo.point is None or not geo.status.startswith("Solve_Succeeded"):
+            return None
+        model = self.problem.model
+        lin0 = model.linearize(replace(geo.point, gains=np.zeros(model.controller.n_gains),
+                                       tau_star=None))  # fmt: skip
+        gres = gains_nlp.solve(lin0.D, lin0.Kp, lin0.Kd, fixed_gains=fixed_gains)
+        if not gres.success:
+            return None
+        sl = self._slices
+        x = np.array(x, dtype=float)
+        x[sl["dims"]], x[sl["q_g"]] = geo.dims, geo.q_g
+        x[sl["gains"]] = gres.gains / self._gain_scale
+        x[sl["dn"]], x[sl["slopes"]] = geo.dn / self._dn_scale, geo.slopes
+        result = self._result(comb, x, True, f"{gres.status} (staged)",
+                              joint.iterations + geo.iterations + gres.iterations,
+                              joint.solve_time + geo.solve_time + gres.solve_time,
+                              geo.objective)  # fmt: skip
+        return result if result.success else None
 
     def _point(self, comb: Combination, x) -> GraspPoint:
         sl = self._slices

@@ -131,21 +131,16 @@ class NLPOptions:
         IPOPT options passed verbatim (without the ``ipopt.`` prefix).
     verify_tol : float
         Relative tolerance of the numeric re-verification.
-    kappa : float
-        Conditioning bound of the Lyapunov certificate (exact mode), see
-        :func:`codesign.stability.lyapunov_constraints`.
-    omega0_exact : float
-        Time scale of the exact mode's gains stage [rad/s]: choose it near the
-        decay rates to certify (the slow modes), not near the contact frequencies.
 
     Notes
     -----
-    Exact mode is staged: the co-design NLP finds dimensions, configuration and
-    forces (equilibrium, cones, limits, clearance), then :class:`GainsNLP` finds
-    gains with a Lyapunov certificate of decay rate ≥ ``sigma_min``. Putting the
-    free Lyapunov certificate (a 2n×2n LMI) into the co-design NLP itself did not
-    converge reliably on stiff contact systems (frequencies spanning three
-    decades), so it is not offered.
+    Exact mode puts a Lyapunov certificate of decay rate ≥ ``sigma_min`` into the
+    co-design NLP itself (:func:`codesign.stability.lyapunov_equation_constraints`:
+    the Lyapunov *equation* in mass-normalised, time-scaled coordinates, whose
+    solution is unique and well conditioned). A free 2n×2n LMI certificate did
+    not converge reliably on stiff contact systems (frequencies spanning three
+    decades). With ``objective="max_margin"`` exact mode minimises the certificate's
+    mean eigenvalue (a smaller P keeps the shifted system further from the edge).
     """
 
     stability: str = "criterion"
@@ -156,8 +151,6 @@ class NLPOptions:
     smoothing: float = 2000.0
     ipopt: tuple = field(default_factory=tuple)
     verify_tol: float = 1e-6
-    kappa: float = 100.0
-    omega0_exact: float = 30.0
 
     def __post_init__(self):
         if self.stability not in STABILITY_MODES:
@@ -172,9 +165,8 @@ class NLPOptions:
             raise ModelError(f"NLPOptions: margin_min must be in [0, 1), got {self.margin_min}")
         if self.sigma_min < 0:
             raise ModelError(f"NLPOptions: sigma_min must be >= 0 [1/s], got {self.sigma_min}")
-        for name in ("omega0", "omega0_exact", "kappa"):
-            if not getattr(self, name) > 0:
-                raise ModelError(f"NLPOptions: {name} must be > 0, got {getattr(self, name)}")
+        if not self.omega0 > 0:
+            raise ModelError(f"NLPOptions: omega0 must be > 0 [rad/s], got {self.omega0}")
         object.__setattr__(self, "ipopt", tuple((str(k), v) for k, v in dict(self.ipopt).items()))
 
 

@@ -34,6 +34,7 @@ Import convention::
 """
 
 from codesign.stability._blocks import ConstraintBlock, psd_cholesky
+from codesign.stability._lyapeq import LyapunovEquationBlock, lyapunov_equation_constraints
 from codesign.stability._nlp import (
     CriterionBlock,
     LyapunovBlock,
@@ -55,11 +56,13 @@ __all__ = [
     "CriterionBlock",
     "LyapunovBlock",
     "LyapunovCertificate",
+    "LyapunovEquationBlock",
     "criterion",
     "criterion_constraints",
     "decay_rate",
     "lyapunov_certificate",
     "lyapunov_constraints",
+    "lyapunov_equation_constraints",
     "psd_cholesky",
     "state_matrix",
 ]
