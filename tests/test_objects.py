@@ -716,3 +716,22 @@ def test_boundary_rejects_inconsistent_arrays_and_unknown_kinds():
         Boundary(**{**ok, "points": [[1.0, 0.0, 0.0]]})
     with pytest.raises(ValueError, match="kind must be one of"):
         Boundary(**{**ok, "kind": ["round"]})
+
+
+def test_every_shape_pickles_after_its_caches_are_built():
+    """Process pools and Dask ship shapes to workers: pickling must survive caches."""
+    import pickle
+
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    shapes = [
+        Circle(0.05),
+        Ellipse(0.12, 0.08),
+        SuperEllipse(0.1, 0.05, 4.0),
+        Polygon([[-0.03, -0.02], [0.03, -0.02], [0.02, 0.02], [-0.02, 0.02]], corner_radius=0.002),
+        SplineShape.from_points(np.c_[np.cos(t), 0.7 * np.sin(t)] * 0.05),
+    ]
+    for shape in shapes:
+        before = shape.sample(24)
+        copy = pickle.loads(pickle.dumps(shape))
+        np.testing.assert_allclose(copy.sample(24).points, before.points, rtol=0, atol=1e-15)
+        assert copy.area == shape.area

@@ -41,6 +41,16 @@ __all__ = ["Circle", "Ellipse", "Polygon", "Shape", "SplineShape", "SuperEllipse
 class Shape(ABC):
     """A closed planar boundary: perimeter, area, arc-length evaluation, mass properties."""
 
+    def __getstate__(self) -> dict:
+        """Pickle only the defining fields; caches (which may hold closures) are rebuilt."""
+        import dataclasses
+
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def __setstate__(self, state: dict) -> None:
+        for key, value in state.items():
+            object.__setattr__(self, key, value)
+
     @property
     @abstractmethod
     def name(self) -> str:
