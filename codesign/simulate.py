@@ -242,6 +242,7 @@ class Simulator:
         t_end: float | None = None,
         n_time_constants: float = 3.0,
         max_time: float = 5.0,
+        max_cycles: float = 2000.0,
         samples: int = 2000,
         rtol: float = 1e-9,
         atol: float = 1e-13,
@@ -262,8 +263,11 @@ class Simulator:
             Direction of Δq: the configuration part of the slowest (dominant)
             eigenvector of A, a random direction, or a given vector.
         t_end : float, optional
-            Final time [s]; by default ``n_time_constants / |max Re λ(A)|`` capped at
-            ``max_time``.
+            Final time [s]; by default ``n_time_constants / |max Re λ(A)|``, capped at
+            ``max_time`` and at ``max_cycles`` periods of the fastest mode (stiff
+            metal contacts oscillate at ~10⁵ rad/s: without the cap a lightly damped
+            grasp would take hours to integrate; the fitted rate then covers a
+            shorter window).
         samples : int
             Number of output samples.
         rtol, atol : float
@@ -312,7 +316,9 @@ class Simulator:
         s0 = m.contacts(point, q0).dt
 
         if t_end is None:
-            t_end = min(n_time_constants / max(abs(lam.real), 1e-12), max_time)
+            fastest = float(np.max(np.abs(eig)))  # [rad/s]: sets the integrator's step
+            t_end = min(n_time_constants / max(abs(lam.real), 1e-12), max_time,
+                        max_cycles * 2 * np.pi / max(fastest, 1e-12))  # fmt: skip
         pars = m._inputs(point, tau_star=tau)
         par_values = [np.asarray(ca.DM(pars[name])) for name in self._par_names]
 
