@@ -248,10 +248,18 @@ def run_study(
                 else:
                     out[i] = stored
             counts["units"], counts["resumed"] = len(units), len(units) - len(pending)
+            # progress in (combination, cell) pairs, live as units finish
+            total = sum(len(u.combination_ids) for u in units) * spec.n_cells
+            done = [sum(len(r) for r in out if r is not None)]
+            if progress is not None:
+                progress(done[0], total)
 
             def finished(j, records):
                 writer.append_feasibility(records)
                 out[pending[j]] = records
+                done[0] += len(records)
+                if progress is not None:
+                    progress(done[0], total)
 
             executor.map_units(partial(_call_unit, spec), [units[i] for i in pending],
                                on_result=finished)  # fmt: skip
