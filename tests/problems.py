@@ -70,3 +70,40 @@ def all_models(law=RUBBER, controller="scalar"):
         name: GraspModel(gripper_topologies.load(name), law, controller)
         for name in gripper_topologies.available()
     }
+
+
+WHOLE_ARM_GAIN_LO, WHOLE_ARM_GAIN_HI = [0, -1e4, 0, -100], [1e4, 1e4, 100, 100]
+
+
+def whole_arm_ellipse():
+    """Seed 000's ellipse (a = 0.12, b = 0.08 m) held by the 2R whole-arm finger under gravity.
+
+    The contacts are the boundary samples nearest to the pads at the seed's joint
+    angles. Returns the model, the co-design problem and the combination.
+    """
+    from codesign.contact import rubber_like
+    from codesign.model import ContactGeometry
+    from codesign.nlp import Combination, GraspProblem
+    from codesign.objects import Ellipse
+
+    law = rubber_like()
+    topology = gripper_topologies.load("whole_arm_2r")
+    model = GraspModel(topology, law, "scalar")
+    shape = Ellipse(0.12, 0.08)
+    mass = shape.mass_properties(950.0, 0.06)
+    pose = np.array([0.02, 0.17, 0.0])
+    boundary, outline = shape.sample(36), shape.sample(32)
+    fk = model.kinematics.forward(q_g=topology.q_nominal, dims=topology.dimension_nominal)
+    pads = np.array(fk["pad_centres"]).T
+    world = boundary.points - mass.centroid + pose[:2]
+    idx = [int(np.argmin(np.linalg.norm(world - p, axis=1))) for p in pads]
+    comb = Combination(
+        ContactGeometry.from_boundary(boundary, idx, mass.centroid), pose, mass.mass,
+        mass.inertia, outline.points - mass.centroid, outline.normals,
+        np.full(2, law.penetration(0.03, 5.0, 0.0)[0]), np.zeros(2),
+        gravity=np.array([0.0, -9.81]),
+    )  # fmt: skip
+    problem = GraspProblem(model, f_min=1.0, f_max=50.0, gain_lower=WHOLE_ARM_GAIN_LO,
+                           gain_upper=WHOLE_ARM_GAIN_HI, friction_margin=0.8,
+                           clearance=0.01)  # fmt: skip
+    return model, problem, comb

@@ -7,11 +7,12 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
+from problems import whole_arm_ellipse
 from scipy.optimize import brentq
 
 import codesign.nlp._codesign as nlp_module
 import gripper_topologies
-from codesign.contact import HertzWalton, rubber_like
+from codesign.contact import HertzWalton
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
 from codesign.nlp import Combination, GainsNLP, GraspProblem, NLPOptions, build_nlp
@@ -22,26 +23,8 @@ GAIN_LO, GAIN_HI = [0, -1e4, 0, -100], [1e4, 1e4, 100, 100]
 
 
 def _whole_arm():
-    """Seed 000's ellipse held by the 2R whole-arm finger under gravity."""
-    law = rubber_like()
-    topology = gripper_topologies.load("whole_arm_2r")
-    model = GraspModel(topology, law, "scalar")
-    shape = Ellipse(0.12, 0.08)
-    mass = shape.mass_properties(950.0, 0.06)
-    pose = np.array([0.02, 0.17, 0.0])
-    boundary, outline = shape.sample(36), shape.sample(32)
-    fk = model.kinematics.forward(q_g=topology.q_nominal, dims=topology.dimension_nominal)
-    pads = np.array(fk["pad_centres"]).T
-    world = boundary.points + pose[:2]
-    idx = [int(np.argmin(np.linalg.norm(world - p, axis=1))) for p in pads]
-    comb = Combination(
-        ContactGeometry.from_boundary(boundary, idx), pose, mass.mass, mass.inertia,
-        outline.points, outline.normals, np.full(2, law.penetration(0.03, 5.0, 0.0)[0]),
-        np.zeros(2), gravity=np.array([0.0, -9.81]),
-    )  # fmt: skip
-    problem = GraspProblem(model, f_min=1.0, f_max=50.0, gain_lower=GAIN_LO, gain_upper=GAIN_HI,
-                           friction_margin=0.8, clearance=0.01)  # fmt: skip
-    return model, problem, comb
+    """Seed 000's ellipse in the 2R whole-arm finger (shared factory in tests/problems.py)."""
+    return whole_arm_ellipse()
 
 
 @pytest.fixture(scope="module")

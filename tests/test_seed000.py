@@ -25,15 +25,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from problems import whole_arm_ellipse
 from scipy.linalg import sqrtm
 from scipy.optimize import brentq, minimize_scalar
 
-import gripper_topologies
-from codesign.contact import rubber_like
 from codesign.maps import gain_section, robustness
-from codesign.model import ContactGeometry, GraspModel
-from codesign.nlp import Combination, GraspProblem, NLPOptions, build_nlp
-from codesign.objects import Ellipse
+from codesign.nlp import NLPOptions, build_nlp
 
 GAIN_LO, GAIN_HI = [0, -1e4, 0, -100], [1e4, 1e4, 100, 100]
 # link1_length, link2_length, pad1_along, pad2_along, base_x, base_y [m]
@@ -43,27 +40,8 @@ KPS, KPAS, KDS, KDAS = range(4)
 
 
 def _whole_arm():
-    """Model, problem and combination of seed 000's ellipse in the 2R whole-arm finger."""
-    law = rubber_like()
-    topology = gripper_topologies.load("whole_arm_2r")
-    model = GraspModel(topology, law, "scalar")
-    shape = Ellipse(0.12, 0.08)
-    mass = shape.mass_properties(950.0, 0.06)
-    pose = np.array([0.02, 0.17, 0.0])
-    boundary, outline = shape.sample(36), shape.sample(32)
-    fk = model.kinematics.forward(q_g=topology.q_nominal, dims=topology.dimension_nominal)
-    pads = np.array(fk["pad_centres"]).T
-    world = boundary.points - mass.centroid + pose[:2]
-    idx = [int(np.argmin(np.linalg.norm(world - p, axis=1))) for p in pads]
-    comb = Combination(
-        ContactGeometry.from_boundary(boundary, idx, mass.centroid), pose, mass.mass,
-        mass.inertia, outline.points - mass.centroid, outline.normals,
-        np.full(2, law.penetration(0.03, 5.0, 0.0)[0]), np.zeros(2),
-        gravity=np.array([0.0, -9.81]),
-    )  # fmt: skip
-    problem = GraspProblem(model, f_min=1.0, f_max=50.0, gain_lower=GAIN_LO, gain_upper=GAIN_HI,
-                           friction_margin=0.8, clearance=0.01)  # fmt: skip
-    return model, problem, comb
+    """Seed 000's ellipse in the 2R whole-arm finger (shared factory in tests/problems.py)."""
+    return whole_arm_ellipse()
 
 
 @pytest.fixture(scope="module")
