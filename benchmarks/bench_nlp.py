@@ -48,7 +48,7 @@ from codesign.planning import (
     reach_solver,
     world_contacts,
 )
-from codesign.synthesis import SynthesisSpec, _solve_inputs, run_synthesis, solvers_for
+from codesign.synthesis import SynthesisSpec, run_synthesis, solvers_for
 
 __all__ = ["main"]
 
@@ -140,10 +140,10 @@ def _study_solves(spec) -> tuple:
 def _slsqp(nlp, data, max_iter=200):
     """The NLP by SLSQP: numeric f and g from CasADi, derivatives by finite differences."""
     oracle = nlp.solver.oracle()
-    p = data["p"]
+    p = data.p
     f = lambda x: float(oracle(x, p)[0])  # noqa: E731
     g = lambda x: np.asarray(oracle(x, p)[1]).ravel()  # noqa: E731
-    lbg, ubg = data["lbg"], data["ubg"]
+    lbg, ubg = data.lbg, data.ubg
     eq = np.flatnonzero(lbg == ubg)
     lo = np.flatnonzero((lbg != ubg) & np.isfinite(lbg))
     hi = np.flatnonzero((lbg != ubg) & np.isfinite(ubg))
@@ -153,9 +153,9 @@ def _slsqp(nlp, data, max_iter=200):
     ]
     bounds = [
         (None if not math.isfinite(a) else a, None if not math.isfinite(b) else b)
-        for a, b in zip(data["lbx"], data["ubx"], strict=True)
+        for a, b in zip(data.lbx, data.ubx, strict=True)
     ]
-    x0 = np.clip(data["x0"], data["lbx"], data["ubx"])
+    x0 = np.clip(data.x0, data.lbx, data.ubx)
     start = time.perf_counter()
     sol = minimize(
         f,
@@ -200,7 +200,7 @@ def _baseline(spec, result, count=4) -> None:
         )
         line = f"  combination {j:3d} cell {c}:"
         for name, (cmb, start) in (("cold", cold), ("warm", warm)):
-            data = _solve_inputs(nlp, cmb, lo, hi, **start)
+            data = nlp.solver_inputs(cmb, lo, hi, **start)
             r = nlp.solve(cmb, lo, hi, **start)
             elapsed, ok, nit, viol = _slsqp(nlp, data)
             t_ip, t_sq, n_ok = times[name]

@@ -27,7 +27,13 @@ Import convention::
 
 from __future__ import annotations
 
-from codesign.nlp._codesign import CodesignNLP, build_nlp
+from codesign.nlp._codesign import (
+    CodesignNLP,
+    ContactSymbols,
+    SolverInputs,
+    VariableLayout,
+    build_nlp,
+)
 from codesign.nlp._gains import GainsNLP, GainsResult
 from codesign.nlp._problem import (
     OBJECTIVES,
@@ -46,10 +52,13 @@ __all__ = [
     "CodesignNLP",
     "CodesignResult",
     "Combination",
+    "ContactSymbols",
     "GainsNLP",
     "GainsResult",
     "GraspProblem",
     "NLPOptions",
+    "SolverInputs",
+    "VariableLayout",
     "build_nlp",
     "estimate_omega0",
     "verify",

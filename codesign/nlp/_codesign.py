@@ -7,9 +7,10 @@ Import convention::
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -25,10 +26,87 @@ from codesign.nlp._problem import (
 )
 from codesign.stability import criterion_constraints, lyapunov_equation_constraints
 
-__all__ = ["STAGED_OMEGA0", "CodesignNLP", "build_nlp"]
+__all__ = ["STAGED_OMEGA0", "CodesignNLP", "ContactSymbols", "SolverInputs", "VariableLayout",
+           "build_nlp"]  # fmt: skip
 
 STAGED_OMEGA0 = 30.0
 """Time scale [rad/s] of the exact mode's staged fallback (the slow modes' scale)."""
+
+
+def _frozen(value) -> np.ndarray:
+    arr = np.array(value, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class VariableLayout:
+    """Where each group of decision variables sits in the NLP's vector ``x``.
+
+    Parameters
+    ----------
+    dims, q_g, gains, dn, slopes, contact, block : slice
+        Dimensions [m]; joints [rad or m]; gains divided by ``gain_scale`` [-];
+        penetrations divided by ``dn_scale`` [-]; loading slopes [-]; contact
+        position variables (empty unless the contacts are variables); the
+        stability block's variables (certificate entries, slacks).
+    gain_scale : ndarray (n_gains,)
+        Gain scaling (the larger bound magnitude of each gain).
+    dn_scale : float
+        Penetration scaling [m].
+    """
+
+    dims: slice
+    q_g: slice
+    gains: slice
+    dn: slice
+    slopes: slice
+    contact: slice
+    block: slice
+    gain_scale: np.ndarray
+    dn_scale: float
+
+    def as_dict(self) -> dict:
+        names = ("dims", "q_g", "gains", "dn", "slopes", "contact", "block")
+        return {name: getattr(self, name) for name in names}
+
+
+@dataclass(frozen=True)
+class SolverInputs:
+    """The arrays one IPOPT call receives (scaled variables, see :class:`VariableLayout`)."""
+
+    x0: np.ndarray
+    p: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+
+
+@dataclass(frozen=True)
+class ContactSymbols:
+    """The contact geometry as the NLP builder sees it (symbolic).
+
+    Parameters
+    ----------
+    points, normals : casadi.SX (2, k)
+        Contact points [m] and outward unit normals, body frame.
+    curvature : casadi.SX (k,)
+        Signed curvature [1/m].
+    p : casadi.SX
+        The parameters these depend on (first in the NLP's parameter vector).
+    x : casadi.SX
+        Decision variables they depend on (empty when the contacts are given).
+    constraints : tuple of (name, expr, lower, upper)
+        Constraints the geometry brings.
+    """
+
+    points: ca.SX
+    normals: ca.SX
+    curvature: ca.SX
+    p: ca.SX
+    x: ca.SX
+    constraints: tuple
 
 
 class CodesignNLP:
@@ -66,23 +144,21 @@ class CodesignNLP:
         dn = dn_hat * self._dn_scale
 
         # ---- parameters (one combination and its loads) ----
-        points = SX.sym("points", 2, k)  # contact points, body frame [m]
-        normals = SX.sym("normals", 2, k)  # outward normals, body frame
-        curvature = SX.sym("curvature", k)  # [1/m]
+        contact = self._contact_geometry(k)  # points, normals, curvature (body frame)
+        points, normals = contact.points, contact.normals
         pose = SX.sym("pose", 3)  # object pose [m, m, rad]
         mass, inertia = SX.sym("mass"), SX.sym("inertia")
         wrench, gravity = SX.sym("wrench", 3), SX.sym("gravity", 2)
         outline_p = SX.sym("outline_points", 2, nb)
         outline_n = SX.sym("outline_normals", 2, nb)
         p = ca.vertcat(
-            ca.vec(points), ca.vec(normals), curvature, pose, mass, inertia, wrench, gravity,
-            ca.vec(outline_p), ca.vec(outline_n),
-        )  # fmt: skip
+            contact.p, pose, mass, inertia, wrench, gravity, ca.vec(outline_p), ca.vec(outline_n)
+        )
 
         q_star = ca.vertcat(pose, q_g)
         c, s = ca.cos(pose[2]), ca.sin(pose[2])
         rot = ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
-        geo = {"points": points, "normals": normals, "curvature": curvature}
+        geo = {"points": points, "normals": normals, "curvature": contact.curvature}
         fk = model.kinematics.forward(q_g=q_g, dims=dims)
         state = model.contact_state(
             q=q_star, qd=SX.zeros(model.n), q_star=q_star, dims=dims, slopes=slopes, **geo
@@ -119,6 +195,8 @@ class CodesignNLP:
             add(
                 (fk["pad_centres"][:, i] - target) / self._dn_scale, 0, 0, f"closure{i}"
             )  # pad centre where the contact model puts it
+        for name, expr, lo, hi in contact.constraints:
+            add(expr, lo, hi, name)  # the contact geometry's own constraints (if any)
         for name, along, length in self._pads_on_links(dims):
             add(along - length, -math.inf, 0, f"on_link_{name}")  # a pad stays on its link
         force_scale = max(prob.f_max, 1.0)
@@ -166,15 +244,13 @@ class CodesignNLP:
         else:
             J = ca.sumsqr(gains_hat)
 
-        x_own = ca.vertcat(dims, q_g, gains_hat, dn_hat, slopes)
+        x_own = ca.vertcat(dims, q_g, gains_hat, dn_hat, slopes, contact.x)
         self._n_own = x_own.numel()
-        self._slices = {
-            "dims": slice(0, nd),
-            "q_g": slice(nd, nd + n_g),
-            "gains": slice(nd + n_g, nd + n_g + ng),
-            "dn": slice(nd + n_g + ng, nd + n_g + ng + k),
-            "slopes": slice(nd + n_g + ng + k, nd + n_g + ng + 2 * k),
-        }
+        sizes = np.cumsum([0, nd, n_g, ng, k, k, contact.x.numel(), block.x.numel()])
+        self.layout = VariableLayout(
+            *(slice(int(a), int(b)) for a, b in itertools.pairwise(sizes)),
+            gain_scale=_frozen(self._gain_scale), dn_scale=self._dn_scale,
+        )  # fmt: skip
         x = ca.vertcat(x_own, block.x)
         g_all = ca.vertcat(*g, block.g)
         self._lbg = np.concatenate([np.asarray(lbg, dtype=float), block.lbg])
@@ -188,18 +264,14 @@ class CodesignNLP:
             "codesign", "ipopt", {"x": x, "p": p, "f": J, "g": g_all}, solver_options
         )
         self.n_x, self.n_p = x.numel(), p.numel()
-        self._p_layout = (
-            points,
-            normals,
-            curvature,
-            pose,
-            mass,
-            inertia,
-            wrench,
-            gravity,
-            outline_p,
-            outline_n,
-        )
+
+    def _contact_geometry(self, k: int) -> ContactSymbols:
+        """The contacts as NLP parameters (subclasses may make them variables)."""
+        points = ca.SX.sym("points", 2, k)  # contact points, body frame [m]
+        normals = ca.SX.sym("normals", 2, k)  # outward unit normals, body frame [-]
+        curvature = ca.SX.sym("curvature", k)  # signed curvature [1/m]
+        p = ca.vertcat(ca.vec(points), ca.vec(normals), curvature)
+        return ContactSymbols(points, normals, curvature, p, ca.SX(0, 1), ())
 
     def _pads_on_links(self, dims):
         """(pad name, offset along its link, link length) for pads fixed to a link [m]."""
@@ -280,73 +352,93 @@ class CodesignNLP:
         staged : bool
             Fix penetrations and slopes at the force stage's values.
         """
-        prob, model = self.problem, self.problem.model
-        topo = model.topology
+        lo, hi = self._cell(dims_lower, dims_upper)
+        inputs = self.solver_inputs(comb, lo, hi, dims0=dims0, q_g0=q_g0, gains0=gains0,
+                                    fixed_gains=fixed_gains, staged=staged)  # fmt: skip
+        run = self._run(inputs)
+        result = self._result(comb, *run)
+        if self.options.stability == "exact" and not result.success:
+            staged_result = self._staged_exact(comb, lo, hi, dims0, q_g0, gains0, fixed_gains,
+                                               staged, run[0], result)  # fmt: skip
+            if staged_result is not None:
+                return staged_result
+        return result
+
+    def _cell(self, dims_lower, dims_upper) -> tuple[np.ndarray, np.ndarray]:
+        topo = self.problem.model.topology
         lo = topo.dimension_lower if dims_lower is None else np.asarray(dims_lower, dtype=float)
         hi = topo.dimension_upper if dims_upper is None else np.asarray(dims_upper, dtype=float)
         if lo.shape != (topo.n_dims,) or hi.shape != (topo.n_dims,) or np.any(lo > hi):
             raise ModelError(
                 "CodesignNLP.solve: dimension bounds must be n_dims values with lower <= upper"
             )
-        sl = self._slices
+        return lo, hi
+
+    def solver_inputs(self, comb: Combination, dims_lower=None, dims_upper=None, *, dims0=None,
+                      q_g0=None, gains0=None, fixed_gains=None,
+                      staged: bool = False) -> SolverInputs:  # fmt: skip
+        """The scaled start, parameters and bounds :meth:`solve` hands to IPOPT.
+
+        Same arguments as :meth:`solve`; used to assemble larger NLPs from this one
+        (the multi-scenario refinement) with exactly the bounds, scalings and
+        stability warm start of a single solve.
+        """
+        prob, model = self.problem, self.problem.model
+        topo = model.topology
+        lo, hi = self._cell(dims_lower, dims_upper)
+        lay = self.layout
         lbx = np.full(self.n_x, -np.inf)
         ubx = np.full(self.n_x, np.inf)
         x0 = np.zeros(self.n_x)
-        lbx[sl["dims"]], ubx[sl["dims"]] = lo, hi
+        lbx[lay.dims], ubx[lay.dims] = lo, hi
         d0 = np.clip(topo.dimension_nominal if dims0 is None else np.asarray(dims0, float), lo, hi)
-        x0[sl["dims"]] = d0
-        lbx[sl["q_g"]], ubx[sl["q_g"]] = topo.joint_lower, topo.joint_upper
+        x0[lay.dims] = d0
+        lbx[lay.q_g], ubx[lay.q_g] = topo.joint_lower, topo.joint_upper
         qg0 = np.asarray(topo.q_nominal if q_g0 is None else q_g0, dtype=float)
-        x0[sl["q_g"]] = np.clip(qg0, topo.joint_lower, topo.joint_upper)
-        g_lo, g_hi = prob.gain_lower / self._gain_scale, prob.gain_upper / self._gain_scale
+        x0[lay.q_g] = np.clip(qg0, topo.joint_lower, topo.joint_upper)
+        g_lo, g_hi = prob.gain_lower / lay.gain_scale, prob.gain_upper / lay.gain_scale
         if fixed_gains is not None:
-            fixed = np.asarray(fixed_gains, dtype=float) / self._gain_scale
+            fixed = np.asarray(fixed_gains, dtype=float) / lay.gain_scale
             mask = np.isfinite(fixed)
             g_lo, g_hi = np.where(mask, fixed, g_lo), np.where(mask, fixed, g_hi)
-        lbx[sl["gains"]], ubx[sl["gains"]] = g_lo, g_hi
-        gain_guess = (
-            0.5 * (g_lo + g_hi) if gains0 is None else np.asarray(gains0) / self._gain_scale
-        )
-        x0[sl["gains"]] = np.clip(gain_guess, g_lo, g_hi)
-        dn_hat0 = comb.dn / self._dn_scale
-        x0[sl["dn"]], x0[sl["slopes"]] = dn_hat0, comb.slopes
+        lbx[lay.gains], ubx[lay.gains] = g_lo, g_hi
+        gain_guess = 0.5 * (g_lo + g_hi) if gains0 is None else np.asarray(gains0) / lay.gain_scale
+        x0[lay.gains] = np.clip(gain_guess, g_lo, g_hi)
+        dn_hat0 = comb.dn / lay.dn_scale
+        x0[lay.dn], x0[lay.slopes] = dn_hat0, comb.slopes
         if staged:
-            lbx[sl["dn"]] = ubx[sl["dn"]] = dn_hat0
-            lbx[sl["slopes"]] = ubx[sl["slopes"]] = comb.slopes
+            lbx[lay.dn] = ubx[lay.dn] = dn_hat0
+            lbx[lay.slopes] = ubx[lay.slopes] = comb.slopes
         else:
-            lbx[sl["dn"]], ubx[sl["dn"]] = 1e-4, np.inf  # δn ≥ 0.1 µm keeps √δn real
-            lbx[sl["slopes"]], ubx[sl["slopes"]] = (
+            lbx[lay.dn], ubx[lay.dn] = 1e-4, np.inf  # δn ≥ 0.1 µm keeps √δn real
+            lbx[lay.slopes], ubx[lay.slopes] = (
                 -prob.slope_max,
                 prob.slope_max,
             )  # friction and slope bounds
-        blk = slice(self._n_own, self.n_x)
-        lbx[blk], ubx[blk] = self._block.lbx, self._block.ubx
+        lbx[lay.block], ubx[lay.block] = self._block.lbx, self._block.ubx
         # warm start of the stability slacks from the numeric linearisation at x0
-        point0 = self._point(comb, x0)
+        point0 = self.point(comb, x0)
         try:
             lin0 = model.linearize(point0)
-            x0[blk] = self._block.initial_guess(lin0.D, lin0.Kp, lin0.Kd)
+            x0[lay.block] = self._block.initial_guess(lin0.D, lin0.Kp, lin0.Kd)
         except (RuntimeError, ValueError, np.linalg.LinAlgError):
-            x0[blk] = self._block.x0
+            x0[lay.block] = self._block.x0
         x0 = np.clip(x0, lbx, ubx)
+        return SolverInputs(x0, self.parameters(comb), lbx, ubx, self._lbg.copy(),
+                            self._ubg.copy())  # fmt: skip
 
+    def _run(self, inputs: SolverInputs):
+        """One IPOPT call: ``(x, converged, status, iterations, time [s], objective)``."""
         start = time.perf_counter()
-        sol = self.solver(
-            x0=x0, p=self.parameters(comb), lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg
-        )
+        sol = self.solver(x0=inputs.x0, p=inputs.p, lbx=inputs.lbx, ubx=inputs.ubx,
+                          lbg=inputs.lbg, ubg=inputs.ubg)  # fmt: skip
         elapsed = time.perf_counter() - start
         stats = self.solver.stats()
         status = str(stats.get("return_status", "unknown"))
         iterations = int(stats.get("iter_count", -1))
         x = np.asarray(sol["x"]).ravel()
         converged = bool(stats.get("success", False))
-        result = self._result(comb, x, converged, status, iterations, elapsed, float(sol["f"]))
-        if self.options.stability == "exact" and not result.success:
-            staged_result = self._staged_exact(comb, lo, hi, dims0, q_g0, gains0, fixed_gains,
-                                               staged, x, result)  # fmt: skip
-            if staged_result is not None:
-                return staged_result
-        return result
+        return x, converged, status, iterations, elapsed, float(sol["f"])
 
     def _staged_exact(self, comb, lo, hi, dims0, q_g0, gains0, fixed_gains, staged, x, joint):
         """Exact-mode fallback when the joint solve fails: geometry, then certified gains.
@@ -384,25 +476,26 @@ class CodesignNLP:
         gres = gains_nlp.solve(lin0.D, lin0.Kp, lin0.Kd, fixed_gains=fixed_gains)
         if not gres.success:
             return None
-        sl = self._slices
+        sl = self.layout
         x = np.array(x, dtype=float)
-        x[sl["dims"]], x[sl["q_g"]] = geo.dims, geo.q_g
-        x[sl["gains"]] = gres.gains / self._gain_scale
-        x[sl["dn"]], x[sl["slopes"]] = geo.dn / self._dn_scale, geo.slopes
+        x[sl.dims], x[sl.q_g] = geo.dims, geo.q_g
+        x[sl.gains] = gres.gains / self._gain_scale
+        x[sl.dn], x[sl.slopes] = geo.dn / self._dn_scale, geo.slopes
         result = self._result(comb, x, True, f"{gres.status} (staged)",
                               joint.iterations + geo.iterations + gres.iterations,
                               joint.solve_time + geo.solve_time + gres.solve_time,
                               geo.objective)  # fmt: skip
         return result if result.success else None
 
-    def _point(self, comb: Combination, x) -> GraspPoint:
-        sl = self._slices
+    def point(self, comb: Combination, x) -> GraspPoint:
+        """The grasp a decision vector ``x`` (as IPOPT sees it) describes, for ``comb``."""
+        sl = self.layout
         return GraspPoint(
-            q=np.concatenate([comb.pose, x[sl["q_g"]]]),
-            dims=x[sl["dims"]],
-            gains=x[sl["gains"]] * self._gain_scale,
+            q=np.concatenate([comb.pose, x[sl.q_g]]),
+            dims=x[sl.dims],
+            gains=x[sl.gains] * self._gain_scale,
             geometry=comb.geometry,
-            slopes=x[sl["slopes"]],
+            slopes=x[sl.slopes],
             mass=comb.mass,
             inertia=comb.inertia,
             wrench=comb.wrench,
@@ -410,8 +503,8 @@ class CodesignNLP:
         )
 
     def _result(self, comb, x, converged, status, iterations, elapsed, objective) -> CodesignResult:
-        sl = self._slices
-        point = self._point(comb, x)
+        sl = self.layout
+        point = self.point(comb, x)
         message = ""
         try:
             ok, why, lin, crit, contacts, tau, residual = verify(self.problem, self.options, point)
@@ -431,11 +524,11 @@ class CodesignNLP:
             iterations=iterations,
             solve_time=elapsed,
             objective=objective,
-            dims=x[sl["dims"]],
-            q_g=x[sl["q_g"]],
-            gains=x[sl["gains"]] * self._gain_scale,
-            dn=contacts.dn if contacts is not None else x[sl["dn"]] * self._dn_scale,
-            slopes=x[sl["slopes"]],
+            dims=x[sl.dims],
+            q_g=x[sl.q_g],
+            gains=x[sl.gains] * self._gain_scale,
+            dn=contacts.dn if contacts is not None else x[sl.dn] * self._dn_scale,
+            slopes=x[sl.slopes],
             f_n=contacts.f_n if contacts is not None else nan_k,
             f_t=contacts.f_t if contacts is not None else nan_k,
             forces=contacts.forces

@@ -69,7 +69,6 @@ from codesign.synthesis._driver import (
 )
 from codesign.synthesis._refine import T_MAX as T_MAX
 from codesign.synthesis._refine import RefinedDesign, RefinedScenario, refine
-from codesign.synthesis._refine import _solve_inputs as _solve_inputs
 from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
 
 __all__ = [

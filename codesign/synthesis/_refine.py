@@ -9,7 +9,6 @@ Import convention::
 
 from __future__ import annotations
 
-import copy
 import math
 import time
 from dataclasses import dataclass, replace
@@ -18,7 +17,7 @@ import casadi as ca
 import numpy as np
 
 from codesign.model import GraspPoint
-from codesign.nlp import CodesignNLP, verify
+from codesign.nlp import verify
 from codesign.planning import (
     ReachTask,
     _frozen,
@@ -92,59 +91,27 @@ class RefinedDesign:
     scenarios: tuple
 
 
-class _Capture:
-    """Stands in for the IPOPT solver of a copied NLP to capture one solve's inputs."""
-
-    def __call__(self, **kw):
-        self.args = {key: np.asarray(v, dtype=float).ravel() for key, v in kw.items()}
-        return {"x": self.args["x0"], "f": 0.0}
-
-    def stats(self):
-        return {"success": False, "return_status": "probe", "iter_count": 0}
-
-
-def _solve_inputs(nlp: CodesignNLP, comb, lo, hi, **start) -> dict:
-    """``x0, p, lbx, ubx, lbg, ubg`` that :meth:`CodesignNLP.solve` would pass to IPOPT.
-
-    Uses a shallow copy of the NLP whose solver only records its inputs, so the
-    bounds, scalings and slack warm start stay exactly those of ``solve``.
-    """
-    probe = copy.copy(nlp)
-    probe.solver = _Capture()
-    probe.solve(comb, lo, hi, **start)
-    return probe.solver.args
-
-
-def _decode(nlp: CodesignNLP, comb, x) -> GraspPoint:
-    sl = nlp._slices  # layout of the decision vector (see the report: wants a public hook)
-    return GraspPoint(
-        q=np.concatenate([comb.pose, x[sl["q_g"]]]), dims=x[sl["dims"]],
-        gains=x[sl["gains"]] * nlp._gain_scale, geometry=comb.geometry, slopes=x[sl["slopes"]],
-        mass=comb.mass, inertia=comb.inertia, wrench=comb.wrench, gravity=comb.gravity,
-    )  # fmt: skip
-
-
 def _multi_scenario(solvers, combs, starts, lo, hi, share_gains):
     """Max worst-case margin over scenarios with shared dims (and gains): x per scenario."""
     mnlp = solvers.margin_nlp
-    sl, oracle = mnlp._slices, mnlp.solver.oracle()
-    data = [_solve_inputs(mnlp, c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
+    sl, oracle = mnlp.layout, mnlp.solver.oracle()
+    data = [mnlp.solver_inputs(c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
     xs = [ca.MX.sym(f"x_{r}", mnlp.n_x) for r in range(len(combs))]
     t = ca.MX.sym("t")  # worst-case margin [-] (exact mode: certified σ/ω0)
-    shared = [sl["dims"]] + ([sl["gains"]] if share_gains else [])
+    shared = [sl.dims] + ([sl.gains] if share_gains else [])
     g, lbg, ubg = [], [], []
-    x0 = [d["x0"].copy() for d in data]
+    x0 = [d.x0.copy() for d in data]
     for part in shared:
         mean = np.mean([x[part] for x in x0], axis=0)
         for x in x0:
             x[part] = mean
     margins = []
     for r, (x, d) in enumerate(zip(xs, data, strict=True)):
-        f_r, g_r = oracle(x, ca.DM(d["p"]))
+        f_r, g_r = oracle(x, ca.DM(d.p))
         g += [g_r, f_r + t]  # scenario constraints; margin_r >= t
-        lbg += [d["lbg"], [-np.inf]]
-        ubg += [d["ubg"], [0.0]]
-        margins.append(-float(oracle(ca.DM(np.clip(x0[r], d["lbx"], d["ubx"])), d["p"])[0]))
+        lbg += [d.lbg, [-np.inf]]
+        ubg += [d.ubg, [0.0]]
+        margins.append(-float(oracle(ca.DM(np.clip(x0[r], d.lbx, d.ubx)), d.p)[0]))
         for part in shared if r else ():
             g.append(x[part] - xs[0][part])  # shared dimensions (and gains)
             n = part.stop - part.start
@@ -161,10 +128,10 @@ def _multi_scenario(solvers, combs, starts, lo, hi, share_gains):
     t0 = float(np.clip(min(margins), -1.0, 1.0)) if margins else 0.0
     start = time.perf_counter()
     sol = solver(
-        x0=np.concatenate([*[np.clip(x, d["lbx"], d["ubx"]) for x, d in zip(x0, data, strict=True)],
+        x0=np.concatenate([*[np.clip(x, d.lbx, d.ubx) for x, d in zip(x0, data, strict=True)],
                            [t0]]),
-        lbx=np.concatenate([*[d["lbx"] for d in data], [-10.0]]),
-        ubx=np.concatenate([*[d["ubx"] for d in data], [T_MAX]]),
+        lbx=np.concatenate([*[d.lbx for d in data], [-10.0]]),
+        ubx=np.concatenate([*[d.ubx for d in data], [T_MAX]]),
         lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
     )  # fmt: skip
     stats, x = solver.stats(), np.asarray(sol["x"]).ravel()
@@ -212,15 +179,15 @@ def _attempt(spec, solvers, picks, combs, starts, lo, hi, modes=None):
         _, status, it, dt, xs, _ = _multi_scenario(solvers, combs, starts, lo, hi, share)
         iters, elapsed = iters + it, elapsed + dt
         if status in _USABLE:  # the point is judged by verify(), not by IPOPT's status
-            sl = mnlp._slices
+            sl = mnlp.layout
             for x in xs:  # decode with exactly the shared values of scenario 0
-                x[sl["dims"]] = xs[0][sl["dims"]]
+                x[sl.dims] = xs[0][sl.dims]
                 if share:
-                    x[sl["gains"]] = xs[0][sl["gains"]]
-            checked = tuple(_checked(spec, solvers, pk, c, _decode(mnlp, c, x), False)
+                    x[sl.gains] = xs[0][sl.gains]
+            checked = tuple(_checked(spec, solvers, pk, c, mnlp.point(c, x), False)
                             for pk, c, x in zip(picks, combs, xs, strict=True))  # fmt: skip
             if all(r.success for r in checked):
-                return share, status, iters, elapsed, xs[0][mnlp._slices["dims"]], checked
+                return share, status, iters, elapsed, xs[0][mnlp.layout.dims], checked
     return None, status, iters, elapsed, None, None
 
 
