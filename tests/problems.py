@@ -9,6 +9,7 @@ import numpy as np
 import gripper_topologies
 from codesign.contact import HertzWalton, LinearSpring
 from codesign.model import GraspModel, GraspPoint
+from codesign.stability import criterion
 
 RUBBER = HertzWalton(G=0.5e6, nu=0.47, mu=0.8, b_n=100.0, b_t=100.0)
 SPRINGS = LinearSpring(k_n=2e4, k_t=1e4, mu=0.8, b_n=20.0, b_t=20.0)
@@ -107,3 +108,20 @@ def whole_arm_ellipse():
                            gain_upper=WHOLE_ARM_GAIN_HI, friction_margin=0.8,
                            clearance=0.01)  # fmt: skip
     return model, problem, comb
+
+
+def assert_within_limits(problem, point):
+    """Every limit of Algorithm 6.2, evaluated from the model (not from the planner)."""
+    model = problem.model
+    eq = model.equilibrium(point)
+    lin = model.linearize(point)
+    contacts = eq.contacts
+    mu = model.contact_law.mu
+    assert np.max(np.abs(eq.object_residual)) < 1e-5
+    assert np.all(contacts.dn > 0)
+    assert np.all(contacts.f_n >= problem.f_min * (1 - 1e-6))
+    assert np.all(np.hypot(contacts.f_n, contacts.f_t) <= problem.f_max * (1 + 1e-6))
+    assert np.all(np.abs(contacts.f_t) <= mu * contacts.f_n)
+    assert np.all(np.abs(eq.tau_star) <= problem.torque_limits * (1 + 1e-6))
+    assert bool(criterion(lin.D, lin.Kp, lin.Kd).certified)
+    assert np.max(np.linalg.eigvals(lin.A).real) < 0

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from problems import assert_within_limits
 from scipy.optimize import least_squares
 
 import gripper_topologies
@@ -23,7 +24,6 @@ from codesign.model import ContactGeometry, GraspModel
 from codesign.nlp import Combination, GraspProblem, NLPOptions, build_nlp
 from codesign.objects import Circle, Ellipse
 from codesign.planning import ObjectScenario, Planner, PlanOptions
-from codesign.stability import criterion
 
 SEMI = (0.12, 0.08)  # ellipse semi-axes [m] (seed 000)
 POSE = np.array([0.02, 0.17, 0.0])  # seed 000's object pose [m, m, rad]
@@ -127,23 +127,6 @@ def _exhaustive(problem, nlp, scenario, samples, lo, hi, staged):
     return found
 
 
-def _check_limits(problem, point):
-    """Every limit of Algorithm 6.2, evaluated from the model (not from the planner)."""
-    model = problem.model
-    eq = model.equilibrium(point)
-    lin = model.linearize(point)
-    contacts = eq.contacts
-    mu = model.contact_law.mu
-    assert np.max(np.abs(eq.object_residual)) < 1e-5
-    assert np.all(contacts.dn > 0)
-    assert np.all(contacts.f_n >= problem.f_min * (1 - 1e-6))
-    assert np.all(np.hypot(contacts.f_n, contacts.f_t) <= problem.f_max * (1 + 1e-6))
-    assert np.all(np.abs(contacts.f_t) <= mu * contacts.f_n)
-    assert np.all(np.abs(eq.tau_star) <= problem.torque_limits * (1 + 1e-6))
-    assert bool(criterion(lin.D, lin.Kp, lin.Kd).certified)
-    assert np.max(np.linalg.eigvals(lin.A).real) < 0
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("staged", [True, False])
 def test_plan_picks_the_least_force_stable_grasp_of_exhaustive_evaluation(setup, staged):
@@ -155,7 +138,7 @@ def test_plan_picks_the_least_force_stable_grasp_of_exhaustive_evaluation(setup,
     assert found, "the reference finds no stable grasp: the test set-up is wrong"
     best = min(found.values())
     assert plan.success
-    _check_limits(problem, plan.best.result.point)
+    assert_within_limits(problem, plan.best.result.point)
     for grasp in plan.ranking:  # the pruning's premise: the force QP bounds the NLP below
         assert grasp.total_force >= grasp.force_bound * (1 - 1e-6)
     if not staged:
@@ -175,7 +158,7 @@ def test_first_feasible_grasp_meets_every_limit_of_the_model(setup):
     planner = Planner(nlp, PlanOptions(samples=12, staged=False, first_feasible=True))
     plan = planner.plan(scenario, problem.model.topology.dimension_nominal, free=FREE)
     assert plan.success
-    _check_limits(problem, plan.best.result.point)
+    assert_within_limits(problem, plan.best.result.point)
     assert np.sum(plan.status == "Solve_Succeeded") == 1  # it stopped at the first
 
 
@@ -196,7 +179,7 @@ def test_continuous_mode_finds_boundary_points_no_worse_than_the_samples(setup):
     cont = Planner(nlp, PlanOptions(samples=12, mode="continuous", multistart=1, rounds=2))
     plan = cont.plan(scenario, dims, free=FREE)
     assert plan.success and plan.best.total_force <= discrete.best.total_force * (1 + 1e-9)
-    _check_limits(problem, plan.best.result.point)
+    assert_within_limits(problem, plan.best.result.point)
     p = plan.best.geometry.points + scenario.centroid  # shape frame
     np.testing.assert_allclose((p[:, 0] / SEMI[0]) ** 2 + (p[:, 1] / SEMI[1]) ** 2, 1.0,
                                atol=1e-9)  # fmt: skip

@@ -34,6 +34,12 @@ from codesign.nlp._codesign import (
     VariableLayout,
     build_nlp,
 )
+from codesign.nlp._contact_search import (
+    ContactPatch,
+    ContactSearchNLP,
+    ContactSearchResult,
+    hermite_curve,
+)
 from codesign.nlp._gains import GainsNLP, GainsResult
 from codesign.nlp._problem import (
     OBJECTIVES,
@@ -52,6 +58,9 @@ __all__ = [
     "CodesignNLP",
     "CodesignResult",
     "Combination",
+    "ContactPatch",
+    "ContactSearchNLP",
+    "ContactSearchResult",
     "ContactSymbols",
     "GainsNLP",
     "GainsResult",
@@ -61,5 +70,6 @@ __all__ = [
     "VariableLayout",
     "build_nlp",
     "estimate_omega0",
+    "hermite_curve",
     "verify",
 ]

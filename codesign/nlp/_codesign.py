@@ -256,14 +256,19 @@ class CodesignNLP:
         self._lbg = np.concatenate([np.asarray(lbg, dtype=float), block.lbg])
         self._ubg = np.concatenate([np.asarray(ubg, dtype=float), block.ubg])
         self.g_names = tuple(g_names) + block.g_names
-        ipopt = {"print_level": 0, "sb": "yes", "max_iter": 500, "tol": 1e-8,
-                 "hessian_approximation": "limited-memory"}  # fmt: skip
+        ipopt = self._ipopt_defaults()
         ipopt.update(dict(opt.ipopt))
         solver_options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
         self.solver = ca.nlpsol(
             "codesign", "ipopt", {"x": x, "p": p, "f": J, "g": g_all}, solver_options
         )
         self.n_x, self.n_p = x.numel(), p.numel()
+
+    def _ipopt_defaults(self) -> dict:
+        """IPOPT options before the study's own (L-BFGS: the Hessian of the stability
+        block is costly and rarely needed with the contacts fixed)."""
+        return {"print_level": 0, "sb": "yes", "max_iter": 500, "tol": 1e-8,
+                "hessian_approximation": "limited-memory"}  # fmt: skip
 
     def _contact_geometry(self, k: int) -> ContactSymbols:
         """The contacts as NLP parameters (subclasses may make them variables)."""
@@ -306,8 +311,12 @@ class CodesignNLP:
                 add(smooth_max - prob.clearance, 0, math.inf, f"clearance_link{j}")
 
     # ------------------------------------------------------------------
-    def parameters(self, comb: Combination) -> np.ndarray:
-        """The parameter vector of a combination."""
+    def parameters(self, comb: Combination, contact_parameters=None) -> np.ndarray:
+        """The parameter vector of a combination.
+
+        ``contact_parameters`` replaces the combination's contact geometry (the
+        leading block) when a subclass makes the contacts variables.
+        """
         k, nb = self.problem.model.k, self.problem.outline_samples
         if comb.geometry.k != k:
             raise ModelError(
@@ -315,10 +324,14 @@ class CodesignNLP:
             )
         if comb.outline_points.shape != (nb, 2) or comb.outline_normals.shape != (nb, 2):
             raise ModelError(f"CodesignNLP: the outline must have {nb} points and normals (N, 2)")
+        if contact_parameters is None:
+            geo = comb.geometry
+            contact_parameters = np.concatenate(
+                [geo.points.T.ravel(order="F"), geo.normals.T.ravel(order="F"), geo.curvature]
+            )
         return np.concatenate([
-            comb.geometry.points.T.ravel(order="F"), comb.geometry.normals.T.ravel(order="F"),
-            comb.geometry.curvature, comb.pose, [comb.mass, comb.inertia], comb.wrench,
-            comb.gravity, comb.outline_points.T.ravel(order="F"),
+            np.asarray(contact_parameters, dtype=float), comb.pose, [comb.mass, comb.inertia],
+            comb.wrench, comb.gravity, comb.outline_points.T.ravel(order="F"),
             comb.outline_normals.T.ravel(order="F"),
         ])  # fmt: skip
 
@@ -375,13 +388,14 @@ class CodesignNLP:
         return lo, hi
 
     def solver_inputs(self, comb: Combination, dims_lower=None, dims_upper=None, *, dims0=None,
-                      q_g0=None, gains0=None, fixed_gains=None,
-                      staged: bool = False) -> SolverInputs:  # fmt: skip
+                      q_g0=None, gains0=None, fixed_gains=None, staged: bool = False,
+                      contact_parameters=None) -> SolverInputs:  # fmt: skip
         """The scaled start, parameters and bounds :meth:`solve` hands to IPOPT.
 
-        Same arguments as :meth:`solve`; used to assemble larger NLPs from this one
-        (the multi-scenario refinement) with exactly the bounds, scalings and
-        stability warm start of a single solve.
+        Same arguments as :meth:`solve` (and ``contact_parameters`` as in
+        :meth:`parameters`); used to assemble larger NLPs from this one (the
+        multi-scenario refinement) with exactly the bounds, scalings and stability
+        warm start of a single solve.
         """
         prob, model = self.problem, self.problem.model
         topo = model.topology
@@ -424,8 +438,10 @@ class CodesignNLP:
         except (RuntimeError, ValueError, np.linalg.LinAlgError):
             x0[lay.block] = self._block.x0
         x0 = np.clip(x0, lbx, ubx)
-        return SolverInputs(x0, self.parameters(comb), lbx, ubx, self._lbg.copy(),
-                            self._ubg.copy())  # fmt: skip
+        p = self.parameters(comb, contact_parameters)
+        if p.size != self.n_p:
+            raise ModelError(f"CodesignNLP: {p.size} parameters given, the NLP has {self.n_p}")
+        return SolverInputs(x0, p, lbx, ubx, self._lbg.copy(), self._ubg.copy())
 
     def _run(self, inputs: SolverInputs):
         """One IPOPT call: ``(x, converged, status, iterations, time [s], objective)``."""

@@ -17,15 +17,19 @@ Search options (seed 003):
 - ``first_feasible``: evaluate in ascending force-stage order and stop at the
   first grasp that meets every limit (verified by :func:`codesign.nlp.verify`
   inside :meth:`CodesignNLP.solve`);
-- ``mode="continuous"``: the NLP takes the contact geometry as parameters, so
-  contact positions cannot be NLP variables without changing :mod:`codesign.nlp`.
-  Continuous mode is therefore a **local refinement** of the arc-length positions:
-  from each of the ``multistart`` best discrete grasps, the k positions are moved
-  on a ``3^k`` pattern of steps ``±h`` (``h`` = half the sample spacing, halved
-  each round, ``rounds`` times) through :meth:`Shape.point_at`; each pattern is
-  force-staged in one batch and at most ``local_solves`` of its points are solved,
-  in ascending force order; the centre moves to the first improvement. It finds
-  grasps between the samples, not a gradient optimum over positions.
+- ``mode="continuous"``: the contact positions become continuous NLP variables
+  along the boundary (:class:`~codesign.nlp.ContactSearchNLP`). Multi-start:
+  each of the ``multistart`` best discrete grasps starts one search, in which
+  every contact slides along a stretch of ``±window`` sample spacings of the
+  boundary (a C² quintic Hermite curve through knots of the shape's exact points,
+  tangents and curvatures; corners and concave boundary end a stretch), warm-
+  started from the discrete solution. A contact that stops at a stretch's end
+  re-centres it and the NLP is solved again; a failed solve is retried on a
+  stretch half as long (``rounds`` solves at most). Every continuous grasp is
+  verified with the shape's *exact* geometry at its positions (the ordinary NLP
+  polishes it there if the curve's interpolation error makes that fail). The
+  continuous optimum is local to the starts; the discrete search's bound-based
+  exactness does not extend to it.
 
 Exactness of the search: the force stage uses exactly the NLP's friction cone and
 force bounds, so it is a relaxation of the NLP and its ``Σ|F|²`` is a lower bound

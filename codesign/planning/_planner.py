@@ -21,7 +21,7 @@ import numpy as np
 from codesign import forces
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry
-from codesign.nlp import CodesignNLP, CodesignResult
+from codesign.nlp import CodesignNLP, CodesignResult, ContactPatch, ContactSearchNLP
 from codesign.planning._reach import (
     Placements,
     ReachTask,
@@ -40,7 +40,6 @@ from codesign.planning._scenario import (
     CombinationSet,
     ObjectScenario,
     _frozen,
-    _to_body,
     _vector,
     body_boundary,
     enumerate_combinations,
@@ -64,7 +63,8 @@ class PlanOptions:
     samples : int
         Boundary samples N.
     mode : {"discrete", "continuous"}
-        Samples only, or a local refinement of the positions (module notes).
+        Samples only, or contact positions as continuous NLP variables along the
+        boundary, started from the best discrete grasps (module notes).
     preselect : bool
         Geometric and friction-cone pre-selection before the force stage.
     first_feasible : bool
@@ -76,9 +76,15 @@ class PlanOptions:
     reach_tol : float
         Largest pad-placement residual [m] counted as reachable.
     multistart : int
-        Continuous mode: how many of the best discrete grasps are refined.
+        Continuous mode: how many of the best discrete grasps start a continuous solve.
     rounds : int
-        Continuous mode: step halvings.
+        Continuous mode: most solves per start; a contact that stops at the end of
+        its boundary stretch re-centres the stretch there and solves again.
+    window : float
+        Continuous mode: half-width of each contact's boundary stretch, in sample
+        spacings ``1/samples`` (clipped at corners and concave boundary).
+    knots : int
+        Continuous mode: interpolation knots per stretch.
     bound_tol : float
         Relative tolerance of the force lower bound used to stop the search [-].
     max_solves : int, optional
@@ -96,8 +102,6 @@ class PlanOptions:
         links cross the object deeper than ``clearance + clearance_slack`` [m] (plus
         twice the penetration range when the forces are free), the combination is
         recorded as ``Collision`` without an NLP solve.
-    local_solves : int
-        Continuous mode: most combinations handed to the NLP per pattern round.
     """
 
     samples: int = 36
@@ -108,23 +112,28 @@ class PlanOptions:
     attempts: int = 2
     reach_tol: float = 1e-5
     multistart: int = 3
-    rounds: int = 3
+    rounds: int = 4
     bound_tol: float = 1e-6
     max_solves: int | None = None
     staged: bool = False
     clearance_slack: float = 5e-3
-    local_solves: int = 3
+    window: float = 0.5
+    knots: int = 9
 
     def __post_init__(self):
         if self.mode not in PLAN_MODES:
             raise ModelError(f"PlanOptions: mode must be one of {PLAN_MODES}, got {self.mode!r}")
-        for name, low in (("samples", 3), ("attempts", 1), ("multistart", 1), ("rounds", 0),
-                          ("local_solves", 1)):  # fmt: skip
+        for name, low in (("samples", 3), ("attempts", 1), ("multistart", 1), ("rounds", 1),
+                          ("knots", 2)):  # fmt: skip
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ModelError(f"PlanOptions: {name} must be an integer >= {low}, got {value!r}")
         if not self.reach_tol > 0:
             raise ModelError(f"PlanOptions: reach_tol must be > 0 [m], got {self.reach_tol}")
+        if not 0 < self.window < 0.5 * self.samples:
+            raise ModelError(
+                f"PlanOptions: window must be in (0, samples/2) sample spacings, got {self.window}"
+            )
         if not 0 <= self.bound_tol < 1:
             raise ModelError(f"PlanOptions: bound_tol must be in [0, 1), got {self.bound_tol}")
 
@@ -144,7 +153,8 @@ class PlanGrasp:
     total_force : float
         ``Σ|F_i|²`` of the verified grasp [N²].
     force_bound : float
-        Force stage's ``Σ|F_i|²`` of the contacts (a lower bound) [N²].
+        Force stage's ``Σ|F_i|²`` of the contacts (a lower bound) [N²]; NaN for a
+        continuous-mode grasp (its contacts were never force-staged).
     result : CodesignResult
         The NLP's verified solution (joints, gains, forces, margin, decay rate, point).
     """
@@ -238,6 +248,14 @@ class Planner:
         centres = self.model.kinematics.forward(q_g=q, dims=d)["pad_centres"]
         self._centres = ca.Function("pad_centres", [q, d], [ca.vec(centres)], ["q_g", "dims"],
                                     ["pad_centres"])  # fmt: skip
+        self._sliding: ContactSearchNLP | None = None  # continuous mode, built on first use
+
+    @property
+    def contact_search(self) -> ContactSearchNLP:
+        """The continuous mode's NLP (contacts slide along the boundary), built once."""
+        if self._sliding is None:
+            self._sliding = ContactSearchNLP(self.problem, self.nlp.options, self.options.knots)
+        return self._sliding
 
     def bounds(self, dims, free=(), free_bounds=None) -> tuple[np.ndarray, np.ndarray]:
         """Dimension bounds of a given gripper: ``dims`` fixed except the ``free`` names.
@@ -478,7 +496,7 @@ class Planner:
             seeds = sorted(grasps, key=lambda g: g.total_force)
             seeds = seeds[: 1 if opt.first_feasible else opt.multistart]
             for seed in seeds:
-                grasps += self._refine(scenario, seed, lo, hi, radii, outline, count, clock)
+                grasps += self._slide(scenario, seed, lo, hi, outline, count, clock)
         t_cont = time.perf_counter() - start
         ranking = tuple(sorted(grasps, key=lambda g: g.total_force))
         best = ranking[0] if ranking else None
@@ -492,31 +510,52 @@ class Planner:
             timings=PlanTimings(**clock, continuous=t_cont, total=time.perf_counter() - t_all),
         )  # fmt: skip
 
-    def _refine(self, scenario, seed, lo, hi, radii, outline, count, clock) -> list[PlanGrasp]:
-        """Continuous mode: pattern search of the arc-length positions around ``seed``."""
-        opt, k = self.options, self.model.k
-        steps = np.array([o for o in itertools.product((-1.0, 0.0, 1.0), repeat=k) if any(o)])
-        centre, best_force, h = np.array(seed.s), seed.total_force, 0.5 / opt.samples
+    def _slide(self, scenario, seed, lo, hi, outline, count, clock) -> list[PlanGrasp]:
+        """Continuous mode: the contacts slide along the boundary from ``seed`` (one start).
+
+        Each contact gets a stretch of ``±window`` sample spacings around its
+        position; :class:`~codesign.nlp.ContactSearchNLP` moves them, warm-started
+        from the seed's solution. A contact that ends at a stretch's end re-centres
+        its stretch there and the NLP is solved again; a failed solve is retried on
+        stretches half as long (at most ``rounds`` solves in all).
+        The result is verified with the shape's exact geometry; if the curve's
+        interpolation makes that fail, the ordinary NLP polishes the grasp at the
+        exact contacts.
+        """
+        opt, nlp = self.options, self.contact_search
+        half = opt.window / opt.samples
+        s, res, best = np.array(seed.s), seed.result, seed.total_force
         found = []
         for _ in range(opt.rounds):
-            s = np.mod(centre + h * steps, 1.0)
-            b = _to_body(scenario.shape.point_at(s.ravel()), scenario.centroid)
-            idx = np.arange(s.size).reshape(s.shape)
-            valid = np.all(np.isin(b.kind[idx], ("curved", "flat")), axis=1)
-            combos = CombinationSet(idx, valid, tuple("feasible" if v else "not a contact candidate"
-                                                      for v in valid))  # fmt: skip
-            fs = force_stage(b, combos, scenario, self.problem, radii)
-            dn_lo, dn_hi = self._bounds_for(b.rho[idx], radii)
-            order = np.flatnonzero(fs.feasible)
-            order = order[np.argsort(fs.objective[order], kind="stable")]
-            better = self._search(b, idx, order, fs, scenario, outline, lo, hi, dn_lo, dn_hi,
-                                  count, clock, first=True, best_force=best_force,
-                                  limit=opt.local_solves)  # fmt: skip
-            for g in better:  # first improvement: move the centre there
-                best_force, centre = g.total_force, s[g.combination]
-                found.append(replace(g, combination=-1))
-            h *= 0.5
-        return found
+            half = min(half, 0.49)
+            try:
+                patches = [ContactPatch.around(scenario.shape, scenario.centroid, float(si), half,
+                                               opt.knots) for si in s]  # fmt: skip
+            except ModelError:
+                break  # the seed sits next to a corner: no stretch to slide along
+            comb = scenario.combination(res.point.geometry, outline, res.dn, res.slopes)
+            start = time.perf_counter()
+            out = nlp.solve(comb, patches, lo, hi, dims0=res.dims, q_g0=res.q_g, gains0=res.gains)
+            result = out.result
+            count["solves"] += 1
+            if result.status == "Verification_Failed":  # polish at the exact contacts
+                exact = replace(comb, geometry=result.point.geometry, dn=result.dn,
+                                slopes=result.slopes)  # fmt: skip
+                result = self.nlp.solve(exact, lo, hi, dims0=result.dims, q_g0=result.q_g,
+                                        gains0=result.gains)  # fmt: skip
+                count["solves"] += 1
+            clock["nlp"] += time.perf_counter() - start
+            if not result.success:
+                half *= 0.5  # a trust region: retry on a shorter stretch
+                continue
+            if not total_force(result) < best * (1 - opt.bound_tol):
+                break
+            s, res, best = np.array(out.s), result, total_force(result)
+            found.append(PlanGrasp(-1, _frozen(s), result.point.geometry, best, math.nan,
+                                   result))  # fmt: skip
+            if not np.any(out.at_edge):
+                break  # an interior optimum of every stretch
+        return found[-1:]
 
 
 def _why(status: np.ndarray, message: np.ndarray) -> str:
