@@ -45,16 +45,11 @@ import h5py
 import numpy as np
 
 from codesign.maps import Arc, ArrayBundle, NamedArray, RegionMap, stable_arcs, stable_regions
-from codesign.model import ContactGeometry
 from codesign.nlp import CodesignNLP
 from codesign.planning import (
-    CombinationSet,
     ObjectScenario,
     Planner,
     PlanOptions,
-    enumerate_combinations,
-    force_stage,
-    pad_radii,
 )
 from codesign.results import _layout as L
 
@@ -304,19 +299,13 @@ def grasp_region_map(
     options = PlanOptions(samples=samples, preselect=preselect, attempts=attempts,
                           reach_tol=reach_tol)  # fmt: skip
     planner = Planner(nlp, options)
-    problem = planner.problem
-    clock = dict.fromkeys(("sampling", "preselect", "force_stage", "reach", "nlp"), 0.0)
+    clock = {"reach": 0.0, "nlp": 0.0}
     count = {"reach": 0, "solves": 0}
-    lo, hi = planner.bounds(dims, free, free_bounds)
 
-    # ---- samples and pairs ----
-    start = time.perf_counter()
-    b, outline = planner._boundary(scenario, samples)
-    combos = enumerate_combinations(b, 2, ordered=True)
-    idx, m = combos.indices, len(combos)
-    radii = pad_radii(model, 0.5 * (lo + hi))
-    dn_lo, dn_hi = planner._bounds_for(b.rho[idx], radii)
-    clock["sampling"] = time.perf_counter() - start
+    # ---- samples, pre-selection and force stage (Algorithm 6.2's own steps) ----
+    cands = planner.candidates(scenario, dims, free, free_bounds)
+    b, idx, m = cands.boundary, cands.indices, len(cands.indices)
+    lo, hi = cands.dims_lower, cands.dims_upper
     shape = (samples, samples)
     status = np.full(shape, STATUS_NOT_CANDIDATE, dtype=object)
     message = np.full(shape, "a sample is not a contact candidate (corner or concave)", object)
@@ -326,41 +315,22 @@ def grasp_region_map(
     forces_found, bound = np.full(shape, np.nan), np.full(shape, np.nan)
     feasible = np.zeros(shape, dtype=bool)
     rows, cols = (idx[:, 0], idx[:, 1]) if m else (np.zeros(0, int), np.zeros(0, int))
+    pair_status = np.array(cands.status, dtype=object)
+    pair_message = np.array(cands.message, dtype=object)
+    bound[rows, cols] = cands.forces.objective
 
-    # ---- pre-selection and force stage ----
-    kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
-    if preselect and m and problem.f_min <= problem.f_max:
-        start = time.perf_counter()
-        kept, reasons = planner._preselect(b, idx, lo, hi, radii, dn_lo, dn_hi, scenario)
-        clock["preselect"] = time.perf_counter() - start
-    pair_status = np.full(m, "", dtype=object)
-    pair_message = np.full(m, "", dtype=object)
-    pair_status[~kept], pair_message[~kept] = STATUS_PRESELECT, reasons[~kept]
-    start = time.perf_counter()
-    fs = force_stage(b, CombinationSet(idx, kept, tuple(reasons)), scenario, problem, radii)
-    clock["force_stage"] = time.perf_counter() - start
-    bad = kept & ~fs.feasible
-    pair_status[bad], pair_message[bad] = STATUS_FORCE, fs.reason[bad]
-    bound[rows, cols] = fs.objective
-
-    # ---- reach search and NLP, every force-feasible pair ----
-    todo = np.flatnonzero(fs.feasible)
-    for first in range(0, todo.size, _BLOCK):
-        block = todo[first : first + _BLOCK]
-        combs = [scenario.combination(ContactGeometry.from_boundary(b, idx[p]), outline,
-                                      fs.dn[p], fs.slopes[p]) for p in block]  # fmt: skip
-        places = planner._reach(combs, lo, hi, dn_lo[block], dn_hi[block], count, clock)
-        for p, comb, place in zip(block, combs, places, strict=True):
-            result, pair_status[p], pair_message[p] = planner._solve(
-                comb, place, lo, hi, dn_lo[p], dn_hi[p], count, clock
-            )
-            if result is None:
-                continue
-            i, j = rows[p], cols[p]
-            margin[i, j], decay[i, j] = float(result.margin), float(result.decay_rate)
-            if result.success:
-                feasible[i, j] = True
-                forces_found[i, j] = float(np.sum(np.square(result.f_n) + np.square(result.f_t)))
+    # ---- reach search and NLP, every force-feasible pair (no pruning) ----
+    todo = np.flatnonzero(cands.forces.feasible)
+    for step in planner.evaluate(scenario, cands, todo, count=count, clock=clock, block=_BLOCK):
+        p, result = step.row, step.result
+        pair_status[p], pair_message[p] = step.status, step.message
+        if result is None:
+            continue
+        i, j = rows[p], cols[p]
+        margin[i, j], decay[i, j] = float(result.margin), float(result.decay_rate)
+        if result.success:
+            feasible[i, j] = True
+            forces_found[i, j] = float(np.sum(np.square(result.f_n) + np.square(result.f_t)))
     status[rows, cols], message[rows, cols] = pair_status, pair_message
 
     # ---- regions and arcs ----
@@ -378,5 +348,6 @@ def grasp_region_map(
         dims_lower=_frozen(lo), dims_upper=_frozen(hi),
         dimension_names=tuple(topo.dimension_names), objective=str(nlp.options.objective),
         n_solves=count["solves"], n_reach=count["reach"],
-        timings=RegionTimings(**clock, regions=t_regions, total=time.perf_counter() - t_all),
+        timings=RegionTimings(*cands.timings, clock["reach"], clock["nlp"], regions=t_regions,
+                              total=time.perf_counter() - t_all),
     )  # fmt: skip

@@ -223,3 +223,22 @@ def test_a_gripper_that_cannot_reach_the_object_is_reported_not_raised(setup):
         assert not plan.success
         assert why in plan.reason
         assert plan.n_solves == 0
+
+
+@pytest.mark.slow
+def test_bound_pruning_keeps_the_best_grasp_of_every_force_feasible_combination(setup):
+    problem, nlp, scenario = setup
+    dims = problem.model.topology.dimension_nominal
+    planner = Planner(nlp, PlanOptions(samples=12))
+    plan = planner.plan(scenario, dims, free=FREE)
+    cands = planner.candidates(scenario, dims, free=FREE)
+    assert plan.success and np.sum(plan.status == "Pruned_By_Bound") > 0
+    # every force-feasible combination through the same public steps, none pruned
+    found = {step.row: float(np.sum(step.result.f_n**2 + step.result.f_t**2))
+             for step in planner.evaluate(scenario, cands, cands.order)
+             if step.result is not None and step.result.success}  # fmt: skip
+    assert found and plan.best.combination == min(found, key=found.get)
+    np.testing.assert_allclose(plan.best.total_force, min(found.values()), rtol=1e-9)
+    # the force stage's bound is below every verified grasp it bounds (up to IPOPT's
+    # constraint tolerance: f_n may sit 5e-7 N under f_min; the planner's bound_tol is 1e-6)
+    assert all(cands.forces.objective[j] <= f * (1 + 1e-6) for j, f in found.items())

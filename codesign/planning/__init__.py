@@ -64,6 +64,8 @@ from __future__ import annotations
 
 # ``name as name`` imports: re-exports outside ``__all__`` (used by other modules, tests).
 from codesign.planning._planner import (
+    Candidates,
+    Evaluation,
     PlanGrasp,
     Planner,
     PlanOptions,
@@ -98,7 +100,9 @@ from codesign.planning._scenario import _vector as _vector
 
 __all__ = [
     "PLAN_MODES",
+    "Candidates",
     "CombinationSet",
+    "Evaluation",
     "ForceStage",
     "ObjectScenario",
     "Placements",

@@ -226,6 +226,73 @@ class PlanResult:
     timings: PlanTimings
 
 
+@dataclass(frozen=True, eq=False)
+class Candidates:
+    """The combinations of one object and gripper after pre-selection and the force stage.
+
+    Parameters
+    ----------
+    boundary : Boundary
+        The boundary samples (body frame).
+    outline : tuple of ndarray
+        Outline points and normals (body frame) of the clearance test.
+    indices : ndarray of int (m, k)
+        Sample index per pad, one row per combination.
+    dims_lower, dims_upper : ndarray (n_dims,)
+        The gripper's dimension bounds (equal where fixed) [m].
+    dn_lower, dn_upper : ndarray (m, k)
+        Penetration ranges of the contacts [m].
+    status, message : ndarray of str (m,)
+        ``Preselect_Rejected`` or ``Force_Infeasible`` with the reason;
+        ``Not_Evaluated`` on the rows the force stage found a distribution for.
+    forces : ForceStage
+        The force stage of every row (its ``objective`` is a lower bound of the NLP's).
+    order : ndarray of int
+        The force-feasible rows by ascending force bound.
+    timings : tuple of float
+        Wall times of sampling, pre-selection and force stage [s].
+    """
+
+    boundary: object
+    outline: tuple
+    indices: np.ndarray
+    dims_lower: np.ndarray
+    dims_upper: np.ndarray
+    dn_lower: np.ndarray
+    dn_upper: np.ndarray
+    status: np.ndarray
+    message: np.ndarray
+    forces: object
+    order: np.ndarray
+    timings: tuple
+
+    def combination(self, scenario: ObjectScenario, row: int):
+        """The NLP's :class:`~codesign.nlp.Combination` of ``row`` (force-stage start)."""
+        geometry = ContactGeometry.from_boundary(self.boundary, self.indices[row])
+        fs = self.forces
+        return scenario.combination(geometry, self.outline, fs.dn[row], fs.slopes[row])
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """One combination through the reach search and the NLP.
+
+    Parameters
+    ----------
+    row : int
+        Row in :attr:`Candidates.indices`.
+    result : CodesignResult or None
+        The NLP's last attempt (None: no NLP solved).
+    status, message : str
+        ``Unreachable``, ``Collision``, IPOPT's status or ``Verification_Failed``.
+    """
+
+    row: int
+    result: CodesignResult | None
+    status: str
+    message: str
+
+
 class Planner:
     """Algorithm 6.2 with one NLP built once (the online algorithm).
 
@@ -365,16 +432,41 @@ class Planner:
                 break
         return result, result.status, result.message
 
-    def _search(self, b, idx, order, fs, scenario, outline, lo, hi, dn_lo, dn_hi, count, clock,
-                status=None, message=None, first=False, keep=1, best_force=math.inf,
-                limit=None):  # fmt: skip
-        """Solve ``order`` (ascending force bound) while a bound can still enter the best ``keep``.
+    def evaluate(self, scenario: ObjectScenario, candidates: Candidates, rows, *,
+                 count=None, clock=None, block: int | None = None):  # fmt: skip
+        """Reach search and NLP for ``rows`` of ``candidates``, in order (a generator).
 
-        Returns the verified grasps; fills ``status``/``message`` when given.
+        The reach search runs in batches of ``block`` rows (default a few), ahead
+        of the NLP solves; stop iterating to stop the work. ``count`` (``reach``, ``solves``) and
+        ``clock`` (``reach``, ``nlp`` [s]) are accumulated when given.
+
+        Yields
+        ------
+        Evaluation
         """
-        opt, found, grasps, top = self.options, {}, [], [best_force]
-        status = np.full(len(fs.feasible), "", dtype=object) if status is None else status
-        message = np.full(len(fs.feasible), "", dtype=object) if message is None else message
+        count = {"reach": 0, "solves": 0} if count is None else count
+        clock = {"reach": 0.0, "nlp": 0.0} if clock is None else clock
+        c, rows = candidates, np.asarray(rows, dtype=int)
+        lo, hi = c.dims_lower, c.dims_upper
+        size = self._block if block is None else int(block)
+        for first in range(0, rows.size, size):
+            batch = rows[first : first + size]
+            combs = [c.combination(scenario, int(j)) for j in batch]
+            places = self._reach(combs, lo, hi, c.dn_lower[batch], c.dn_upper[batch], count,
+                                 clock)  # fmt: skip
+            for j, comb, place in zip(batch, combs, places, strict=True):
+                result, status, message = self._solve(comb, place, lo, hi, c.dn_lower[j],
+                                                      c.dn_upper[j], count, clock)  # fmt: skip
+                yield Evaluation(int(j), result, status, message)
+
+    def _search(self, scenario, c: Candidates, status, message, count, clock, first=False,
+                keep=1) -> list[PlanGrasp]:  # fmt: skip
+        """Solve ``c.order`` (ascending bound) while a bound can still enter the best ``keep``.
+
+        Returns the verified grasps; fills ``status``/``message``.
+        """
+        opt, order, fs, grasps, top = self.options, c.order, c.forces, [], [math.inf]
+        steps = self.evaluate(scenario, c, order, count=count, clock=clock)
         for pos, j in enumerate(order):
             if len(top) >= keep and fs.objective[j] >= top[keep - 1] * (1 - opt.bound_tol):
                 status[order[pos:]] = STATUS_PRUNED
@@ -383,26 +475,18 @@ class Planner:
             if opt.max_solves is not None and count["solves"] >= opt.max_solves:
                 message[order[pos:]] = "max_solves reached"
                 break
-            if limit is not None and pos >= limit:
-                message[order[pos:]] = "local solve limit reached"
-                break
-            if j not in found:
-                block = order[pos : pos + self._block]
-                combs = [scenario.combination(ContactGeometry.from_boundary(b, idx[i]), outline,
-                                              fs.dn[i], fs.slopes[i]) for i in block]  # fmt: skip
-                places = self._reach(combs, lo, hi, dn_lo[block], dn_hi[block], count, clock)
-                found.update(zip(block.tolist(), zip(combs, places, strict=True), strict=True))
-            comb, place = found.pop(int(j))
-            result, status[j], message[j] = self._solve(comb, place, lo, hi, dn_lo[j], dn_hi[j],
-                                                        count, clock)  # fmt: skip
+            step = next(steps)
+            result, status[j], message[j] = step.result, step.status, step.message
             if result is not None and result.success:
-                grasp = PlanGrasp(int(j), _frozen(b.s[idx[j]]), comb.geometry,
-                                  total_force(result), float(fs.objective[j]), result)  # fmt: skip
+                grasp = PlanGrasp(int(j), _frozen(c.boundary.s[c.indices[j]]),
+                                  result.point.geometry, total_force(result),
+                                  float(fs.objective[j]), result)  # fmt: skip
                 grasps.append(grasp)
                 top = sorted([*top, grasp.total_force])
                 if first:
                     message[order[pos + 1 :]] = "stopped at the first feasible grasp"
                     break
+        steps.close()
         return grasps
 
     def _bounds_for(self, rho, radii):
@@ -458,37 +542,16 @@ class Planner:
             Never raises for an infeasible task: ``success`` is False and ``reason``
             says why.
         """
-        opt, model, problem = self.options, self.model, self.problem
+        opt = self.options
         t_all = time.perf_counter()
-        clock = dict.fromkeys(("sampling", "preselect", "force_stage", "reach", "nlp"), 0.0)
+        clock = {"reach": 0.0, "nlp": 0.0}
         count = {"reach": 0, "solves": 0}
-        lo, hi = self.bounds(dims, free, free_bounds)
-        start = time.perf_counter()
-        b, outline = self._boundary(scenario, opt.samples)
-        combos = enumerate_combinations(b, model.k, ordered=opt.ordered)
-        idx, m = combos.indices, len(combos)
-        radii = pad_radii(model, 0.5 * (lo + hi))
-        dn_lo, dn_hi = self._bounds_for(b.rho[idx], radii)
-        clock["sampling"] = time.perf_counter() - start
-        status = np.full(m, STATUS_SKIPPED, dtype=object)
-        message = np.full(m, "", dtype=object)
-        kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
-        if opt.preselect and m and problem.f_min <= problem.f_max:  # else: say f_min > f_max
-            start = time.perf_counter()
-            kept, reasons = self._preselect(b, idx, lo, hi, radii, dn_lo, dn_hi, scenario)
-            clock["preselect"] = time.perf_counter() - start
-        status[~kept], message[~kept] = STATUS_PRESELECT, reasons[~kept]
-        start = time.perf_counter()
-        fs = force_stage(b, CombinationSet(idx, kept, tuple(reasons)), scenario, problem, radii)
-        clock["force_stage"] = time.perf_counter() - start
-        bad = kept & ~fs.feasible
-        status[bad], message[bad] = STATUS_FORCE, fs.reason[bad]
-        order = np.flatnonzero(fs.feasible)
-        order = order[np.argsort(fs.objective[order], kind="stable")]
+        c = self.candidates(scenario, dims, free, free_bounds)
+        status, message = np.array(c.status, dtype=object), np.array(c.message, dtype=object)
         keep = opt.multistart if opt.mode == "continuous" and not opt.first_feasible else 1
-        grasps = self._search(b, idx, order, fs, scenario, outline, lo, hi, dn_lo, dn_hi,
-                              count, clock, status, message, opt.first_feasible, keep)  # fmt: skip
-        forces_found = np.full(m, np.nan)
+        grasps = self._search(scenario, c, status, message, count, clock, opt.first_feasible,
+                              keep)  # fmt: skip
+        forces_found = np.full(len(c.indices), np.nan)
         for g in grasps:
             forces_found[g.combination] = g.total_force
         start = time.perf_counter()
@@ -496,19 +559,57 @@ class Planner:
             seeds = sorted(grasps, key=lambda g: g.total_force)
             seeds = seeds[: 1 if opt.first_feasible else opt.multistart]
             for seed in seeds:
-                grasps += self._slide(scenario, seed, lo, hi, outline, count, clock)
+                grasps += self._slide(scenario, seed, c.dims_lower, c.dims_upper, c.outline,
+                                      count, clock)  # fmt: skip
         t_cont = time.perf_counter() - start
         ranking = tuple(sorted(grasps, key=lambda g: g.total_force))
         best = ranking[0] if ranking else None
+        sampling, preselect, force_time = c.timings
         return PlanResult(
             success=best is not None,
             reason="" if best is not None else _why(status, message),
-            best=best, ranking=ranking, combinations=idx, status=_frozen(status, str),
-            message=_frozen(message, str), force_bound=fs.objective,
+            best=best, ranking=ranking, combinations=c.indices, status=_frozen(status, str),
+            message=_frozen(message, str), force_bound=c.forces.objective,
             total_force=_frozen(forces_found), n_solves=count["solves"],
             n_reach=count["reach"], mode=opt.mode,
-            timings=PlanTimings(**clock, continuous=t_cont, total=time.perf_counter() - t_all),
+            timings=PlanTimings(sampling, preselect, force_time, clock["reach"], clock["nlp"],
+                                t_cont, time.perf_counter() - t_all),
         )  # fmt: skip
+
+    def candidates(self, scenario: ObjectScenario, dims, free=(), free_bounds=None) -> Candidates:
+        """Sampling, pre-selection and force stage of Algorithm 6.2 (no NLP).
+
+        Same arguments as :meth:`plan`; the samples and the pre-selection are the
+        planner's options.
+        """
+        opt, model, problem = self.options, self.model, self.problem
+        lo, hi = self.bounds(dims, free, free_bounds)
+        start = time.perf_counter()
+        b, outline = self._boundary(scenario, opt.samples)
+        combos = enumerate_combinations(b, model.k, ordered=opt.ordered)
+        idx, m = combos.indices, len(combos)
+        radii = pad_radii(model, 0.5 * (lo + hi))
+        dn_lo, dn_hi = self._bounds_for(b.rho[idx], radii)
+        t_sampling = time.perf_counter() - start
+        status = np.full(m, STATUS_SKIPPED, dtype=object)
+        message = np.full(m, "", dtype=object)
+        kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
+        t_pre = 0.0
+        if opt.preselect and m and problem.f_min <= problem.f_max:  # else: say f_min > f_max
+            start = time.perf_counter()
+            kept, reasons = self._preselect(b, idx, lo, hi, radii, dn_lo, dn_hi, scenario)
+            t_pre = time.perf_counter() - start
+        status[~kept], message[~kept] = STATUS_PRESELECT, reasons[~kept]
+        start = time.perf_counter()
+        fs = force_stage(b, CombinationSet(idx, kept, tuple(reasons)), scenario, problem, radii)
+        t_force = time.perf_counter() - start
+        bad = kept & ~fs.feasible
+        status[bad], message[bad] = STATUS_FORCE, fs.reason[bad]
+        order = np.flatnonzero(fs.feasible)
+        order = order[np.argsort(fs.objective[order], kind="stable")]
+        return Candidates(b, outline, idx, _frozen(lo), _frozen(hi), _frozen(dn_lo),
+                          _frozen(dn_hi), _frozen(status, str), _frozen(message, str), fs,
+                          _frozen(order, int), (t_sampling, t_pre, t_force))  # fmt: skip
 
     def _slide(self, scenario, seed, lo, hi, outline, count, clock) -> list[PlanGrasp]:
         """Continuous mode: the contacts slide along the boundary from ``seed`` (one start).

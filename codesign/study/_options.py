@@ -170,13 +170,15 @@ class SearchSpec:
     first_feasible: bool = False
     """Stop at the first feasible combination (seed 003's first-feasible mode)."""
     mode: str = "discrete"
-    """``"discrete"`` (sampled points) or ``"continuous"`` (points slide along the boundary)."""
+    """``"discrete"`` (sampled points) or ``"continuous"`` (contact positions are NLP
+    variables sliding along the boundary); used by ``codesign plan`` (Algorithm 6.2),
+    Algorithm 6.1 always searches the samples."""
     multistart: int = 1
-    """NLP starts per combination and cell, >= 1."""
+    """Continuous mode: how many of the best discrete grasps start a continuous search, >= 1."""
     max_combinations: int | None = None
     """Cap on the combinations tried, >= 1; None = all."""
     seed: int = 0
-    """Random seed (multistart initial guesses, sampling) >= 0."""
+    """Random seed >= 0 (reserved: every search step is deterministic today)."""
 
     def __post_init__(self) -> None:
         k, put = "search", object.__setattr__
