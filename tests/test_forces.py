@@ -248,9 +248,8 @@ def test_load_beyond_f_max_is_infeasible_and_just_enough_f_max_is_feasible():
     assert not short.feasible and short.status == "infeasible"
     assert short.reason.startswith("exceeds f_max")
     assert np.all(np.isnan(short.f_n)) and math.isnan(short.objective)
-    # the optimum lies on the cone edge, where the LP's tangent cut touches the disc:
-    # the outer polygon is exact there and certifies the infeasibility
-    assert short.solver == "linprog"
+    # two contacts: the interval of the internal force is empty (closed form)
+    assert short.solver == "closed_form"
     enough = distribute_forces(p, nu, wrench, mu, 0.5, need * (1 + 1e-6))
     assert enough.feasible
     np.testing.assert_allclose(np.hypot(enough.f_n, enough.f_t), need, rtol=1e-9)
@@ -370,6 +369,62 @@ def test_f_max_verdicts_agree_with_the_min_max_force_by_slsqp():
             assert res.feasible == (factor > 1)
             verdicts.append(res.feasible)
     assert len(verdicts) >= 8
+
+
+def test_two_contact_closed_form_matches_scipy_slsqp_with_active_limits():
+    """Random k = 2 grasps: the optimum by SLSQP, and f_max just below / above the least
+    max |F_i| (SLSQP's min-max force) gives infeasible / feasible with the disc active."""
+    rng = np.random.default_rng(14)
+    compared = edges = 0
+    for _ in range(200):
+        p, nu = on_ellipse(rng, 2)
+        wrench = np.array([*rng.normal(0, 5, 2), rng.normal(0, 0.3)])
+        mu, f_min = rng.uniform(0.3, 1.0), rng.uniform(0.1, 1.0)
+        res = distribute_forces(p, nu, wrench, mu, f_min, np.inf)
+        assert res.solver == "closed_form"
+        if not res.feasible:
+            continue
+        forces, objective = slsqp_reference(p, nu, wrench, mu, f_min, np.inf)
+        np.testing.assert_allclose(res.objective, objective, rtol=1e-6)
+        np.testing.assert_allclose(res.forces, forces, atol=1e-6 * np.abs(forces).max())
+        compared += 1
+        sol = slsqp_min_max_force(p, nu, wrench, mu, f_min)
+        if edges >= 8 or not sol.success:
+            continue
+        short = distribute_forces(p, nu, wrench, mu, f_min, (1 - 1e-4) * sol.x[-1])
+        assert not short.feasible and short.reason.startswith("exceeds f_max")
+        f_max = (1 + 1e-4) * sol.x[-1]
+        tight = distribute_forces(p, nu, wrench, mu, f_min, f_max)
+        assert tight.feasible
+        forces, objective = slsqp_reference(p, nu, wrench, mu, f_min, f_max)
+        np.testing.assert_allclose(tight.objective, objective, rtol=1e-6)
+        assert np.hypot(tight.f_n, tight.f_t).max() <= f_max * (1 + 1e-9)
+        edges += 1
+    assert compared >= 15 and edges >= 5
+
+
+def test_two_contact_closed_form_agrees_with_the_general_qp_lp_path(monkeypatch):
+    """The same batch with the closed form switched off (DAQP, HiGHS, IPOPT) agrees."""
+    import codesign.forces._distribution as dist
+
+    rng = np.random.default_rng(15)
+    m = 200
+    pts, nrm = zip(*(on_ellipse(rng, 2) for _ in range(m)), strict=True)
+    wrenches = np.column_stack([rng.normal(0, 5, (m, 2)), rng.normal(0, 0.3, m)])
+    mu = rng.uniform(0.2, 1.0, (m, 1)) * np.ones((m, 2))
+    args = (np.array(pts), np.array(nrm), wrenches, mu, 0.5, rng.uniform(5, 30, (m, 2)))
+    closed = distribute_forces_batch(*args)
+    monkeypatch.setattr(dist, "_two_contacts",
+                        lambda a, b, mu, lo, hi: (np.full((len(a), 4), np.nan),
+                                                  np.full(len(a), -1)))  # fmt: skip
+    general = distribute_forces_batch(*args)
+    assert set(closed.solver) == {"closed_form"} and "closed_form" not in set(general.solver)
+    np.testing.assert_array_equal(closed.feasible, general.feasible)
+    np.testing.assert_array_equal(closed.reason, general.reason)
+    assert 20 <= closed.feasible.sum() <= m - 20  # both verdicts are exercised
+    ok = closed.feasible
+    np.testing.assert_allclose(closed.objective[ok], general.objective[ok], rtol=1e-7)
+    np.testing.assert_allclose(closed.forces[ok], general.forces[ok], atol=1e-6)
 
 
 def test_batch_matches_single_calls_with_per_combination_wrenches():

@@ -252,6 +252,82 @@ def _check(x, a_bal, b_bal, mu, fmin, fmax) -> bool:
     )
 
 
+def _two_contacts(a_bal, b_bal, mu, fmin, fmax=None):
+    """k = 2 in closed form: the balance leaves one free internal force along a line.
+
+    ``A x = b`` (3 × 4, rank 3) has the solutions ``x = x_p + λ z``: ``x_p`` the
+    least-norm one, ``z`` the unit null vector (the squeeze along the contact
+    line), ``x_p ⟂ z``, so ``Σ x² = |x_p|² + λ²``. Each linear constraint (``f_n ≥
+    f_min``, both cone edges) bounds λ on one side and each disc ``|F_i| ≤ f_max``
+    is a quadratic in λ, i.e. an interval; the optimum is the point of their
+    intersection nearest to 0. All in the scaled units of :func:`_balance`.
+
+    Returns
+    -------
+    x : ndarray (m, 4)
+        The optimum (NaN where infeasible).
+    code : ndarray of int (m,)
+        0 optimal, 1 cones and ``f_min`` infeasible, 2 ``f_max`` infeasible,
+        -1 degenerate (rank < 3: left to the general method).
+    """
+    m = a_bal.shape[0]
+    u, sv, vt = np.linalg.svd(a_bal)  # (m,3,3), (m,3), (m,4,4)
+    z = vt[:, 3]
+    rank_ok = sv[:, 2] > 1e-10 * sv[:, 0]
+    coef = np.einsum("mji,mj->mi", u, b_bal) / np.where(rank_ok[:, None], sv, 1.0)
+    xp = np.einsum("mij,mi->mj", vt[:, :3], coef)
+    size = 1.0 + np.max(np.abs(xp), axis=1)
+    tol = 1e-12 * size
+    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
+    ok = rank_ok.copy()
+    fn, ft = (xp[:, 0::2], z[:, 0::2]), (xp[:, 1::2], z[:, 1::2])
+    for i in range(2):  # α + β λ ≤ 0 for f_min − f_n, f_t − μ f_n, −f_t − μ f_n
+        for alpha, beta in (
+            (fmin[:, i] - fn[0][:, i], -fn[1][:, i]),
+            (ft[0][:, i] - mu[:, i] * fn[0][:, i], ft[1][:, i] - mu[:, i] * fn[1][:, i]),
+            (-ft[0][:, i] - mu[:, i] * fn[0][:, i], -ft[1][:, i] - mu[:, i] * fn[1][:, i]),
+        ):
+            flat = np.abs(beta) <= 1e-14
+            ok &= ~(flat & (alpha > tol))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                root = -alpha / beta
+            hi = np.where(~flat & (beta > 0), np.minimum(hi, root), hi)
+            lo = np.where(~flat & (beta < 0), np.maximum(lo, root), lo)
+    cones = ok & (lo <= hi + tol)
+    ok = cones.copy()
+    if fmax is not None:
+        for i in range(2):  # |x_p,i + λ z_i|² ≤ f_max²: a λ² + 2 b λ + c ≤ 0
+            xi, zi = xp[:, 2 * i : 2 * i + 2], z[:, 2 * i : 2 * i + 2]
+            a, b = np.sum(zi**2, axis=1), np.sum(xi * zi, axis=1)
+            c = np.sum(xi**2, axis=1) - np.minimum(fmax[:, i], 1e150) ** 2
+            disc = b**2 - a * c
+            flat = a <= 1e-28
+            ok &= ~(flat & (c > 2 * tol * size))
+            ok &= flat | (disc >= 0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                r = np.sqrt(np.maximum(disc, 0.0)) / np.where(flat, 1.0, a)
+                mid = -b / np.where(flat, 1.0, a)
+            lo = np.where(flat, lo, np.maximum(lo, mid - r))
+            hi = np.where(flat, hi, np.minimum(hi, mid + r))
+        ok &= lo <= hi + tol
+    lam = np.clip(0.0, lo, np.maximum(lo, hi))
+    x = np.where(ok[:, None], xp + lam[:, None] * z, np.nan)
+    code = np.where(ok, 0, np.where(cones, 2, 1))
+    return x, np.where(rank_ok, code, -1)
+
+
+def _check_rows(x, a_bal, b_bal, mu, fmin, fmax) -> np.ndarray:
+    """:func:`_check` of every row at once (NaN rows fail)."""
+    fn, ft = x[:, 0::2], x[:, 1::2]
+    big = np.maximum(np.max(np.abs(x), axis=1), np.max(np.abs(b_bal), axis=1))
+    tol = 1e-8 * np.maximum(big, 1e-300)[:, None]
+    with np.errstate(invalid="ignore"):
+        ok = np.max(np.abs(np.einsum("mij,mj->mi", a_bal, x) - b_bal), axis=1) <= tol[:, 0]
+        ok &= np.all(fn >= fmin - tol, axis=1) & np.all(np.abs(ft) <= mu * fn + tol, axis=1)
+        ok &= np.all(np.hypot(fn, ft) <= fmax * (1 + 1e-8), axis=1)
+    return ok & np.all(np.isfinite(x), axis=1)
+
+
 def _cone_lp(p, n, t, length, scale, w, mu, lb, fmax=None) -> np.ndarray:
     """Phase-1 LPs of all combinations in one sparse HiGHS solve; the least slack of each.
 
@@ -363,6 +439,10 @@ def distribute_forces_batch(
     for IPOPT, both re-checked), never an approximation of ``|F_i| ≤ f_max``:
 
     1. ``f_min > f_max`` at a contact: infeasible, reason ``"f_min > f_max"``.
+       Two contacts (k = 2) are then solved in closed form: the balance leaves
+       one internal force along the contact line, every constraint is an
+       interval of it and the optimum the point of their intersection nearest
+       to the least-norm balance (re-checked; degenerate rows go on below).
     2. The QP with the disc replaced by an OUTER polygon (``f_n ≤ f_max``,
        ``|f_t| ≤ f_max``, tangent cuts at ``±φ/2``) is solved by DAQP through
        ``casadi.conic``, built once per ``k`` and mapped over chunks of
@@ -404,6 +484,15 @@ def distribute_forces_batch(
     reason = np.full(m, REASON_FMIN_FMAX, dtype=object)
     solver = np.full(m, "", dtype=object)
     idx = np.flatnonzero(~np.any(fmin > fmax, axis=1))
+    if k == 2 and idx.size:  # ---- 2a. two contacts: closed form, re-checked ----
+        xc, code = _two_contacts(a_bal[idx], b_bal[idx], mu[idx], fmin_s[idx], fmax_s[idx])
+        good = (code == 0) & _check_rows(xc, a_bal[idx], b_bal[idx], mu[idx], fmin_s[idx],
+                                         fmax_s[idx])  # fmt: skip
+        x[idx[good]], status[idx[good]], reason[idx[good]] = xc[good], "optimal", REASON_FEASIBLE
+        for value, why in ((1, REASON_CONES), (2, REASON_FMAX)):
+            reason[idx[code == value]] = why
+        solver[idx[good | (code > 0)]] = "closed_form"
+        idx = idx[~good & (code <= 0)]  # degenerate or not re-checked: the general method
     if idx.size:  # ---- 2. outer QP ----
         xq, ok, mag = _solve_qp(a_bal[idx], b_bal[idx], mu[idx], fmin_s[idx], fmax_s[idx])
         inside = ok & np.all(mag <= fmax_s[idx] * (1 + _SOC_TOL), axis=1)
@@ -458,7 +547,11 @@ def preselect(points, normals, mu_eff, wrench=None, f_min: float = 0.0) -> Prese
     - Otherwise ``−wrench`` must be in the cone spanned by the friction-cone edges
       with ``f_n ≥ f_min`` at every contact.
 
-    The LPs of all combinations are one sparse phase-1 ``linprog`` (HiGHS) call.
+    - Loaded, ``k = 2``: the force stage's closed-form interval test with the
+      cones and ``f_min`` only (its ``f_min`` relaxed by 1e-9, so it never rejects
+      what the force stage accepts).
+
+    The LPs of the other combinations are one sparse phase-1 ``linprog`` (HiGHS) call.
 
     Parameters
     ----------
@@ -500,10 +593,18 @@ def preselect(points, normals, mu_eff, wrench=None, f_min: float = 0.0) -> Prese
         feasible[closed] = ok[closed]
         reasons[closed & ~ok] = "the line between the contacts leaves a friction cone"
         lp = ~closed
+    scale = np.where(zero, 1.0, _force_scale(w, length, np.full(m, f_min)))
+    lb = np.where(zero[:, None], 1.0, f_min / scale[:, None]) * np.ones((m, k))
+    if k == 2 and np.any(lp):  # loaded: the interval test of the force stage, cones only
+        idx = np.flatnonzero(lp)
+        a_bal, b_bal = _balance(p[idx], n[idx], t[idx], length[idx], scale[idx], w[idx])
+        # f_min relaxed by 1e-9: never stricter than the force stage's own test
+        _, code = _two_contacts(a_bal, b_bal, mu[idx], lb[idx] * (1 - 1e-9))
+        feasible[idx[code == 1]] = False
+        reasons[idx[code == 1]] = "no forces in the friction cones balance the load"
+        lp[idx[code >= 0]] = False  # decided; degenerate rows go to the LP
     idx = np.flatnonzero(lp)
     if idx.size:
-        scale = np.where(zero, 1.0, _force_scale(w, length, np.full(m, f_min)))
-        lb = np.where(zero[:, None], 1.0, f_min / scale[:, None]) * np.ones((m, k))
         bad = _cone_lp(p[idx], n[idx], t[idx], length[idx], scale[idx], w[idx], mu[idx], lb[idx])
         bad = idx[bad > _LP_TOL]
         feasible[bad] = False

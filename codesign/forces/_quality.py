@@ -47,18 +47,20 @@ def contact_loading(law: ContactLaw, points, normals, rho, pad_radius, f_n, f_t)
     ----------
     law : ContactLaw
         The contact law.
-    points, normals : array_like, shape (k, 2)
-        Contact points [m] and outward unit normals [-], body frame.
-    rho : array_like, shape (k,)
+    points, normals : array_like, shape (k, 2) or (m, k, 2)
+        Contact points [m] and outward unit normals [-], body frame (a batch of
+        m combinations with a leading axis).
+    rho : array_like, shape (k,) or (m, k)
         Radius of curvature of the object [m], ``> 0``; ``inf`` on flat edges.
-    pad_radius : float or array_like, shape (k,)
+    pad_radius : float or array_like, shape (k,) or (m, k)
         Pad radius r [m], ``> 0``.
-    f_n, f_t : array_like, shape (k,)
+    f_n, f_t : array_like, shape (k,) or (m, k)
         Normal force [N], ``> 0``, and tangential force [N] of each contact.
 
     Returns
     -------
     ContactLoading
+        Fields with the leading axis m for a batch.
 
     Notes
     -----
@@ -67,36 +69,43 @@ def contact_loading(law: ContactLaw, points, normals, rho, pad_radius, f_n, f_t)
     there, second order in δn.
     """
     owner = "contact_loading"
-    p, nu = (a[0] for a in _geometry(owner, points, normals, batched=False))
-    k = p.shape[0]
-    rho_a = _array(owner, "rho", rho, ((k,),), "m")
+    batched = np.ndim(points) == 3
+    p, nu = _geometry(owner, points, normals, batched=batched)
+    m, k = p.shape[:2]
+    shape = (m, k)
+    rho_a = _array(owner, "rho", rho, ((m, k),) if batched else ((k,),), "m").reshape(shape)
     if np.any(np.isnan(rho_a)) or np.any(rho_a <= 0):
         raise ModelError(f"{owner}: rho must be > 0 or inf [m], got {rho!r}")
-    r = _per_contact(owner, "pad_radius", pad_radius, 1, k, "m")[0]
+    r = _per_contact(owner, "pad_radius", pad_radius, m, k, "m")
     if np.any(r <= 0):
         raise ModelError(f"{owner}: pad_radius must be > 0 [m], got {pad_radius!r}")
-    fn, ft = _array(owner, "f_n", f_n, ((k,),), "N"), _array(owner, "f_t", f_t, ((k,),), "N")
+    forces_shape = ((m, k),) if batched else ((k,),)
+    fn = _array(owner, "f_n", f_n, forces_shape, "N").reshape(shape)
+    ft = _array(owner, "f_t", f_t, forces_shape, "N").reshape(shape)
     if not (np.all(np.isfinite(fn)) and np.all(fn > 0) and np.all(np.isfinite(ft))):
         raise ModelError(
             f"{owner}: f_n must be finite and > 0, f_t finite [N], got {f_n!r}, {f_t!r}"
         )
-    R = np.asarray(effective_radius(rho_a, r), dtype=float).reshape(k)
-    dn, c = (np.asarray(v, dtype=float).reshape(k) for v in law.penetration(R, fn, ft))
-    n, t, _ = _frame(p[None], nu[None])
-    n, t = n[0], t[0]
-    path = n + c[:, None] * t
-    centres = p + (r - dn)[:, None] * nu
+    R = np.asarray(effective_radius(rho_a, r), dtype=float).reshape(shape)
+    dn, c = (np.asarray(v, dtype=float).reshape(shape) for v in law.penetration(R, fn, ft))
+    n, t, _ = _frame(p, nu)
+    path = n + c[..., None] * t
+    centres = p + (r - dn)[..., None] * nu
     try:
         bound = np.asarray(law.slope_bound(), dtype=float)
     except ModelError:  # state-dependent bound (HertzCoulomb)
         bound = np.asarray(law.slope_bound(R, dn), dtype=float)
+
+    def out(a, dtype=float):
+        return _frozen(a if batched else a[0], dtype)
+
     return ContactLoading(
-        R=_frozen(R), dn=_frozen(dn), c=_frozen(c), dt=_frozen(c * dn),
-        normals=_frozen(n), tangents=_frozen(t), pad_centres=_frozen(centres),
-        approach=_frozen(path / np.sqrt(1.0 + c**2)[:, None]),
-        start_centres=_frozen(centres - dn[:, None] * path),
-        within_friction=_frozen(np.abs(c) <= bound * (1 + 1e-12), bool),
-        positive_definite=_frozen(np.abs(c) < law.pd_slope_bound(), bool),
+        R=out(R), dn=out(dn), c=out(c), dt=out(c * dn),
+        normals=out(n), tangents=out(t), pad_centres=out(centres),
+        approach=out(path / np.sqrt(1.0 + c**2)[..., None]),
+        start_centres=out(centres - dn[..., None] * path),
+        within_friction=out(np.abs(c) <= bound * (1 + 1e-12), bool),
+        positive_definite=out(np.abs(c) < law.pd_slope_bound(), bool),
     )  # fmt: skip
 
 

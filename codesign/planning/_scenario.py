@@ -325,14 +325,15 @@ def force_stage(
         feasible[todo] = batch.feasible
         for name in ("f_n", "f_t", "forces", "objective"):
             out[name][todo] = getattr(batch, name)
-        for j in todo[batch.feasible]:
-            rows = combos.indices[j]
+        ok = todo[batch.feasible]
+        if ok.size:  # penetrations, slopes and approach paths of every feasible row at once
+            rows = combos.indices[ok]
             load = forces.contact_loading(
                 law, boundary.points[rows], boundary.normals[rows], boundary.rho[rows],
-                pad_radii, out["f_n"][j], out["f_t"][j],
+                np.broadcast_to(pad_radii, rows.shape), out["f_n"][ok], out["f_t"][ok],
             )  # fmt: skip
-            out["dn"][j], out["slopes"][j] = load.dn, load.c
-            out["pad_centres"][j], out["approach"][j] = load.pad_centres, load.approach
+            out["dn"][ok], out["slopes"][ok] = load.dn, load.c
+            out["pad_centres"][ok], out["approach"][ok] = load.pad_centres, load.approach
     return ForceStage(
         _frozen(feasible, bool), _frozen(status, str), _frozen(reason, str),
         **{name: _frozen(v) for name, v in out.items()}, mu_eff=mu,
