@@ -11,7 +11,8 @@ cross ``a × b = a_x b_y − a_y b_x``). The external wrench ``(F_ext, M_ext)``
 it (:func:`gravity_wrench`).
 
 - :func:`distribute_forces` / :func:`distribute_forces_batch`: ``min Σ|F_i|²``
-  s.t. balance, ``|f_t| ≤ μ_eff f_n``, ``f_n ≥ f_min``, ``|F_i| ≤ f_max`` (exact).
+  s.t. balance, ``|f_t| ≤ μ_eff f_n``, ``f_n ≥ f_min``, ``|F_i| ≤ f_max`` (exact;
+  in closed form for two contacts).
 - :func:`preselect`: cheap necessary test of equilibrium within the friction cones.
 - :func:`contact_loading`: penetrations by the inverse law, pad centres and the
   straight approach path of each pad (Walton's linear loading ``δt = c δn``).

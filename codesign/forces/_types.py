@@ -57,9 +57,9 @@ class ForceDistribution:
     objective : float
         ``Σ |F_i|²`` [N²]; NaN if infeasible.
     solver : str
-        What decided: ``"daqp"`` (the QP), ``"ipopt"`` (the exact cone problem),
-        ``"lstsq"`` (one contact), ``"linprog"`` (an LP infeasibility
-        certificate) or ``""``.
+        What decided: ``"closed_form"`` (two contacts), ``"daqp"`` (the QP),
+        ``"ipopt"`` (the exact cone problem), ``"lstsq"`` (one contact),
+        ``"linprog"`` (an LP infeasibility certificate) or ``""``.
     """
 
     feasible: bool
