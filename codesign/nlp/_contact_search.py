@@ -31,18 +31,12 @@ import numpy as np
 
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry
-from codesign.nlp._codesign import CodesignNLP, ContactSymbols
+from codesign.nlp._codesign import CodesignNLP, ContactSymbols, _frozen
 from codesign.nlp._problem import CodesignResult, Combination, GraspProblem, NLPOptions
 
 __all__ = ["ContactPatch", "ContactSearchNLP", "ContactSearchResult", "hermite_curve"]
 
 _SMOOTH = ("curved", "flat")
-
-
-def _frozen(value) -> np.ndarray:
-    arr = np.array(value, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
