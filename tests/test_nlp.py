@@ -211,3 +211,27 @@ def test_bad_problem_settings_raise_clear_errors(whole_arm):
         NLPOptions(stability="eigen")
     with pytest.raises(ModelError, match="omega0"):
         NLPOptions(omega0=-1.0)
+
+
+@pytest.mark.slow
+def test_exact_mode_fallback_after_a_failed_joint_solve_is_verified_by_eigenvalues(whole_arm):
+    """The joint solve is made to fail; the staged fallback (geometry, then certified
+    gains) must return a grasp whose eigenvalues decay at least at σ_min."""
+    model, problem, comb = whole_arm
+    sigma_min = 10.0
+    nlp = build_nlp(problem, NLPOptions(stability="exact", omega0=900.0, sigma_min=sigma_min))
+    joint_run = nlp._run
+
+    def failing_run(inputs):
+        x, _, _, iterations, elapsed, objective = joint_run(inputs)
+        return x, False, "Maximum_Iterations_Exceeded", iterations, elapsed, objective
+
+    nlp._run = failing_run  # only this NLP's joint solve; the fallback NLPs are separate
+    res = nlp.solve(comb)
+    assert res.success and res.status.endswith("(staged)"), (res.status, res.message)
+    lin = model.linearize(res.point)
+    assert np.max(np.linalg.eigvals(lin.A).real) <= -sigma_min * (1 - 1e-3)
+    state = model.contacts(res.point, res.point.q)
+    assert np.all(state.f_n >= problem.f_min * (1 - 1e-6))
+    assert np.all(np.abs(state.f_t) <= model.contact_law.mu * state.f_n)
+    assert np.all(np.abs(res.tau_star) <= problem.torque_limits)
