@@ -2,7 +2,8 @@
 
 Run with ``python -m benchmarks forces`` (or ``make bench``). The ellipse of seed
 000's whole-arm example (semi-axes 120 and 80 mm) is sampled at 36 boundary
-points; all 630 two-point combinations are solved by
+points; all 630 two-point combinations (closed form) and 2380 of the three-point
+ones (the general QP / LP / IPOPT path) are solved by
 :func:`~codesign.forces.distribute_forces_batch`, without and with
 :func:`~codesign.forces.preselect` in front, and a naive loop of scipy SLSQP
 solves runs on a subset in the same process for comparison (same objective and
@@ -144,6 +145,10 @@ def main() -> None:
         "gravity + push + moment", pts, nrm, np.add(gravity_wrench(MASS), (1.0, 0.0, 0.2)), mu
     )
     _scenario("no load (squeeze only)", pts, nrm, np.zeros(3), mu)
+    # three contacts (every third of the 7140 triples): the general QP / LP / IPOPT path
+    triples = np.array(list(itertools.combinations(boundary.candidates, 3)))[::3]
+    pts3, nrm3 = boundary.points[triples], boundary.normals[triples]
+    _scenario("gravity, three contacts", pts3, nrm3, gravity_wrench(MASS), mu)
 
 
 if __name__ == "__main__":
