@@ -9,6 +9,7 @@ solved with the contacts held fixed on a fine grid of positions.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -31,12 +32,17 @@ FREE = ("base_x", "base_y")
 POSE = np.array([0.02, 0.17, 0.0])  # seed 000's object pose [m, m, rad]
 
 
+@functools.cache
+def _curve(knots: int):
+    return hermite_curve(knots)  # built once per knot count, evaluated at many t
+
+
 def _curve_at(patch: ContactPatch, t: float):
     """Point, unit normal and curvature of the patch's curve at t (from the Function)."""
     m = patch.knots
     par = patch.parameters()
     P, D1, D2 = (par[i * 2 * m : (i + 1) * 2 * m].reshape(m, 2).T for i in range(3))
-    out = hermite_curve(m)(t=t, points=P, d1=D1, d2=D2)
+    out = _curve(m)(t=t, points=P, d1=D1, d2=D2)
     p, d1, d2 = (np.array(out[name]).ravel() for name in ("point", "d_point", "dd_point"))
     speed = np.linalg.norm(d1)
     normal = np.array([d1[1], -d1[0]]) / speed

@@ -241,15 +241,9 @@ def _solve_socp(a_bal, b_bal, mu, fmin, fmax) -> tuple[np.ndarray | None, str]:
 
 
 def _check(x, a_bal, b_bal, mu, fmin, fmax) -> bool:
-    """Balance, cones, f_min and f_max hold at x to 1e-8 relative."""
-    fn, ft = x[0::2], x[1::2]
-    tol = 1e-8 * max(np.abs(x).max(), np.abs(b_bal).max(), 1e-300)
-    return bool(
-        np.abs(a_bal @ x - b_bal).max() <= tol
-        and np.all(fn >= fmin - tol)
-        and np.all(np.abs(ft) <= mu * fn + tol)
-        and np.all(np.hypot(fn, ft) <= fmax * (1 + 1e-8))
-    )
+    """Balance, cones, f_min and f_max hold at x to 1e-8 relative (:func:`_check_rows`)."""
+    rows = (np.asarray(v, dtype=float)[None] for v in (x, a_bal, b_bal, mu, fmin, fmax))
+    return bool(_check_rows(*rows)[0])
 
 
 def _two_contacts(a_bal, b_bal, mu, fmin, fmax=None):

@@ -624,11 +624,10 @@ class Planner:
         exact contacts.
         """
         opt, nlp = self.options, self.contact_search
-        half = opt.window / opt.samples
+        half = min(opt.window / opt.samples, 0.49)  # ContactPatch.around needs < 0.5
         s, res, best = np.array(seed.s), seed.result, seed.total_force
-        found = []
+        last = None
         for _ in range(opt.rounds):
-            half = min(half, 0.49)
             try:
                 patches = [ContactPatch.around(scenario.shape, scenario.centroid, float(si), half,
                                                opt.knots) for si in s]  # fmt: skip
@@ -636,7 +635,9 @@ class Planner:
                 break  # the seed sits next to a corner: no stretch to slide along
             comb = scenario.combination(res.point.geometry, outline, res.dn, res.slopes)
             start = time.perf_counter()
-            out = nlp.solve(comb, patches, lo, hi, dims0=res.dims, q_g0=res.q_g, gains0=res.gains)
+            t0 = [patch.t_of(si) for patch, si in zip(patches, s, strict=True)]  # the seed itself
+            out = nlp.solve(comb, patches, lo, hi, t0=t0, dims0=res.dims, q_g0=res.q_g,
+                            gains0=res.gains)  # fmt: skip
             result = out.result
             count["solves"] += 1
             if result.status == "Verification_Failed":  # polish at the exact contacts
@@ -652,11 +653,10 @@ class Planner:
             if not total_force(result) < best * (1 - opt.bound_tol):
                 break
             s, res, best = np.array(out.s), result, total_force(result)
-            found.append(PlanGrasp(-1, _frozen(s), result.point.geometry, best, math.nan,
-                                   result))  # fmt: skip
+            last = PlanGrasp(-1, _frozen(s), result.point.geometry, best, math.nan, result)
             if not np.any(out.at_edge):
                 break  # an interior optimum of every stretch
-        return found[-1:]
+        return [] if last is None else [last]
 
 
 def _why(status: np.ndarray, message: np.ndarray) -> str:
