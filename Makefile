@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 DEMO    := whole_arm_ellipse
 
 demo: $(STAMP)
-	$(BIN)/python -m codesign.demo
+	$(BIN)/python -m codesign.app.demo
 	rm -f results/$(DEMO).h5
 	$(BIN)/codesign run studies/$(DEMO).toml
 	$(BIN)/codesign show results/$(DEMO).h5

@@ -38,10 +38,9 @@ from codesign.contact import rubber_like
 from codesign.model import GraspModel
 from codesign.nlp import GraspProblem, NLPOptions, build_nlp
 from codesign.objects import Ellipse
-from codesign.planning import (
+from codesign.planning import Planner, PlanOptions
+from codesign.scenario import (
     ObjectScenario,
-    Planner,
-    PlanOptions,
     ReachTask,
     pad_radii,
     penetration_bounds,

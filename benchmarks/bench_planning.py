@@ -32,7 +32,8 @@ from codesign.contact import rubber_like
 from codesign.model import GraspModel
 from codesign.nlp import ContactSearchNLP, GraspProblem, NLPOptions, build_nlp
 from codesign.objects import Ellipse
-from codesign.planning import ObjectScenario, Planner, PlanOptions
+from codesign.planning import Planner, PlanOptions
+from codesign.scenario import ObjectScenario
 
 FREE = ("base_x", "base_y")
 OMEGA0 = 900.0  # [rad/s], the whole-arm grasp's time scale

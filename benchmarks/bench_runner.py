@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from codesign import study
-from codesign.runner import run_study
+from codesign.app import run_study
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -14,4 +14,41 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__"]
+SUBPACKAGES = (
+    "app",
+    "cli",
+    "contact",
+    "errors",
+    "forces",
+    "kinematics",
+    "maps",
+    "model",
+    "nlp",
+    "objects",
+    "parallel",
+    "planning",
+    "plots",
+    "results",
+    "scenario",
+    "stability",
+    "study",
+    "synthesis",
+)
+"""The modules ``import codesign as cds`` reaches as ``cds.<name>`` (imported on first use)."""
+
+__all__ = ["SUBPACKAGES", "__version__"]
+
+
+def __getattr__(name: str):
+    """Import a subpackage on first use (PEP 562): ``cds.results.open``, ``cds.nlp.build_nlp``."""
+    if name in SUBPACKAGES:
+        import importlib
+
+        module = importlib.import_module(f"{__name__}.{name}")
+        globals()[name] = module
+        return module
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *SUBPACKAGES])

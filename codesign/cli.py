@@ -3,13 +3,17 @@
 Each verb is one ``_add_<verb>(subparsers)`` function that adds its subparser
 (with ``parents=[common]`` for the shared options) and sets
 ``handler=<function(args) -> int>``; register it in :data:`VERBS`. The work
-itself lives in the library (``codesign.study`` for ``check``).
+itself lives in the application floor :mod:`codesign.app` (and
+:mod:`codesign.study` for ``check``); the CLI talks to nothing else.
 
 Exit codes: :data:`EXIT_OK` (0) success, :data:`EXIT_INFEASIBLE` (1) a study
 finished with no feasible design, :data:`EXIT_BAD_INPUT` (2) bad input — a
-usage error, an invalid study (:class:`~codesign.errors.CodesignError`) or an
-unreadable input file (:class:`OSError`), reported as one line on stderr,
-never a traceback.
+usage error, any error codesign raises on purpose
+(:class:`~codesign.errors.CodesignError`: a bad study, argument or results
+file) or an unreadable input file (:class:`OSError`), reported as one line on
+stderr, never a traceback; :data:`EXIT_INTERRUPTED` (130) Ctrl-C;
+:data:`EXIT_INTERNAL` (3) an internal fault (a bug): the traceback, then one line
+asking to report it.
 
 Import convention::
 
@@ -29,14 +33,19 @@ from pathlib import Path
 from codesign import __version__, study
 from codesign.errors import CodesignError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_OK", "VERBS", "build_parser", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK",
+           "VERBS", "build_parser", "main"]  # fmt: skip
 
 EXIT_OK = 0
 """Success."""
 EXIT_INFEASIBLE = 1
 """The study finished and found no feasible design."""
 EXIT_BAD_INPUT = 2
-"""Bad input: usage error, invalid study file, unreadable input file."""
+"""Bad input: usage error, invalid study file or argument, unreadable or foreign input file."""
+EXIT_INTERNAL = 3
+"""An internal fault of codesign (a bug to report)."""
+EXIT_INTERRUPTED = 130
+"""Interrupted by the user (Ctrl-C)."""
 
 
 def _error(verb: str, exc: BaseException) -> None:
@@ -79,27 +88,14 @@ def _add_check(subparsers: argparse._SubParsersAction, common: argparse.Argument
 # ---- run ----
 def _run(args: argparse.Namespace) -> int:
     """Run a study (Algorithm 6.1) and write its HDF5 results file."""
-    from codesign.runner import run_study
+    from codesign.app import run_study
+    from codesign.app.progress import StageBars
 
     s = study.load(args.study)
-    bar = None
-    if not args.quiet:
-        from tqdm import tqdm
-
-        bar = tqdm(total=0, unit="solve", desc=s.name, file=sys.stderr, dynamic_ncols=True)
-
-    def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.total = total
-            bar.n = done
-            bar.refresh()
-
-    try:
+    with StageBars(s.name) as bars:
         outcome = run_study(s, workers=args.workers, scheduler=args.scheduler,
-                            resume=args.resume, progress=progress, output=args.output)  # fmt: skip
-    finally:
-        if bar is not None:
-            bar.close()
+                            resume=args.resume, progress=None if args.quiet else bars,
+                            output=args.output)  # fmt: skip
     if not args.quiet:
         print(f"{outcome.path}: {len(outcome.designs)} design(s) "
               f"{', '.join(outcome.designs)}; {outcome.n_units} work units"
@@ -130,7 +126,7 @@ def _add_run(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 # ---- show ----
 def _show(args: argparse.Namespace) -> int:
-    from codesign.runner import design_summary, summary
+    from codesign.app import design_summary, summary
 
     print(design_summary(args.results, args.design) if args.design else summary(args.results))
     return EXIT_OK
@@ -149,7 +145,7 @@ def _add_show(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 
 # ---- plan ----
 def _plan(args: argparse.Namespace) -> int:
-    from codesign.runner import plan_study
+    from codesign.app import plan_study
 
     ok, text = plan_study(study.load(args.study))
     if not args.quiet:
@@ -169,9 +165,10 @@ def _add_plan(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 
 # ---- simulate ----
 def _simulate(args: argparse.Namespace) -> int:
-    from codesign.runner import simulate_design
+    from codesign.app import simulate_design, simulation_report
 
-    print(simulate_design(args.results, args.design, args.perturbation))
+    sim = simulate_design(args.results, args.design, args.perturbation)
+    print(simulation_report(args.design, sim))
     return EXIT_OK
 
 
@@ -192,14 +189,12 @@ def _add_simulate(subparsers: argparse._SubParsersAction, common: argparse.Argum
 
 # ---- map ----
 def _map(args: argparse.Namespace) -> int:
-    from codesign.figures import compute_map
+    from codesign.app import compute_map, compute_region_map
 
     axes = tuple(a.strip() for a in args.axes.split(","))
     if len(axes) != 2:
         raise CodesignError(f"--axes must name two gains separated by a comma, got {args.axes!r}")
     if axes == ("s1", "s2"):
-        from codesign.figures import compute_region_map
-
         name = compute_region_map(args.results, args.design, samples=args.res, overwrite=True)
         if not args.quiet:
             print(f"{args.results}: stored /regions/{name}")
@@ -230,7 +225,7 @@ def _add_map(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 # ---- plot ----
 def _plot(args: argparse.Namespace) -> int:
-    from codesign.figures import write_figures
+    from codesign.app import write_figures
 
     out = (
         args.out
@@ -257,7 +252,7 @@ def _add_plot(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 
 # ---- thresholds ----
 def _thresholds(args: argparse.Namespace) -> int:
-    from codesign.thresholds import study_threshold_curves, write_threshold_outputs
+    from codesign.app.thresholds import study_threshold_curves, write_threshold_outputs
 
     s = study.load(args.study)
     out = args.out if args.out is not None else Path("results") / f"{s.name}_thresholds"
@@ -314,7 +309,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="codesign",
         description="Co-design planar grippers and their PD grasp controllers.",
-        epilog="Exit codes: 0 success, 1 no feasible design, 2 bad input.",
+        epilog="Exit codes: 0 success, 1 no feasible design, 2 bad input, 3 internal error "
+        "(a bug), 130 interrupted.",
     )
     parser.add_argument("--version", action="version", version=f"codesign {__version__}")
     subparsers = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
@@ -334,8 +330,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit code: :data:`EXIT_OK`, :data:`EXIT_INFEASIBLE` or :data:`EXIT_BAD_INPUT`
-        (``--help`` and ``--version`` return 0).
+        The exit code: :data:`EXIT_OK`, :data:`EXIT_INFEASIBLE`, :data:`EXIT_BAD_INPUT`,
+        :data:`EXIT_INTERNAL` or :data:`EXIT_INTERRUPTED` (``--help`` and ``--version``
+        return 0).
     """
     parser = build_parser()
     try:
@@ -347,3 +344,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (CodesignError, OSError) as exc:
         _error(args.verb, exc)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"codesign {args.verb}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # an internal fault: show it, and say it is a bug
+        import traceback
+
+        traceback.print_exc(file=sys.stderr)
+        message = " ".join(f"{type(exc).__name__}: {exc}".split())
+        print(f"codesign {args.verb}: internal error ({message}); this is a bug in codesign, "
+              "please report it with the traceback above", file=sys.stderr)  # fmt: skip
+        return EXIT_INTERNAL

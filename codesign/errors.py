@@ -1,8 +1,10 @@
 """Error types of codesign.
 
-Every error a user can cause is a :class:`ValueError` subclass, so callers that
-only know the standard library can still catch it; the CLI maps
-:class:`CodesignError` to exit code 2 with a one-line message.
+Every error raised on purpose is a :class:`CodesignError`; those a user can cause
+with bad input are also :class:`ValueError` subclasses, so callers that only know
+the standard library can still catch them. The CLI maps every
+:class:`CodesignError` to exit code 2 with a one-line message; anything else
+reaching it is an internal fault (exit 3, "please report").
 
 Import convention::
 
@@ -12,8 +14,10 @@ Import convention::
 from __future__ import annotations
 
 __all__ = [
+    "ArgumentError",
     "CodesignError",
     "ModelError",
+    "ResultsError",
     "StudyError",
     "TopologyError",
     "VerificationError",
@@ -24,6 +28,10 @@ class CodesignError(Exception):
     """Base class of every error raised on purpose by codesign."""
 
 
+class ArgumentError(CodesignError, ValueError):
+    """Invalid argument or option of a library call: workers, a scheduler address, a format."""
+
+
 class ModelError(CodesignError, ValueError):
     """Invalid physical description: a contact law, shape or grasp model."""
 
@@ -32,9 +40,18 @@ class TopologyError(CodesignError, ValueError):
     """Invalid gripper topology: bad dimension, joint, link or pad, or unknown name."""
 
 
+class ResultsError(CodesignError, ValueError):
+    """Invalid results file or request on one: not a codesign file, no such design or map."""
+
+
 class StudyError(CodesignError, ValueError):
     """Invalid study file; the message names the file, the key and the value."""
 
 
-class VerificationError(CodesignError):
-    """A solver's claim (feasible, stable) failed its independent numeric re-check."""
+class VerificationError(CodesignError, ValueError):
+    """A stored or computed claim failed its independent numeric re-check.
+
+    Raised when a design rebuilt from a results file does not reproduce the
+    stored ``D``, ``Kp``, ``Kd`` or equilibrium residual (the study TOML or
+    codesign changed since the file was written).
+    """

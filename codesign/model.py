@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from codesign._util import cross, perp, rotation_sx
 from codesign.contact import ContactLaw, effective_radius_from_curvature
 from codesign.errors import ModelError
 from codesign.kinematics import Kinematics, Topology
@@ -45,29 +46,16 @@ __all__ = [
     "ContactState",
     "Controller",
     "Equilibrium",
+    "GainKind",
     "GraspModel",
     "GraspPoint",
     "Linearization",
+    "is_antisymmetric",
+    "is_derivative",
 ]
 
 CONTROLLER_STRUCTURES = ("scalar", "diagonal", "full")
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])  # Ĵ: rotation by +90°
-
-
-def _rot(angle):
-    """2×2 rotation matrix of a CasADi scalar."""
-    c, s = ca.cos(angle), ca.sin(angle)
-    return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
-
-
-def _cross(a, b):
-    """z-component of the planar cross product a × b."""
-    return a[0] * b[1] - a[1] * b[0]
-
-
-def _perp(v):
-    """Ĵ v, the vector rotated by +90°."""
-    return ca.vertcat(-v[1], v[0])
 
 
 # ---------------------------------------------------------------------------
@@ -148,6 +136,64 @@ class ContactGeometry:
 
 
 @dataclass(frozen=True)
+class GainKind:
+    """What one controller gain is, read from its name (the gain-name grammar's one owner).
+
+    Names: ``kps``, ``kpas``, ``kds``, ``kdas`` (``scalar``); ``kp_<j>``, ``kd_<j>``
+    (``diagonal``); ``kp_s_<i><j>``, ``kp_as_<i><j>``, ``kd_s_<i><j>``,
+    ``kd_as_<i><j>`` (``full``, ``i <= j``, ``i < j`` for the skew parts).
+
+    Attributes
+    ----------
+    name : str
+    derivative : bool
+        A damping gain (of ``Kd_c``) rather than a stiffness gain (of ``Kp_c``).
+    antisymmetric : bool
+        A gain of a skew (anti-symmetric) part.
+    off_diagonal : bool
+        An off-diagonal entry ``i != j`` of a symmetric part (``full``), bounded
+        both ways.
+    joints : tuple of int
+        The joints the gain acts on (empty for ``scalar``: every joint).
+    """
+
+    name: str
+    derivative: bool
+    antisymmetric: bool
+    off_diagonal: bool
+    joints: tuple[int, ...]
+
+    @classmethod
+    def parse(cls, name: str) -> GainKind:
+        """The kind of gain ``name``; :class:`ModelError` if it is not a controller gain name."""
+        if name in ("kps", "kpas", "kds", "kdas"):
+            return cls(name, name[1] == "d", name.endswith("as"), False, ())
+        parts = str(name).split("_")
+        ok_head = parts[0] in ("kp", "kd")
+        if ok_head and len(parts) == 2 and parts[1].isdigit():
+            return cls(name, parts[0] == "kd", False, False, (int(parts[1]),))
+        if ok_head and len(parts) == 3 and parts[1] in ("s", "as") and len(parts[2]) == 2 \
+                and parts[2].isdigit():  # fmt: skip
+            i, j = int(parts[2][0]), int(parts[2][1])
+            skew = parts[1] == "as"
+            return cls(name, parts[0] == "kd", skew, not skew and i != j, (i, j))
+        raise ModelError(
+            f"GainKind: {name!r} is not a controller gain name (kps, kpas, kds, kdas; kp_<j>, "
+            "kd_<j>; kp_s_<ij>, kp_as_<ij>, kd_s_<ij>, kd_as_<ij>)"
+        )
+
+
+def is_antisymmetric(name: str) -> bool:
+    """True for a gain of a skew part (``kpas``, ``kdas``, ``kp_as_01``, ``kd_as_01``)."""
+    return GainKind.parse(name).antisymmetric
+
+
+def is_derivative(name: str) -> bool:
+    """True for a damping gain (``kds``, ``kdas``, ``kd_0``, ``kd_s_01`` …)."""
+    return GainKind.parse(name).derivative
+
+
+@dataclass(frozen=True)
 class Controller:
     """Structure of the PD grasp controller (MODEL.md §5).
 
@@ -204,6 +250,46 @@ class Controller:
     def n_gains(self) -> int:
         """Length of the gains vector."""
         return len(self.gain_names)
+
+    @property
+    def gain_kinds(self) -> tuple[GainKind, ...]:
+        """:class:`GainKind` of each gain, in the order of the gains vector."""
+        return tuple(GainKind.parse(n) for n in self.gain_names)
+
+    def gain_bounds(self, *, kp_min: float, kp_max: float, kd_min: float, kd_max: float,
+                    kpas_max: float, kdas_max: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Lower and upper bounds of the gains vector from per-kind limits.
+
+        Symmetric stiffness gains (``kps``, ``kp_j``, diagonal ``kp_s_jj``) get
+        ``[kp_min, kp_max]``, damping ones ``[kd_min, kd_max]``; anti-symmetric
+        gains ``[−kpas_max, kpas_max]`` and ``[−kdas_max, kdas_max]``; off-diagonal
+        symmetric entries (``full``) ``±kp_max`` / ``±kd_max``.
+
+        Parameters
+        ----------
+        kp_min, kp_max : float
+            Stiffness gain limits [N·m/rad or N/m].
+        kd_min, kd_max : float
+            Damping gain limits [N·m·s/rad or N·s/m].
+        kpas_max, kdas_max : float
+            Largest magnitude of the anti-symmetric gains (same units).
+
+        Returns
+        -------
+        lower, upper : ndarray (n_gains,)
+        """
+        lower, upper = [], []
+        for kind in self.gain_kinds:
+            if kind.antisymmetric:
+                bound = kdas_max if kind.derivative else kpas_max
+                lower.append(-bound)
+                upper.append(bound)
+                continue
+            hi = kd_max if kind.derivative else kp_max
+            lo = kd_min if kind.derivative else kp_min
+            lower.append(-hi if kind.off_diagonal else lo)
+            upper.append(hi)
+        return np.array(lower, dtype=float), np.array(upper, dtype=float)
 
     def matrices(self, gains, S):
         """Controller matrices ``(Kp_c, Kd_c)`` from a gains vector (CasADi or numpy).
@@ -409,7 +495,7 @@ class Linearization:
 
 @dataclass(frozen=True)
 class _Contacts:
-    """Symbolic contact kinematics (internal; shared with codesign.simulate)."""
+    """Symbolic contact kinematics (internal; shared with codesign.stability.Simulator)."""
 
     dn: ca.SX  # (k,) normal overlaps [m]
     walton_dt: ca.SX  # (k,) tangential displacement along the linear loading path [m]
@@ -496,7 +582,7 @@ class GraspModel:
         fk = self.kinematics.forward(q_g=q[3:], dims=dims)
         frame = self.kinematics.pad_frame(q_g=q[3:], dims=dims)
         centres, radii = fk["pad_centres"], fk["pad_radii"]
-        d, rot = q[:2], _rot(q[2])
+        d, rot = q[:2], rotation_sx(q[2])
         dn, nrm, xs, ys, jacs, reff = [], [], [], [], [], []
         for i in range(self.k):
             p = d + rot @ points[:, i]  # contact point, world
@@ -517,7 +603,7 @@ class GraspModel:
             o, phi = frame["origin"][:, i], frame["angle"][i]
             j_o = ca.jacobian(o, q)[:, 3:]
             j_phi = ca.jacobian(phi, q)[:, 3:]
-            jacs.append(j_o + ca.mtimes(_perp(y_i - o), j_phi))
+            jacs.append(j_o + ca.mtimes(perp(y_i - o), j_phi))
             dn.append(dn_i)
             nrm.append(n_i)
             xs.append(x_i)
@@ -537,18 +623,18 @@ class GraspModel:
         """``δt_i(q)`` of MODEL.md §2 (linear loading to ``q*``, then material points)."""
         frame_now = self.kinematics.pad_frame(q_g=q[3:], dims=dims)
         frame_star = self.kinematics.pad_frame(q_g=q_star[3:], dims=dims)
-        rot_rel = _rot(q[2] - q_star[2])
+        rot_rel = rotation_sx(q[2] - q_star[2])
         dts = []
         for i in range(self.k):
             x_star = geo_star.object_points[:, i]
             y_star = geo_star.pad_points[:, i]
-            t_star = _perp(geo_star.normals[:, i])
+            t_star = perp(geo_star.normals[:, i])
             # object-fixed point that was at x_i(q*)
             x_mat = q[:2] + rot_rel @ (x_star - q_star[:2])
             # pad-fixed point that was at y_i(q*)
             o_now, o_star = frame_now["origin"][:, i], frame_star["origin"][:, i]
             phi_rel = frame_now["angle"][i] - frame_star["angle"][i]
-            y_mat = o_now + _rot(phi_rel) @ (y_star - o_star)
+            y_mat = o_now + rotation_sx(phi_rel) @ (y_star - o_star)
             dts.append(
                 slopes[i] * geo_star.dn[i] + ca.dot(t_star, (y_mat - y_star) - (x_mat - x_star))
             )
@@ -574,9 +660,9 @@ class GraspModel:
         forces, q_contact = [], ca.SX.zeros(self.n)
         for i in range(self.k):
             n_i = now.normals[:, i]
-            F = f_n[i] * n_i + f_t[i] * _perp(n_i)  # force on the object
+            F = f_n[i] * n_i + f_t[i] * perp(n_i)  # force on the object
             arm = now.object_points[:, i] - q[:2]
-            q_i = ca.vertcat(F, _cross(arm, F), -now.pad_jacobians[i].T @ F)
+            q_i = ca.vertcat(F, cross(arm, F), -now.pad_jacobians[i].T @ F)
             q_contact = q_contact + q_i
             forces.append(F)
         forces = ca.horzcat(*forces) if forces else ca.SX(2, 0)
@@ -608,7 +694,7 @@ class GraspModel:
             ["D"],
         )
         state_in = ["q", "qd", "q_star", "dims", "slopes", "points", "normals", "curvature"]
-        tangents = ca.horzcat(*[_perp(now.normals[:, i]) for i in range(self.k)])
+        tangents = ca.horzcat(*[perp(now.normals[:, i]) for i in range(self.k)])
         self.contact_state = ca.Function(
             "contact_state",
             [s[k] for k in state_in],

@@ -77,6 +77,8 @@ from dataclasses import dataclass
 from typing import Any
 from urllib.parse import urlsplit
 
+from codesign.errors import ArgumentError
+
 __all__ = [
     "DaskExecutor",
     "Executor",
@@ -86,6 +88,7 @@ __all__ = [
     "UnitError",
     "available_cores",
     "make_executor",
+    "process_state",
 ]
 
 START_METHOD = "spawn"
@@ -158,6 +161,27 @@ def _worker_state(key: str, payload: bytes) -> Any:
     return state
 
 
+def process_state(setup: Callable[..., Any], *setup_args: Any) -> Any:
+    """``setup(*setup_args)``, built once per process and cached (the one solver cache).
+
+    The same cache the executors' workers use for ``map_units(..., setup=...)``:
+    keyed by the SHA-256 digest of the pickled ``(setup, setup_args)``, holding the
+    last :data:`STATE_CACHE_SIZE` states. Call it from a unit function (or the
+    parent) to reach the process's solvers of a description, e.g.
+    ``process_state(build_solvers, spec)``.
+
+    Raises
+    ------
+    SetupError
+        ``setup`` raised.
+    codesign.errors.ArgumentError
+        ``(setup, setup_args)`` cannot be pickled (no key).
+    """
+    payload = _check_picklable("(setup, setup_args)", (setup, setup_args))
+    with _PROCESS_LOCK:
+        return _worker_state(hashlib.sha256(payload).hexdigest(), payload)
+
+
 def _run_unit(fn: Callable[[Any, Any], Any], unit: Any, key: str | None, payload: Any) -> Any:
     """Task run by every executor: get the process's cached state, apply ``fn``."""
     with _PROCESS_LOCK:
@@ -183,7 +207,7 @@ def _check_picklable(name: str, value: Any) -> bytes:
     try:
         return pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
     except Exception as exc:
-        raise ValueError(
+        raise ArgumentError(
             f"map_units: {name} must be picklable (module-level functions and plain "
             f"descriptions, not lambdas or CasADi objects), got {reprlib.repr(value)}: "
             f"{type(exc).__name__}: {exc}"
@@ -255,15 +279,15 @@ class Executor(abc.ABC):
         if self._closed:
             raise RuntimeError(f"map_units: {self!r} is closed")
         if not callable(fn):
-            raise ValueError(f"map_units: fn must be callable, got {fn!r}")
+            raise ArgumentError(f"map_units: fn must be callable, got {fn!r}")
         if setup is not None and not callable(setup):
-            raise ValueError(f"map_units: setup must be callable or None, got {setup!r}")
+            raise ArgumentError(f"map_units: setup must be callable or None, got {setup!r}")
         if not isinstance(setup_args, tuple):
-            raise ValueError(
+            raise ArgumentError(
                 f"map_units: setup_args must be a tuple, got {type(setup_args).__name__}"
             )
         if on_result is not None and not callable(on_result):
-            raise ValueError(f"map_units: on_result must be callable or None, got {on_result!r}")
+            raise ArgumentError(f"map_units: on_result must be callable or None, got {on_result!r}")
         _check_picklable("fn", fn)
         key = payload = None
         if setup is not None:
@@ -337,7 +361,9 @@ class ProcessExecutor(Executor):
 
     def __init__(self, workers: int) -> None:
         if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 2:
-            raise ValueError(f"ProcessExecutor: workers must be an integer >= 2, got {workers!r}")
+            raise ArgumentError(
+                f"ProcessExecutor: workers must be an integer >= 2, got {workers!r}"
+            )
         self._workers = int(workers)
         self._pool = cf.ProcessPoolExecutor(
             max_workers=self._workers, mp_context=multiprocessing.get_context(START_METHOD)
@@ -481,7 +507,7 @@ def _check_address(address: str) -> None:
         elif parts.path or parts.query or parts.fragment:
             problem = "unexpected path or query"
     if problem is not None:
-        raise ValueError(
+        raise ArgumentError(
             f"make_executor: scheduler must be an address like 'tcp://HOST:PORT', "
             f"got {address!r} ({problem})"
         )
@@ -508,14 +534,14 @@ def make_executor(workers: int | None = None, scheduler: Any = None) -> Executor
 
     Raises
     ------
-    ValueError
+    codesign.errors.ArgumentError
         ``workers`` is not an integer ≥ 1, both ``workers`` and ``scheduler`` are
         given, the address is malformed, or ``scheduler`` is of another type.
     ImportError
         A scheduler is given but ``dask[distributed]`` is not installed.
     """
     if workers is not None and scheduler is not None:
-        raise ValueError(
+        raise ArgumentError(
             f"make_executor: give workers or scheduler, not both; got workers={workers!r}, "
             f"scheduler={scheduler!r}"
         )
@@ -524,9 +550,9 @@ def make_executor(workers: int | None = None, scheduler: Any = None) -> Executor
     if workers is None:
         workers = available_cores()
     if isinstance(workers, bool) or not isinstance(workers, numbers.Integral):
-        raise ValueError(f"make_executor: workers must be an integer >= 1, got {workers!r}")
+        raise ArgumentError(f"make_executor: workers must be an integer >= 1, got {workers!r}")
     if workers < 1:
-        raise ValueError(f"make_executor: workers must be >= 1, got {workers!r}")
+        raise ArgumentError(f"make_executor: workers must be >= 1, got {workers!r}")
     return SerialExecutor() if workers == 1 else ProcessExecutor(int(workers))
 
 
@@ -538,10 +564,10 @@ def _dask_executor(scheduler: Any) -> DaskExecutor:
         from distributed.deploy.cluster import Cluster
     except ImportError as exc:
         if not isinstance(scheduler, str):
-            raise ValueError(
+            raise ArgumentError(
                 f"make_executor: scheduler must be an address string, got {scheduler!r}"
             ) from exc
-        raise ImportError(
+        raise ArgumentError(
             "make_executor: a Dask scheduler needs dask[distributed] "
             "(pip install 'codesign[distributed]')"
         ) from exc
@@ -549,7 +575,7 @@ def _dask_executor(scheduler: Any) -> DaskExecutor:
         return DaskExecutor(distributed.Client(scheduler), owns_client=True)
     if isinstance(scheduler, distributed.Client):
         return DaskExecutor(scheduler, owns_client=False)
-    raise ValueError(
+    raise ArgumentError(
         "make_executor: scheduler must be an address 'tcp://HOST:PORT', a "
         f"distributed.Client or a Dask cluster, got {type(scheduler).__name__}"
     )
@@ -595,7 +621,7 @@ def _selftest_setup(tol: float) -> _SelftestState:
     import casadi as ca
 
     if not tol > 0.0:
-        raise ValueError(f"_selftest_setup: tol must be > 0, got {tol!r}")
+        raise ArgumentError(f"_selftest_setup: tol must be > 0, got {tol!r}")
     x = ca.SX.sym("x")
     p = ca.SX.sym("p")
     solver = ca.nlpsol(
@@ -613,7 +639,7 @@ def _selftest_unit(state: _SelftestState, p: float) -> _SelftestResult:
     """Solve the self-test problem for parameter ``p`` with the cached solver."""
     p = float(p)
     if p != p or p in (float("inf"), float("-inf")):
-        raise ValueError(f"_selftest_unit: p must be finite, got {p!r}")
+        raise ArgumentError(f"_selftest_unit: p must be finite, got {p!r}")
     sol = state.solver(x0=0.0, p=p)
     return _SelftestResult(
         p=p,

@@ -26,7 +26,8 @@ from codesign.objects import (
     SplineShape,
     SuperEllipse,
 )
-from codesign.planning import ObjectScenario, Planner, PlanOptions
+from codesign.planning import Planner, PlanOptions
+from codesign.scenario import ObjectScenario
 
 FREE = ("base_x", "base_y")
 POSE = np.array([0.02, 0.17, 0.0])  # seed 000's object pose [m, m, rad]

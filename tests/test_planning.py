@@ -23,7 +23,8 @@ from codesign.forces import contact_loading, distribute_forces
 from codesign.model import ContactGeometry, GraspModel
 from codesign.nlp import Combination, GraspProblem, NLPOptions, build_nlp
 from codesign.objects import Circle, Ellipse
-from codesign.planning import ObjectScenario, Planner, PlanOptions
+from codesign.planning import Planner, PlanOptions
+from codesign.scenario import ObjectScenario
 
 SEMI = (0.12, 0.08)  # ellipse semi-axes [m] (seed 000)
 POSE = np.array([0.02, 0.17, 0.0])  # seed 000's object pose [m, m, rad]

@@ -23,12 +23,11 @@ from codesign import results
 from codesign.contact import HertzWalton
 from codesign.maps import gain_section
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
-from codesign.nlp import CodesignResult
+from codesign.nlp import CodesignResult, GraspProblem, NLPOptions, verify
 from codesign.objects import Ellipse, Polygon
-from codesign.planning import CombinationSet, ForceStage
 from codesign.results import FeasibilityRow, IncompleteResultsWarning, ResultsWriter
-from codesign.simulate import SimulationResult
-from codesign.stability import criterion
+from codesign.scenario import CombinationSet, ForceStage
+from codesign.stability import SimulationResult
 
 TESTS = Path(__file__).resolve().parent
 STUDY_TOML = (
@@ -144,20 +143,14 @@ def _rectangle_fixture(law, w=0.04, r=0.01, delta=(6e-4, 9e-4)):
 
 
 def _result(model: GraspModel, point: GraspPoint) -> CodesignResult:
-    """A CodesignResult of a grasp point, filled from the model like nlp.verify does."""
-    eq = model.equilibrium(point)
-    point = replace(point, tau_star=eq.tau_star)
-    lin = model.linearize(point)
-    crit = criterion(lin.D, lin.Kp, lin.Kd)
-    st = eq.contacts
+    """A CodesignResult of a grasp point, its solution record from ``nlp.verify``."""
+    n = model.controller.n_gains
+    problem = GraspProblem(model, f_min=1e-9, f_max=1e9, gain_lower=np.full(n, -1e9),
+                           gain_upper=np.full(n, 1e9))  # fmt: skip
+    record = verify(problem, NLPOptions(stability="none"), point)
     return CodesignResult(
         success=True, status="Solve_Succeeded", message="", iterations=17, solve_time=0.25,
-        objective=float(np.sum(st.forces**2)), dims=point.dims, q_g=point.q[3:], gains=point.gains,
-        dn=st.dn, slopes=point.slopes, f_n=st.f_n, f_t=st.f_t, forces=st.forces,
-        tau_star=eq.tau_star, alpha=float(crit.alpha), beta=float(crit.beta),
-        gamma=float(crit.gamma), delta=float(crit.delta), margin=float(crit.margin),
-        certified=bool(crit.certified), decay_rate=lin.decay_rate,
-        residual=float(np.max(np.abs(lin.residual))), point=point,
+        objective=float(np.sum(record.forces**2)), verification=record,
     )  # fmt: skip
 
 

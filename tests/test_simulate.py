@@ -1,4 +1,4 @@
-"""Tests of codesign.simulate: the nonlinear simulation agrees with the linearisation."""
+"""Tests of codesign.stability.Simulator: the nonlinear simulation agrees with the linearisation."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import gripper_topologies
 from codesign.contact import HertzWalton, LinearSpring
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
-from codesign.simulate import Simulator, fit_exponential_rate
+from codesign.stability import Simulator, fit_exponential_rate
 
 
 def _ellipse_in_fixture(law, a, b, r, delta, axis):

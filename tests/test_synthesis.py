@@ -8,6 +8,7 @@ criterion) and re-run it with another chunking.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
@@ -18,14 +19,9 @@ from codesign.contact import HertzWalton, rubber_like
 from codesign.model import GraspModel
 from codesign.nlp import NLPOptions
 from codesign.objects import Circle, Ellipse
+from codesign.scenario import ObjectScenario, enumerate_combinations
 from codesign.stability import criterion
-from codesign.synthesis import (
-    ObjectScenario,
-    SynthesisSpec,
-    enumerate_combinations,
-    intersect,
-    run_synthesis,
-)
+from codesign.synthesis import SynthesisSpec, intersect, run_synthesis
 
 POSE = (0.02, 0.17, 0.0)  # seed 000's object pose [m, m, rad]
 
@@ -52,7 +48,9 @@ def _spec(**changes):
 @pytest.fixture(scope="module")
 def study():
     calls = []
-    result = run_synthesis(_spec(), progress=lambda done, total: calls.append((done, total)))
+    result = run_synthesis(
+        _spec(), progress=lambda stage, done, total: calls.append((stage, done, total))
+    )
     return result, calls
 
 
@@ -123,7 +121,10 @@ def test_matrices_do_not_depend_on_the_chunking(study):
     a, b = result.studies[0], other.studies[0]
     for name in ("feasible", "status", "margin", "decay_rate", "iterations", "dims"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
-    assert calls[0][0] == 0 and calls[-1][0] == calls[-1][1] == result.n_solves
+    solve = [(done, total) for stage, done, total in calls if stage == "solve"]
+    assert solve[0][0] == 0 and solve[-1][0] == solve[-1][1] == result.n_solves
+    assert all(b[0] >= a[0] for a, b in itertools.pairwise(solve))  # never rewinds
+    assert [c for c in calls if c[0] == "refine"] == [("refine", 0, 1), ("refine", 1, 1)]
 
 
 def test_ordered_enumeration_counts_permutations_and_unordered_counts_sets():

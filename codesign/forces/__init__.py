@@ -18,6 +18,8 @@ it (:func:`gravity_wrench`).
   straight approach path of each pad (Walton's linear loading ``δt = c δn``).
 - :func:`force_closure`, :func:`two_contact_force_closure`, :func:`ferrari_canny`,
   :func:`grasp_quality`: classical quality, comparable with GraspIt!/Dex-Net.
+- :func:`friction_cone`: the co-design NLP's friction cone as a force ratio (the one
+  definition every stage uses);
 - :func:`friction_limit`: the effective friction coefficient ``μ_eff``.
 
 Import convention::
@@ -32,6 +34,7 @@ Import convention::
 from codesign.forces._distribution import (
     distribute_forces,
     distribute_forces_batch,
+    friction_cone,
     friction_limit,
     gravity_wrench,
     preselect,
@@ -69,6 +72,7 @@ __all__ = [
     "distribute_forces_batch",
     "ferrari_canny",
     "force_closure",
+    "friction_cone",
     "friction_limit",
     "grasp_quality",
     "gravity_wrench",

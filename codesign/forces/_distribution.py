@@ -17,6 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
+from codesign._util import cross, frozen
 from codesign.contact import ContactLaw
 from codesign.errors import ModelError
 from codesign.forces._types import (
@@ -34,10 +35,8 @@ from codesign.forces._types import (
     FrictionLimit,
     Preselection,
     _array,
-    _cross,
     _force_scale,
     _frame,
-    _frozen,
     _geometry,
     _line_in_cones,
     _per_contact,
@@ -47,6 +46,38 @@ from codesign.forces._types import (
 # ---------------------------------------------------------------------------
 # effective friction and gravity
 # ---------------------------------------------------------------------------
+
+
+def friction_cone(law: ContactLaw, friction_margin: float = 1.0) -> float:
+    """The co-design NLP's friction cone as a force ratio ``|f_t| / f_n`` [-].
+
+    The NLP bounds the Walton loading slope, ``|c| ≤ friction_margin · slope_bound``
+    (Prop. III.2's bound, MODEL.md §3), so on the loading path its forces satisfy
+    ``|f_t| ≤ force_ratio(friction_margin · slope_bound) · f_n``, never wider than
+    Coulomb's ``μ``. This is the one definition of that cone: the force stage,
+    the pre-selection, :func:`codesign.nlp.verify` and :func:`friction_limit` use it.
+
+    Parameters
+    ----------
+    law : ContactLaw
+    friction_margin : float
+        Fraction in (0, 1] of the slope bound [-].
+
+    Returns
+    -------
+    float
+        ``min(|force_ratio(friction_margin · slope_bound)|, μ)``; for laws whose
+        bound depends on the contact state (``HertzCoulomb``) ``friction_margin · μ``.
+    """
+    if not (0.0 < friction_margin <= 1.0):
+        raise ModelError(
+            f"friction_cone: friction_margin must be in (0, 1], got {friction_margin!r}"
+        )
+    try:
+        ratio = abs(float(law.force_ratio(friction_margin * float(law.slope_bound()))))
+    except ModelError:  # state-dependent bound (HertzCoulomb): ratio μ at the bound
+        return float(law.mu) * friction_margin
+    return float(min(ratio, float(law.mu)))
 
 
 def friction_limit(
@@ -85,10 +116,7 @@ def friction_limit(
         raise ModelError(f"{owner}: friction_margin must be in (0, 1], got {friction_margin!r}")
     if not (0.0 < pd_fraction < 1.0):
         raise ModelError(f"{owner}: pd_fraction must be in (0, 1), got {pd_fraction!r}")
-    try:
-        walton = float(law.force_ratio(law.slope_bound()))
-    except ModelError:  # state-dependent bound (HertzCoulomb): ratio μ at the bound
-        walton = float(law.mu)
+    walton = friction_cone(law)  # the NLP's cone at the full Walton bound
     pd = law.pd_slope_bound()
     values = {
         "coulomb": float(law.mu) * friction_margin,
@@ -164,8 +192,8 @@ def _balance(p, n, t, length, scale, w):
     m, k = n.shape[:2]
     a = np.empty((m, 3, 2 * k))
     a[:, 0:2, 0::2], a[:, 0:2, 1::2] = np.swapaxes(n, 1, 2), np.swapaxes(t, 1, 2)
-    a[:, 2, 0::2] = _cross(p, n) / length[:, None]
-    a[:, 2, 1::2] = _cross(p, t) / length[:, None]
+    a[:, 2, 0::2] = cross(p, n) / length[:, None]
+    a[:, 2, 1::2] = cross(p, t) / length[:, None]
     return a, -np.column_stack([w[:, 0], w[:, 1], w[:, 2] / length]) / scale[:, None]
 
 
@@ -334,7 +362,7 @@ def _cone_lp(p, n, t, length, scale, w, mu, lb, fmax=None) -> np.ndarray:
     m, k = mu.shape
     nv = 2 * k + 6
     edges = np.stack([n + mu[..., None] * t, n - mu[..., None] * t], axis=2).reshape(m, 2 * k, 2)
-    moment = _cross(np.repeat(p, 2, axis=1), edges) / length[:, None]
+    moment = cross(np.repeat(p, 2, axis=1), edges) / length[:, None]
     slack = np.broadcast_to(np.hstack([np.eye(3), -np.eye(3)]), (m, 3, 6))
     eq = np.concatenate([np.concatenate([np.swapaxes(edges, 1, 2), moment[:, None]], 1), slack], 2)
     pick = np.kron(np.eye(k), np.ones((1, 2)))  # (k, 2k): λ_i+ + λ_i−
@@ -515,9 +543,9 @@ def distribute_forces_batch(
     x = x * scale[:, None]
     f_n, f_t = x[:, 0::2], x[:, 1::2]
     return ForceBatch(
-        _frozen(feasible, bool), _frozen(status, str), _frozen(reason, str),
-        _frozen(f_n), _frozen(f_t), _frozen(f_n[..., None] * n + f_t[..., None] * t),
-        _frozen(np.where(feasible, np.sum(x**2, axis=1), np.nan)), _frozen(solver, str),
+        frozen(feasible, bool), frozen(status, str), frozen(reason, str),
+        frozen(f_n), frozen(f_t), frozen(f_n[..., None] * n + f_t[..., None] * t),
+        frozen(np.where(feasible, np.sum(x**2, axis=1), np.nan)), frozen(solver, str),
     )  # fmt: skip
 
 
@@ -607,4 +635,4 @@ def preselect(points, normals, mu_eff, wrench=None, f_min: float = 0.0) -> Prese
             "no internal force in the friction cones presses every contact",
             "no forces in the friction cones balance the load",
         )
-    return Preselection(_frozen(feasible, bool), tuple(str(r) for r in reasons))
+    return Preselection(frozen(feasible, bool), tuple(str(r) for r in reasons))

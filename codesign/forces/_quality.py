@@ -15,15 +15,14 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
+from codesign._util import cross, frozen
 from codesign.contact import ContactLaw, effective_radius
 from codesign.errors import ModelError
 from codesign.forces._types import (
     ContactLoading,
     GraspQuality,
     _array,
-    _cross,
     _frame,
-    _frozen,
     _geometry,
     _line_in_cones,
     _per_contact,
@@ -97,7 +96,7 @@ def contact_loading(law: ContactLaw, points, normals, rho, pad_radius, f_n, f_t)
         bound = np.asarray(law.slope_bound(R, dn), dtype=float)
 
     def out(a, dtype=float):
-        return _frozen(a if batched else a[0], dtype)
+        return frozen(a if batched else a[0], dtype)
 
     return ContactLoading(
         R=out(R), dn=out(dn), c=out(c), dt=out(c * dn),
@@ -144,7 +143,7 @@ def _primitive(owner, points, normals, mu, torque_scale):
     else:
         scale = float(torque_scale)
     e = np.stack([n[0] + mu_a[:, None] * t[0], n[0] - mu_a[:, None] * t[0]], 1).reshape(2 * k, 2)
-    return np.column_stack([e, _cross(np.repeat(p[0], 2, axis=0), e) / scale]), scale
+    return np.column_stack([e, cross(np.repeat(p[0], 2, axis=0), e) / scale]), scale
 
 
 def force_closure(points, normals, mu) -> bool:

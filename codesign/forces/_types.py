@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from codesign._util import frozen
 from codesign.errors import ModelError
 
 _KKT_TOL = 1e-9  # relative KKT residual accepted from the QP solver
@@ -24,12 +25,6 @@ REASON_FEASIBLE = "feasible"
 REASON_FMIN_FMAX = "f_min > f_max"
 REASON_CONES = "friction cones cannot balance the load with f_n >= f_min"
 REASON_FMAX = "exceeds f_max: no balancing forces within |F_i| <= f_max"
-
-
-def _frozen(value, dtype=float) -> np.ndarray:
-    arr = np.array(value, dtype=dtype)
-    arr.setflags(write=False)
-    return arr
 
 
 # ---------------------------------------------------------------------------
@@ -106,7 +101,7 @@ class ForceBatch:
         j = int(j)
         return ForceDistribution(
             bool(self.feasible[j]), str(self.status[j]), str(self.reason[j]),
-            _frozen(self.f_n[j]), _frozen(self.f_t[j]), _frozen(self.forces[j]),
+            frozen(self.f_n[j]), frozen(self.f_t[j]), frozen(self.forces[j]),
             float(self.objective[j]), str(self.solver[j]),
         )  # fmt: skip
 
@@ -246,10 +241,6 @@ def _wrenches(owner: str, wrench, m: int) -> np.ndarray:
     if not np.all(np.isfinite(w)):
         raise ModelError(f"{owner}: wrench must be finite [N, N, N·m], got {wrench!r}")
     return np.broadcast_to(w, (m, 3)).astype(float)
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 def _frame(p: np.ndarray, nu: np.ndarray):

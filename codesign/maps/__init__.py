@@ -46,7 +46,6 @@ from codesign.maps._gains import (
     affine_gains,
     auto_range,
     gain_units,
-    is_antisymmetric,
 )
 from codesign.maps._regions import (
     Arc,
@@ -84,7 +83,6 @@ __all__ = [
     "gain_grid",
     "gain_section",
     "gain_units",
-    "is_antisymmetric",
     "robustness",
     "stable_arcs",
     "stable_regions",

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from codesign.model import is_antisymmetric, is_derivative
 from codesign.stability import criterion, decay_rate
 
 _CHUNK_POINTS = 20000
@@ -42,19 +43,6 @@ _J = np.array([[0.0, -1.0], [1.0, 0.0]])  # Ĵ
 # ---------------------------------------------------------------------------
 
 
-def is_antisymmetric(name: str) -> bool:
-    """True for a gain of a skew (anti-symmetric) part: its name contains ``"as"``.
-
-    ``kpas``, ``kdas`` (scalar structure) and ``kp_as_01``, ``kd_as_01`` (full)
-    are; ``kps``, ``kds``, ``kp_0``, ``kp_s_00`` are not.
-    """
-    return "as" in name
-
-
-def _is_derivative(name: str) -> bool:
-    return name.startswith("kd")
-
-
 def gain_units(model) -> tuple[str, ...]:
     """Units of the controller gains of ``model``, in the order of its gains vector.
 
@@ -75,7 +63,7 @@ def gain_units(model) -> tuple[str, ...]:
     ctrl = model.controller
 
     def unit(name: str, joints: Sequence[int]) -> str:
-        d = _is_derivative(name)
+        d = is_derivative(name)
         used = {kinds[j] for j in joints}
         if used == {"revolute"}:
             return "N*m*s/rad" if d else "N*m/rad"
@@ -86,14 +74,9 @@ def gain_units(model) -> tuple[str, ...]:
         return "SI (mixed joints)"
 
     out = []
-    for name in ctrl.gain_names:
-        if ctrl.structure == "scalar":
-            out.append(unit(name, range(len(kinds))))
-        elif ctrl.structure == "diagonal":
-            out.append(unit(name, [int(name.rsplit("_", 1)[1])]))
-        else:
-            ij = name.rsplit("_", 1)[1]
-            out.append(unit(name, [int(ij[0]), int(ij[1])]))
+    for kind in ctrl.gain_kinds:
+        joints = kind.joints or range(len(kinds))  # scalar gains act on every joint
+        out.append(unit(kind.name, joints))
     return tuple(out)
 
 
@@ -370,7 +353,7 @@ def auto_range(aff: AffineGains, name: str, span: float = 2.0) -> tuple[float, f
     j = aff.index(name)
     v = float(aff.gains[j])
     others = [i for i in range(len(aff.gain_names)) if i != j]
-    same = [i for i in others if _is_derivative(aff.gain_names[i]) == _is_derivative(name)]
+    same = [i for i in others if is_derivative(aff.gain_names[i]) == is_derivative(name)]
     scale = 0.0
     for group in (same, others):
         scale = max((abs(float(aff.gains[i])) for i in group), default=0.0)

@@ -42,17 +42,22 @@ from codesign.nlp._contact_search import (
 )
 from codesign.nlp._gains import GainsNLP, GainsResult
 from codesign.nlp._problem import (
+    DEFAULT_OMEGA0,
+    MARGIN_FLOOR,
     OBJECTIVES,
     STABILITY_MODES,
     CodesignResult,
     Combination,
     GraspProblem,
     NLPOptions,
+    Verification,
     estimate_omega0,
     verify,
 )
 
 __all__ = [
+    "DEFAULT_OMEGA0",
+    "MARGIN_FLOOR",
     "OBJECTIVES",
     "STABILITY_MODES",
     "CodesignNLP",
@@ -68,6 +73,7 @@ __all__ = [
     "NLPOptions",
     "SolverInputs",
     "VariableLayout",
+    "Verification",
     "build_nlp",
     "estimate_omega0",
     "hermite_curve",

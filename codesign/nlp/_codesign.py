@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from codesign._util import frozen
 from codesign.errors import ModelError
 from codesign.model import GraspPoint
 from codesign.nlp._problem import (
@@ -22,6 +23,7 @@ from codesign.nlp._problem import (
     Combination,
     GraspProblem,
     NLPOptions,
+    Verification,
     verify,
 )
 from codesign.stability import criterion_constraints, lyapunov_equation_constraints
@@ -31,12 +33,6 @@ __all__ = ["STAGED_OMEGA0", "CodesignNLP", "ContactSymbols", "SolverInputs", "Va
 
 STAGED_OMEGA0 = 30.0
 """Time scale [rad/s] of the exact mode's staged fallback (the slow modes' scale)."""
-
-
-def _frozen(value) -> np.ndarray:
-    arr = np.array(value, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)
@@ -249,7 +245,7 @@ class CodesignNLP:
         sizes = np.cumsum([0, nd, n_g, ng, k, k, contact.x.numel(), block.x.numel()])
         self.layout = VariableLayout(
             *(slice(int(a), int(b)) for a, b in itertools.pairwise(sizes)),
-            gain_scale=_frozen(self._gain_scale), dn_scale=self._dn_scale,
+            gain_scale=frozen(self._gain_scale), dn_scale=self._dn_scale,
         )  # fmt: skip
         x = ca.vertcat(x_own, block.x)
         g_all = ca.vertcat(*g, block.g)
@@ -519,48 +515,22 @@ class CodesignNLP:
         )
 
     def _result(self, comb, x, converged, status, iterations, elapsed, objective) -> CodesignResult:
-        sl = self.layout
         point = self.point(comb, x)
-        message = ""
         try:
-            ok, why, lin, crit, contacts, tau, residual = verify(self.problem, self.options, point)
+            record = verify(self.problem, self.options, point)
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-            ok, why = False, f"re-verification raised {exc}"
-            lin = crit = contacts = None
-            tau, residual = np.full(self.problem.model.n_g, np.nan), math.nan
+            dn = x[self.layout.dn] * self._dn_scale
+            record = Verification.failed(self.problem.model, point, f"re-verification raised {exc}",
+                                         dn=dn)  # fmt: skip
+        message = ""
         if not converged:
             message = f"IPOPT: {status}"
-        elif not ok:
-            status, message = "Verification_Failed", why
-        nan_k = np.full(self.problem.model.k, np.nan)
+        elif not record.ok:
+            status, message = "Verification_Failed", record.message
         return CodesignResult(
-            success=bool(converged and ok),
-            status=status,
-            message=message,
-            iterations=iterations,
-            solve_time=elapsed,
-            objective=objective,
-            dims=x[sl.dims],
-            q_g=x[sl.q_g],
-            gains=x[sl.gains] * self._gain_scale,
-            dn=contacts.dn if contacts is not None else x[sl.dn] * self._dn_scale,
-            slopes=x[sl.slopes],
-            f_n=contacts.f_n if contacts is not None else nan_k,
-            f_t=contacts.f_t if contacts is not None else nan_k,
-            forces=contacts.forces
-            if contacts is not None
-            else np.full((self.problem.model.k, 2), np.nan),
-            tau_star=tau,
-            alpha=float(crit.alpha) if crit is not None else math.nan,
-            beta=float(crit.beta) if crit is not None else math.nan,
-            gamma=float(crit.gamma) if crit is not None else math.nan,
-            delta=float(crit.delta) if crit is not None else math.nan,
-            margin=float(crit.margin) if crit is not None else math.nan,
-            certified=bool(crit.certified) if crit is not None else False,
-            decay_rate=lin.decay_rate if lin is not None else math.nan,
-            residual=residual,
-            point=replace(point, tau_star=tau) if lin is not None else point,
-        )
+            success=bool(converged and record.ok), status=status, message=message,
+            iterations=iterations, solve_time=elapsed, objective=objective, verification=record,
+        )  # fmt: skip
 
 
 class _EmptyBlock:

@@ -29,9 +29,10 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from codesign._util import frozen
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry
-from codesign.nlp._codesign import CodesignNLP, ContactSymbols, _frozen
+from codesign.nlp._codesign import CodesignNLP, ContactSymbols
 from codesign.nlp._problem import CodesignResult, Combination, GraspProblem, NLPOptions
 
 __all__ = ["ContactPatch", "ContactSearchNLP", "ContactSearchResult", "hermite_curve"]
@@ -81,7 +82,7 @@ class ContactPatch:
             raise ModelError(
                 f"ContactPatch: need 0 < s_end - s_start < 1, got [{self.s_start}, {self.s_end}]"
             )
-        object.__setattr__(self, "centroid", _frozen(np.reshape(self.centroid, 2)))
+        object.__setattr__(self, "centroid", frozen(np.reshape(self.centroid, 2)))
         b = self.shape.point_at(np.mod(np.linspace(self.s_start, self.s_end, self.knots), 1.0))
         bad = ~np.isin(b.kind, _SMOOTH)
         if np.any(bad):
@@ -90,9 +91,9 @@ class ContactPatch:
                 f" {', '.join(sorted(set(b.kind[bad].tolist())))} samples; a contact slides"
                 " only along convex or flat boundary"
             )
-        object.__setattr__(self, "points", _frozen(b.points - self.centroid))
-        object.__setattr__(self, "normals", _frozen(b.normals))
-        object.__setattr__(self, "curvature", _frozen(b.curvature))
+        object.__setattr__(self, "points", frozen(b.points - self.centroid))
+        object.__setattr__(self, "normals", frozen(b.normals))
+        object.__setattr__(self, "curvature", frozen(b.curvature))
         object.__setattr__(self, "span", float(self.shape.perimeter * (self.s_end - self.s_start)))
 
     @classmethod
@@ -284,7 +285,7 @@ class ContactSearchNLP(CodesignNLP):
         exact = replace(comb, geometry=_exact_geometry(patches, t))
         result = self._result(exact, x, converged, status, iterations, elapsed, objective)
         s = np.array([patch.s_at(ti) for patch, ti in zip(patches, t, strict=True)])
-        return ContactSearchResult(result, _frozen(s), _frozen(t),
+        return ContactSearchResult(result, frozen(s), frozen(t),
                                    np.array((t < 1e-6) | (t > 1 - 1e-6)))  # fmt: skip
 
 

@@ -13,13 +13,19 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from codesign.errors import ModelError
+from codesign.forces import friction_cone
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
 from codesign.stability import criterion
 
-__all__ = ["OBJECTIVES", "STABILITY_MODES", "CodesignResult", "Combination", "GraspProblem",
-           "NLPOptions", "estimate_omega0", "verify"]  # fmt: skip
+__all__ = ["DEFAULT_OMEGA0", "MARGIN_FLOOR", "OBJECTIVES", "STABILITY_MODES", "CodesignResult",
+           "Combination", "GraspProblem", "NLPOptions", "Verification", "estimate_omega0",
+           "verify"]  # fmt: skip
 
 STABILITY_MODES = ("criterion", "exact", "none")
+DEFAULT_OMEGA0 = 900.0
+"""Default time scale of the stability encoding [rad/s] (:attr:`NLPOptions.omega0`)."""
+MARGIN_FLOOR = 1e-6
+"""Least criterion margin the NLP asks for [-]: ``margin_min`` below it is raised to it."""
 OBJECTIVES = ("forces", "max_margin", "min_size", "min_torque", "min_gains")
 
 
@@ -102,6 +108,15 @@ class GraspProblem:
         """Greatest |c| allowed: the friction margin times Walton's bound [-]."""
         return self.friction_margin * float(self.model.contact_law.slope_bound())
 
+    def friction_cone(self) -> float:
+        """The NLP's friction cone as a force ratio ``|f_t| / f_n`` [-].
+
+        See :func:`codesign.forces.friction_cone`: the loading-slope bound
+        ``|c| ≤ slope_max`` the NLP imposes, as a force ratio. The force stage,
+        the pre-selection and :func:`verify` all use this cone.
+        """
+        return friction_cone(self.model.contact_law, self.friction_margin)
+
 
 @dataclass(frozen=True)
 class NLPOptions:
@@ -118,12 +133,18 @@ class NLPOptions:
         margin (or the certified decay rate in exact mode); ``min_size``: Σ dims²;
         ``min_torque``: Σ τ*²; ``min_gains``: Σ (gain / gain bound)².
     margin_min : float
-        Least criterion margin m [-] (criterion mode).
+        Least criterion margin m [-] (criterion mode). The criterion is a strict
+        inequality, so values below :data:`MARGIN_FLOOR` (1e-6) are raised to it:
+        a margin of 0 would let the NLP stop on the boundary, where rounding
+        decides the verdict.
     sigma_min : float
         Least certified decay rate [1/s] (exact mode).
     omega0 : float
-        Time scale of the non-dimensional stability encoding [rad/s]; see
-        :func:`estimate_omega0`.
+        Time scale of the non-dimensional stability encoding [rad/s], default
+        :data:`DEFAULT_OMEGA0` (900 rad/s: the order of the fast contact modes of
+        grasps on rubber-like pads, where the criterion's terms are balanced);
+        :func:`estimate_omega0` gives ``√λmax(D⁻¹ Kp_s)`` at a known grasp. The
+        encoding is scale-free in exact arithmetic; ``omega0`` only conditions it.
     smoothing : float
         Sharpness of the smooth maximum in the clearance test [1/m]; the test is
         conservative by ``log(outline_samples)/smoothing``.
@@ -147,7 +168,7 @@ class NLPOptions:
     objective: str = "forces"
     margin_min: float = 1e-3
     sigma_min: float = 0.0
-    omega0: float = 1.0
+    omega0: float = DEFAULT_OMEGA0
     smoothing: float = 2000.0
     ipopt: tuple = field(default_factory=tuple)
     verify_tol: float = 1e-6
@@ -163,6 +184,7 @@ class NLPOptions:
             )
         if not 0 <= self.margin_min < 1:
             raise ModelError(f"NLPOptions: margin_min must be in [0, 1), got {self.margin_min}")
+        object.__setattr__(self, "margin_min", max(float(self.margin_min), MARGIN_FLOOR))
         if self.sigma_min < 0:
             raise ModelError(f"NLPOptions: sigma_min must be >= 0 [1/s], got {self.sigma_min}")
         if not self.omega0 > 0:
@@ -221,9 +243,108 @@ class Combination:
             raise ModelError(f"Combination: penetrations dn must be > 0 [m], got {self.dn}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
+class Verification:
+    """The solution record: a grasp re-checked from the model alone (:func:`verify`).
+
+    Every consumer of a solved grasp — the NLP's :class:`CodesignResult`, the
+    cells of Algorithm 6.1, the refined scenarios, the results file — reads its
+    numbers from this one record; nothing is verified twice.
+
+    Attributes
+    ----------
+    ok : bool
+        Every check passed (equilibrium, contact, force bounds, friction cone,
+        torque limits, stability as the options ask).
+    message : str
+        The failed checks, ``"; "``-joined (empty when ``ok``).
+    point : GraspPoint
+        The grasp, with its balancing feed-forward torques ``tau_star`` set.
+    dn : ndarray (k,)
+        Penetrations [m].
+    f_n, f_t : ndarray (k,)
+        Normal and tangential contact forces [N].
+    forces : ndarray (k, 2)
+        Contact forces on the object (world) [N].
+    tau_star : ndarray (n_g,)
+        Feed-forward torques [N·m or N].
+    alpha, beta, gamma, delta, margin : float
+        Numeric criterion quantities of the linearisation (MODEL.md §6) [1/s², 1/s,
+        1/s², 1/s, -].
+    certified : bool
+        The numeric criterion certifies the grasp.
+    decay_rate : float
+        −max Re λ(A) [1/s] from the model's eigenvalues.
+    residual : float
+        Largest equilibrium residual |Q(q*, 0)| [N or N·m].
+    linearization : codesign.model.Linearization or None
+        ``D``, ``Kp``, ``Kd``, ``A`` at the grasp (None when the check itself failed).
+    """
+
+    ok: bool
+    message: str
+    point: GraspPoint
+    dn: np.ndarray
+    f_n: np.ndarray
+    f_t: np.ndarray
+    forces: np.ndarray
+    tau_star: np.ndarray
+    alpha: float
+    beta: float
+    gamma: float
+    delta: float
+    margin: float
+    certified: bool
+    decay_rate: float
+    residual: float
+    linearization: object = None
+
+    @classmethod
+    def failed(cls, model: GraspModel, point: GraspPoint, message: str, dn=None) -> Verification:
+        """The record of a grasp whose check could not be evaluated: NaN quantities."""
+        nan_k = np.full(model.k, np.nan)
+        return cls(
+            ok=False, message=message, point=point,
+            dn=nan_k if dn is None else np.asarray(dn, dtype=float), f_n=nan_k, f_t=nan_k,
+            forces=np.full((model.k, 2), np.nan), tau_star=np.full(model.n_g, np.nan),
+            alpha=math.nan, beta=math.nan, gamma=math.nan, delta=math.nan, margin=math.nan,
+            certified=False, decay_rate=math.nan, residual=math.nan,
+        )  # fmt: skip
+
+    @property
+    def dims(self) -> np.ndarray:
+        """Design dimensions [m]."""
+        return self.point.dims
+
+    @property
+    def q_g(self) -> np.ndarray:
+        """Joint configuration [rad or m]."""
+        return np.asarray(self.point.q)[3:]
+
+    @property
+    def gains(self) -> np.ndarray:
+        """Controller gains (``model.controller.gain_names``)."""
+        return self.point.gains
+
+    @property
+    def slopes(self) -> np.ndarray:
+        """Loading slopes c [-]."""
+        return self.point.slopes
+
+    @property
+    def total_force(self) -> float:
+        """``Σ (f_n² + f_t²)`` [N²]."""
+        return float(np.sum(np.square(self.f_n) + np.square(self.f_t)))
+
+
+def _through(name: str, doc: str) -> property:
+    """A read-only attribute of :class:`CodesignResult` read from its :class:`Verification`."""
+    return property(lambda self: getattr(self.verification, name), doc=doc)
+
+
+@dataclass(frozen=True, eq=False)
 class CodesignResult:
-    """Outcome of one co-design solve, re-verified from the model.
+    """Outcome of one co-design solve: IPOPT's account and the :class:`Verification`.
 
     Attributes
     ----------
@@ -240,30 +361,11 @@ class CodesignResult:
         Wall time of the solve [s].
     objective : float
         Objective value at the returned point.
-    dims : ndarray (n_dims,)
-        Design dimensions [m].
-    q_g : ndarray (n_g,)
-        Joint configuration [rad or m].
-    gains : ndarray (n_gains,)
-        Controller gains.
-    dn, slopes : ndarray (k,)
-        Penetrations [m] and loading slopes [-].
-    f_n, f_t : ndarray (k,)
-        Normal and tangential contact forces [N].
-    forces : ndarray (k, 2)
-        Contact forces on the object (world) [N].
-    tau_star : ndarray (n_g,)
-        Feed-forward torques [N·m or N].
-    alpha, beta, gamma, delta, margin : float
-        Numeric criterion quantities of the linearisation (MODEL.md §6).
-    certified : bool
-        The numeric criterion certifies the grasp.
-    decay_rate : float
-        −max Re λ(A) [1/s] from the model's eigenvalues.
-    residual : float
-        Largest equilibrium residual |Q(q*, 0)| [N or N·m].
-    point : GraspPoint or None
-        The grasp as a model input (for maps, plots and simulation).
+    verification : Verification
+        The grasp at the returned point, re-checked from the model. Its fields
+        (``dims``, ``q_g``, ``gains``, ``dn``, ``slopes``, ``f_n``, ``f_t``,
+        ``forces``, ``tau_star``, ``alpha`` … ``margin``, ``certified``,
+        ``decay_rate``, ``residual``, ``point``) read through as attributes.
     """
 
     success: bool
@@ -272,24 +374,26 @@ class CodesignResult:
     iterations: int
     solve_time: float
     objective: float
-    dims: np.ndarray
-    q_g: np.ndarray
-    gains: np.ndarray
-    dn: np.ndarray
-    slopes: np.ndarray
-    f_n: np.ndarray
-    f_t: np.ndarray
-    forces: np.ndarray
-    tau_star: np.ndarray
-    alpha: float
-    beta: float
-    gamma: float
-    delta: float
-    margin: float
-    certified: bool
-    decay_rate: float
-    residual: float
-    point: GraspPoint | None = None
+    verification: Verification
+
+    point = _through("point", "GraspPoint: the grasp, with ``tau_star`` set.")
+    dims = _through("dims", "Design dimensions [m].")
+    q_g = _through("q_g", "Joint configuration [rad or m].")
+    gains = _through("gains", "Controller gains.")
+    dn = _through("dn", "Penetrations [m].")
+    slopes = _through("slopes", "Loading slopes [-].")
+    f_n = _through("f_n", "Normal contact forces [N].")
+    f_t = _through("f_t", "Tangential contact forces [N].")
+    forces = _through("forces", "Contact forces on the object (world) [N].")
+    tau_star = _through("tau_star", "Feed-forward torques [N·m or N].")
+    alpha = _through("alpha", "Criterion α [1/s²].")
+    beta = _through("beta", "Criterion β [1/s].")
+    gamma = _through("gamma", "Criterion γ [1/s²].")
+    delta = _through("delta", "Criterion δ [1/s].")
+    margin = _through("margin", "Criterion margin m [-].")
+    certified = _through("certified", "The numeric criterion certifies the grasp.")
+    decay_rate = _through("decay_rate", "−max Re λ(A) [1/s].")
+    residual = _through("residual", "Largest equilibrium residual [N or N·m].")
 
 
 def estimate_omega0(model: GraspModel, point: GraspPoint) -> float:
@@ -301,17 +405,31 @@ def estimate_omega0(model: GraspModel, point: GraspPoint) -> float:
 
 
 def verify(problem: GraspProblem, options: NLPOptions, point: GraspPoint, tau_star=None):
-    """Numeric re-check of a grasp from the model alone.
+    """Numeric re-check of a grasp from the model alone: the solution record.
+
+    The equilibrium (feed-forward torques that balance the grasp, unless
+    ``tau_star`` is given), the contact state, the force bounds, the problem's
+    friction cone (:meth:`GraspProblem.friction_cone`, the one the NLP imposes),
+    the torque limits, and the stability the options ask for (eigenvalues, and
+    the criterion with ``margin_min`` or the decay rate ``sigma_min``).
+
+    Parameters
+    ----------
+    problem : GraspProblem
+    options : NLPOptions
+    point : GraspPoint
+    tau_star : array_like (n_g,), optional
+        Feed-forward torques [N·m or N]; default the balancing ones.
 
     Returns
     -------
-    tuple
-        ``(ok, message, linearization, criterion, contacts, tau_star, residual)``.
+    Verification
     """
     model = problem.model
     eq = model.equilibrium(point)
-    tau = eq.tau_star if tau_star is None else tau_star
-    lin = model.linearize(replace(point, tau_star=tau))
+    tau = eq.tau_star if tau_star is None else np.asarray(tau_star, dtype=float)
+    point = replace(point, tau_star=tau)
+    lin = model.linearize(point)
     crit = criterion(lin.D, lin.Kp, lin.Kd)
     sigma = lin.decay_rate
     contacts = eq.contacts
@@ -327,7 +445,7 @@ def verify(problem: GraspProblem, options: NLPOptions, point: GraspPoint, tau_st
         problems.append(f"f_n below f_min ({contacts.f_n})")
     if np.any(np.hypot(contacts.f_n, contacts.f_t) > problem.f_max * (1 + 1e3 * tol)):
         problems.append("contact force above f_max")
-    if np.any(np.abs(contacts.f_t) > model.contact_law.mu * contacts.f_n * (1 + tol)):
+    if np.any(np.abs(contacts.f_t) > problem.friction_cone() * contacts.f_n * (1 + 1e3 * tol)):
         problems.append("outside the friction cone")
     if model.n_g and np.any(np.abs(tau) > problem.torque_limits * (1 + 1e3 * tol)):
         problems.append(f"feed-forward torque {tau} beyond the limits")
@@ -342,4 +460,10 @@ def verify(problem: GraspProblem, options: NLPOptions, point: GraspPoint, tau_st
             problems.append(f"margin {float(crit.margin):.3g} below margin_min")
     elif sigma < options.sigma_min * (1 - 1e-3) - tol:
         problems.append(f"decay rate {sigma:.3g} below sigma_min {options.sigma_min}")
-    return not problems, "; ".join(problems), lin, crit, contacts, tau, residual
+    return Verification(
+        ok=not problems, message="; ".join(problems), point=point, dn=contacts.dn,
+        f_n=contacts.f_n, f_t=contacts.f_t, forces=contacts.forces, tau_star=tau,
+        alpha=float(crit.alpha), beta=float(crit.beta), gamma=float(crit.gamma),
+        delta=float(crit.delta), margin=float(crit.margin), certified=bool(crit.certified),
+        decay_rate=float(sigma), residual=residual, linearization=lin,
+    )  # fmt: skip

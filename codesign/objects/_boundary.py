@@ -14,8 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from codesign._util import positive
 from codesign.errors import ModelError
-from codesign.objects._numerics import _FLAT_TOL, KINDS, _frozen, _positive
+from codesign.objects._numerics import _FLAT_TOL, KINDS, _shaped
 
 __all__ = ["Boundary", "MassProperties", "transform"]
 
@@ -83,12 +84,12 @@ class Boundary:
     def __post_init__(self):
         n = np.asarray(self.s).reshape(-1).shape[0]
         owner = "Boundary"
-        object.__setattr__(self, "s", _frozen(self.s, (n,), owner, "s"))
+        object.__setattr__(self, "s", _shaped(self.s, (n,), owner, "s"))
         for name in ("points", "normals", "centres"):
-            object.__setattr__(self, name, _frozen(getattr(self, name), (n, 2), owner, name))
+            object.__setattr__(self, name, _shaped(getattr(self, name), (n, 2), owner, name))
         for name in ("curvature", "rho"):
-            object.__setattr__(self, name, _frozen(getattr(self, name), (n,), owner, name))
-        kind = _frozen(self.kind, (n,), owner, "kind", dtype="<U7")
+            object.__setattr__(self, name, _shaped(getattr(self, name), (n,), owner, name))
+        kind = _shaped(self.kind, (n,), owner, "kind", dtype="<U7")
         unknown = sorted(set(kind.tolist()) - set(KINDS))
         if unknown:
             raise ModelError(f"Boundary: kind must be one of {KINDS}, got {unknown}")
@@ -207,9 +208,9 @@ class MassProperties:
 
     def __post_init__(self):
         owner = "MassProperties"
-        object.__setattr__(self, "mass", _positive(owner, "mass", self.mass, "kg"))
-        object.__setattr__(self, "inertia", _positive(owner, "inertia", self.inertia, "kg m^2"))
-        object.__setattr__(self, "centroid", _frozen(self.centroid, (2,), owner, "centroid"))
+        object.__setattr__(self, "mass", positive(owner, "mass", self.mass, "kg"))
+        object.__setattr__(self, "inertia", positive(owner, "inertia", self.inertia, "kg m^2"))
+        object.__setattr__(self, "centroid", _shaped(self.centroid, (2,), owner, "centroid"))
 
     @property
     def mass_matrix(self) -> np.ndarray:

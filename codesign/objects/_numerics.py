@@ -10,7 +10,6 @@ Import convention::
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -35,19 +34,7 @@ class ExcludedSamplesWarning(UserWarning):
 # ---------------------------------------------------------------- helpers -----
 
 
-def _positive(owner: str, name: str, value, unit: str) -> float:
-    if isinstance(value, bool):
-        raise ModelError(f"{owner}: {name} must be a number [{unit}], got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ModelError(f"{owner}: {name} must be a number [{unit}], got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ModelError(f"{owner}: {name} must be finite and > 0 [{unit}], got {value!r}")
-    return v
-
-
-def _frozen(value, shape: tuple, owner: str, name: str, dtype=float) -> np.ndarray:
+def _shaped(value, shape: tuple, owner: str, name: str, dtype=float) -> np.ndarray:
     arr = np.array(value, dtype=dtype)
     if arr.shape != shape:
         raise ModelError(f"{owner}: {name} must have shape {shape}, got {arr.shape}")

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from codesign._util import positive
 from codesign.errors import ModelError
 from codesign.objects._boundary import Boundary, MassProperties, _classify
 from codesign.objects._numerics import (
@@ -30,7 +31,6 @@ from codesign.objects._numerics import (
     _Chain,
     _find_crossing,
     _graded_edges,
-    _positive,
 )
 
 __all__ = ["Circle", "Ellipse", "Polygon", "Shape", "SplineShape", "SuperEllipse"]
@@ -145,8 +145,8 @@ class Shape(ABC):
         thickness : float
             Extent normal to the plane [m].
         """
-        rho = _positive(self.name, "density", density, "kg/m^3")
-        t = _positive(self.name, "thickness", thickness, "m")
+        rho = positive(self.name, "density", density, "kg/m^3")
+        t = positive(self.name, "thickness", thickness, "m")
         area, first, polar = self._moments()
         c = np.asarray(first, dtype=float) / area
         return MassProperties(rho * t * area, c, rho * t * (polar - area * float(c @ c)))
@@ -159,7 +159,7 @@ class Circle(Shape):
     r: float
 
     def __post_init__(self):
-        object.__setattr__(self, "r", _positive("Circle", "r", self.r, "m"))
+        object.__setattr__(self, "r", positive("Circle", "r", self.r, "m"))
 
     @property
     def name(self) -> str:
@@ -224,8 +224,8 @@ class Ellipse(_QuadrantShape):
     b: float
 
     def __post_init__(self):
-        object.__setattr__(self, "a", _positive("Ellipse", "a", self.a, "m"))
-        object.__setattr__(self, "b", _positive("Ellipse", "b", self.b, "m"))
+        object.__setattr__(self, "a", positive("Ellipse", "a", self.a, "m"))
+        object.__setattr__(self, "b", positive("Ellipse", "b", self.b, "m"))
 
     @property
     def name(self) -> str:
@@ -274,9 +274,9 @@ class SuperEllipse(_QuadrantShape):
     p: float
 
     def __post_init__(self):
-        object.__setattr__(self, "a", _positive("SuperEllipse", "a", self.a, "m"))
-        object.__setattr__(self, "b", _positive("SuperEllipse", "b", self.b, "m"))
-        p = _positive("SuperEllipse", "p", self.p, "-")
+        object.__setattr__(self, "a", positive("SuperEllipse", "a", self.a, "m"))
+        object.__setattr__(self, "b", positive("SuperEllipse", "b", self.b, "m"))
+        p = positive("SuperEllipse", "p", self.p, "-")
         if not 0.05 <= p <= 500.0:
             raise ModelError(f"SuperEllipse: p must be in [0.05, 500] (numerical range), got {p}")
         object.__setattr__(self, "p", p)
@@ -420,8 +420,8 @@ class Polygon(Shape):
     @classmethod
     def rectangle(cls, width: float, height: float, corner_radius: float = 0.0) -> Polygon:
         """Rectangle ``width × height`` [m] centred at the origin, first vertex bottom-left."""
-        w = _positive("Polygon.rectangle", "width", width, "m") / 2
-        h = _positive("Polygon.rectangle", "height", height, "m") / 2
+        w = positive("Polygon.rectangle", "width", width, "m") / 2
+        h = positive("Polygon.rectangle", "height", height, "m") / 2
         return cls(np.array([[-w, -h], [w, -h], [w, h], [-w, h]]), corner_radius)
 
     @property

@@ -1,4 +1,4 @@
-"""Algorithm 6.2 — grasp planning for a given gripper, and the per-grasp steps it shares with 6.1.
+"""Algorithm 6.2 — grasp planning for a given gripper, and its grasp-region maps (seed 004).
 
 MODEL.md §8 (seed 000 §6, seed 003). The gripper's dimensions are given (the
 caller may leave some free, e.g. the base position). For each k-combination of
@@ -48,9 +48,13 @@ on the contacts; a combination it cannot reach is ``Unreachable``, and when the
 placements are isolated (free joints and dimensions ≤ 2k) and all of them put a
 link inside the object it is a ``Collision`` — neither costs an NLP solve.
 
-The shared steps: :class:`ObjectScenario`, :func:`enumerate_combinations`,
-:func:`force_stage` and :class:`ReachSolver` (projected Levenberg–Marquardt
-placements of the pads on the contacts, batched over a grid of joint starts).
+The steps it shares with Algorithm 6.1 live in :mod:`codesign.scenario`
+(:class:`~codesign.scenario.ObjectScenario`, the combinations, the force stage
+and the batched reach search :class:`~codesign.scenario.ReachSolver`).
+
+:func:`grasp_region_map` runs the same steps for *every* ordered pair of
+boundary samples of a two-pad gripper, without pruning, and returns the feasible
+regions over the two contact positions (:class:`GraspRegionMap`).
 
 Import convention::
 
@@ -62,8 +66,8 @@ Import convention::
 
 from __future__ import annotations
 
-# ``name as name`` imports: re-exports outside ``__all__`` (used by other modules, tests).
 from codesign.planning._planner import (
+    PLAN_MODES,
     Candidates,
     Evaluation,
     PlanGrasp,
@@ -73,51 +77,19 @@ from codesign.planning._planner import (
     PlanTimings,
     plan_grasp,
 )
-from codesign.planning._reach import Placements, ReachSolver, reach_solver
-from codesign.planning._reach import ReachTask as ReachTask
-from codesign.planning._reach import total_force as total_force
-from codesign.planning._reach import world_contacts as world_contacts
-from codesign.planning._scenario import (
-    PLAN_MODES,
-    CombinationSet,
-    ForceStage,
-    ObjectScenario,
-    body_boundary,
-    enumerate_combinations,
-    force_stage,
-    friction_coefficient,
-    pad_radii,
-    penetration_bounds,
-)
-from codesign.planning._scenario import STATUS_COLLISION as STATUS_COLLISION
-from codesign.planning._scenario import STATUS_FORCE as STATUS_FORCE
-from codesign.planning._scenario import STATUS_PRESELECT as STATUS_PRESELECT
-from codesign.planning._scenario import STATUS_PRUNED as STATUS_PRUNED
-from codesign.planning._scenario import STATUS_SKIPPED as STATUS_SKIPPED
-from codesign.planning._scenario import STATUS_UNREACHABLE as STATUS_UNREACHABLE
-from codesign.planning._scenario import _frozen as _frozen
-from codesign.planning._scenario import _vector as _vector
+from codesign.planning._regions import GraspRegionMap, RegionTimings, grasp_region_map
 
 __all__ = [
     "PLAN_MODES",
     "Candidates",
-    "CombinationSet",
     "Evaluation",
-    "ForceStage",
-    "ObjectScenario",
-    "Placements",
+    "GraspRegionMap",
     "PlanGrasp",
     "PlanOptions",
     "PlanResult",
     "PlanTimings",
     "Planner",
-    "ReachSolver",
-    "body_boundary",
-    "enumerate_combinations",
-    "force_stage",
-    "friction_coefficient",
-    "pad_radii",
-    "penetration_bounds",
+    "RegionTimings",
+    "grasp_region_map",
     "plan_grasp",
-    "reach_solver",
 ]

@@ -19,18 +19,11 @@ import casadi as ca
 import numpy as np
 
 from codesign import forces
+from codesign._util import frozen, vector
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry
 from codesign.nlp import CodesignNLP, CodesignResult, ContactPatch, ContactSearchNLP
-from codesign.planning._reach import (
-    Placements,
-    ReachTask,
-    reach_solver,
-    total_force,
-    world_contacts,
-)
-from codesign.planning._scenario import (
-    PLAN_MODES,
+from codesign.scenario import (
     STATUS_COLLISION,
     STATUS_FORCE,
     STATUS_PRESELECT,
@@ -39,19 +32,25 @@ from codesign.planning._scenario import (
     STATUS_UNREACHABLE,
     CombinationSet,
     ObjectScenario,
-    _frozen,
-    _vector,
+    Placements,
+    ReachTask,
     body_boundary,
     enumerate_combinations,
     force_stage,
-    friction_coefficient,
     pad_radii,
     penetration_bounds,
+    reach_solver,
+    total_force,
+    world_contacts,
 )
 
 # ---------------------------------------------------------------------------
 # Algorithm 6.2
 # ---------------------------------------------------------------------------
+
+
+PLAN_MODES = ("discrete", "continuous")
+"""Search modes of Algorithm 6.2 (:attr:`PlanOptions.mode`)."""
 
 
 @dataclass(frozen=True)
@@ -330,7 +329,7 @@ class Planner:
         ``free_bounds`` maps a free name to ``(lower, upper)`` [m] (default the topology's).
         """
         topo = self.model.topology
-        lo = _vector("Planner", "dims", dims, topo.n_dims, "m").copy()
+        lo = vector("Planner", "dims", dims, topo.n_dims, "m").copy()
         hi = lo.copy()
         for name in free:
             i = topo.dimension_index(name)
@@ -478,7 +477,7 @@ class Planner:
             step = next(steps)
             result, status[j], message[j] = step.result, step.status, step.message
             if result is not None and result.success:
-                grasp = PlanGrasp(int(j), _frozen(c.boundary.s[c.indices[j]]),
+                grasp = PlanGrasp(int(j), frozen(c.boundary.s[c.indices[j]]),
                                   result.point.geometry, total_force(result),
                                   float(fs.objective[j]), result)  # fmt: skip
                 grasps.append(grasp)
@@ -516,7 +515,7 @@ class Planner:
         rows = np.flatnonzero(kept)
         if rows.size:
             sel = forces.preselect(b.points[idx[rows]], b.normals[idx[rows]],
-                                   friction_coefficient(self.problem), scenario.body_wrench(),
+                                   self.problem.friction_cone(), scenario.body_wrench(),
                                    f_min=self.problem.f_min)  # fmt: skip
             kept[rows] = sel.feasible
             reasons[rows] = np.array(sel.reasons, dtype=object)
@@ -568,9 +567,9 @@ class Planner:
         return PlanResult(
             success=best is not None,
             reason="" if best is not None else _why(status, message),
-            best=best, ranking=ranking, combinations=c.indices, status=_frozen(status, str),
-            message=_frozen(message, str), force_bound=c.forces.objective,
-            total_force=_frozen(forces_found), n_solves=count["solves"],
+            best=best, ranking=ranking, combinations=c.indices, status=frozen(status, str),
+            message=frozen(message, str), force_bound=c.forces.objective,
+            total_force=frozen(forces_found), n_solves=count["solves"],
             n_reach=count["reach"], mode=opt.mode,
             timings=PlanTimings(sampling, preselect, force_time, clock["reach"], clock["nlp"],
                                 t_cont, time.perf_counter() - t_all),
@@ -607,9 +606,9 @@ class Planner:
         status[bad], message[bad] = STATUS_FORCE, fs.reason[bad]
         order = np.flatnonzero(fs.feasible)
         order = order[np.argsort(fs.objective[order], kind="stable")]
-        return Candidates(b, outline, idx, _frozen(lo), _frozen(hi), _frozen(dn_lo),
-                          _frozen(dn_hi), _frozen(status, str), _frozen(message, str), fs,
-                          _frozen(order, int), (t_sampling, t_pre, t_force))  # fmt: skip
+        return Candidates(b, outline, idx, frozen(lo), frozen(hi), frozen(dn_lo),
+                          frozen(dn_hi), frozen(status, str), frozen(message, str), fs,
+                          frozen(order, int), (t_sampling, t_pre, t_force))  # fmt: skip
 
     def _slide(self, scenario, seed, lo, hi, outline, count, clock) -> list[PlanGrasp]:
         """Continuous mode: the contacts slide along the boundary from ``seed`` (one start).
@@ -653,7 +652,7 @@ class Planner:
             if not total_force(result) < best * (1 - opt.bound_tol):
                 break
             s, res, best = np.array(out.s), result, total_force(result)
-            last = PlanGrasp(-1, _frozen(s), result.point.geometry, best, math.nan, result)
+            last = PlanGrasp(-1, frozen(s), result.point.geometry, best, math.nan, result)
             if not np.any(out.at_edge):
                 break  # an interior optimum of every stretch
         return [] if last is None else [last]

@@ -11,6 +11,7 @@ dtype and unit — is documented in ``results/README.md``. In short:
   cell tables (one entry per work unit, with a ``done`` mask),
   ``/designs/<id>`` the designs with their linearisation and per-contact data,
   ``/maps/<name>`` the stability maps (axes are HDF5 dimension scales),
+  ``/regions/<name>`` the grasp-region maps over the two contact positions,
   ``/timings`` named wall times;
 - every dataset has a ``units`` attribute (``"1"`` dimensionless, ``""`` labels;
   a comma-separated list gives one unit per entry of the last axis).
@@ -20,7 +21,9 @@ says ``complete`` only after :meth:`ResultsWriter.complete`, so a killed run nev
 looks finished, and :meth:`ResultsWriter.resume` continues it. Work units are
 stored at their (combination, cell) in preallocated tables, so a resumed file
 equals an uninterrupted one (up to timings and timestamps).
-:func:`open` returns a :class:`ResultsFile` with typed, frozen views.
+:func:`open` returns a :class:`ResultsFile` with typed, frozen views;
+:func:`append_map` and :func:`append_region_map` add a map to a finished file.
+This package is the only code of codesign that touches h5py.
 
 Import convention::
 
@@ -36,6 +39,7 @@ Import convention::
 
 from __future__ import annotations
 
+from codesign.results._append import MAPS, REGIONS, append_map, append_region_map
 from codesign.results._layout import FORMAT_VERSION
 from codesign.results._reader import (
     CombinationsView,
@@ -46,6 +50,7 @@ from codesign.results._reader import (
     IncompleteResultsWarning,
     MapView,
     ObjectView,
+    RegionView,
     ResultsFile,
     SimulationView,
     map_dataset,
@@ -55,6 +60,8 @@ from codesign.results._writer import RESERVED_NAMES, FeasibilityRow, ResultsWrit
 
 __all__ = [
     "FORMAT_VERSION",
+    "MAPS",
+    "REGIONS",
     "RESERVED_NAMES",
     "CombinationsView",
     "ContactsView",
@@ -65,9 +72,12 @@ __all__ = [
     "IncompleteResultsWarning",
     "MapView",
     "ObjectView",
+    "RegionView",
     "ResultsFile",
     "ResultsWriter",
     "SimulationView",
+    "append_map",
+    "append_region_map",
     "map_dataset",
     "open",
 ]

@@ -4,7 +4,7 @@ Private module of :mod:`codesign.results`. :func:`design_record` recomputes the
 linearisation, eigenvalues, contact state and pad placement of a design from its
 :class:`~codesign.model.GraspPoint`; :func:`fill_design` writes them with the
 per-contact data that rebuild the object block of Kp without codesign
-(``results/README.md``); :func:`fill_map` writes a gain map with its axes as HDF5
+(``results/README.md``); :func:`fill_bundle` writes a map with its axes as HDF5
 dimension scales.
 
 Import convention::
@@ -15,15 +15,17 @@ Import convention::
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import Any
 
 import h5py
 import numpy as np
 
+from codesign._util import rotation
+from codesign.errors import ResultsError
 from codesign.results import _layout as L
 
-__all__ = ["DesignRecord", "check_bundle", "design_record", "fill_design", "fill_map"]
+__all__ = ["DesignRecord", "check_bundle", "design_record", "fill_bundle", "fill_design"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,11 +78,6 @@ _SCALAR_UNITS = (
 )
 
 
-def _rotation(theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
 def fill_design(g: h5py.Group, rec: DesignRecord, result, model, simulation, scenario: str,
                 combination: int, cell: int) -> None:  # fmt: skip
     """Write a design into the empty group ``g``."""
@@ -118,7 +115,7 @@ def fill_design(g: h5py.Group, rec: DesignRecord, result, model, simulation, sce
 
 def _fill_contacts(g: h5py.Group, rec: DesignRecord, point, model) -> None:
     state, radii = rec.state, rec.pad_radii
-    rot, d = _rotation(float(point.q[2])), point.q[:2]
+    rot, d = rotation(float(point.q[2])), point.q[:2]
     kappa = np.asarray(point.geometry.curvature, dtype=float)
     rho = np.full(kappa.shape, np.inf)
     rho[kappa > 0] = 1.0 / kappa[kappa > 0]
@@ -165,26 +162,31 @@ def _fill_simulation(g: h5py.Group, sim, names, q_units, pad_names) -> None:
     L.put(g, "slipping", np.asarray(sim.slipping, dtype=bool), "1", components=pad_names)
 
 
-def check_bundle(bundle) -> None:
+def check_bundle(bundle, owner: str = "write_map") -> None:
     """Every array of a map's :class:`~codesign.maps.ArrayBundle` lies on its 1-D axes."""
     axes = [a.name for a in bundle.arrays if len(a.dims) == 1 and a.dims[0] == a.name]
     for a in bundle.arrays:
         if any(dim not in axes for dim in a.dims):
-            raise ValueError(f"write_map: {a.name!r} has axes {a.dims}, the scales are {axes}")
+            raise ResultsError(f"{owner}: {a.name!r} has axes {a.dims}, the scales are {axes}")
     named = list(bundle.attrs.get("axes", ()))
     if sorted(named) != sorted(axes):
-        raise ValueError(f"write_map: the bundle's 'axes' attribute {named} must name {axes}")
+        raise ResultsError(f"{owner}: the bundle's 'axes' attribute {named} must name {axes}")
 
 
 def _units(u: str) -> str:
     return "1" if u == "-" else u  # codesign.maps writes "-" for dimensionless
 
 
-def fill_map(g: h5py.Group, bundle, design: str) -> None:
-    """Write a gain map's arrays into the empty group ``g``, axes as dimension scales."""
-    for key, value in bundle.attrs.items():
+def fill_bundle(g: h5py.Group, bundle, **attrs: Any) -> None:
+    """Write an :class:`~codesign.maps.ArrayBundle` into the empty group ``g``.
+
+    The bundle's attributes (then ``attrs``) become group attributes; its 1-D
+    arrays named after themselves become HDF5 dimension scales, and every other
+    array has them attached (xarray's h5netcdf engine, h5web and HDFView show
+    named axes).
+    """
+    for key, value in {**bundle.attrs, **attrs}.items():
         g.attrs[key] = list(value) if isinstance(value, tuple | list) else value
-    g.attrs["design"] = design
     scales = {}
     for a in bundle.arrays:
         if len(a.dims) == 1 and a.dims[0] == a.name:

@@ -23,6 +23,9 @@ from typing import Any
 import h5py
 import numpy as np
 
+from codesign._util import frozen
+from codesign.errors import ResultsError
+
 __all__ = [
     "FORMAT_VERSION",
     "STATUS_COMPLETE",
@@ -82,10 +85,10 @@ def git_hash() -> str:
 def check_name(owner: str, what: str, name: Any) -> str:
     """A group name: a non-empty str without ``/`` that is not ``.`` (ints are converted)."""
     if isinstance(name, bool) or not isinstance(name, str | int | np.integer):
-        raise ValueError(f"{owner}: {what} must be a str or int, got {name!r}")
+        raise ResultsError(f"{owner}: {what} must be a str or int, got {name!r}")
     text = str(name)
     if not text or "/" in text or text in (".", ".."):
-        raise ValueError(f"{owner}: {what} must be a non-empty name without '/', got {name!r}")
+        raise ResultsError(f"{owner}: {what} must be a non-empty name without '/', got {name!r}")
     return text
 
 
@@ -126,7 +129,7 @@ def put(group: h5py.Group, name: str, data: Any, units: str, **attrs: Any) -> h5
     elif arr.dtype.kind == "c":
         arr = arr.astype(np.complex128)
     else:
-        raise ValueError(f"put: cannot store {name!r} of dtype {arr.dtype}")
+        raise ResultsError(f"put: cannot store {name!r} of dtype {arr.dtype}")
     if arr.size > _COMPRESS_ABOVE:
         kwargs.update(chunks=True, compression="gzip", shuffle=True)
     ds = group.create_dataset(name, data=arr, **kwargs)
@@ -162,12 +165,6 @@ def create_table(
     return ds
 
 
-def _frozen(arr: np.ndarray) -> np.ndarray:
-    arr = np.array(arr)
-    arr.flags.writeable = False
-    return arr
-
-
 def read(ds: h5py.Dataset) -> Any:
     """Dataset contents: a read-only numpy array, or a Python scalar for 0-d data.
 
@@ -177,11 +174,11 @@ def read(ds: h5py.Dataset) -> Any:
         value = ds.asstr()[()]
         if np.ndim(value) == 0:
             return str(value)
-        return _frozen(np.array(value, dtype=str))
+        return frozen(value, dtype=str)
     value = ds[()]
     if np.ndim(value) == 0:
         return np.asarray(value).item()
-    return _frozen(value)
+    return frozen(value, dtype=None)
 
 
 def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
@@ -194,7 +191,7 @@ def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
     if isinstance(value, np.ndarray):
         if value.dtype.kind in ("O", "S", "U"):
             return tuple(v.decode() if isinstance(v, bytes) else str(v) for v in value)
-        return _frozen(value)
+        return frozen(value, dtype=None)
     if isinstance(value, np.generic):
         return value.item()
     return value

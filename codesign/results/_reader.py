@@ -24,6 +24,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from codesign.errors import ResultsError
 from codesign.results import _layout as L
 
 __all__ = [
@@ -332,6 +333,26 @@ def map_dataset(path, name: str):
         return ds.load()
 
 
+@dataclass(frozen=True, eq=False)
+class RegionView:
+    """``/regions/<name>``: a grasp-region map over the two contact positions (seed 004).
+
+    ``s1``, ``s2`` are the boundary fractions of pad 1 and pad 2 [-] (the axes);
+    on the grid (axis 0 = ``s1``): ``feasible`` (bool), ``margin`` [-],
+    ``decay_rate`` [1/s], ``status``; ``attrs`` holds the rest (object, arcs,
+    region sizes).
+    """
+
+    name: str
+    s1: np.ndarray
+    s2: np.ndarray
+    feasible: np.ndarray
+    margin: np.ndarray
+    decay_rate: np.ndarray
+    status: np.ndarray
+    attrs: Mapping[str, Any]
+
+
 _MAP_FIELDS = ("margin", "certified", "decay_rate", "alpha", "beta", "gamma", "delta")
 
 
@@ -351,10 +372,10 @@ class ResultsFile:
         version = L.read_attr(self._f, "format_version")
         if version is None:
             self._f.close()
-            raise ValueError(f"codesign.results.open: {self.path} is not a codesign results file")
+            raise ResultsError(f"codesign.results.open: {self.path} is not a codesign results file")
         if str(version).split(".")[0] != L.FORMAT_VERSION.split(".")[0]:
             self._f.close()
-            raise ValueError(
+            raise ResultsError(
                 f"codesign.results.open: {self.path} has format_version {version}, this codesign "
                 f"reads {L.FORMAT_VERSION}"
             )
@@ -525,6 +546,23 @@ class ResultsFile:
         return types.MappingProxyType(out)
 
     @cached_property
+    def regions(self) -> Mapping[str, RegionView]:
+        """``/regions``: the grasp-region maps by name (empty if the file has none)."""
+        out = {}
+        for name, g in self._f["regions"].items() if "regions" in self._f else ():
+            out[name] = RegionView(
+                name=name,
+                s1=L.read(g["s1"]),
+                s2=L.read(g["s2"]),
+                feasible=np.asarray(L.read(g["feasible"]), dtype=bool),
+                margin=L.read(g["margin"]),
+                decay_rate=L.read(g["decay_rate"]),
+                status=L.read(g["status"]),
+                attrs=types.MappingProxyType(dict(_attrs(g))),
+            )
+        return types.MappingProxyType(out)
+
+    @cached_property
     def timings(self) -> Mapping[str, float]:
         """``/timings``: named wall times [s]."""
         return types.MappingProxyType({k: float(L.read(d)) for k, d in self._f["timings"].items()})
@@ -532,7 +570,7 @@ class ResultsFile:
     def map_dataset(self, name: str):
         """``/maps/<name>`` as an ``xarray.Dataset`` with named axes (see :func:`map_dataset`)."""
         if name not in self._f["maps"]:
-            raise ValueError(f"{self.path}: no map {name!r}; have {sorted(self._f['maps'])}")
+            raise ResultsError(f"{self.path}: no map {name!r}; have {sorted(self._f['maps'])}")
         return map_dataset(self.path, name)
 
     # ---- context manager ------------------------------------------------------------
@@ -570,7 +608,7 @@ def open(path, *, warn: bool = True) -> ResultsFile:
     ------
     FileNotFoundError
         No such file.
-    ValueError
+    codesign.errors.ResultsError
         Not a codesign results file, or another major format version.
     """
     return ResultsFile(path, warn=warn)

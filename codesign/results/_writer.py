@@ -24,8 +24,9 @@ import h5py
 import numpy as np
 
 import codesign
+from codesign.errors import ResultsError
 from codesign.results import _layout as L
-from codesign.results._design import check_bundle, design_record, fill_design, fill_map
+from codesign.results._design import check_bundle, design_record, fill_bundle, fill_design
 
 __all__ = ["RESERVED_NAMES", "FeasibilityRow", "ResultsWriter"]
 
@@ -166,16 +167,16 @@ class ResultsWriter:
     ------
     FileExistsError
         ``path`` exists and ``overwrite`` is False.
-    ValueError
+    codesign.errors.ResultsError
         ``study_text`` or ``name`` is not a str.
     """
 
     def __init__(self, path, study_text: str, name: str, *, overwrite: bool = False):
         path = Path(path)
         if not isinstance(study_text, str):
-            raise ValueError(f"ResultsWriter: study_text must be a str, got {type(study_text)}")
+            raise ResultsError(f"ResultsWriter: study_text must be a str, got {type(study_text)}")
         if not isinstance(name, str) or not name:
-            raise ValueError(f"ResultsWriter: name must be a non-empty str, got {name!r}")
+            raise ResultsError(f"ResultsWriter: name must be a non-empty str, got {name!r}")
         if path.exists() and not overwrite:
             raise FileExistsError(
                 f"ResultsWriter: {path} exists; pass overwrite=True to replace it or "
@@ -229,13 +230,13 @@ class ResultsWriter:
         try:
             version = L.read_attr(f, "format_version")
             if version is None or str(version).split(".")[0] != L.FORMAT_VERSION.split(".")[0]:
-                raise ValueError(
+                raise ResultsError(
                     f"ResultsWriter.resume: {path} has format_version {version!r}, this "
                     f"codesign writes {L.FORMAT_VERSION}"
                 )
             status = L.read_attr(f, "status", "")
             if status == L.STATUS_COMPLETE:
-                raise ValueError(f"ResultsWriter.resume: {path} is already complete")
+                raise ResultsError(f"ResultsWriter.resume: {path} is already complete")
             f.attrs["status"] = L.STATUS_RUNNING
             f.attrs["resumed_at"] = L.utc_now()
             f.attrs["finished"] = ""
@@ -262,25 +263,27 @@ class ResultsWriter:
     @property
     def _file(self) -> h5py.File:
         if not self._f.id.valid:
-            raise ValueError(f"ResultsWriter: {self.path} is closed")
+            raise ResultsError(f"ResultsWriter: {self.path} is closed")
         return self._f
 
     def _writable(self) -> h5py.File:
         f = self._file
         if L.read_attr(f, "status") == L.STATUS_COMPLETE:
-            raise ValueError(f"ResultsWriter: {self.path} is complete; nothing more may be written")
+            raise ResultsError(
+                f"ResultsWriter: {self.path} is complete; nothing more may be written"
+            )
         return f
 
     def _scenario(self, scenario) -> str:
         if isinstance(scenario, int | np.integer) and not isinstance(scenario, bool):
             if not 0 <= int(scenario) < len(self._scenarios):
-                raise ValueError(
+                raise ResultsError(
                     f"ResultsWriter: scenario index {scenario} out of range; declared "
                     f"{self._scenarios}"
                 )
             return self._scenarios[int(scenario)]
         if scenario not in self._scenarios:
-            raise ValueError(
+            raise ResultsError(
                 f"ResultsWriter: unknown scenario {scenario!r}; declared {self._scenarios} "
                 "(write_object first)"
             )
@@ -297,13 +300,13 @@ class ResultsWriter:
             f.flush()
             return True
         if not self.resumed:
-            raise ValueError(f"ResultsWriter: /{parent}/{name} is already written")
+            raise ResultsError(f"ResultsWriter: /{parent}/{name} is already written")
         with h5py.File(
             f"codesign-scratch-{next(_count)}.h5", "w", driver="core", backing_store=False
         ) as scratch:
             fill(scratch.create_group(name))
             if not L.groups_equal(scratch[name], f[parent][name], subset=subset):
-                raise ValueError(
+                raise ResultsError(
                     f"ResultsWriter.resume: /{parent}/{name} in {self.path} differs from the "
                     "one declared now; the study or the code changed since the interrupted run"
                 )
@@ -313,7 +316,7 @@ class ResultsWriter:
         f = self._writable()
         if name in f[parent]:
             if not self.resumed:
-                raise ValueError(f"ResultsWriter: /{parent}/{name} is already written")
+                raise ResultsError(f"ResultsWriter: /{parent}/{name} is already written")
             del f[parent][name]
         return f[parent].create_group(name)
 
@@ -353,7 +356,9 @@ class ResultsWriter:
         """
         name = L.check_name("write_object", "name", name)
         if name in RESERVED_NAMES:
-            raise ValueError(f"write_object: name {name!r} is reserved ({sorted(RESERVED_NAMES)})")
+            raise ResultsError(
+                f"write_object: name {name!r} is reserved ({sorted(RESERVED_NAMES)})"
+            )
         index = self._scenarios.index(name) if name in self._scenarios else len(self._scenarios)
         values = {}
         given = {"pose": pose, "centroid": centroid, "wrench": wrench, "gravity": gravity}
@@ -361,13 +366,13 @@ class ResultsWriter:
                              ("wrench", 3, "N, N, N*m"), ("gravity", 2, "m/s^2")):  # fmt: skip
             v = np.asarray(given[key], dtype=float).reshape(-1)
             if v.shape != (n,) or not np.all(np.isfinite(v)):
-                raise ValueError(
+                raise ResultsError(
                     f"write_object: {key} must be {n} finite numbers [{unit}], got {v}"
                 )
             values[key] = (v, unit)
         for key, value, unit in (("mass", mass, "kg"), ("inertia", inertia, "kg*m^2")):
             if not (math.isfinite(float(value)) and float(value) > 0):
-                raise ValueError(
+                raise ResultsError(
                     f"write_object: {key} must be finite and > 0 [{unit}], got {value}"
                 )
 
@@ -409,7 +414,7 @@ class ResultsWriter:
         name = self._scenario(scenario)
         idx = np.asarray(combinations.indices, dtype=np.int64)
         if idx.ndim != 2:
-            raise ValueError(f"write_combinations: indices must be (m, k), got {idx.shape}")
+            raise ResultsError(f"write_combinations: indices must be (m, k), got {idx.shape}")
         m, k = idx.shape
         shapes = {
             "kept": (m,), "reasons": (m,), "feasible": (m,), "status": (m,), "reason": (m,),
@@ -421,7 +426,7 @@ class ResultsWriter:
             source = combinations if key in ("kept", "reasons") else force_stage
             value = np.asarray(getattr(source, key))
             if value.shape != shape:
-                raise ValueError(
+                raise ResultsError(
                     f"write_combinations: {key} must have shape {shape}, got {value.shape}"
                 )
             data[key] = value
@@ -475,17 +480,19 @@ class ResultsWriter:
         counts = np.asarray(cells, dtype=np.int64).reshape(-1)
         n_cells = int(np.prod(counts)) if counts.size else 1
         if lower.shape != (n_cells, nd) or upper.shape != (n_cells, nd):
-            raise ValueError(
+            raise ResultsError(
                 f"start_feasibility: cell_lower and cell_upper must be ({n_cells}, {nd}) for "
                 f"cells={counts.tolist()}, got {lower.shape} and {upper.shape}"
             )
         if counts.shape != (nd,) or np.any(counts < 1):
-            raise ValueError(f"start_feasibility: cells must be {nd} integers >= 1, got {cells!r}")
+            raise ResultsError(
+                f"start_feasibility: cells must be {nd} integers >= 1, got {cells!r}"
+            )
         edges = []
         for d in range(nd):
             e = np.concatenate([np.unique(lower[:, d]), np.unique(upper[:, d])[-1:]])
             if e.size != counts[d] + 1:
-                raise ValueError(
+                raise ResultsError(
                     f"start_feasibility: dimension {topo.dimension_names[d]!r} has "
                     f"{e.size - 1} distinct intervals, cells says {counts[d]}"
                 )
@@ -494,7 +501,7 @@ class ResultsWriter:
         expect_lo = np.array([[edges[d][i] for d, i in enumerate(row)] for row in grid])
         expect_hi = np.array([[edges[d][i + 1] for d, i in enumerate(row)] for row in grid])
         if not (np.array_equal(expect_lo, lower) and np.array_equal(expect_hi, upper)):
-            raise ValueError(
+            raise ResultsError(
                 "start_feasibility: the cells are not the Cartesian product of the per-"
                 "dimension intervals in C order (last dimension fastest)"
             )
@@ -516,14 +523,14 @@ class ResultsWriter:
         if "cell_lower" not in f["feasibility"]:
             header(f["feasibility"])
         elif not self.resumed:
-            raise ValueError("ResultsWriter: /feasibility is already started")
+            raise ResultsError("ResultsWriter: /feasibility is already started")
         else:
             with h5py.File(
                 f"codesign-scratch-{next(_count)}.h5", "w", driver="core", backing_store=False
             ) as scratch:
                 header(scratch)
                 if not L.groups_equal(scratch["/"], f["feasibility"], subset=True):
-                    raise ValueError(
+                    raise ResultsError(
                         f"ResultsWriter.resume: /feasibility in {self.path} has other cells "
                         "than declared now; the study changed since the interrupted run"
                     )
@@ -538,7 +545,7 @@ class ResultsWriter:
         }  # fmt: skip
         for name in self._scenarios:
             if name not in f["combinations"]:
-                raise ValueError(f"start_feasibility: write_combinations({name!r}, ...) first")
+                raise ResultsError(f"start_feasibility: write_combinations({name!r}, ...) first")
             m = f["combinations"][name]["indices"].shape[0]
 
             def tables(g: h5py.Group, m=m) -> None:
@@ -555,7 +562,7 @@ class ResultsWriter:
             else:
                 g = f["feasibility"][name]
                 if g["done"].shape != (m, n_cells) or g["dims"].shape != (m, n_cells, nd):
-                    raise ValueError(
+                    raise ResultsError(
                         f"ResultsWriter.resume: /feasibility/{name} has shape {g['done'].shape},"
                         f" expected {(m, n_cells)}"
                     )
@@ -565,7 +572,7 @@ class ResultsWriter:
         name = self._scenario(scenario)
         f = self._file
         if name not in f["feasibility"]:
-            raise ValueError("ResultsWriter: start_feasibility(...) first")
+            raise ResultsError("ResultsWriter: start_feasibility(...) first")
         return f["feasibility"][name]
 
     def done(self, scenario) -> np.ndarray:
@@ -636,12 +643,12 @@ class ResultsWriter:
         for row in rows:
             missing = [a for a in _REQUIRED if not hasattr(row, a)]
             if missing:
-                raise ValueError(f"append_feasibility: a row lacks {missing}: {row!r}")
+                raise ResultsError(f"append_feasibility: a row lacks {missing}: {row!r}")
             g = self._table(row.scenario)
             m, n_cells = g["done"].shape
             j, c = int(row.combination), int(row.cell)
             if not (0 <= j < m and 0 <= c < n_cells):
-                raise ValueError(
+                raise ResultsError(
                     f"append_feasibility: unit (combination {j}, cell {c}) of "
                     f"{self._scenario(row.scenario)!r} outside its ({m}, {n_cells}) table"
                 )
@@ -669,7 +676,7 @@ class ResultsWriter:
                     value = getattr(row, ds, None)
                     v = np.full(n, np.nan) if value is None else np.asarray(value, dtype=float)
                     if v.shape != (n,):
-                        raise ValueError(
+                        raise ResultsError(
                             f"append_feasibility: {ds} of unit ({j}, {c}) of {name!r} must have "
                             f"{n} entries, got shape {v.shape}"
                         )
@@ -705,7 +712,7 @@ class ResultsWriter:
             The design; ``result.point`` must be set.
         model : codesign.model.GraspModel
             The model the design was solved with.
-        simulation : codesign.simulate.SimulationResult, optional
+        simulation : codesign.stability.SimulationResult, optional
             The nonlinear check.
         scenario : int or str, optional
             The object the design grasps.
@@ -714,7 +721,7 @@ class ResultsWriter:
         """
         name = L.check_name("write_design", "design_id", design_id)
         if result.point is None:
-            raise ValueError(f"write_design: result.point of design {name!r} is None")
+            raise ResultsError(f"write_design: result.point of design {name!r} is None")
         record = design_record(result, model)  # computed before anything is replaced
         scen = "" if scenario is None else self._scenario(scenario)
         g = self._replace("designs", name)
@@ -741,7 +748,24 @@ class ResultsWriter:
         design = "" if design is None else L.check_name("write_map", "design", design)
         bundle = gain_map.to_arrays()
         check_bundle(bundle)
-        fill_map(self._replace("maps", name), bundle, design)
+        fill_bundle(self._replace("maps", name), bundle, design=design)
+        self._file.flush()
+
+    def write_region_map(self, name, region_map) -> None:
+        """Store a grasp-region map over the contact positions: ``/regions/<name>``.
+
+        Parameters
+        ----------
+        name : str
+            Group name.
+        region_map : codesign.planning.GraspRegionMap
+            Anything with ``to_arrays() -> ArrayBundle`` on the axes ``s1``, ``s2``.
+        """
+        name = L.check_name("write_region_map", "name", name)
+        bundle = region_map.to_arrays()
+        check_bundle(bundle, "write_region_map")
+        self._writable().require_group("regions")
+        fill_bundle(self._replace("regions", name), bundle)
         self._file.flush()
 
     def write_timings(self, timings: Mapping[str, float] | None = None, /, **named: float) -> None:
@@ -752,7 +776,9 @@ class ResultsWriter:
             key = L.check_name("write_timings", "name", key)
             seconds = float(value)
             if not (math.isfinite(seconds) and seconds >= 0):
-                raise ValueError(f"write_timings: {key} must be finite and >= 0 [s], got {value!r}")
+                raise ResultsError(
+                    f"write_timings: {key} must be finite and >= 0 [s], got {value!r}"
+                )
             if key in g:
                 del g[key]
             L.put(g, key, seconds, "s")
@@ -775,7 +801,7 @@ class ResultsWriter:
                 if name in f["feasibility"]:
                     done = f["feasibility"][name]["done"][()]
                     if not np.all(done):
-                        raise ValueError(
+                        raise ResultsError(
                             f"complete: {int(np.sum(~done))} of {done.size} work units of "
                             f"{name!r} are not stored (require_all_units=False to accept)"
                         )

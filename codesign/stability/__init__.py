@@ -10,7 +10,9 @@ controller's skew part) is checked here in three independent ways (MODEL.md §6)
   (seed 001's printed ``γ < √(αβ)`` is a misprint and is *not* used);
 - :func:`state_matrix` and :func:`decay_rate`: the ground truth, the eigenvalues
   of ``A = [[0, I], [−D⁻¹Kp, −D⁻¹Kd]]``;
-- :func:`lyapunov_certificate`: a numeric Lyapunov certificate of a decay rate.
+- :func:`lyapunov_certificate`: a numeric Lyapunov certificate of a decay rate;
+- :class:`Simulator`: the nonlinear time simulation from a perturbed equilibrium
+  (separation and slip included), the check beyond the linearisation.
 
 All three are vectorised over any leading axes of stacked ``(..., n, n)``
 matrices (the Lyapunov check takes one system). For the co-design NLPs the module
@@ -49,17 +51,27 @@ from codesign.stability._numeric import (
     lyapunov_certificate,
     state_matrix,
 )
+from codesign.stability._simulate import (
+    VERDICTS,
+    SimulationResult,
+    Simulator,
+    fit_exponential_rate,
+)
 
 __all__ = [
+    "VERDICTS",
     "ConstraintBlock",
     "Criterion",
     "CriterionBlock",
     "LyapunovBlock",
     "LyapunovCertificate",
     "LyapunovEquationBlock",
+    "SimulationResult",
+    "Simulator",
     "criterion",
     "criterion_constraints",
     "decay_rate",
+    "fit_exponential_rate",
     "lyapunov_certificate",
     "lyapunov_constraints",
     "lyapunov_equation_constraints",

@@ -10,12 +10,13 @@ Import convention::
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from codesign._util import positive
+from codesign.errors import ModelError
 from codesign.stability._numeric import _sym
 
 __all__ = ["ConstraintBlock", "psd_cholesky"]
@@ -67,11 +68,11 @@ class ConstraintBlock:
 
     def __post_init__(self) -> None:
         if not isinstance(self.x, _SYMBOLIC) or not self.x.is_column():
-            raise ValueError(f"ConstraintBlock: x must be a CasADi SX/MX column, got {self.x!r}")
+            raise ModelError(f"ConstraintBlock: x must be a CasADi SX/MX column, got {self.x!r}")
         if not self.x.is_valid_input():
-            raise ValueError("ConstraintBlock: x must consist of symbols only (an nlpsol input)")
+            raise ModelError("ConstraintBlock: x must consist of symbols only (an nlpsol input)")
         if not isinstance(self.g, type(self.x)) or not (self.g.is_column() or self.g.numel() == 0):
-            raise ValueError(
+            raise ModelError(
                 f"ConstraintBlock: g must be a column of the same type as x "
                 f"({type(self.x).__name__}), got {type(self.g).__name__}"
             )
@@ -85,20 +86,20 @@ class ConstraintBlock:
         ):
             arr = np.asarray(getattr(self, name), dtype=float).reshape(-1)
             if arr.size != n_expected:
-                raise ValueError(
+                raise ModelError(
                     f"ConstraintBlock: {name} must have {n_expected} entries, got {arr.size}"
                 )
             object.__setattr__(self, name, arr)
         if len(self.names) != n_x or len(self.g_names) != n_g:
-            raise ValueError(
+            raise ModelError(
                 f"ConstraintBlock: need {n_x} names and {n_g} g_names, "
                 f"got {len(self.names)} and {len(self.g_names)}"
             )
         if len(set(self.names)) != n_x:
             dup = sorted({s for s in self.names if self.names.count(s) > 1})
-            raise ValueError(f"ConstraintBlock: variable names must be unique, repeated: {dup}")
+            raise ModelError(f"ConstraintBlock: variable names must be unique, repeated: {dup}")
         if np.any(self.lbx > self.ubx) or np.any(self.lbg > self.ubg):
-            raise ValueError("ConstraintBlock: every lower bound must be <= its upper bound")
+            raise ModelError("ConstraintBlock: every lower bound must be <= its upper bound")
 
     @property
     def n_x(self) -> int:
@@ -130,10 +131,10 @@ class ConstraintBlock:
             If no block is given, the symbol types are mixed, or variable names repeat.
         """
         if not blocks:
-            raise ValueError("ConstraintBlock.concat: need at least one block, got none")
+            raise ModelError("ConstraintBlock.concat: need at least one block, got none")
         kinds = {type(b.x) for b in blocks}
         if len(kinds) != 1:
-            raise ValueError(
+            raise ModelError(
                 f"ConstraintBlock.concat: cannot mix SX and MX blocks, got "
                 f"{sorted(k.__name__ for k in kinds)}"
             )
@@ -162,7 +163,7 @@ class ConstraintBlock:
         try:
             return self.names.index(name)
         except ValueError:
-            raise ValueError(
+            raise ModelError(
                 f"ConstraintBlock: no variable named {name!r}; names start with "
                 f"{list(self.names[:6])}"
             ) from None
@@ -184,7 +185,7 @@ class ConstraintBlock:
         """
         arr = np.asarray(x, dtype=float).reshape(-1)
         if arr.size != self.n_x:
-            raise ValueError(
+            raise ModelError(
                 f"ConstraintBlock.value: x must have {self.n_x} entries, got {arr.size}"
             )
         return float(arr[self.index(name)])
@@ -206,9 +207,9 @@ def _as_symbolic(owner: str, name: str, value: Any, cls: type) -> Any:
         try:
             out = cls(ca.DM(np.asarray(value, dtype=float)))
         except (TypeError, ValueError, NotImplementedError, RuntimeError) as exc:
-            raise ValueError(f"{owner}: {name} must be a CasADi or numeric matrix") from exc
+            raise ModelError(f"{owner}: {name} must be a CasADi or numeric matrix") from exc
     if out.size1() != out.size2() or out.size1() == 0:
-        raise ValueError(f"{owner}: {name} must be square n x n, got {out.size1()}x{out.size2()}")
+        raise ModelError(f"{owner}: {name} must be square n x n, got {out.size1()}x{out.size2()}")
     return out
 
 
@@ -270,16 +271,6 @@ def _symbolic_congruence(L: list[list[Any]], X: Any) -> Any:
     return _symbolic_forward(L, Y.T).T
 
 
-def _positive(owner: str, name: str, value: Any, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{owner}: {name} must be a number {unit}, got {value!r}") from exc
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{owner}: {name} must be finite and > 0 {unit}, got {value!r}")
-    return v
-
-
 def _cholesky_guess(X: np.ndarray, eps: float) -> np.ndarray:
     """Lower-triangle vector of a Cholesky factor of ``X`` (shifted to be SPD), diag ≥ eps."""
     Xs = _sym(np.asarray(X, dtype=float))
@@ -322,13 +313,13 @@ def psd_cholesky(X: Any, name: str, eps: float = 1e-8, X0: Any = None) -> Constr
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         If ``X`` is not square, ``name`` is empty or ``eps`` is not positive.
     """
     owner = "psd_cholesky"
     if not isinstance(name, str) or not name:
-        raise ValueError(f"{owner}: name must be a non-empty string, got {name!r}")
-    eps = _positive(owner, "eps", eps, "[-]")
+        raise ModelError(f"{owner}: name must be a non-empty string, got {name!r}")
+    eps = positive(owner, "eps", eps, "-")
     cls = _symbol_class(X)
     X = _as_symbolic(owner, "X", X, cls)
     n = X.size1()
@@ -343,7 +334,7 @@ def psd_cholesky(X: Any, name: str, eps: float = 1e-8, X0: Any = None) -> Constr
     else:
         X0 = np.asarray(X0, dtype=float)
         if X0.shape != (n, n):
-            raise ValueError(f"{owner}: X0 must have shape ({n}, {n}), got {X0.shape}")
+            raise ModelError(f"{owner}: X0 must have shape ({n}, {n}), got {X0.shape}")
         x0 = _cholesky_guess(X0, eps)
     return ConstraintBlock(
         x=v,

@@ -15,9 +15,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from codesign._util import positive
+from codesign.errors import ModelError
 from codesign.stability._blocks import (
     ConstraintBlock,
-    _positive,
     _symbolic_cholesky,
     _symbolic_congruence,
 )
@@ -106,9 +107,9 @@ def lyapunov_equation_constraints(
     -------
     LyapunovEquationBlock
     """
-    omega0 = _positive("lyapunov_equation_constraints", "omega0", omega0, "[rad/s]")
+    omega0 = positive("lyapunov_equation_constraints", "omega0", omega0, "rad/s")
     if not float(sigma_min) >= 0:
-        raise ValueError(f"lyapunov_equation_constraints: sigma_min must be >= 0 [1/s], "
+        raise ModelError(f"lyapunov_equation_constraints: sigma_min must be >= 0 [1/s], "
                          f"got {sigma_min!r}")  # fmt: skip
     n = D.shape[0]
     m = 2 * n

@@ -18,12 +18,13 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
+from codesign._util import positive
+from codesign.errors import ModelError
 from codesign.stability._blocks import (
     _SYMBOLIC,
     ConstraintBlock,
     _as_symbolic,
     _cholesky_guess,
-    _positive,
     _symbol_class,
     _symbolic_cholesky,
     _symbolic_congruence,
@@ -145,7 +146,7 @@ def _normalised_numeric(D: Any, Kp: Any, Kd: Any, owner: str) -> tuple[np.ndarra
     """Numeric ``L_D⁻¹ K L_D⁻ᵀ`` of ``Kp`` and ``Kd`` for one system."""
     D, Kp, Kd, batch = _systems(owner, D, Kp, Kd)
     if batch:
-        raise ValueError(f"{owner}: takes one system, got batch shape {batch}")
+        raise ModelError(f"{owner}: takes one system, got batch shape {batch}")
     Linv = _inverse_factor(owner, D)
     return Linv @ Kp @ Linv.T, Linv @ Kd @ Linv.T
 
@@ -217,7 +218,7 @@ def criterion_constraints(
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         On non-square or mismatched matrices, a non-positive ``omega0``, ``eps``
         or ``beta_min``, or a numeric ``margin_min`` outside ``[0, 1)``.
 
@@ -264,15 +265,15 @@ def criterion_constraints(
     exact for :math:`n \le 3` and conservative above.
     """
     owner = "criterion_constraints"
-    omega0 = _positive(owner, "omega0", omega0, "[rad/s]")
-    eps = _positive(owner, "eps", eps, "[-]")
-    beta_min = _positive(owner, "beta_min", beta_min, "[-]")
+    omega0 = positive(owner, "omega0", omega0, "rad/s")
+    eps = positive(owner, "eps", eps, "-")
+    beta_min = positive(owner, "beta_min", beta_min, "-")
     if not isinstance(name, str) or not name:
-        raise ValueError(f"{owner}: name must be a non-empty string, got {name!r}")
+        raise ModelError(f"{owner}: name must be a non-empty string, got {name!r}")
     if not isinstance(margin_min, _SYMBOLIC):
         m = float(margin_min)
         if not (0.0 <= m < 1.0):
-            raise ValueError(f"{owner}: margin_min must be in [0, 1) [-], got {margin_min!r}")
+            raise ModelError(f"{owner}: margin_min must be in [0, 1) [-], got {margin_min!r}")
         margin_min = m
     cls = _symbol_class(D, Kp, Kd, margin_min)
     D, Kp, Kd = _square_triple(owner, D, Kp, Kd, cls)
@@ -341,7 +342,7 @@ def _square_triple(owner: str, D: Any, Kp: Any, Kd: Any, cls: type) -> tuple[Any
     n = D.size1()
     for label, K in (("Kp", Kp), ("Kd", Kd)):
         if K.size1() != n:
-            raise ValueError(
+            raise ModelError(
                 f"{owner}: {label} must be {n}x{n} like D, got {K.size1()}x{K.size2()}"
             )
     return D, Kp, Kd
@@ -353,7 +354,7 @@ def _descriptor_numeric(
     """Numeric ``E = blkdiag(I, D)`` and ``Ã = [[0, I], [−Kp/ω0², −Kd/ω0]]``."""
     D, Kp, Kd, batch = _systems(owner, D, Kp, Kd)
     if batch:
-        raise ValueError(f"{owner}: takes one system, got batch shape {batch}")
+        raise ModelError(f"{owner}: takes one system, got batch shape {batch}")
     _cholesky(owner, D)
     n = D.shape[0]
     E = scipy.linalg.block_diag(np.eye(n), D)
@@ -436,7 +437,7 @@ def lyapunov_constraints(
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         On non-square or mismatched matrices, a non-positive ``omega0`` or
         ``eps``, or a non-finite ``sigma_min``.
 
@@ -474,19 +475,19 @@ def lyapunov_constraints(
     slower (tens to hundreds of iterations) than a fixed ``σ ≥ σ_min``.
     """
     owner = "lyapunov_constraints"
-    omega0 = _positive(owner, "omega0", omega0, "[rad/s]")
-    eps = _positive(owner, "eps", eps, "[-]")
-    kappa = _positive(owner, "kappa", kappa, "[-]")
+    omega0 = positive(owner, "omega0", omega0, "rad/s")
+    eps = positive(owner, "eps", eps, "-")
+    kappa = positive(owner, "kappa", kappa, "-")
     if kappa <= 1.0:
-        raise ValueError(f"{owner}: kappa must be > 1 [-] (P ⪰ I needs trace P ≥ 2n), got {kappa}")
+        raise ModelError(f"{owner}: kappa must be > 1 [-] (P ⪰ I needs trace P ≥ 2n), got {kappa}")
     try:
         sigma_min = float(sigma_min)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{owner}: sigma_min must be a number [1/s], got {sigma_min!r}") from exc
+        raise ModelError(f"{owner}: sigma_min must be a number [1/s], got {sigma_min!r}") from exc
     if not math.isfinite(sigma_min):
-        raise ValueError(f"{owner}: sigma_min must be finite [1/s], got {sigma_min}")
+        raise ModelError(f"{owner}: sigma_min must be finite [1/s], got {sigma_min}")
     if not isinstance(name, str) or not name:
-        raise ValueError(f"{owner}: name must be a non-empty string, got {name!r}")
+        raise ModelError(f"{owner}: name must be a non-empty string, got {name!r}")
     cls = _symbol_class(D, Kp, Kd)
     D, Kp, Kd = _square_triple(owner, D, Kp, Kd, cls)
     n = D.size1()

@@ -69,7 +69,8 @@ class ControlSpec:
     stability: str = "criterion"
     """``"criterion"`` (certified by α β² − β γ δ − γ² > 0) or ``"exact"`` (Lyapunov decay)."""
     margin_min: float = 0.0
-    """Criterion mode: required margin ``m > margin_min`` [-], in [0, 1) (strict via a small ε)."""
+    """Criterion mode: required margin ``m >= margin_min`` [-], in [0, 1); values below
+    :data:`codesign.nlp.MARGIN_FLOOR` (1e-6) are raised to it (the criterion is strict)."""
     sigma_min: float = 0.0
     """Exact mode: required decay rate ``σ >= sigma_min`` [1/s], >= 0."""
     kp_min: float = 0.0
@@ -85,7 +86,8 @@ class ControlSpec:
     kdas_max: float = 100.0
     """Bound of the magnitude of the skew damping gains [N·m·s/rad or N·s/m], finite, > 0."""
     omega0: float | None = None
-    """Time scale of the non-dimensional stability constraints [rad/s], > 0; None = computed."""
+    """Time scale of the non-dimensional stability constraints [rad/s], > 0; None = the NLP's
+    default (:data:`codesign.nlp.DEFAULT_OMEGA0`, 900 rad/s)."""
 
     def __post_init__(self) -> None:
         k, put = "control", object.__setattr__

@@ -15,7 +15,7 @@ NLP with shared dimensions (and, optionally, gains), per-scenario joints, gains
 and forces, maximising the worst-case margin; every scenario of the refined
 design is re-verified from the model (:func:`codesign.nlp.verify`: equilibrium,
 limits, eigenvalues, criterion) and by the nonlinear simulation
-(:mod:`codesign.simulate`).
+(:class:`codesign.stability.Simulator`).
 
 Conventions
 -----------
@@ -29,10 +29,11 @@ Conventions
 - Work units are chunks of combinations × all cells; :func:`solve_unit` is pure
   and results do not depend on the chunking (warm starts only pass from one
   cell to the next of the *same* combination). A worker gets its NLP from
-  :func:`solvers_for`, a per-process cache keyed by the spec's content, so it
+  :func:`solvers_for`, the executors' per-process cache
+  (:func:`codesign.parallel.process_state`) keyed by the spec's content, so it
   builds it once, not per task.
 - Each solve starts from a pad placement found by the batched projected
-  Levenberg–Marquardt search of :class:`codesign.planning.ReachSolver` (joints,
+  Levenberg–Marquardt search of :class:`codesign.scenario.ReachSolver` (joints,
   dimensions in the cell and penetrations between the ``f_min`` and ``f_max``
   ones, from a grid of joint starts; the reach search itself starts at the cell
   centre). A (combination, cell) it cannot reach within ``reach_tol`` is recorded
@@ -51,15 +52,15 @@ Import convention::
 
 from __future__ import annotations
 
-# ``name as name`` imports: re-exports outside ``__all__`` used by benchmarks.
-from codesign.planning import (
-    CombinationSet,
-    ForceStage,
-    ObjectScenario,
-    enumerate_combinations,
-    force_stage,
+from codesign.synthesis._cells import (
+    Intersection,
+    build_solvers,
+    intersect,
+    run_unit,
+    solve_unit,
+    solvers_for,
+    unit_task,
 )
-from codesign.synthesis._cells import Intersection, intersect, run_unit, solve_unit, solvers_for
 from codesign.synthesis._driver import (
     ScenarioStudy,
     SynthesisResult,
@@ -73,10 +74,7 @@ from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
 
 __all__ = [
     "CellRecord",
-    "CombinationSet",
-    "ForceStage",
     "Intersection",
-    "ObjectScenario",
     "RefinedDesign",
     "RefinedScenario",
     "ScenarioStudy",
@@ -84,8 +82,7 @@ __all__ = [
     "SynthesisSpec",
     "SynthesisTimings",
     "SynthesisUnit",
-    "enumerate_combinations",
-    "force_stage",
+    "build_solvers",
     "intersect",
     "prepare",
     "refine",
@@ -93,4 +90,5 @@ __all__ = [
     "run_unit",
     "solve_unit",
     "solvers_for",
+    "unit_task",
 ]

@@ -11,27 +11,17 @@ from __future__ import annotations
 
 import math
 import time
-from collections import OrderedDict
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from codesign._util import frozen
 from codesign.model import GraspModel
 from codesign.nlp import CodesignNLP, GraspProblem, build_nlp
-from codesign.planning import STATUS_UNREACHABLE, ReachTask, _frozen, reach_solver, world_contacts
-from codesign.simulate import Simulator
+from codesign.parallel import process_state
+from codesign.scenario import STATUS_UNREACHABLE, ReachTask, reach_solver, world_contacts
+from codesign.stability import Simulator
 from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
-
-
-def _nan_record(model: GraspModel, **fields) -> CellRecord:
-    nan = lambda n: np.full(n, np.nan)  # noqa: E731
-    k, ng = model.k, model.n_g
-    return CellRecord(
-        **fields, success=False, iterations=0, attempts=0, solve_time=0.0, objective=math.nan,
-        margin=math.nan, decay_rate=math.nan, certified=False,
-        dims=nan(model.topology.n_dims), q_g=nan(ng), gains=nan(model.controller.n_gains),
-        dn=nan(k), slopes=nan(k), f_n=nan(k), f_t=nan(k), tau_star=nan(ng),
-    )  # fmt: skip
 
 
 def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
@@ -65,8 +55,8 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
             head = {"scenario": unit.scenario, "combination": int(j), "cell": c}
             best = float(found.residual[0]) if found.residual.size else math.inf
             if not best <= unit.reach_tol:
-                records.append(_nan_record(
-                    model, **head, status=STATUS_UNREACHABLE, reach_residual=best,
+                records.append(CellRecord.unsolved(
+                    model, head, status=STATUS_UNREACHABLE, reach_residual=best,
                     message=f"closest pad placement misses by {best * 1e3:.3g} mm",
                 ))  # fmt: skip
                 continue
@@ -82,14 +72,8 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
                 iterations, elapsed = iterations + result.iterations, elapsed + result.solve_time
                 if result.success:
                     break
-            records.append(CellRecord(
-                **head, success=result.success, status=result.status, message=result.message,
-                iterations=iterations, attempts=a + 1, solve_time=elapsed,
-                objective=result.objective, margin=result.margin, decay_rate=result.decay_rate,
-                certified=result.certified, reach_residual=best, dims=result.dims,
-                q_g=result.q_g, gains=result.gains, dn=result.dn, slopes=result.slopes,
-                f_n=result.f_n, f_t=result.f_t, tau_star=result.tau_star,
-            ))  # fmt: skip
+            records.append(CellRecord.solved(head, result, iterations=iterations, attempts=a + 1,
+                                             solve_time=elapsed, reach_residual=best))  # fmt: skip
             if result.success:
                 prev = result
     return records
@@ -124,26 +108,32 @@ class _Solvers:
         return self._margin_nlp
 
 
-_SOLVERS: OrderedDict = OrderedDict()
+def build_solvers(spec: SynthesisSpec) -> _Solvers:
+    """Build the model and the co-design NLP of ``spec`` (use :func:`solvers_for`)."""
+    start = time.perf_counter()
+    model = GraspModel(spec.topology, spec.contact_law, spec.controller)
+    problem = spec.problem(model)
+    nlp = build_nlp(problem, spec.options)
+    return _Solvers(model, problem, nlp, time.perf_counter() - start)
 
 
 def solvers_for(spec: SynthesisSpec) -> _Solvers:
-    """The model and NLPs of ``spec``, cached per process by :meth:`SynthesisSpec.key`."""
-    key = spec.key()
-    if key not in _SOLVERS:
-        start = time.perf_counter()
-        model = GraspModel(spec.topology, spec.contact_law, spec.controller)
-        problem = spec.problem(model)
-        nlp = build_nlp(problem, spec.options)
-        _SOLVERS[key] = _Solvers(model, problem, nlp, time.perf_counter() - start)
-        while len(_SOLVERS) > 4:
-            _SOLVERS.popitem(last=False)
-    _SOLVERS.move_to_end(key)
-    return _SOLVERS[key]
+    """The model and NLPs of ``spec``, built once per process.
+
+    The cache is the executors' own (:func:`codesign.parallel.process_state`),
+    keyed by the spec's content: pool and Dask workers that got the spec with
+    their units, and the parent, each build it once.
+    """
+    return process_state(build_solvers, spec)
+
+
+def unit_task(solvers: _Solvers, unit: SynthesisUnit) -> list[CellRecord]:
+    """Executor entry point: :func:`solve_unit` with the worker's cached solvers."""
+    return solve_unit(solvers.nlp, unit)
 
 
 def run_unit(spec: SynthesisSpec, unit: SynthesisUnit) -> list[CellRecord]:
-    """:func:`solve_unit` with the NLP of this process's cache (for executors)."""
+    """:func:`solve_unit` with the NLP of this process's cache."""
     return solve_unit(solvers_for(spec).nlp, unit)
 
 
@@ -224,6 +214,6 @@ def intersect(feasible, indices, n_samples, margin) -> Intersection:
             else "no cell is feasible for every object"
         )
     return Intersection(
-        _frozen(count, int), _frozen(coverage), _frozen(best), _frozen(common, bool),
-        _frozen(order, int), best_cell, reason,
+        frozen(count, int), frozen(coverage), frozen(best), frozen(common, bool),
+        frozen(order, int), best_cell, reason,
     )  # fmt: skip

@@ -13,26 +13,31 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 
 import numpy as np
 
+from codesign._util import frozen
 from codesign.model import ContactGeometry
 from codesign.objects import Boundary
-from codesign.planning import (
+from codesign.parallel import Executor, SerialExecutor
+from codesign.scenario import (
     STATUS_FORCE,
     STATUS_PRESELECT,
     CombinationSet,
     ForceStage,
-    _frozen,
     body_boundary,
     enumerate_combinations,
     force_stage,
-    friction_coefficient,
     pad_radii,
     penetration_bounds,
 )
-from codesign.synthesis._cells import Intersection, intersect, run_unit, solve_unit, solvers_for
+from codesign.synthesis._cells import (
+    Intersection,
+    build_solvers,
+    intersect,
+    solvers_for,
+    unit_task,
+)
 from codesign.synthesis._refine import RefinedDesign, refine
 from codesign.synthesis._spec import SynthesisSpec, SynthesisUnit
 
@@ -146,7 +151,7 @@ def _units(spec, s, boundary, combos, fs, outline, problem, radii, lower, upper)
                              fs.slopes[j])
             for j, r in zip(ids, rows, strict=True)
         )  # fmt: skip
-        units.append(SynthesisUnit(s, _frozen(ids, int), combs, dn_lo.reshape(rows.shape),
+        units.append(SynthesisUnit(s, frozen(ids, int), combs, dn_lo.reshape(rows.shape),
                                    dn_hi.reshape(rows.shape), lower, upper, spec.attempts,
                                    spec.reach_tol))  # fmt: skip
     return units
@@ -170,9 +175,9 @@ def _study(name, boundary, outline, combos, fs, records, n_cells, model) -> Scen
         for key in out:
             out[key][j, c] = getattr(r, key)
     return ScenarioStudy(
-        name, boundary, outline[0], outline[1], combos, fs, _frozen(feasible, bool),
-        _frozen(status, str), _frozen(message, str), iterations=_frozen(iterations, int),
-        **{key: _frozen(v) for key, v in out.items()},
+        name, boundary, outline[0], outline[1], combos, fs, frozen(feasible, bool),
+        frozen(status, str), frozen(message, str), iterations=frozen(iterations, int),
+        **{key: frozen(v) for key, v in out.items()},
     )  # fmt: skip
 
 
@@ -192,7 +197,7 @@ def prepare(spec: SynthesisSpec) -> tuple:
     radii, out = pad_radii(model), []
     for scen in spec.scenarios:
         boundary = body_boundary(scen, spec.samples)
-        rule = (friction_coefficient(problem), scen.body_wrench(), problem.f_min)
+        rule = (problem.friction_cone(), scen.body_wrench(), problem.f_min)
         pre = spec.preselect and problem.f_min <= problem.f_max
         combos = enumerate_combinations(boundary, model.k, ordered=spec.ordered,
                                         preselect=rule if pre else None)  # fmt: skip
@@ -201,18 +206,31 @@ def prepare(spec: SynthesisSpec) -> tuple:
     return tuple(out)
 
 
-def run_synthesis(spec: SynthesisSpec, *, progress: Callable | None = None, executor=None):
+def run_synthesis(
+    spec: SynthesisSpec,
+    *,
+    progress: Callable[[str, int, int], None] | None = None,
+    executor: Executor | None = None,
+    stored: Callable[[SynthesisUnit], list | None] | None = None,
+    on_unit: Callable[[list], None] | None = None,
+):
     """Run Algorithm 6.1 for ``spec``.
 
     Parameters
     ----------
     spec : SynthesisSpec
     progress : callable, optional
-        ``progress(done, total)`` after each unit, counting (combination, cell) pairs.
-    executor : callable, optional
-        ``executor(function, units) -> iterable of record lists`` (e.g. a process
-        pool's ``map``); ``function`` is ``partial(run_unit, spec)``, picklable.
-        Default: in this process.
+        ``progress(stage, done, total)``: stage ``"solve"`` counts (combination,
+        cell) pairs as units finish (the only count of them), ``"refine"`` 0/1
+        then 1/1.
+    executor : codesign.parallel.Executor, optional
+        Where the work units run (a process pool, Dask); default this process.
+        Workers build the solvers once each (:func:`solvers_for`).
+    stored : callable, optional
+        ``stored(unit) -> records or None``: records of a unit already done (a
+        resumed run); such units are not solved again.
+    on_unit : callable, optional
+        ``on_unit(records)`` as each *solved* unit finishes (e.g. to write it).
 
     Returns
     -------
@@ -231,18 +249,35 @@ def run_synthesis(spec: SynthesisSpec, *, progress: Callable | None = None, exec
         units += _units(spec, s, boundary, combos, fs, outline, problem, radii, lower, upper)
     t_force = time.perf_counter() - start
     total = sum(len(u.combination_ids) for u in units) * n_cells
-    done, records = 0, [[] for _ in spec.scenarios]
+    count, records = [0], [[] for _ in spec.scenarios]
     start = time.perf_counter()
-    if progress is not None:
-        progress(0, total)
-    results = (executor(partial(run_unit, spec), units) if executor is not None
-               else (solve_unit(solvers.nlp, u) for u in units))  # fmt: skip
-    for recs in results:
+
+    def collect(recs) -> None:
         for r in recs:
             records[r.scenario].append(r)
-        done += len(recs)
+        count[0] += len(recs)
         if progress is not None:
-            progress(done, total)
+            progress("solve", count[0], total)
+
+    pending = []
+    for unit in units:
+        done = stored(unit) if stored is not None else None
+        if done is None:
+            pending.append(unit)
+        else:
+            collect(done)
+    if progress is not None and count[0] == 0:
+        progress("solve", 0, total)
+
+    def finished(_index: int, recs: list) -> None:
+        if on_unit is not None:
+            on_unit(recs)
+        collect(recs)
+
+    if executor is None:
+        executor = SerialExecutor()
+    executor.map_units(unit_task, pending, setup=build_solvers, setup_args=(spec,),
+                       on_result=finished)  # fmt: skip
     t_nlp = time.perf_counter() - start
     studies = tuple(_study(*prep, records[s], n_cells, model) for s, prep in enumerate(prepared))
     inter = intersect([st.feasible for st in studies],
@@ -250,7 +285,11 @@ def run_synthesis(spec: SynthesisSpec, *, progress: Callable | None = None, exec
                       [st.boundary.n for st in studies], [st.margin for st in studies])  # fmt: skip
     refined, start = None, time.perf_counter()
     if spec.refine and inter.best_cell >= 0:
+        if progress is not None:
+            progress("refine", 0, 1)
         refined = refine(spec, studies, inter.best_cell)
+        if progress is not None:
+            progress("refine", 1, 1)
     t_refine = time.perf_counter() - start
     message = inter.reason
     if inter.best_cell < 0:
@@ -263,6 +302,6 @@ def run_synthesis(spec: SynthesisSpec, *, progress: Callable | None = None, exec
         message = f"refinement failed: {refined.message or refined.status}"
     return SynthesisResult(
         spec, studies, lower, upper, inter, inter.best_cell, refined,
-        inter.best_cell >= 0 and (refined is None or refined.success), message, done,
+        inter.best_cell >= 0 and (refined is None or refined.success), message, count[0],
         SynthesisTimings(solvers.build_time, t_force, t_nlp, t_refine, time.perf_counter() - t_all),
     )  # fmt: skip

@@ -16,11 +16,10 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from codesign.model import GraspPoint
-from codesign.nlp import verify
-from codesign.planning import (
+from codesign._util import frozen
+from codesign.nlp import Verification, verify
+from codesign.scenario import (
     ReachTask,
-    _frozen,
     pad_radii,
     penetration_bounds,
     reach_solver,
@@ -34,37 +33,46 @@ from codesign.synthesis._spec import SynthesisSpec
 # ---------------------------------------------------------------------------
 
 
+def _record(name: str, doc: str) -> property:
+    """A read-only attribute of :class:`RefinedScenario` read from its solution record."""
+    return property(lambda self: getattr(self.verification, name), doc=doc)
+
+
 @dataclass(frozen=True, eq=False)
 class RefinedScenario:
     """One (object, combination) of the refined design, re-verified from the model.
 
-    ``success`` is :func:`codesign.nlp.verify`'s verdict (equilibrium, forces,
-    friction, torques, eigenvalues and the criterion); ``simulation`` is the
-    nonlinear simulation's verdict (``decays``, ``grows``, ``contact lost``,
-    ``slipped``, ``not run`` or ``failed: ...``) with its fitted rate and the
-    eigenvalues' rate [1/s].
+    ``verification`` is :func:`codesign.nlp.verify`'s solution record (equilibrium,
+    forces, friction, torques, eigenvalues and the criterion); its ``ok`` is
+    ``success`` and its fields (``margin``, ``decay_rate``, ``certified``,
+    ``q_g``, ``gains``, ``dn``, ``slopes``, ``f_n``, ``f_t``, ``tau_star``,
+    ``point``) read through. ``simulation`` is the nonlinear simulation's verdict
+    (``decays``, ``grows``, ``contact lost``, ``slipped``, ``not run`` or
+    ``failed: ...``) with its fitted rate and the eigenvalues' rate [1/s].
     """
 
     scenario: int
     object_name: str
     combination: int
     indices: np.ndarray
-    success: bool
-    message: str
-    margin: float
-    decay_rate: float
-    certified: bool
-    q_g: np.ndarray
-    gains: np.ndarray
-    dn: np.ndarray
-    slopes: np.ndarray
-    f_n: np.ndarray
-    f_t: np.ndarray
-    tau_star: np.ndarray
-    point: GraspPoint | None
+    verification: Verification
     simulation: str = "not run"
     simulated_rate: float = math.nan
     predicted_rate: float = math.nan
+
+    success = _record("ok", "The refined grasp passed every check.")
+    message = _record("message", "The failed checks (empty on success).")
+    point = _record("point", "The grasp as a model input, ``tau_star`` set.")
+    margin = _record("margin", "Criterion margin [-].")
+    decay_rate = _record("decay_rate", "−max Re λ(A) [1/s].")
+    certified = _record("certified", "The numeric criterion certifies the grasp.")
+    q_g = _record("q_g", "Joint configuration [rad or m].")
+    gains = _record("gains", "Controller gains.")
+    dn = _record("dn", "Penetrations [m].")
+    slopes = _record("slopes", "Loading slopes [-].")
+    f_n = _record("f_n", "Normal contact forces [N].")
+    f_t = _record("f_t", "Tangential contact forces [N].")
+    tau_star = _record("tau_star", "Feed-forward torques [N·m or N].")
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,30 +149,26 @@ def _multi_scenario(solvers, combs, starts, lo, hi, share_gains):
             [x[r * n : (r + 1) * n] for r in range(len(combs))], float(x[-1]))  # fmt: skip
 
 
-def _checked(spec, solvers, pick, _comb, point, simulate) -> RefinedScenario:
-    """Re-verify a refined grasp from the model and simulate it."""
+def _checked(spec, solvers, pick, point) -> RefinedScenario:
+    """A refined grasp re-verified from the model: its solution record."""
     s, j, indices = pick
     try:
-        ok, why, lin, crit, contacts, tau, _ = verify(solvers.problem, spec.options, point)
+        record = verify(solvers.problem, spec.options, point)
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-        nan = np.full(solvers.model.k, np.nan)
-        return RefinedScenario(s, spec.scenarios[s].name, j, indices, False, f"verify raised {exc}",
-                               math.nan, math.nan, False, point.q[3:], point.gains, nan,
-                               point.slopes, nan, nan, np.full(solvers.model.n_g, np.nan),
-                               point)  # fmt: skip
-    point = replace(point, tau_star=tau)
-    verdict, rate, predicted = "not run", math.nan, math.nan
-    if simulate and ok:
-        try:
-            sim = solvers.simulator.run(point)
-            verdict, rate, predicted = sim.verdict, sim.rate, sim.predicted_rate
-        except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-            verdict = f"failed: {exc}"
-    return RefinedScenario(
-        s, spec.scenarios[s].name, j, indices, ok, why, float(crit.margin), lin.decay_rate,
-        bool(crit.certified), point.q[3:], point.gains, contacts.dn, point.slopes, contacts.f_n,
-        contacts.f_t, tau, point, verdict, rate, predicted,
-    )  # fmt: skip
+        record = Verification.failed(solvers.model, point, f"verify raised {exc}")
+    return RefinedScenario(s, spec.scenarios[s].name, j, indices, record)
+
+
+def _simulated(solvers, case: RefinedScenario, simulate: bool) -> RefinedScenario:
+    """``case`` with the nonlinear simulation's verdict (verified grasps only)."""
+    if not (simulate and case.success):
+        return case
+    try:
+        sim = solvers.simulator.run(case.point)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        return replace(case, simulation=f"failed: {exc}")
+    return replace(case, simulation=sim.verdict, simulated_rate=sim.rate,
+                   predicted_rate=sim.predicted_rate)  # fmt: skip
 
 
 T_MAX = 0.999  # cap of the refinement's worst-case margin [-]
@@ -184,7 +188,7 @@ def _attempt(spec, solvers, picks, combs, starts, lo, hi, modes=None):
                 x[sl.dims] = xs[0][sl.dims]
                 if share:
                     x[sl.gains] = xs[0][sl.gains]
-            checked = tuple(_checked(spec, solvers, pk, c, mnlp.point(c, x), False)
+            checked = tuple(_checked(spec, solvers, pk, mnlp.point(c, x))
                             for pk, c, x in zip(picks, combs, xs, strict=True))  # fmt: skip
             if all(r.success for r in checked):
                 return share, status, iters, elapsed, xs[0][mnlp.layout.dims], checked
@@ -259,12 +263,11 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
                 dropped.append(cand[1][:2])
             else:
                 kept, (share, status, _, _, dims, checked) = trial, res
-        checked = tuple(_checked(spec, solvers, (r.scenario, r.combination, r.indices), None,
-                                 r.point, simulate) for r in checked)  # fmt: skip
+        checked = tuple(_simulated(solvers, r, simulate) for r in checked)
         method = f"multi-scenario NLP, {'shared' if share else 'per-scenario'} gains"
         message = f"not served (object, combination): {dropped}" if dropped else ""
         return RefinedDesign(method, status, message, all(r.success for r in checked), cell,
-                             _frozen(dims), min(r.margin for r in checked), iters, elapsed,
+                             frozen(dims), min(r.margin for r in checked), iters, elapsed,
                              checked)  # fmt: skip
     # fallback: common dimensions, each base scenario re-solved with them fixed
     picks, combs, starts = ([c[i] for c in base] for i in (1, 2, 3))
@@ -277,10 +280,13 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
         if best is None or score > best[0]:
             best = (score, d, results)
     (n_ok, worst), dims, results = best
-    checked = tuple(_checked(spec, solvers, pk, None, r.point, simulate)
-                    for pk, r in zip(picks, results, strict=True))  # fmt: skip
+    checked = tuple(
+        _simulated(solvers, RefinedScenario(pk[0], spec.scenarios[pk[0]].name, pk[1], pk[2],
+                                            r.verification), simulate)
+        for pk, r in zip(picks, results, strict=True)
+    )  # fmt: skip
     message = (f"multi-scenario NLP failed ({status}); common dimensions serve {n_ok} of"
                f" {len(picks)} scenarios")  # fmt: skip
     return RefinedDesign("common dimensions, re-solved per scenario", status, message,
-                         all(r.success for r in checked), cell, _frozen(dims), worst, iters,
+                         all(r.success for r in checked), cell, frozen(dims), worst, iters,
                          elapsed, checked)  # fmt: skip

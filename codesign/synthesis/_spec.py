@@ -9,19 +9,19 @@ Import convention::
 
 from __future__ import annotations
 
-import hashlib
-import pickle
+import math
 from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
 
+from codesign._util import frozen, vector
 from codesign.contact import ContactLaw
 from codesign.errors import ModelError
 from codesign.kinematics import Topology
 from codesign.model import GraspModel
 from codesign.nlp import GraspProblem, NLPOptions
-from codesign.planning import ObjectScenario, _frozen, _vector
+from codesign.scenario import ObjectScenario
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,8 +115,8 @@ class SynthesisSpec:
         lo = topo.dimension_lower if self.dims_lower is None else self.dims_lower
         hi = topo.dimension_upper if self.dims_upper is None else self.dims_upper
         lo, hi = (
-            _vector(owner, "dims_lower", lo, nd, "m"),
-            _vector(owner, "dims_upper", hi, nd, "m"),
+            vector(owner, "dims_lower", lo, nd, "m"),
+            vector(owner, "dims_upper", hi, nd, "m"),
         )
         if np.any(lo > hi):
             raise ModelError(f"{owner}: dims_lower must be <= dims_upper, got {lo} and {hi}")
@@ -161,7 +161,7 @@ class SynthesisSpec:
         for idx in np.ndindex(*self.cells):
             lower.append([e[i] for e, i in zip(edges, idx, strict=True)])
             upper.append([e[i + 1] for e, i in zip(edges, idx, strict=True)])
-        return _frozen(lower), _frozen(upper)
+        return frozen(lower), frozen(upper)
 
     def problem(self, model: GraspModel | None = None) -> GraspProblem:
         """The :class:`~codesign.nlp.GraspProblem` (builds the model unless given)."""
@@ -175,13 +175,6 @@ class SynthesisSpec:
             clearance=self.clearance, outline_samples=self.outline_samples,
             link_samples=self.link_samples,
         )  # fmt: skip
-
-    def key(self) -> str:
-        """Content hash of the spec (the worker cache key)."""
-        try:
-            return hashlib.sha256(pickle.dumps(self)).hexdigest()
-        except (pickle.PicklingError, TypeError, AttributeError):
-            return f"id-{id(self)}"
 
 
 # ---------------------------------------------------------------------------
@@ -256,3 +249,35 @@ class CellRecord:
     f_n: np.ndarray
     f_t: np.ndarray
     tau_star: np.ndarray
+
+    @classmethod
+    def solved(cls, head: dict, result, *, iterations: int, attempts: int, solve_time: float,
+               reach_residual: float) -> CellRecord:  # fmt: skip
+        """The record of a (combination, cell) the NLP solved: ``result``'s solution record.
+
+        ``head`` holds ``scenario``, ``combination`` and ``cell``; ``result`` is the
+        last attempt's :class:`~codesign.nlp.CodesignResult`; ``iterations`` and
+        ``solve_time`` [s] are summed over the ``attempts``.
+        """
+        v = result.verification
+        return cls(
+            **head, success=result.success, status=result.status, message=result.message,
+            iterations=iterations, attempts=attempts, solve_time=solve_time,
+            objective=result.objective, margin=v.margin, decay_rate=v.decay_rate,
+            certified=v.certified, reach_residual=reach_residual, dims=v.dims, q_g=v.q_g,
+            gains=v.gains, dn=v.dn, slopes=v.slopes, f_n=v.f_n, f_t=v.f_t, tau_star=v.tau_star,
+        )  # fmt: skip
+
+    @classmethod
+    def unsolved(cls, model, head: dict, *, status: str, message: str,
+                 reach_residual: float) -> CellRecord:  # fmt: skip
+        """The record of a (combination, cell) that never reached the NLP (NaN arrays)."""
+        nan = lambda n: np.full(n, np.nan)  # noqa: E731
+        k, ng = model.k, model.n_g
+        return cls(
+            **head, success=False, status=status, message=message, iterations=0, attempts=0,
+            solve_time=0.0, objective=math.nan, margin=math.nan, decay_rate=math.nan,
+            certified=False, reach_residual=reach_residual, dims=nan(model.topology.n_dims),
+            q_g=nan(ng), gains=nan(model.controller.n_gains), dn=nan(k), slopes=nan(k),
+            f_n=nan(k), f_t=nan(k), tau_star=nan(ng),
+        )  # fmt: skip

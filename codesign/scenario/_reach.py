@@ -1,10 +1,10 @@
 """Batched reach search placing the pads on the contacts: :class:`ReachSolver`
-and its helpers (private; re-exported by :mod:`codesign.planning`).
+and its helpers (private; re-exported by :mod:`codesign.scenario`).
 
 Import convention::
 
     import codesign as cds
-    from codesign.planning import ObjectScenario, Planner, PlanOptions
+    from codesign.scenario import ReachTask, reach_solver, world_contacts
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from codesign._util import frozen, rotation
 from codesign.model import GraspModel
 from codesign.nlp import CodesignNLP, CodesignResult, Combination
-from codesign.planning._scenario import _frozen, _rotation
 
 # ---------------------------------------------------------------------------
 # reachability: placements of the pads on the contacts
@@ -199,8 +199,8 @@ class ReachSolver:
                     keep.append(int(i))
             kk = np.array(keep, dtype=int)
             out.append(Placements(
-                _frozen(res[kk]), _frozen(clear[kk]), _frozen(zz[kk, :ng]),
-                _frozen(zz[kk, ng : ng + nd]), _frozen(zz[kk, ng + nd :]),
+                frozen(res[kk]), frozen(clear[kk]), frozen(zz[kk, :ng]),
+                frozen(zz[kk, ng : ng + nd]), frozen(zz[kk, ng + nd :]),
             ))  # fmt: skip
         return out
 
@@ -217,7 +217,7 @@ def reach_solver(nlp: CodesignNLP) -> ReachSolver:
 
 def world_contacts(comb: Combination):
     """Contact points and normals (k, 2) and the outline (points, normals) in the world."""
-    rot = _rotation(comb.pose[2])
+    rot = rotation(comb.pose[2])
     points = comb.geometry.points @ rot.T + comb.pose[:2]
     outline = (comb.outline_points @ rot.T + comb.pose[:2], comb.outline_normals @ rot.T)
     return points, comb.geometry.normals @ rot.T, outline

@@ -1,10 +1,10 @@
 """Object scenarios, body-frame boundaries, k-combinations and the force stage
-(private; re-exported by :mod:`codesign.planning`).
+(private; re-exported by :mod:`codesign.scenario`).
 
 Import convention::
 
     import codesign as cds
-    from codesign.planning import ObjectScenario, Planner, PlanOptions
+    from codesign.scenario import ObjectScenario, enumerate_combinations, force_stage
 """
 
 from __future__ import annotations
@@ -16,37 +16,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from codesign import forces
+from codesign._util import frozen, rotation, vector
 from codesign.contact import effective_radius
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry, GraspModel
 from codesign.nlp import Combination, GraspProblem
 from codesign.objects import Boundary, Shape
 
-PLAN_MODES = ("discrete", "continuous")
 STATUS_PRESELECT = "Preselect_Rejected"
 STATUS_FORCE = "Force_Infeasible"
 STATUS_UNREACHABLE = "Unreachable"
 STATUS_COLLISION = "Collision"
 STATUS_PRUNED = "Pruned_By_Bound"
 STATUS_SKIPPED = "Not_Evaluated"
-
-
-def _frozen(value, dtype=float) -> np.ndarray:
-    arr = np.array(value, dtype=dtype)
-    arr.setflags(write=False)
-    return arr
-
-
-def _vector(owner: str, name: str, value, n: int, unit: str) -> np.ndarray:
-    arr = np.array(value, dtype=float).reshape(-1)
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise ModelError(f"{owner}: {name} must be {n} finite numbers [{unit}], got {value!r}")
-    return _frozen(arr)
-
-
-def _rotation(theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 # ---------------------------------------------------------------------------
@@ -98,7 +80,7 @@ class ObjectScenario:
             ("wrench", 3, "N, N, N·m"),
             ("gravity", 2, "m/s^2"),
         ):
-            object.__setattr__(self, name, _vector(owner, name, getattr(self, name), n, unit))
+            object.__setattr__(self, name, vector(owner, name, getattr(self, name), n, unit))
         for name, unit in (("mass", "kg"), ("inertia", "kg m^2")):
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value > 0):
@@ -138,12 +120,12 @@ class ObjectScenario:
 
     def body_wrench(self) -> np.ndarray:
         """External wrench plus weight in the body frame [N, N, N·m] (:mod:`codesign.forces`)."""
-        force = _rotation(self.pose[2]).T @ (self.wrench[:2] + self.mass * self.gravity)
+        force = rotation(self.pose[2]).T @ (self.wrench[:2] + self.mass * self.gravity)
         return np.array([force[0], force[1], self.wrench[2]])
 
     def to_world(self, points, normals) -> tuple[np.ndarray, np.ndarray]:
         """Body-frame points [m] and normals, shape (..., 2), in the world."""
-        rot = _rotation(self.pose[2])
+        rot = rotation(self.pose[2])
         return np.asarray(points) @ rot.T + self.pose[:2], np.asarray(normals) @ rot.T
 
     def outline(self, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -198,17 +180,6 @@ class CombinationSet:
         return self.indices.shape[0]
 
 
-def friction_coefficient(problem: GraspProblem) -> float:
-    """The NLP's own friction cone as a force ratio: ``force_ratio(slope_max)`` [-].
-
-    The force stage uses exactly the NLP's cone, so it is a relaxation of the
-    NLP: every NLP solution is force-stage feasible and Σ|F|² of the force stage
-    is a lower bound of the NLP's (used by :mod:`codesign.planning` to prune).
-    """
-    law = problem.model.contact_law
-    return float(min(abs(float(law.force_ratio(problem.slope_max))), law.mu))
-
-
 def enumerate_combinations(
     boundary: Boundary, k: int, *, ordered: bool = True, preselect=None
 ) -> CombinationSet:
@@ -240,7 +211,7 @@ def enumerate_combinations(
             boundary.points[idx], boundary.normals[idx], mu, wrench, f_min=max(f_min, 0.0)
         )
         kept, reasons = np.array(sel.feasible, dtype=bool), tuple(sel.reasons)
-    return CombinationSet(_frozen(idx, int), _frozen(kept, bool), tuple(reasons))
+    return CombinationSet(frozen(idx, int), frozen(kept, bool), tuple(reasons))
 
 
 @dataclass(frozen=True, eq=False)
@@ -298,13 +269,14 @@ def force_stage(
     scenario : ObjectScenario
         Loads and pose of the object.
     problem : GraspProblem
-        Force limits and friction margin (the NLP's cone, :func:`friction_coefficient`).
+        Force limits and friction margin (the NLP's cone,
+        :meth:`~codesign.nlp.GraspProblem.friction_cone`).
     pad_radii : array_like (k,)
         Pad radii [m] for the inverse contact law.
     """
     m, k = combos.indices.shape
     law = problem.model.contact_law
-    mu = friction_coefficient(problem)
+    mu = problem.friction_cone()
     out = {
         "f_n": np.full((m, k), np.nan), "f_t": np.full((m, k), np.nan),
         "forces": np.full((m, k, 2), np.nan), "objective": np.full(m, np.nan),
@@ -335,8 +307,8 @@ def force_stage(
             out["dn"][ok], out["slopes"][ok] = load.dn, load.c
             out["pad_centres"][ok], out["approach"][ok] = load.pad_centres, load.approach
     return ForceStage(
-        _frozen(feasible, bool), _frozen(status, str), _frozen(reason, str),
-        **{name: _frozen(v) for name, v in out.items()}, mu_eff=mu,
+        frozen(feasible, bool), frozen(status, str), frozen(reason, str),
+        **{name: frozen(v) for name, v in out.items()}, mu_eff=mu,
     )  # fmt: skip
 
 

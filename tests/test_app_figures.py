@@ -1,4 +1,4 @@
-"""Tests of codesign.figures: designs rebuilt from a results file, maps appended, figures."""
+"""Tests of codesign.app (stored, maps, figures): designs rebuilt from a file, maps, figures."""
 
 from __future__ import annotations
 
@@ -16,12 +16,15 @@ import pytest
 from matplotlib.image import imread
 from test_seed000 import CELL_HI, CELL_LO, _whole_arm
 
-from codesign import figures, results
+from codesign import results
+from codesign.app import figures, stored
+from codesign.app import maps as app_maps
+from codesign.errors import ModelError
 from codesign.maps import gain_section
 from codesign.nlp import NLPOptions, build_nlp
 from codesign.objects import Ellipse
-from codesign.planning import CombinationSet, ForceStage
 from codesign.results import FeasibilityRow, ResultsWriter
+from codesign.scenario import CombinationSet, ForceStage
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "whole_arm_ellipse.toml"
 SAMPLES = 12  # boundary samples of the stored object
@@ -90,7 +93,7 @@ def test_design_point_rebuilds_the_grasp_and_its_linearisation_from_the_file_alo
     results_file, designed
 ):
     model, comb, result = designed
-    model2, point, shape = figures.design_point(results_file, "best")
+    model2, point, shape = stored.design_point(results_file, "best")
     assert model2 is not model and model2.topology.name == "whole_arm_2r"
     assert model2.contact_law.describe() == model.contact_law.describe()
     original = result.point
@@ -111,11 +114,11 @@ def test_design_point_refuses_a_file_whose_study_does_not_rebuild_the_design(tmp
     assert text != STUDY.read_text()
     path = _write(tmp_path / "changed.h5", designed, text)
     with pytest.raises(ValueError, match="Kp rebuilt from the file differs"):
-        figures.design_point(path, "best")
-    model, _, _ = figures.design_point(path, "best", check=False)
+        stored.design_point(path, "best")
+    model, _, _ = stored.design_point(path, "best", check=False)
     assert model.contact_law.G == 0.6e6
     with pytest.raises(ValueError, match="no design 'nope'"):
-        figures.design_point(path, "nope")
+        stored.design_point(path, "nope")
 
 
 # ---------------------------------------------------------------------------
@@ -140,7 +143,7 @@ def test_compute_map_appends_a_map_that_reads_back_with_named_axes(
     path = tmp_path / "append.h5"
     path.write_bytes(results_file.read_bytes())
     ranges = [(-300.0, 300.0), (-80.0, 80.0)]
-    name = figures.compute_map(path, "best", ("kpas", "kdas"), resolution=11, ranges=ranges)
+    name = app_maps.compute_map(path, "best", ("kpas", "kdas"), resolution=11, ranges=ranges)
     assert name == "best_kpas_kdas"
     expected = gain_section(model, result.point, ("kpas", "kdas"), ranges=ranges, resolution=11)
     with warnings.catch_warnings():
@@ -172,12 +175,12 @@ def test_compute_map_refuses_to_replace_a_map_unless_told(tmp_path, results_file
     path = tmp_path / "again.h5"
     path.write_bytes(results_file.read_bytes())
     with pytest.raises(ValueError, match="already has a map 'best_kps_kds'"):
-        figures.compute_map(path, "best", ("kps", "kds"), resolution=5)
-    with pytest.raises(ValueError, match="unknown gain 'kq'"):
-        figures.compute_map(path, "best", ("kq", "kds"), resolution=5)
+        app_maps.compute_map(path, "best", ("kps", "kds"), resolution=5)
+    with pytest.raises(ModelError, match=r"two different gains of design 'best'.*got kq,kds"):
+        app_maps.compute_map(path, "best", ("kq", "kds"), resolution=5)
     with pytest.raises(ValueError, match="axes must be two gain names"):
-        figures.compute_map(path, "best", ("kps",), resolution=5)
-    name = figures.compute_map(path, "best", ("kps", "kds"), resolution=5, overwrite=True)
+        app_maps.compute_map(path, "best", ("kps",), resolution=5)
+    name = app_maps.compute_map(path, "best", ("kps", "kds"), resolution=5, overwrite=True)
     with results.open(path) as res:
         assert res.maps[name].margin.shape == (5, 5)
 
@@ -253,7 +256,7 @@ def test_a_design_without_an_object_group_takes_mass_from_D_and_loads_from_the_s
     with ResultsWriter(path, STUDY.read_text(), "bare") as out:
         out.write_design("best", result, model)
         out.complete()
-    _, point, shape = figures.design_point(path, "best")
+    _, point, shape = stored.design_point(path, "best")
     assert point.mass == pytest.approx(comb.mass, rel=1e-15)
     assert point.inertia == pytest.approx(comb.inertia, rel=1e-15)
     np.testing.assert_allclose(point.gravity, [0.0, -9.81], rtol=1e-15)

@@ -24,7 +24,7 @@ horizontal and that wrench vanishes.
 Import convention::
 
     import codesign as cds
-    from codesign import thresholds
+    from codesign.app import thresholds
 
     curves = thresholds.study_threshold_curves(cds.study.load("studies/two_finger_trapezoid.toml"))
     curves.exact_threshold_deg        # (n_aspect, n_height) [deg]
@@ -40,7 +40,9 @@ import casadi as ca
 import numpy as np
 
 import gripper_topologies
+from codesign._util import positive
 from codesign.contact import ContactLaw
+from codesign.errors import ModelError
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
 from codesign.objects import Polygon
 from codesign.stability import criterion, decay_rate
@@ -59,13 +61,6 @@ __all__ = [
 
 SEED_001_THRESHOLD_DEG = 12.68  # seed 001's published "stable for φ < 12.68°" [deg]
 _DEFAULT_DN = 1e-6  # seed 001's printed penetration "δn = 1 µm" [m]
-
-
-def _positive(owner: str, name: str, value, unit: str) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{owner}: {name} must be > 0 [{unit}], got {value}")
-    return value
 
 
 def slope_for_angle(law: ContactLaw, phi) -> np.ndarray:
@@ -88,10 +83,10 @@ def slope_for_angle(law: ContactLaw, phi) -> np.ndarray:
     """
     phi = np.asarray(phi, dtype=float)
     if not np.all(np.abs(phi) < np.pi / 2):
-        raise ValueError(f"slope_for_angle: phi must be in (-pi/2, pi/2) [rad], got {phi}")
+        raise ModelError(f"slope_for_angle: phi must be in (-pi/2, pi/2) [rad], got {phi}")
     unit = float(law.force_ratio(1.0))
     if not (math.isfinite(unit) and unit > 0):
-        raise ValueError(f"slope_for_angle: law.force_ratio(1) must be > 0 [-], got {unit}")
+        raise ModelError(f"slope_for_angle: law.force_ratio(1) must be > 0 [-], got {unit}")
     return np.tan(phi) / unit
 
 
@@ -149,21 +144,21 @@ def trapezoid_grasp(
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         A parameter out of range; the message names it and its value.
     """
     owner = "trapezoid_grasp"
-    wb = _positive(owner, "width_bottom", width_bottom, "m")
-    wt = _positive(owner, "width_top", width_top, "m")
-    h = _positive(owner, "height", height, "m")
-    r = _positive(owner, "pad_radius", pad_radius, "m")
-    dn = _positive(owner, "dn", dn, "m")
+    wb = positive(owner, "width_bottom", width_bottom, "m")
+    wt = positive(owner, "width_top", width_top, "m")
+    h = positive(owner, "height", height, "m")
+    r = positive(owner, "pad_radius", pad_radius, "m")
+    dn = positive(owner, "dn", dn, "m")
     if wb == wt:
-        raise ValueError(f"{owner}: width_top must differ from width_bottom [m], got {wt}")
+        raise ModelError(f"{owner}: width_top must differ from width_bottom [m], got {wt}")
     if not 0.0 < float(contact_height) < 1.0:
-        raise ValueError(f"{owner}: contact_height must be in (0, 1) [-], got {contact_height}")
+        raise ModelError(f"{owner}: contact_height must be in (0, 1) [-], got {contact_height}")
     if dn >= r:
-        raise ValueError(f"{owner}: dn must be < pad_radius {r} [m], got {dn}")
+        raise ModelError(f"{owner}: dn must be < pad_radius {r} [m], got {dn}")
     model = GraspModel(gripper_topologies.load("fixture", k=2, pad_radius=r), law)
     point = _trapezoid_point(
         model, wb, wt, h, float(contact_height), r, dn, float(phi), density, thickness
@@ -273,7 +268,7 @@ def _linearize_slopes(model: GraspModel, point: GraspPoint, slopes: np.ndarray):
     unbalanced point is minus the wrench that makes each grasp an equilibrium.
     """
     if model.n_g:
-        raise ValueError(f"_linearize_slopes: fixture models only, got n_g = {model.n_g}")
+        raise ModelError(f"_linearize_slopes: fixture models only, got n_g = {model.n_g}")
     n, N = model.n, slopes.shape[0]
     fun = model.linearization.map(N)
     tile = lambda v: np.tile(np.asarray(v, dtype=float).reshape(-1, 1), (1, N))  # noqa: E731
@@ -358,7 +353,7 @@ def threshold_curves(
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         On empty or out-of-range grids or parameters.
     """
     owner = "threshold_curves"
@@ -366,17 +361,17 @@ def threshold_curves(
     heights = np.atleast_1d(np.asarray(contact_heights, dtype=float))
     phis = np.atleast_1d(np.asarray(phis_deg, dtype=float))
     if ars.ndim != 1 or ars.size == 0 or not np.all(np.isfinite(ars) & (ars > 0)):
-        raise ValueError(f"{owner}: aspect_ratios must be a non-empty 1-D array > 0, got {ars}")
+        raise ModelError(f"{owner}: aspect_ratios must be a non-empty 1-D array > 0, got {ars}")
     if heights.ndim != 1 or heights.size == 0 or not np.all((heights > 0) & (heights < 1)):
-        raise ValueError(f"{owner}: contact_heights must be in (0, 1) [-], got {heights}")
+        raise ModelError(f"{owner}: contact_heights must be in (0, 1) [-], got {heights}")
     if phis.ndim != 1 or phis.size < 2 or not np.all((phis >= 0) & (phis < 90)):
-        raise ValueError(f"{owner}: phis_deg must hold >= 2 angles in [0, 90) [deg], got {phis}")
+        raise ModelError(f"{owner}: phis_deg must hold >= 2 angles in [0, 90) [deg], got {phis}")
     if np.any(np.diff(phis) <= 0):
-        raise ValueError(f"{owner}: phis_deg must be strictly increasing, got {phis}")
+        raise ModelError(f"{owner}: phis_deg must be strictly increasing, got {phis}")
     if not stability_rtol >= 0:
-        raise ValueError(f"{owner}: stability_rtol must be >= 0 [-], got {stability_rtol}")
-    wb = _positive(owner, "width_bottom", width_bottom, "m")
-    wt = _positive(owner, "width_top", width_top, "m")
+        raise ModelError(f"{owner}: stability_rtol must be >= 0 [-], got {stability_rtol}")
+    wb = positive(owner, "width_bottom", width_bottom, "m")
+    wt = positive(owner, "width_top", width_top, "m")
     # validates every remaining parameter once, and builds the one model
     model, _ = trapezoid_grasp(
         law, wb, wt, ars[0] * wb, heights[0], pad_radius, dn, 0.0, density, thickness
@@ -449,7 +444,7 @@ def plot_threshold_curves(curves: ThresholdCurves, ax=None):
     matplotlib.figure.Figure
     """
     if not isinstance(curves, ThresholdCurves):
-        raise ValueError(f"plot_threshold_curves: curves must be ThresholdCurves, got {curves!r}")
+        raise ModelError(f"plot_threshold_curves: curves must be ThresholdCurves, got {curves!r}")
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -478,17 +473,17 @@ def _trapezoid_sides(vertices) -> tuple[float, float, float]:
     """``(width_bottom, width_top, height)`` [m] of an isosceles trapezoid's vertices."""
     v = np.asarray(vertices, dtype=float)
     if v.shape != (4, 2):
-        raise ValueError(f"study_threshold_curves: object.vertices must be 4 points, got {v.shape}")
+        raise ModelError(f"study_threshold_curves: object.vertices must be 4 points, got {v.shape}")
     y_lo, y_hi = v[:, 1].min(), v[:, 1].max()
     tol = 1e-9 * (np.ptp(v) or 1.0)
     lo, hi = v[np.abs(v[:, 1] - y_lo) <= tol], v[np.abs(v[:, 1] - y_hi) <= tol]
     if lo.shape[0] != 2 or hi.shape[0] != 2:
-        raise ValueError(
+        raise ModelError(
             f"study_threshold_curves: object.vertices must have a horizontal bottom and top "
             f"side, got {v.tolist()}"
         )
     if abs(lo[:, 0].mean() - hi[:, 0].mean()) > tol:
-        raise ValueError(
+        raise ModelError(
             f"study_threshold_curves: object.vertices must be an isosceles trapezoid, "
             f"got {v.tolist()}"
         )
@@ -529,13 +524,13 @@ def study_threshold_curves(
     """
     obj = study.objects[0]
     if obj.shape != "polygon" or obj.vertices is None:
-        raise ValueError(f"study_threshold_curves: object.shape must be a polygon, got {obj.shape}")
+        raise ModelError(f"study_threshold_curves: object.shape must be a polygon, got {obj.shape}")
     if obj.density is None or obj.thickness is None:
-        raise ValueError("study_threshold_curves: object.density and object.thickness are needed")
+        raise ModelError("study_threshold_curves: object.density and object.thickness are needed")
     wb, wt, h = _trapezoid_sides(obj.vertices)
     options = dict(study.gripper.options)
     if "pad_radius" not in options:
-        raise ValueError("study_threshold_curves: gripper.options.pad_radius is needed [m]")
+        raise ModelError("study_threshold_curves: gripper.options.pad_radius is needed [m]")
     dn = getattr(study.contact, "dn", None) or _DEFAULT_DN
     if aspect_ratios is None:
         aspect_ratios = np.unique(np.append(np.round(np.linspace(0.5, 2.0, 16), 12), h / wb))

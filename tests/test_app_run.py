@@ -17,8 +17,8 @@ import pytest
 
 from codesign import results as results_io
 from codesign import study
+from codesign.app import run_study
 from codesign.cli import main
-from codesign.runner import run_study
 
 TINY = Path(__file__).parent / "data" / "tiny_fixture.toml"
 COMPARED = ("feasible", "certified", "margin", "decay_rate", "status", "message", "iterations",

@@ -1,4 +1,4 @@
-"""Tests of codesign.thresholds: the seed-001 trapezoid grasp and its threshold sweep."""
+"""Tests of codesign.app.thresholds: the seed-001 trapezoid grasp and its threshold sweep."""
 
 import math
 
@@ -6,7 +6,8 @@ import matplotlib
 import numpy as np
 import pytest
 
-from codesign import study, thresholds
+from codesign import study
+from codesign.app import thresholds
 from codesign.contact import aluminium_6063_t5
 
 matplotlib.use("Agg")

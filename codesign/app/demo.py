@@ -1,6 +1,6 @@
 """``make demo``: a report computed by the numerical core of codesign.
 
-Run as ``python -m codesign.demo``. It prints, each computed now by the library
+Run as ``python -m codesign.app.demo``. It prints, each computed now by the library
 (nothing is hard-coded):
 
 1. the Hertz–Walton contact stiffness matrix of a seed-001 contact and its check
@@ -32,8 +32,7 @@ from codesign.contact import HertzWalton, aluminium_6063_t5, rubber_like
 from codesign.model import ContactGeometry, GraspModel
 from codesign.nlp import Combination, GraspProblem, NLPOptions, build_nlp
 from codesign.objects import Ellipse
-from codesign.simulate import Simulator
-from codesign.stability import criterion, decay_rate
+from codesign.stability import Simulator, criterion, decay_rate
 
 __all__ = ["main"]
 

@@ -1,4 +1,5 @@
-"""Nonlinear time simulation of a grasp from a perturbed equilibrium.
+"""Nonlinear time simulation of a grasp from a perturbed equilibrium
+(private; re-exported by :mod:`codesign.stability`).
 
 MODEL.md §6 ("Nonlinear check"). The linearisation is only a local statement;
 this module integrates the full nonlinear dynamics
@@ -26,7 +27,7 @@ the exponential rate fitted to the trajectory.
 Import convention::
 
     import codesign as cds
-    sim = cds.simulate.Simulator(model)
+    sim = cds.stability.Simulator(model)
     result = sim.run(point)
 """
 
@@ -40,8 +41,9 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from codesign._util import cross, perp
 from codesign.errors import ModelError
-from codesign.model import GraspModel, GraspPoint, _cross, _perp
+from codesign.model import GraspModel, GraspPoint
 
 __all__ = ["VERDICTS", "SimulationResult", "Simulator", "fit_exponential_rate"]
 
@@ -176,10 +178,10 @@ class Simulator:
         s_dot, slipping = [], []
         for i in range(k):
             n_i = geo.normals[:, i]
-            t_i = _perp(n_i)
+            t_i = perp(n_i)
             x_i = geo.object_points[:, i]
             # ---- relative tangential velocity of the material points at the contact ----
-            v_obj = qd[:2] + qd[2] * _perp(x_i - q[:2])
+            v_obj = qd[:2] + qd[2] * perp(x_i - q[:2])
             v_pad = geo.pad_jacobians[i] @ qd[3:]
             v_t = ca.dot(t_i, v_pad - v_obj)
             # ---- separation: no force without overlap, never a pulling force ----
@@ -198,7 +200,7 @@ class Simulator:
             slipping.append(ca.if_else(ca.logic_and(in_contact, slip), 1, 0))
             s_dot.append(ca.if_else(ca.logic_and(in_contact, slip), 0, v_t))
             F = f_n * n_i + f_t * t_i
-            Q = Q + ca.vertcat(F, _cross(x_i - q[:2], F), -geo.pad_jacobians[i].T @ F)
+            Q = Q + ca.vertcat(F, cross(x_i - q[:2], F), -geo.pad_jacobians[i].T @ F)
 
         kp_c, kd_c = m.controller.matrices(gains, m.S)
         tau = tau_star

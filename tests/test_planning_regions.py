@@ -1,4 +1,4 @@
-"""Tests of codesign.regions (seed 004's grasp regions) against independent references.
+"""Tests of codesign.planning.grasp_region_map (seed 004's grasp regions), independently checked.
 
 The references are built here: the feasible cells are re-solved from contacts
 sampled in this file (force distribution by :mod:`codesign.forces`, the NLP
@@ -19,13 +19,15 @@ import pytest
 from scipy.optimize import least_squares
 
 import gripper_topologies
+from codesign import results
 from codesign.contact import HertzWalton
+from codesign.errors import ResultsError
 from codesign.forces import contact_loading, distribute_forces
 from codesign.model import ContactGeometry, GraspModel
 from codesign.nlp import Combination, GraspProblem, NLPOptions, build_nlp
 from codesign.objects import Circle
-from codesign.planning import ObjectScenario
-from codesign.regions import GraspRegionMap, grasp_region_map
+from codesign.planning import GraspRegionMap, grasp_region_map
+from codesign.scenario import ObjectScenario
 from codesign.stability import criterion
 
 SAMPLES = 12
@@ -230,9 +232,8 @@ def test_write_stores_units_and_the_s1_s2_dimension_scales(case, tmp_path):
     path = tmp_path / "regions.h5"
     with h5py.File(path, "w") as f:
         f.attrs["status"] = "running"
-        gmap.write(f, "apple_regions")
-        assert f.attrs["status"] == "running"
-    gmap.write(path, "again")  # a path is opened in "a" mode
+    results.append_region_map(path, "apple_regions", gmap)
+    results.append_region_map(path, "again", gmap)
     with h5py.File(path, "r") as f:
         assert f.attrs["status"] == "running"
         assert set(f["regions"]) == {"apple_regions", "again"}
@@ -250,8 +251,11 @@ def test_write_stores_units_and_the_s1_s2_dimension_scales(case, tmp_path):
             gmap.status[0]
         )
         np.testing.assert_allclose(g.attrs["arcs1_extent"], [a.extent for a in gmap.arcs1])
-    with pytest.raises(ValueError, match="already exists"):
-        gmap.write(path, "again")
+    with pytest.raises(ResultsError, match="already has /regions/again"):
+        results.append_region_map(path, "again", gmap)
+    results.append_region_map(path, "again", gmap, overwrite=True)  # replaced, not duplicated
+    with h5py.File(path, "r") as f:
+        assert set(f["regions"]) == {"apple_regions", "again"}
 
 
 @pytest.mark.slow
@@ -260,7 +264,8 @@ def test_xarray_opens_the_map_with_coordinates_s1_and_s2(case, tmp_path):
     pytest.importorskip("h5netcdf")
     *_, gmap = case
     path = tmp_path / "regions.h5"
-    gmap.write(path, "apple_regions")
+    h5py.File(path, "w").close()
+    results.append_region_map(path, "apple_regions", gmap)
     with xr.open_dataset(path, group="regions/apple_regions", engine="h5netcdf",
                          phony_dims="access") as ds:  # fmt: skip
         assert "s1" in ds.coords and "s2" in ds.coords
@@ -276,7 +281,7 @@ def test_to_arrays_puts_every_array_on_the_s1_s2_axes():
     feasible = np.zeros((4, 4), dtype=bool)
     feasible[2, 0] = feasible[3, 3] = True
     from codesign.maps import stable_arcs, stable_regions
-    from codesign.regions import RegionTimings
+    from codesign.planning import RegionTimings
 
     nan = np.full((4, 4), np.nan)
     gmap = GraspRegionMap(

@@ -1,4 +1,5 @@
-"""Grasp regions of a given gripper: feasibility over the two contact positions (seed 004).
+"""Grasp regions of a given gripper: feasibility over the two contact positions (seed 004)
+(private; re-exported by :mod:`codesign.planning`).
 
 For a two-pad gripper (k = 2) whose dimensions are given (some may be left
 free, e.g. the palm position), every ordered pair ``(i, j)`` of ``N`` boundary
@@ -28,35 +29,27 @@ was built with ``objective="max_margin"``.
 Import convention::
 
     import codesign as cds
-    from codesign.regions import grasp_region_map
-    gmap = grasp_region_map(nlp, scenario, dims, free=("palm_x", "palm_y"), samples=24)
+    gmap = cds.planning.grasp_region_map(nlp, scenario, dims, free=("palm_x", "palm_y"))
     gmap.regions.regions[0].size, gmap.arcs1[0].midpoint
-    gmap.write("results/plan.h5", "apple_regions")  # /regions/apple_regions
+    cds.results.append_region_map("results/plan.h5", "apple_regions", gmap)
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
-import h5py
 import numpy as np
 
+from codesign._util import frozen
+from codesign.errors import ModelError
 from codesign.maps import Arc, ArrayBundle, NamedArray, RegionMap, stable_arcs, stable_regions
 from codesign.nlp import CodesignNLP
-from codesign.planning import (
-    ObjectScenario,
-    Planner,
-    PlanOptions,
-)
-from codesign.results import _layout as L
+from codesign.planning._planner import Planner, PlanOptions
+from codesign.scenario import ObjectScenario
 
-__all__ = ["GROUP", "GraspRegionMap", "RegionTimings", "grasp_region_map"]
-
-GROUP = "regions"
-"""HDF5 group of the grasp-region maps (``/regions/<name>``; gain maps are in ``/maps``)."""
+__all__ = ["GraspRegionMap", "RegionTimings", "grasp_region_map"]
 
 STATUS_SAME = "Same_Sample"
 STATUS_NOT_CANDIDATE = "Not_A_Candidate"
@@ -65,12 +58,6 @@ STATUS_FORCE = "Force_Infeasible"
 AXES = ("s1", "s2")
 
 _BLOCK = 32  # pairs per batched reach search
-
-
-def _frozen(value, dtype=float) -> np.ndarray:
-    arr = np.array(value, dtype=dtype)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)
@@ -199,48 +186,6 @@ class GraspRegionMap:
         attrs["region_interior_s2"] = np.array([self.s[r.interior_cell[1]] for r in regs], float)
         return ArrayBundle(arrays, attrs)
 
-    def write(self, target: str | Path | h5py.Group, name: str) -> None:
-        """Store the map under ``/regions/<name>`` (axes ``s1``, ``s2`` as dimension scales).
-
-        Parameters
-        ----------
-        target : str, Path or h5py.Group
-            An open file (or group: ``regions`` is created in its file's root), or a
-            path opened in ``"a"`` mode. Root attributes (``status``) are untouched.
-        name : str
-            Group name under ``/regions`` (must not exist yet).
-        """
-        name = L.check_name("GraspRegionMap.write", "name", name)
-        if isinstance(target, h5py.Group):
-            self._fill(target.file, name)
-            return
-        if not isinstance(target, str | Path):
-            raise ValueError(
-                f"GraspRegionMap.write: target must be a path or an h5py File/Group, got {target!r}"
-            )
-        with h5py.File(target, "a") as f:
-            self._fill(f, name)
-
-    def _fill(self, f: h5py.File, name: str) -> None:
-        maps = f.require_group(GROUP)
-        if name in maps:
-            raise ValueError(f"GraspRegionMap.write: /{GROUP}/{name} already exists")
-        g = maps.create_group(name)
-        bundle = self.to_arrays()
-        for key, value in bundle.attrs.items():
-            g.attrs[key] = list(value) if isinstance(value, tuple | list) else value
-        scales = {}
-        for a in bundle.arrays:
-            if a.dims == (a.name,):
-                ds = L.put(g, a.name, np.asarray(a.data), a.units)
-                ds.make_scale(a.name)
-                scales[a.name] = ds
-        for a in bundle.arrays:
-            if a.name not in scales:
-                ds = L.put(g, a.name, np.asarray(a.data), a.units)
-                for axis, dim in enumerate(a.dims):
-                    ds.dims[axis].attach_scale(scales[dim])
-
 
 def grasp_region_map(
     nlp: CodesignNLP,
@@ -283,18 +228,18 @@ def grasp_region_map(
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         If the gripper does not have exactly two pads, or an option is out of range.
     """
     t_all = time.perf_counter()
     model = nlp.problem.model
     if model.k != 2:
-        raise ValueError(
+        raise ModelError(
             f"grasp_region_map: the gripper must have k = 2 pads (a map over s1, s2),"
             f" got k = {model.k} ({model.topology.name})"
         )
     if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 3:
-        raise ValueError(f"grasp_region_map: samples must be an integer >= 3, got {samples!r}")
+        raise ModelError(f"grasp_region_map: samples must be an integer >= 3, got {samples!r}")
     samples = int(samples)
     options = PlanOptions(samples=samples, preselect=preselect, attempts=attempts,
                           reach_tol=reach_tol)  # fmt: skip
@@ -341,11 +286,11 @@ def grasp_region_map(
     t_regions = time.perf_counter() - start
     topo = model.topology
     return GraspRegionMap(
-        s=_frozen(b.s), feasible=_frozen(feasible, bool), margin=_frozen(margin),
-        decay_rate=_frozen(decay), total_force=_frozen(forces_found), force_bound=_frozen(bound),
-        status=_frozen(status.astype(str), str), message=_frozen(message.astype(str), str),
+        s=frozen(b.s), feasible=frozen(feasible, bool), margin=frozen(margin),
+        decay_rate=frozen(decay), total_force=frozen(forces_found), force_bound=frozen(bound),
+        status=frozen(status.astype(str), str), message=frozen(message.astype(str), str),
         regions=regions, arcs1=arcs1, arcs2=arcs2, object_name=str(scenario.name),
-        dims_lower=_frozen(lo), dims_upper=_frozen(hi),
+        dims_lower=frozen(lo), dims_upper=frozen(hi),
         dimension_names=tuple(topo.dimension_names), objective=str(nlp.options.objective),
         n_solves=count["solves"], n_reach=count["reach"],
         timings=RegionTimings(*cands.timings, clock["reach"], clock["nlp"], regions=t_regions,

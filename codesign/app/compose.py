@@ -1,0 +1,110 @@
+"""A study as the library's specs: the one place that turns ``[tables]`` into inputs.
+
+Every verb that needs the library's description of a study — ``run`` (Algorithm
+6.1), ``plan`` (Algorithm 6.2), ``map --axes s1,s2`` — asks this module, so the
+study is composed once and in one way:
+
+- :func:`scenarios`: one :class:`~codesign.scenario.ObjectScenario` per
+  ``[[object]]``, with the study's loads;
+- :func:`gain_bounds`: the ``[control]`` limits through the controller's own
+  gain-name grammar (:meth:`codesign.model.Controller.gain_bounds`);
+- :func:`nlp_options`: :class:`~codesign.nlp.NLPOptions` (``omega0`` left out
+  of the study → the NLP's documented default; the margin floor is the NLP's);
+- :func:`synthesis_spec` and :func:`plan_options`.
+
+Import convention::
+
+    import codesign as cds
+    spec = cds.app.compose.synthesis_spec(cds.study.load("studies/whole_arm_ellipse.toml"))
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from codesign.model import Controller
+from codesign.nlp import NLPOptions
+from codesign.planning import PlanOptions
+from codesign.scenario import ObjectScenario
+from codesign.synthesis import SynthesisSpec
+
+__all__ = ["gain_bounds", "nlp_options", "plan_options", "scenarios", "synthesis_spec"]
+
+
+def gain_bounds(study) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of the study's gains vector (``[control]`` limits).
+
+    Returns
+    -------
+    lower, upper : ndarray (n_gains,)
+        In the order of :attr:`codesign.model.Controller.gain_names` [gain units].
+    """
+    control = study.control
+    controller = Controller(control.structure, study.topology.n_joints)
+    return controller.gain_bounds(
+        kp_min=control.kp_min, kp_max=control.kp_max, kd_min=control.kd_min,
+        kd_max=control.kd_max, kpas_max=control.kpas_max, kdas_max=control.kdas_max,
+    )  # fmt: skip
+
+
+def scenarios(study) -> tuple[ObjectScenario, ...]:
+    """One :class:`~codesign.scenario.ObjectScenario` per object of the study, with its loads."""
+    loads = study.loads
+    wrench = np.array([loads.force[0], loads.force[1], loads.moment], dtype=float)
+    gravity = np.asarray(loads.gravity_vector, dtype=float)
+    out = []
+    for obj in study.objects:
+        props = obj.mass_properties()
+        out.append(ObjectScenario(obj.name, obj.build_shape(), np.asarray(obj.pose, dtype=float),
+                                  props.mass, props.inertia, props.centroid, wrench,
+                                  gravity))  # fmt: skip
+    return tuple(out)
+
+
+def nlp_options(study) -> NLPOptions:
+    """The co-design NLP's options: ``[control]`` stability and ``[solver]`` IPOPT options."""
+    control = study.control
+    ipopt = tuple(
+        (key.removeprefix("ipopt."), value)
+        for key, value in study.solver.nlpsol_options().items()
+        if key.startswith("ipopt.")
+    )
+    extra = {} if control.omega0 is None else {"omega0": control.omega0}
+    return NLPOptions(stability=control.stability, margin_min=control.margin_min,
+                      sigma_min=control.sigma_min, ipopt=ipopt, **extra)  # fmt: skip
+
+
+def synthesis_spec(study) -> SynthesisSpec:
+    """The :class:`~codesign.synthesis.SynthesisSpec` of a validated study."""
+    contact, search, gripper = study.contact, study.search, study.gripper
+    lower, upper = gain_bounds(study)
+    dims = gripper.dimensions
+    return SynthesisSpec(
+        topology=study.topology,
+        contact_law=contact.build_law(),
+        scenarios=scenarios(study),
+        f_min=contact.f_min,
+        f_max=contact.f_max,
+        gain_lower=tuple(lower),
+        gain_upper=tuple(upper),
+        controller=study.control.structure,
+        friction_margin=contact.friction_margin,
+        torque_limits=tuple(gripper.torque_limits) if gripper.torque_limits else None,
+        clearance=gripper.clearance,
+        options=nlp_options(study),
+        dims_lower=tuple(d.lower for d in dims),
+        dims_upper=tuple(d.upper for d in dims),
+        cells=tuple(d.cells for d in dims),
+        samples=search.samples,
+        preselect=search.preselect,
+        chunk_size=study.output.chunk_size,
+        simulate=False,  # the runner simulates each stored design itself (full trajectory)
+    )
+
+
+def plan_options(study) -> PlanOptions:
+    """Algorithm 6.2's options from the study's ``[search]`` table."""
+    search = study.search
+    return PlanOptions(samples=search.samples, mode=search.mode, preselect=search.preselect,
+                       first_feasible=search.first_feasible,
+                       multistart=search.multistart)  # fmt: skip

@@ -1,0 +1,412 @@
+"""Figures of a results file: the orchestration behind ``codesign plot``.
+
+Everything stored is rendered with :mod:`codesign.plots`: every 2-D map
+(Figure-2 style), every design (the grasp to scale and a sweep of the criterion
+against the eigenvalues along ``kpas``, over :func:`sweep_values`), the coverage
+of the dimension cells (:func:`cell_coverage`) and, for two-contact grippers,
+the feasible grasps of the best cell and the stored grasp-region maps. The file
+is only read (through :mod:`codesign.results`); stored designs are rebuilt and
+checked by :func:`codesign.app.stored.design_point`.
+
+Import convention::
+
+    import codesign as cds
+    paths = cds.app.figures.write_figures("results/whole_arm_ellipse.h5", "results/figures")
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from codesign import plots
+from codesign import results as cres
+from codesign.app.stored import _design_point, load_study
+from codesign.errors import ModelError, ResultsError
+from codesign.maps import (
+    EdgeDistance,
+    GainMap,
+    Robustness,
+    affine_gains,
+    auto_range,
+    robustness,
+    sweep,
+)
+from codesign.model import is_antisymmetric
+
+__all__ = ["CellCoverage", "cell_coverage", "gain_map_from_view", "sweep_values", "write_figures"]
+
+
+def gain_map_from_view(view: cres.MapView) -> GainMap:
+    """A stored map as a :class:`codesign.maps.GainMap` (for :func:`codesign.plots`).
+
+    The robustness distances come from the map's ``robustness_*`` attributes; the
+    number of samples of their sweeps is not stored, so
+    :attr:`codesign.maps.Robustness.resolution` is 0. Maps without those
+    attributes get no robustness entries.
+
+    Parameters
+    ----------
+    view : codesign.results.MapView
+
+    Returns
+    -------
+    GainMap
+    """
+    a = view.attrs
+    for key in ("gain_names", "gain_units", "gains"):
+        if key not in a:
+            raise ResultsError(f"gain_map_from_view: map {view.name!r} lacks the attribute {key!r}")
+    names, units_all = tuple(a["gain_names"]), tuple(a["gain_units"])
+    gains = np.array(a["gains"], dtype=float).reshape(-1)
+    axes = tuple(view.axes)
+    rob = []
+    for ax in axes:
+        k = f"robustness_{ax}"
+        keys = [f"{k}_{r}_{e}" for r in ("certified", "stable")
+                for e in ("inside", "down", "up", "down_relative", "up_relative")]  # fmt: skip
+        if not all(x in a for x in [*keys, f"{k}_extent"]):
+            rob = []
+            break
+        edges = {
+            r: EdgeDistance(bool(a[f"{k}_{r}_inside"]), float(a[f"{k}_{r}_down"]),
+                            float(a[f"{k}_{r}_up"]), float(a[f"{k}_{r}_down_relative"]),
+                            float(a[f"{k}_{r}_up_relative"]))
+            for r in ("certified", "stable")
+        }  # fmt: skip
+        lo, hi = (float(x) for x in np.asarray(a[f"{k}_extent"]).reshape(-1))
+        j = names.index(ax)
+        rob.append(Robustness(ax, float(gains[j]), units_all[j], (lo, hi), 0, **edges))
+    return GainMap(
+        axes=axes,
+        values=tuple(np.array(view.values[ax], dtype=float) for ax in axes),
+        units=tuple(units_all[names.index(ax)] for ax in axes),
+        gain_names=names,
+        gain_units=units_all,
+        gains=gains,
+        margin=np.array(view.margin, dtype=float),
+        certified=np.array(view.certified, dtype=bool),
+        decay_rate=np.array(view.decay_rate, dtype=float),
+        alpha=np.array(view.alpha, dtype=float),
+        beta=np.array(view.beta, dtype=float),
+        gamma=np.array(view.gamma, dtype=float),
+        delta=np.array(view.delta, dtype=float),
+        robustness=tuple(rob),
+        sigma_tol=float(a.get("sigma_tol", 0.0)),
+        label=str(a.get("label", "")),
+    )
+
+
+# ---------------------------------------------------------------------------
+# sweeps and coverage
+# ---------------------------------------------------------------------------
+
+
+def sweep_values(model, point=None, gain: str = "kpas", n: int = 401) -> np.ndarray:
+    """Gain values for a sweep that shows the design's certified interval with room around it.
+
+    The interval's edges come from :func:`codesign.maps.robustness` (the exactly
+    stable interval if the criterion does not certify the design). An
+    anti-symmetric gain gets ``[−h, h]`` with ``h = 1.5·max(|edges|)``, centred on
+    0 so a shift of the interval from the origin shows; a symmetric gain gets the
+    interval widened by half its width on each side (cut at 0). Unbounded or
+    absent intervals fall back to :func:`codesign.maps.auto_range`.
+
+    Parameters
+    ----------
+    model : GraspModel or AffineGains
+    point : GraspPoint or None
+    gain : str
+        Gain name.
+    n : int
+        Number of values, >= 2.
+
+    Returns
+    -------
+    ndarray (n,)
+        Sorted gain values [gain unit].
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise ModelError(f"sweep_values: n must be an int >= 2, got {n!r}")
+    aff = affine_gains(model, point) if point is not None else model
+    r = robustness(aff, None, gain, resolution=2001)
+    e = r.certified if r.certified.inside else r.stable
+    lo, hi = auto_range(aff, gain)
+    if e.inside and math.isfinite(e.down) and math.isfinite(e.up) and e.down + e.up > 0:
+        a, b = r.value - e.down, r.value + e.up
+        if is_antisymmetric(gain):
+            h = 1.5 * max(abs(a), abs(b))
+            lo, hi = -h, h
+        else:
+            w = 0.5 * (b - a)
+            lo, hi = (max(a - w, 0.0) if a >= 0 else a - w), b + w
+    return np.linspace(lo, hi, n)
+
+
+@dataclass(frozen=True, eq=False)
+class CellCoverage:
+    """Feasible combinations per dimension cell (Algorithm 6.1, step 4).
+
+    Attributes
+    ----------
+    scenario : str
+        The object, or ``""`` for all objects together (the least count over
+        the objects: a cell is feasible for every object iff it is > 0).
+    dimension_names, dimension_units : tuple of str
+        The design dimensions and their units.
+    centres : tuple of ndarray
+        Cell centres along each dimension [dimension unit].
+    counts : ndarray of int, shape ``cells``
+        Feasible (and stored) combinations per cell.
+    complete : ndarray of bool, shape ``cells``
+        Every work unit of the cell is stored.
+    """
+
+    scenario: str
+    dimension_names: tuple[str, ...]
+    dimension_units: tuple[str, ...]
+    centres: tuple[np.ndarray, ...]
+    counts: np.ndarray
+    complete: np.ndarray
+
+    @property
+    def best(self) -> tuple[int, ...]:
+        """Index of the cell with the most feasible combinations (the first of ties)."""
+        return tuple(int(i) for i in np.unravel_index(int(np.argmax(self.counts)), self.shape))
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Cells per dimension."""
+        return self.counts.shape
+
+
+def cell_coverage(feasibility: cres.FeasibilityView, scenario: str | None = None) -> CellCoverage:
+    """Count the feasible combinations of each dimension cell.
+
+    Parameters
+    ----------
+    feasibility : codesign.results.FeasibilityView
+        ``ResultsFile.feasibility``.
+    scenario : str, optional
+        One object; default all objects (the least count over them).
+
+    Returns
+    -------
+    CellCoverage
+    """
+    tables = feasibility.tables
+    if scenario is not None and scenario not in tables:
+        raise ResultsError(f"cell_coverage: no object {scenario!r}; have {sorted(tables)}")
+    if not tables:
+        raise ResultsError("cell_coverage: the feasibility stage has no object tables")
+    chosen = [tables[scenario]] if scenario is not None else list(tables.values())
+    shape = tuple(int(c) for c in np.asarray(feasibility.cells).reshape(-1))
+    counts = np.min(
+        [np.sum(np.asarray(t.feasible) & np.asarray(t.done), axis=0) for t in chosen], axis=0
+    )
+    complete = np.all([np.all(np.asarray(t.done), axis=0) for t in chosen], axis=0)
+    edges = [np.asarray(feasibility.edges[n], dtype=float) for n in feasibility.dimension_names]
+    return CellCoverage(
+        scenario="" if scenario is None else scenario,
+        dimension_names=tuple(feasibility.dimension_names),
+        dimension_units=tuple(feasibility.dimension_units),
+        centres=tuple(0.5 * (e[1:] + e[:-1]) for e in edges),
+        counts=counts.astype(np.int64).reshape(shape),
+        complete=complete.reshape(shape),
+    )
+
+
+# ---------------------------------------------------------------------------
+# the figures
+# ---------------------------------------------------------------------------
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", str(name)).strip("_") or "unnamed"
+
+
+def _formats(formats) -> tuple[str, ...]:
+    if isinstance(formats, str):
+        formats = (formats,)
+    out = tuple(str(f).lower().lstrip(".") for f in formats)
+    supported = Figure().canvas.get_supported_filetypes()
+    bad = [f for f in out if f not in supported]
+    if not out or bad:
+        raise ModelError(
+            f"write_figures: formats must name image formats of matplotlib "
+            f"({', '.join(sorted(supported))}), got {formats!r}"
+        )
+    return out
+
+
+def _save(fig: Figure, stem: Path, formats, dpi) -> list[Path]:
+    paths = []
+    for fmt in formats:
+        p = stem.parent / f"{stem.name}.{fmt}"
+        fig.savefig(p, dpi=dpi)
+        paths.append(p)
+    fig.clear()  # plots' figures are not registered with pyplot: nothing else to close
+    return paths
+
+
+def _sweep_gain(names: Sequence[str]) -> str:
+    if "kpas" in names:
+        return "kpas"
+    return next((g for g in names if is_antisymmetric(g)), names[0])
+
+
+def _coverage_figure(cov: CellCoverage, title: str) -> Figure | None:
+    varying = [i for i, n in enumerate(cov.shape) if n > 1]
+    if not varying:
+        return None  # one cell: nothing to compare
+    keep = sorted(sorted(varying, key=lambda i: -cov.shape[i])[:2])
+    others = tuple(i for i in range(len(cov.shape)) if i not in keep)
+    values = np.max(cov.counts, axis=others) if others else cov.counts
+    label = "feasible combinations" if cov.scenario else "feasible combinations, worst object"
+    dropped = [cov.dimension_names[i] for i in others if cov.shape[i] > 1]
+    if dropped:
+        label += f" (best over {', '.join(dropped)})"
+    names = [f"{cov.dimension_names[i]} [{cov.dimension_units[i]}]" for i in keep]
+    fig = plots.plot_coverage(values, names, [cov.centres[i] for i in keep], value_label=label)
+    fig.suptitle(title, fontsize="medium")
+    return fig
+
+
+def _regions_figure(res, feasibility, scenario: str) -> Figure | None:
+    combos = res.combinations.get(scenario)
+    table = feasibility.tables[scenario]
+    if combos is None or combos.indices.ndim != 2 or combos.indices.shape[1] != 2:
+        return None
+    if not np.any(table.done):
+        return None
+    obj = res.objects[scenario]
+    cov = cell_coverage(feasibility, scenario)
+    best = int(np.ravel_multi_index(cov.best, cov.shape))
+    feasible = np.asarray(table.feasible[:, best]) & np.asarray(table.done[:, best])
+    n = len(obj.s)
+    mask = np.zeros((n, n), dtype=bool)
+    idx = np.asarray(combos.indices)
+    mask[idx[:, 0], idx[:, 1]] = feasible
+    fig = plots.plot_regions(obj.s, obj.s, mask, labels=("s₁: pad 1", "s₂: pad 2"))
+    parts = [
+        f"{d} ∈ [{lo:.3g}, {hi:.3g}] {u}"
+        for d, u, n, lo, hi in zip(
+            cov.dimension_names,
+            cov.dimension_units,
+            cov.shape,
+            feasibility.cell_lower[best],
+            feasibility.cell_upper[best],
+            strict=True,
+        )
+        if n > 1
+    ]  # fmt: skip (only the dimensions that tell the cells apart)
+    lines = [", ".join(parts[i : i + 2]) for i in range(0, len(parts), 2)] or ["the only cell"]
+    fig.suptitle("\n".join([f"{scenario}: feasible grasps in the best cell", *lines]),
+                 fontsize="medium")  # fmt: skip
+    return fig
+
+
+def write_figures(
+    path, out_dir, formats: Sequence[str] = ("png", "pdf"), *, dpi: int = 150, study_dir=None
+) -> list[Path]:
+    """Render every stored map, design, coverage and grasp-region map to image files.
+
+    Files (``<name>`` sanitised to ``[A-Za-z0-9._-]``), one per format each:
+
+    - ``map_<map>``: every 2-D map, Figure-2 style (:func:`codesign.plots.plot_gain_section`);
+    - ``design_<id>_grasp``: the grasp to scale (:func:`codesign.plots.plot_grasp`);
+    - ``design_<id>_sweep_<gain>``: criterion margin and exact decay rate along
+      ``kpas`` (or the first anti-symmetric gain) over :func:`sweep_values`;
+    - ``coverage_<object>`` and, for several objects, ``coverage_all_objects``:
+      feasible combinations per dimension cell (when there is more than one cell);
+    - ``regions_<object>``: for two-contact grippers, the feasible grasps of the
+      best cell over the two contact positions.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results file (a partial one is plotted too, with a warning).
+    out_dir : str or Path
+        Folder for the files (created).
+    formats : sequence of str
+        Image formats of matplotlib, e.g. ``("png", "pdf")``.
+    dpi : int
+        Resolution of raster formats [dots per inch].
+    study_dir : path-like, optional
+        See :func:`design_point`.
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order above.
+    """
+    fmts = _formats(formats)
+    if isinstance(dpi, bool) or not isinstance(dpi, int | float) or not dpi > 0:
+        raise ModelError(f"write_figures: dpi must be > 0 [dots per inch], got {dpi!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    with cres.open(path) as res:
+        for name, view in res.maps.items():
+            if len(view.axes) != 2:
+                continue  # an N-D grid has no single section to draw
+            gmap = gain_map_from_view(view)
+            fixed = ", ".join(
+                f"{n} = {v:.4g} {u.replace('*', '·')}" for n, v, u in gmap.fixed_gains
+            )
+            where = f"design {view.design}" if view.design else name
+            title = f"{where}: {fixed}" if fixed else where
+            fig = plots.plot_gain_section(gmap, show_robustness=len(gmap.robustness) == 2,
+                                          title=title)  # fmt: skip
+            written += _save(fig, out / f"map_{_safe(name)}", fmts, dpi)
+        written += _write_region_maps(res, out, fmts, dpi)
+        designs = res.designs
+        study = load_study(res, study_dir) if designs else None
+        models: dict = {}
+        for did, d in designs.items():
+            model, point, shape = _design_point(res, did, study, models, check=True)
+            fig = plots.plot_grasp(model, point, shape)
+            fig.axes[0].set_title(
+                f"design {did}: criterion margin m = {d.margin:.3g}, decay rate σ = "
+                f"{d.decay_rate:.3g} 1/s",
+                fontsize="medium",
+            )
+            written += _save(fig, out / f"design_{_safe(did)}_grasp", fmts, dpi)
+            if model.controller.n_gains:
+                gain = _sweep_gain(model.controller.gain_names)
+                aff = affine_gains(model, point)
+                fig = plots.plot_sweep(sweep(aff, None, gain, sweep_values(aff, None, gain)))
+                fig.suptitle(f"design {did}: criterion and exact decay rate along {gain}",
+                             fontsize="medium")  # fmt: skip
+                written += _save(fig, out / f"design_{_safe(did)}_sweep_{gain}", fmts, dpi)
+        feas = res.feasibility
+        if feas is not None and feas.tables:
+            for scenario in feas.tables:
+                fig = _coverage_figure(cell_coverage(feas, scenario), f"coverage: {scenario}")
+                if fig is not None:
+                    written += _save(fig, out / f"coverage_{_safe(scenario)}", fmts, dpi)
+            if len(feas.tables) > 1:
+                fig = _coverage_figure(cell_coverage(feas), "coverage: all objects")
+                if fig is not None:
+                    written += _save(fig, out / "coverage_all_objects", fmts, dpi)
+            for scenario in feas.tables:
+                fig = _regions_figure(res, feas, scenario)
+                if fig is not None:
+                    written += _save(fig, out / f"regions_{_safe(scenario)}", fmts, dpi)
+    return written
+
+
+def _write_region_maps(res, out, fmts, dpi) -> list[Path]:
+    """Figures of the stored grasp-region maps (``/regions/<name>``)."""
+    written: list[Path] = []
+    for name, view in res.regions.items():
+        fig = plots.plot_regions(view.s1, view.s2, view.feasible)
+        fig.axes[0].set_title(f"grasp regions: {name}")
+        written += _save(fig, out / f"regions_{_safe(name)}", fmts, dpi)
+    return written

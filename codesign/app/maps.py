@@ -1,0 +1,153 @@
+"""Maps through a stored design, computed and appended to its results file.
+
+``codesign map`` works on a finished file: the design is rebuilt and checked
+(:func:`codesign.app.stored.design_point`), the map computed by the library
+(:func:`codesign.maps.gain_section` or :func:`codesign.planning.grasp_region_map`)
+and only then appended by :mod:`codesign.results` (``append_map``,
+``append_region_map``). The file's ``status`` is left as it is.
+
+Import convention::
+
+    import codesign as cds
+    cds.app.maps.compute_map("results/whole_arm_ellipse.h5", "design0", axes=("kps", "kpas"))
+    cds.app.maps.compute_region_map("results/whole_arm_ellipse.h5", "design0")
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from codesign import results as cres
+from codesign.app.compose import synthesis_spec
+from codesign.app.stored import design_point, load_study
+from codesign.errors import ModelError, ResultsError
+from codesign.maps import gain_section
+from codesign.planning import grasp_region_map
+from codesign.synthesis import solvers_for
+
+__all__ = ["compute_map", "compute_region_map"]
+
+
+def _check_name(what: str, name) -> str:
+    text = str(name)
+    if not isinstance(name, str | int) or isinstance(name, bool) or not text or "/" in text:
+        raise ResultsError(
+            f"compute_map: {what} must be a non-empty name without '/', got {name!r}"
+        )
+    if text in (".", ".."):
+        raise ResultsError(f"compute_map: {what} must not be {text!r}")
+    return text
+
+
+def compute_map(
+    path,
+    design_id,
+    axes: tuple[str, str] = ("kpas", "kdas"),
+    resolution: int = 61,
+    span: float = 2.0,
+    name: str | None = None,
+    *,
+    ranges: Sequence[tuple[float, float] | None] | None = None,
+    overwrite: bool = False,
+    study_dir=None,
+) -> str:
+    """Compute a gain section through a stored design and store it under ``/maps/<name>``.
+
+    The design is rebuilt by :func:`design_point` (and checked against the stored
+    linearisation), the section computed by :func:`codesign.maps.gain_section`,
+    and only then is the file opened for writing; the map is written in the
+    layout of ``ResultsWriter.write_map``. The file's ``status`` is not changed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results file (complete or not; no other process may be writing it).
+    design_id : str or int
+        The design the section goes through.
+    axes : (str, str)
+        Two gain names of the design's controller, e.g. ``("kpas", "kdas")``.
+    resolution : int
+        Grid points per axis, >= 2.
+    span : float
+        Half-width of the automatic axis ranges, see :func:`codesign.maps.auto_range`.
+    name : str, optional
+        Group name; default ``"<design_id>_<axis0>_<axis1>"``.
+    ranges : ((lo, hi) or None, (lo, hi) or None), optional
+        Explicit axis ranges [gain units]; ``None`` entries use ``auto_range``.
+    overwrite : bool
+        Replace an existing map of that name; otherwise it is an error.
+    study_dir : path-like, optional
+        See :func:`design_point`.
+
+    Returns
+    -------
+    str
+        The map's name.
+
+    Raises
+    ------
+    codesign.errors.ResultsError
+        Unknown design, an existing map without ``overwrite``, or a file that
+        cannot be opened for writing (e.g. a run still holds it).
+    codesign.errors.ModelError
+        Unknown gain or a design without gains, bad resolution/range.
+    codesign.errors.VerificationError
+        A design that does not rebuild.
+    """
+    path = Path(path)
+    if isinstance(axes, str) or len(tuple(axes)) != 2:
+        raise ModelError(f"compute_map: axes must be two gain names, got {axes!r}")
+    axes = tuple(str(a) for a in axes)
+    design = _check_name("design_id", design_id)
+    name = f"{design}_{axes[0]}_{axes[1]}" if name is None else _check_name("name", name)
+    with cres.open(path, warn=False) as res:
+        model, point, _ = design_point(res, design, study_dir=study_dir)
+        exists = name in res.maps
+    if exists and not overwrite:
+        raise ResultsError(
+            f"compute_map: {path} already has a map {name!r}; pass overwrite=True to replace it"
+        )
+    names = model.controller.gain_names
+    if not names:
+        raise ModelError(
+            f"compute_map: design {design!r} of {path} has no controller gains (topology "
+            f"{model.topology.name!r} has no joints); a gain map needs two of them"
+        )
+    unknown = [a for a in axes if a not in names]
+    if unknown or axes[0] == axes[1]:
+        raise ModelError(
+            f"compute_map: axes must be two different gains of design {design!r}, one of "
+            f"{', '.join(names)}; got {','.join(axes)}"
+        )
+    gmap = gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span)
+    return cres.append_map(path, name, gmap, design=design, overwrite=True)
+
+
+def compute_region_map(path, design_id, samples: int = 24, name=None, *, study_dir=None,
+                       overwrite: bool = False) -> str:  # fmt: skip
+    """Grasp-region map (seed 004) of a stored design's gripper: ``/regions/<name>``.
+
+    Every ordered pair of ``samples`` boundary samples of the design's object is tried
+    with the design's dimensions held fixed (:func:`codesign.planning.grasp_region_map`);
+    the file's status is left as it is.
+
+    Returns
+    -------
+    str
+        The name the map was stored under (default ``<design>_regions``).
+    """
+    with cres.open(path, warn=False) as res:
+        study = load_study(res, study_dir)
+        if str(design_id) not in res.designs:
+            raise ResultsError(f"{path}: no design {design_id!r}; stored: {list(res.designs)}")
+        design = res.designs[str(design_id)]
+        scenario_name = design.scenario
+    spec = synthesis_spec(study)
+    scenario = next((s for s in spec.scenarios if s.name == scenario_name), spec.scenarios[0])
+    nlp = solvers_for(spec).nlp
+    region = grasp_region_map(nlp, scenario, np.asarray(design.dims, dtype=float), samples=samples)
+    name = f"{design_id}_regions" if name is None else str(name)
+    return cres.append_region_map(path, name, region, overwrite=overwrite)

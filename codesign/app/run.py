@@ -1,0 +1,237 @@
+"""The study runner: a study file in, a self-describing HDF5 results file out.
+
+This is what ``codesign run`` does (DESIGN.md "Study files", "Results", "Scale"):
+
+1. compose the study into a :class:`~codesign.synthesis.SynthesisSpec`
+   (:func:`codesign.app.compose.synthesis_spec`, the one composition);
+2. run Algorithm 6.1 (:func:`codesign.synthesis.run_synthesis`) with its work
+   units on an executor of :mod:`codesign.parallel` (local processes or Dask),
+   writing every finished unit to the results file at once, so a killed run loses
+   at most the units in flight; ``resume=True`` reads the finished units back from
+   the file and runs only the rest, which ends with the same results as an
+   uninterrupted run (units are deterministic and stored in canonical order);
+3. store the refined designs (each with its solution record from the refinement
+   and its nonlinear simulation), the study's gain-space maps through each
+   design, and the timings, then mark the file complete — only then.
+
+Progress is reported in stages, each counted once: ``solve`` ((combination,
+cell) pairs), ``refine``, ``simulate`` and ``maps`` (designs and maps done).
+
+Import convention::
+
+    import codesign as cds
+    outcome = cds.app.run_study(cds.study.load("studies/whole_arm_ellipse.toml"))
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from codesign import results as results_io
+from codesign.app.compose import synthesis_spec
+from codesign.errors import StudyError
+from codesign.maps import gain_section
+from codesign.nlp import CodesignResult
+from codesign.parallel import make_executor
+from codesign.results import FeasibilityRow
+from codesign.stability import Simulator
+from codesign.synthesis import CellRecord, prepare, run_synthesis, solvers_for
+
+__all__ = ["RunOutcome", "run_study"]
+
+Progress = Callable[[str, int, int], None]
+"""``progress(stage, done, total)``, stages ``solve``, ``refine``, ``simulate``, ``maps``."""
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What a study run produced.
+
+    Attributes
+    ----------
+    path : Path
+        The results file.
+    success : bool
+        A feasible design was found and verified.
+    message : str
+        Why not, when it was not.
+    designs : tuple of str
+        Ids of the designs stored.
+    n_units : int
+        Work units of the run; ``n_resumed`` of them were read back from the file.
+    n_resumed : int
+    wall_time : float
+        Seconds [s].
+    """
+
+    path: Path
+    success: bool
+    message: str
+    designs: tuple
+    n_units: int
+    n_resumed: int
+    wall_time: float
+
+
+def run_study(
+    study,
+    *,
+    workers: int | None = None,
+    scheduler=None,
+    resume: bool = False,
+    progress: Progress | None = None,
+    output: Path | None = None,
+) -> RunOutcome:
+    """Run a study and write its results file.
+
+    Parameters
+    ----------
+    study : codesign.study.Study
+    workers : int, optional
+        Local worker processes (default: all cores; 1 = in this process).
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:port``) instead of local processes.
+    resume : bool
+        Continue a killed run from its results file (a complete file is left as is).
+    progress : callable, optional
+        ``progress(stage, done, total)`` (see :data:`Progress`).
+    output : Path, optional
+        Results file; default the study's ``[output] path``.
+
+    Raises
+    ------
+    StudyError
+        If the results file exists and ``resume`` is not set.
+    """
+    start = time.perf_counter()
+    path = Path(output if output is not None else study.output.path)
+    if path.exists() and not resume:
+        raise StudyError(f"{path}: results file exists; use --resume to continue it "
+                         "or remove it to start again")  # fmt: skip
+    if resume and path.exists():
+        with results_io.open(path, warn=False) as done_file:
+            if done_file.complete:
+                designs = tuple(done_file.designs)
+                return RunOutcome(path, bool(designs), "already complete", designs, 0, 0, 0.0)
+        writer = results_io.ResultsWriter.resume(path)
+    else:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        writer = results_io.ResultsWriter(path, study.source_text, study.name)
+    spec = synthesis_spec(study)
+    counts = {"units": 0, "resumed": 0}
+
+    def stored(unit) -> list[CellRecord] | None:
+        counts["units"] += 1
+        table = writer.stored_rows(unit.scenario, unit.combination_ids)
+        if table is None:
+            return None
+        counts["resumed"] += 1
+        return [CellRecord(**row) for row in table]
+
+    with writer, make_executor(workers, scheduler) as executor:
+        _declare(writer, spec)
+        result = run_synthesis(spec, progress=progress, executor=executor, stored=stored,
+                               on_unit=writer.append_feasibility)  # fmt: skip
+        _write_rejected(writer, result)
+        designs, t_sim, t_maps = _write_designs(writer, spec, study, result, progress)
+        writer.write_timings(
+            build=result.timings.build, force_stage=result.timings.force_stage,
+            nlp=result.timings.nlp, refine=result.timings.refine, simulate=t_sim, maps=t_maps,
+            total=time.perf_counter() - start,
+        )  # fmt: skip
+        writer.complete()
+    return RunOutcome(path, bool(result.success and designs), result.message, designs,
+                      counts["units"], counts["resumed"], time.perf_counter() - start)  # fmt: skip
+
+
+def _declare(writer, spec) -> None:
+    """Write the objects and their combinations, then allocate the feasibility tables.
+
+    The tables must exist before the first unit is stored; the preparation is
+    deterministic and cheap (:func:`codesign.synthesis.prepare`).
+    """
+    model = solvers_for(spec).model
+    for scen, (name, boundary, _outline, combos, stage) in zip(spec.scenarios, prepare(spec),
+                                                                strict=True):  # fmt: skip
+        writer.write_object(name, boundary, mass=scen.mass, inertia=scen.inertia,
+                            pose=scen.pose, centroid=scen.centroid, wrench=scen.wrench,
+                            gravity=scen.gravity)  # fmt: skip
+        writer.write_combinations(name, combos, stage)
+    lower, upper = spec.cell_bounds()
+    writer.start_feasibility(model, lower, upper, spec.cells)
+
+
+def _write_rejected(writer, result) -> None:
+    """Store the combinations rejected before the NLP (pre-selection, force stage)."""
+    for s, st in enumerate(result.studies):
+        done = writer.done(s)
+        rows = [
+            FeasibilityRow(
+                scenario=s,
+                combination=int(j),
+                cell=int(c),
+                success=False,
+                status=str(st.status[j, c]),
+                message=str(st.message[j, c]),
+            )
+            for j, c in zip(*np.nonzero(~done), strict=True)
+        ]
+        if rows:
+            writer.append_feasibility(rows)
+
+
+def _write_designs(writer, spec, study, result, progress) -> tuple[tuple[str, ...], float, float]:
+    """Store the refined design per scenario, its simulation and its gain maps.
+
+    Returns the design ids and the wall times of the simulations and the maps [s].
+    """
+    refined = result.refined
+    if refined is None or not refined.scenarios:
+        return (), 0.0, 0.0
+    solvers = solvers_for(spec)
+    model = solvers.model
+    simulator = Simulator(model)
+    cases = [case for case in refined.scenarios if case.point is not None]
+    sections = [tuple(a) for a in study.maps.sections or ()]
+    n_maps = sum(case.success for case in cases) * len(
+        [a for a in sections if all(g in model.controller.gain_names for g in a)]
+    )
+    ids, t_sim, start = [], 0.0, time.perf_counter()
+    for n, case in enumerate(cases):
+        if progress is not None:
+            progress("simulate", n, len(cases))
+        record = case.verification
+        message = record.message
+        try:
+            sim = simulator.run(record.point) if record.ok else None
+        except (RuntimeError, ValueError) as exc:  # recorded, not fatal
+            sim, message = None, f"{message} simulation failed: {exc}".strip()
+        design = CodesignResult(
+            success=record.ok, status="Refined", message=message,
+            iterations=refined.iterations, solve_time=refined.solve_time,
+            objective=record.total_force, verification=record,
+        )  # fmt: skip
+        ids.append(f"design{n}")
+        writer.write_design(ids[-1], design, model, sim, scenario=case.scenario,
+                            combination=case.combination, cell=refined.cell)  # fmt: skip
+    t_sim = time.perf_counter() - start
+    if progress is not None:
+        progress("simulate", len(cases), len(cases))
+    start, maps_done = time.perf_counter(), 0
+    for design_id, case in zip(ids, cases, strict=True):
+        for axes in sections:
+            if case.success and all(a in model.controller.gain_names for a in axes):
+                gmap = gain_section(model, case.point, axes=axes,
+                                    resolution=study.maps.resolution,
+                                    span=study.maps.span)  # fmt: skip
+                writer.write_map(f"{design_id}_{axes[0]}_{axes[1]}", gmap, design=design_id)
+                maps_done += 1
+                if progress is not None:
+                    progress("maps", maps_done, n_maps)
+    t_maps = time.perf_counter() - start
+    return tuple(ids), t_sim, t_maps

@@ -1,0 +1,216 @@
+"""A stored design rebuilt from its results file and checked against what the file stores.
+
+A results file (:mod:`codesign.results`, layout in ``results/README.md``) holds
+the verbatim study TOML, the objects and the designs. :func:`design_point`
+rebuilds a stored design as model inputs — the
+:class:`~codesign.model.GraspModel` from the study TOML (topology, contact law,
+controller), the :class:`~codesign.model.GraspPoint` from the design group
+(dimensions, ``q*``, gains, loading slopes, contact points, normals and
+curvature, ``τ*``) and the object group (mass, inertia, wrench, gravity) — and
+checks that its linearisation reproduces the stored ``D``, ``Kp``, ``Kd`` and
+equilibrium residual (:class:`~codesign.errors.VerificationError` if not).
+:func:`simulate_design` simulates it nonlinearly from the file alone.
+
+Import convention::
+
+    import codesign as cds
+    model, point, shape = cds.app.stored.design_point("results/whole_arm_ellipse.h5", "design0")
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from codesign import results as cres
+from codesign import study as cstudy
+from codesign.errors import ResultsError, VerificationError
+from codesign.model import ContactGeometry, GraspModel, GraspPoint
+from codesign.stability import Simulator
+
+__all__ = ["design_point", "load_study", "simulate_design"]
+
+_REL_TOL = 1e-8
+"""Relative tolerance of the rebuilt D, Kp, Kd against the stored ones [-]."""
+
+
+def load_study(res: cres.ResultsFile, study_dir=None) -> cstudy.Study:
+    """The study stored verbatim in a results file (relative paths resolved at ``study_dir``)."""
+    text = res.study_toml
+    if not isinstance(text, str) or not text.strip():
+        raise ResultsError(
+            f"{res.path}: the root attribute study_toml is empty; the model cannot be rebuilt"
+        )
+    base = Path.cwd() if study_dir is None else Path(study_dir)
+    return cstudy.loads(text, source=f"{res.path} (study_toml)", base_dir=base)
+
+
+def _model_for(study: cstudy.Study, controller: str, cache: dict | None = None) -> GraspModel:
+    if cache is not None and controller in cache:
+        return cache[controller]
+    model = GraspModel(study.topology, study.contact.build_law(), controller)
+    if cache is not None:
+        cache[controller] = model
+    return model
+
+
+def _relative_error(new: np.ndarray, stored: np.ndarray) -> float:
+    scale = float(np.linalg.norm(stored))
+    return float(np.linalg.norm(new - stored)) / (scale if scale > 0 else 1.0)
+
+
+def _check_rebuilt(model: GraspModel, point: GraspPoint, d, path) -> None:
+    """The rebuilt point's linearisation must reproduce the stored one."""
+    lin = model.linearize(point)
+    why = "the study TOML or codesign changed since the file was written"
+    for name in ("D", "Kp", "Kd"):
+        err = _relative_error(getattr(lin, name), np.asarray(getattr(d, name)))
+        if not err <= _REL_TOL:
+            raise VerificationError(
+                f"design_point: design {d.id!r} of {path}: {name} rebuilt from the file differs "
+                f"from the stored {name} by {err:.2e} (relative, tolerance {_REL_TOL:g}); {why}"
+            )
+    stored = np.asarray(d.equilibrium_residual, dtype=float)
+    ok = np.isfinite(stored) & np.isfinite(lin.residual)
+    forces = np.asarray(d.contacts.force, dtype=float)
+    scale = max(1.0, float(np.nanmax(np.abs(forces), initial=0.0)))
+    diff = float(np.max(np.abs(lin.residual[ok] - stored[ok]), initial=0.0))
+    if not diff <= _REL_TOL * scale:
+        raise VerificationError(
+            f"design_point: design {d.id!r} of {path}: the equilibrium residual rebuilt from the "
+            f"file differs from the stored one by {diff:.2e} N or N·m (object loads: "
+            f"/object/{d.scenario or '?'} or the study's [loads]); {why}"
+        )
+
+
+def _object_spec(study: cstudy.Study, scenario: str):
+    if scenario:
+        return next((o for o in study.objects if o.name == scenario), None)
+    return study.objects[0] if len(study.objects) == 1 else None
+
+
+def _design_point(res, design_id, study, model_cache: dict, check: bool):
+    key = str(design_id)
+    designs = res.designs
+    if key not in designs:
+        raise ResultsError(
+            f"design_point: {res.path} has no design {key!r}; its designs are {sorted(designs)}"
+        )
+    d = designs[key]
+    model = _model_for(study, d.controller, model_cache)
+    topo = model.topology
+    if d.topology != topo.name:
+        raise VerificationError(
+            f"design_point: design {key!r} was solved with topology {d.topology!r}, the study "
+            f"TOML of {res.path} builds {topo.name!r}"
+        )
+    for what, stored, built in (
+        ("dimension_names", tuple(d.dimension_names), topo.dimension_names),
+        ("gain_names", tuple(d.gain_names), model.controller.gain_names),
+    ):
+        if stored != tuple(built):
+            raise VerificationError(
+                f"design_point: design {key!r} stores {what} {stored}, the rebuilt model has "
+                f"{tuple(built)}"
+            )
+    c = d.contacts
+    geometry = ContactGeometry(
+        points=c.sample_point, normals=c.sample_normal, curvature=c.curvature
+    )
+    objects = res.objects
+    obj = objects.get(d.scenario) if d.scenario else None
+    if obj is None and not d.scenario and len(objects) == 1:
+        obj = next(iter(objects.values()))
+    if obj is not None:
+        mass, inertia = float(obj.mass), float(obj.inertia)
+        wrench, gravity = np.asarray(obj.wrench), np.asarray(obj.gravity)
+    else:  # no object group: D = diag(m, m, I_B, D_g) and the study's loads
+        loads = study.loads
+        mass, inertia = float(d.D[0, 0]), float(d.D[2, 2])
+        wrench = np.array([*loads.force, loads.moment])
+        gravity = np.array(loads.gravity_vector)
+    tau = np.asarray(d.tau_star, dtype=float)
+    point = GraspPoint(
+        q=d.q, dims=d.dims, gains=d.gains, geometry=geometry, slopes=c.c, mass=mass,
+        inertia=inertia, tau_star=tau if np.all(np.isfinite(tau)) else None, wrench=wrench,
+        gravity=gravity,
+    )  # fmt: skip
+    if check:
+        _check_rebuilt(model, point, d, res.path)
+    spec = _object_spec(study, d.scenario)
+    shape = spec.build_shape() if spec is not None else None
+    return model, point, shape
+
+
+def design_point(results_file, design_id, *, study_dir=None, check: bool = True):
+    """Rebuild a stored design's model and grasp point from the results file alone.
+
+    The model comes from the study TOML stored in the file (topology with its
+    options, contact law, the design's controller structure); the point from
+    ``/designs/<id>`` (``dims``, ``q``, ``gains``, ``tau_star``, and per
+    contact the boundary sample the combination chose — ``sample_point``,
+    ``sample_normal`` in the body frame — its ``curvature`` and the loading
+    slope ``c``) and ``/object/<scenario>`` (mass, inertia, wrench, gravity;
+    without that group: ``D``'s diagonal and the study's ``[loads]``).
+
+    Parameters
+    ----------
+    results_file : str, Path or codesign.results.ResultsFile
+        The file (an open one is not closed).
+    design_id : str or int
+        Group name under ``/designs``.
+    study_dir : path-like, optional
+        Directory the study's relative paths (a topology module, a contour CSV)
+        are resolved against; default the current directory. The file does not
+        record where the study file was.
+    check : bool
+        Linearise the rebuilt point and require ``D``, ``Kp``, ``Kd`` to match
+        the stored ones to 1e-8 (relative) and the equilibrium residual to
+        1e-8 of the largest contact force [N].
+
+    Returns
+    -------
+    model : codesign.model.GraspModel
+    point : codesign.model.GraspPoint
+    shape : codesign.objects.Shape or None
+        The object's shape (its own frame; the centroid is the body origin), or
+        None when the study does not name the design's object.
+
+    Raises
+    ------
+    codesign.errors.ResultsError
+        No such design, or an empty study TOML.
+    codesign.errors.VerificationError
+        A topology/controller/name mismatch, or a rebuilt linearisation that
+        differs from the stored one.
+    codesign.errors.StudyError
+        The stored study TOML does not load (e.g. a relative path without
+        ``study_dir``).
+    """
+    if isinstance(results_file, cres.ResultsFile):
+        return _design_point(results_file, design_id, load_study(results_file, study_dir), {},
+                             check)  # fmt: skip
+    with cres.open(results_file, warn=False) as res:
+        return _design_point(res, design_id, load_study(res, study_dir), {}, check)
+
+
+def simulate_design(path, design_id: str, perturbation: float = 0.01):
+    """Simulate a stored design nonlinearly from the file alone.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results file.
+    design_id : str
+        The design.
+    perturbation : float
+        Initial deviation, a fraction of the smallest overlap [-], in (0, 1).
+
+    Returns
+    -------
+    codesign.stability.SimulationResult
+    """
+    with cres.open(path, warn=False) as f:
+        model, point, _shape = design_point(f, design_id)
+    return Simulator(model).run(point, perturbation=perturbation)

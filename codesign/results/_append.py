@@ -1,0 +1,113 @@
+"""Appending maps to an existing results file (private; re-exported by :mod:`codesign.results`).
+
+``codesign map`` adds a gain section or a grasp-region map to a file that a run
+has already finished (a complete file is closed to :class:`ResultsWriter`). The
+map is computed first by the caller; only then is the file opened for writing,
+the group written in exactly the layout of :meth:`ResultsWriter.write_map` (axes
+as HDF5 dimension scales, a ``units`` attribute on every dataset) and flushed.
+A failure while writing removes the half-written group. The file's ``status`` is
+left as it is.
+
+Import convention::
+
+    import codesign as cds
+    cds.results.append_map("results/x.h5", "design0_kps_kds", gain_map, design="design0")
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+
+from codesign.errors import ResultsError
+from codesign.results import _layout as L
+from codesign.results._design import check_bundle, fill_bundle
+
+__all__ = ["MAPS", "REGIONS", "append_map", "append_region_map"]
+
+MAPS = "maps"
+"""Group of the gain-space stability maps (``/maps/<name>``)."""
+REGIONS = "regions"
+"""Group of the grasp-region maps over the contact positions (``/regions/<name>``)."""
+
+
+def _append(path, parent: str, name: str, bundle, overwrite: bool, owner: str, **attrs) -> str:
+    path = Path(path)
+    name = L.check_name(owner, "name", name)
+    check_bundle(bundle, owner)
+    try:
+        f = h5py.File(path, "r+")
+    except OSError as exc:
+        raise ResultsError(f"{owner}: cannot open {path} for writing: {exc}") from exc
+    with f:
+        group = f.require_group(parent)
+        if name in group:
+            if not overwrite:
+                raise ResultsError(
+                    f"{owner}: {path} already has /{parent}/{name}; pass overwrite=True to "
+                    "replace it"
+                )
+            del group[name]
+        g = group.create_group(name)
+        try:
+            fill_bundle(g, bundle, **attrs)
+        except BaseException:
+            del group[name]
+            raise
+        f.flush()
+    return name
+
+
+def append_map(path, name: str, gain_map, *, design: str = "", overwrite: bool = False) -> str:
+    """Append a gain map to ``/maps/<name>`` of an existing results file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results file (complete or not; no other process may be writing it).
+    name : str
+        Group name under ``/maps``.
+    gain_map : codesign.maps.GainMap
+        Anything with ``to_arrays() -> ArrayBundle``.
+    design : str
+        The design the map goes through.
+    overwrite : bool
+        Replace an existing map of that name; otherwise it is an error.
+
+    Returns
+    -------
+    str
+        The map's name.
+
+    Raises
+    ------
+    codesign.errors.ResultsError
+        The name exists (without ``overwrite``), the bundle is malformed, or the
+        file cannot be opened for writing.
+    """
+    design = L.check_name("append_map", "design", design) if design else ""
+    return _append(path, MAPS, name, gain_map.to_arrays(), overwrite, "append_map",
+                   design=design)  # fmt: skip
+
+
+def append_region_map(path, name: str, region_map, *, overwrite: bool = False) -> str:
+    """Append a grasp-region map (:class:`codesign.planning.GraspRegionMap`) to ``/regions/<name>``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results file (or any HDF5 file; no other process may be writing it).
+    name : str
+        Group name under ``/regions``.
+    region_map : codesign.planning.GraspRegionMap
+        Anything with ``to_arrays() -> ArrayBundle`` on the axes ``s1``, ``s2``.
+    overwrite : bool
+        Replace an existing map of that name; otherwise it is an error.
+
+    Returns
+    -------
+    str
+        The map's name.
+    """
+    return _append(path, REGIONS, name, region_map.to_arrays(), overwrite, "append_region_map")
