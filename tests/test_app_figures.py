@@ -263,3 +263,14 @@ def test_a_design_without_an_object_group_takes_mass_from_D_and_loads_from_the_s
     np.testing.assert_array_equal(point.wrench, np.zeros(3))
     assert isinstance(shape, Ellipse)  # the study's only object
     np.testing.assert_allclose(point.tau_star, result.point.tau_star, rtol=1e-15)
+
+
+def test_map_verb_with_unknown_gains_exits_2_with_one_line(tmp_path, results_file, capsys):
+    from codesign.cli import main
+
+    path = tmp_path / "copy.h5"
+    path.write_bytes(results_file.read_bytes())
+    assert main(["map", str(path), "--design", "best", "--axes", "foo,bar"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    assert "one of kps, kpas, kds, kdas; got foo,bar" in err

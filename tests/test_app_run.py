@@ -167,3 +167,39 @@ def test_region_map_of_a_design_contains_its_own_grasp(tiny_run, tmp_path):
         assert g["feasible"].dims[0][0].name.endswith("s1")
     assert main(["plot", str(path), "--out", str(tmp_path / "figs"), "--quiet"]) == 0
     assert (tmp_path / "figs" / "regions_design0_regions.png").stat().st_size > 0
+
+
+def _one_line_error(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    return err
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["map", "{f}", "--design", "nope", "--axes", "kpas,kdas"], "no design 'nope'"),
+        (["map", "{f}", "--design", "design0", "--axes", "kpas,kdas"], "has no controller gains"),
+        (["map", "{f}", "--design", "design0", "--axes", "kpas"], "two gains separated"),
+        (["show", "{f}", "--design", "nope"], "no design 'nope'"),
+        (["simulate", "{f}", "--design", "nope"], "no design 'nope'"),
+    ],
+)
+def test_bad_verb_arguments_on_a_results_file_exit_2_with_one_line(tiny_run, capsys, argv,
+                                                                    expected):  # fmt: skip
+    argv = [a.replace("{f}", str(tiny_run)) for a in argv]
+    assert main(argv) == 2
+    assert expected in _one_line_error(capsys)
+
+
+def test_an_internal_fault_exits_3_and_asks_for_a_report(tiny_run, capsys, monkeypatch):
+    import codesign.app
+
+    def broken(*_args, **_kwargs):
+        raise TypeError("an internal fault")
+
+    monkeypatch.setattr(codesign.app, "summary", broken)
+    assert main(["show", str(tiny_run)]) == 3
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "TypeError: an internal fault" in err
+    assert "this is a bug in codesign, please report it" in err.strip().splitlines()[-1]

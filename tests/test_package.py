@@ -1,0 +1,95 @@
+"""Tests of the package itself: lazy subpackages, the error family, the floors' imports."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import codesign
+from codesign import errors
+
+PACKAGE = Path(codesign.__file__).resolve().parent
+
+
+def test_import_codesign_as_cds_reaches_the_documented_subpackages_lazily():
+    code = (
+        "import sys, codesign as cds\n"
+        "assert 'codesign.results' not in sys.modules\n"
+        "cds.results.open; cds.nlp.build_nlp; cds.app.run_study; cds.scenario.force_stage\n"
+        "assert 'codesign.results' in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = codesign.nope
+
+
+def test_every_error_of_the_family_is_a_value_error_for_stdlib_callers():
+    for name in errors.__all__:
+        cls = getattr(errors, name)
+        assert issubclass(cls, errors.CodesignError), name
+        if cls is not errors.CodesignError:
+            assert issubclass(cls, ValueError), name
+
+
+def _imports(path: Path):
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("codesign"):
+            yield node.module, [a.name for a in node.names]
+
+
+def test_no_module_raises_a_bare_value_error_on_purpose():
+    offenders = []
+    for path in PACKAGE.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call):
+                func = node.exc.func
+                if isinstance(func, ast.Name) and func.id == "ValueError":
+                    offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
+    assert not offenders, offenders
+
+
+def test_only_the_results_package_uses_h5py():
+    users = [p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py")
+             if "import h5py" in p.read_text()]  # fmt: skip
+    assert users and all(u.startswith("results/") for u in users), users
+
+
+def test_no_package_imports_another_packages_private_names():
+    bad = []
+    for path in PACKAGE.rglob("*.py"):
+        rel = path.relative_to(PACKAGE)
+        own = rel.parts[0].removesuffix(".py")
+        for module, names in _imports(path):
+            parts = module.split(".")
+            other = parts[1] if len(parts) > 1 else ""
+            if other in (own, "_util", "errors", ""):
+                continue
+            private = any(p.startswith("_") for p in parts[2:]) or any(
+                n.startswith("_") for n in names
+            )
+            if private:
+                bad.append(f"{rel}: from {module} import {', '.join(names)}")
+    assert not bad, bad
+
+
+LOWER = ("contact", "kinematics", "objects", "model", "stability", "forces", "nlp", "scenario",
+         "planning", "synthesis", "maps", "results", "plots", "parallel", "study")  # fmt: skip
+
+
+def test_no_lower_floor_imports_the_application_or_the_cli():
+    bad = []
+    for floor in LOWER:
+        paths = (
+            [PACKAGE / f"{floor}.py"]
+            if (PACKAGE / f"{floor}.py").exists()
+            else list((PACKAGE / floor).rglob("*.py"))
+        )
+        for path in paths:
+            for module, _ in _imports(path):
+                if module.startswith(("codesign.app", "codesign.cli")):
+                    bad.append(f"{path.relative_to(PACKAGE)}: {module}")
+    assert not bad, bad
