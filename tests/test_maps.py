@@ -5,7 +5,10 @@ References that are not the code under test: a per-point loop through
 ``numpy.linalg.eigvals`` of the state matrix; a 2-DoF toy whose matrices are all
 ``xI + yĴ`` (≅ complex numbers), so its criterion quantities and eigenvalues are
 closed forms; an independent minimiser of the skew norm; brute-force flood fills
-of periodic masks.
+of periodic masks; for the framed ranges, seed 000's demo design (the co-design
+NLP's solution, as in ``tests/test_seed000.py``) with its criterion from
+``sqrtm(D)``/SVD and its stability from the eigenvalues of ``A``, and the toy's
+closed-form edges.
 """
 
 from __future__ import annotations
@@ -16,17 +19,21 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import scipy.linalg
-from problems import RUBBER, random_grasp
-from scipy.optimize import minimize_scalar
+from problems import RUBBER, random_grasp, whole_arm_ellipse
+from scipy.optimize import brentq, minimize_scalar
 
 import gripper_topologies
 from codesign.maps import (
     AffineGains,
+    FramedRanges,
+    affine_gains,
     auto_range,
+    framed_ranges,
     gain_grid,
     gain_section,
     gain_units,
     robustness,
+    search_range,
     stable_arcs,
     stable_regions,
     sweep,
@@ -326,6 +333,199 @@ def test_sweep_sign_changes_are_at_the_closed_form_edges():
 
 
 # ---------------------------------------------------------------------------
+# framed ranges: the toy's closed forms, the fall-backs, seed 000's demo design
+# ---------------------------------------------------------------------------
+
+
+def test_framed_ranges_of_the_toy_are_its_closed_form_edges_widened_by_the_margin():
+    m, k, c, b = 1.0, 60.0, 30.0, 5.0
+    kps, kpas, kds = 10.0, -20.0, 1.0
+    aff = _toy(m, k, c, b, gains=(kps, kpas, kds, 0.0))
+    K, C, B = k + kps, c + kpas, b + kds  # closed forms at kdas = 0 (kpas) and kpas = −20 (kdas)
+    kpas_edges = -c + np.array([-1.0, 1.0]) * B * np.sqrt(K / m)  # γ² = αβ², and a1²a0 = b0²
+    kdas_edge = (K * B**2 - C**2) / (B * abs(C))  # γ² + βγδ = αβ² (m = 1)
+    w = kpas_edges[1] - kpas_edges[0]
+    kpas_frame = kpas_edges + np.array([-0.25, 0.25]) * w
+    fr = framed_ranges(aff, None, ("kpas", "kdas"), which="certified", margin=0.25, fill=0.0)
+    assert isinstance(fr, FramedRanges) and len(fr) == 2 and tuple(fr) == fr.ranges
+    assert fr.region == "certified" and fr.fallback == (False, False) and fr.crop == (1.0, 1.0)
+    assert fr.units == ("N*m/rad", "N*m*s/rad")
+    np.testing.assert_allclose(fr.ranges[0], kpas_frame, rtol=1e-6)
+    np.testing.assert_allclose(fr.ranges[1], np.array([-1.5, 1.5]) * kdas_edge, rtol=1e-6)
+    # exact: a1²a0 + a1 b1 b0 − b0² > 0 with b1 b0 = kdas·C: kdas > 0 (same sign as C = 10)
+    # never destabilises, kdas < −kdas_edge does; so no stable edge above
+    fr = framed_ranges(aff, None, ("kpas", "kdas"), which="stable", margin=0.25, fill=0.0)
+    assert fr.region == "stable" and fr.fallback == (False, True)
+    np.testing.assert_allclose(fr.ranges[0], kpas_frame, rtol=1e-6)
+    hi = auto_range(aff, "kdas")[1]
+    np.testing.assert_allclose(fr.ranges[1], (-kdas_edge - 0.25 * (hi + kdas_edge), hi), rtol=1e-6)
+    # two thirds of each axis is in the region, but the region is a cross (its kdas-extent
+    # collapses off kpas = −20), so it fills less than (2/3)² of the frame …
+    fr = framed_ranges(aff, None, ("kpas", "kdas"), fill=0.0)
+    gmap = gain_section(aff, None, ranges=fr, resolution=121)
+    assert gmap.framing is fr and gmap.range_sources == fr.sources
+    np.testing.assert_allclose([gmap.values[0][[0, -1]], gmap.values[1][[0, -1]]], fr.ranges)
+    assert 0.1 < gmap.certified.mean() < 0.25
+    # … and the default crops the second axis about the design until it fills 30 %
+    fr = framed_ranges(aff, None, ("kpas", "kdas"))
+    np.testing.assert_allclose(fr.ranges[0], kpas_frame, rtol=1e-6)
+    assert fr.crop[0] == 1.0 and fr.crop[1] < 1.0 and fr.fill >= 0.3
+    np.testing.assert_allclose(fr.ranges[1], np.array([-1.5, 1.5]) * kdas_edge * fr.crop[1])
+    assert "cropped" in fr.sources[1]
+    assert gain_section(aff, None, ranges=fr, resolution=121).certified.mean() >= 0.27
+
+
+def test_framed_ranges_fall_back_to_auto_range_where_no_edge_is_found():
+    m, k, c, b = 1.0, 60.0, 30.0, 5.0
+    aff = _toy(m, k, c, b, gains=(10.0, -20.0, 1.0, 0.0))
+    fr = framed_ranges(aff, None, ("kps", "kds"), fill=0.0, span=(1.0, 3.0))
+    # more stiffness or damping never leaves the region: no edge above, so the upper
+    # ends are auto_range's (with each axis's span), the lower ends the closed forms
+    C, B, K = 10.0, 6.0, 70.0
+    low = (C**2 / B**2 - k, C / np.sqrt(K) - b)  # α β² = γ² along kps and along kds
+    for i, (name, span) in enumerate((("kps", 1.0), ("kds", 3.0))):
+        hi = auto_range(aff, name, span)[1]
+        np.testing.assert_allclose(fr.ranges[i], (low[i] - 0.25 * (hi - low[i]), hi), rtol=1e-6)
+        assert fr.fallback[i] and "none above" in fr.sources[i]
+        assert fr.robustness[i].certified.up == np.inf
+    # at kpas = −c the skew part vanishes: kdas never leaves the region either way
+    centred = _toy(m, k, c, b, gains=(10.0, -c, 1.0, 0.0))
+    fr = framed_ranges(centred, None, ("kpas", "kdas"), fill=0.0)
+    assert fr.ranges[1] == auto_range(centred, "kdas") and fr.fallback == (False, True)
+    assert "no certified edge" in fr.sources[1]
+    # a design in neither region: every range is auto_range's
+    lost = _toy(m, k, c, b, gains=(0.0, 200.0, 0.0, 0.0))
+    fr = framed_ranges(lost, None, ("kpas", "kdas"))
+    assert fr.region == "none" and fr.fallback == (True, True) and np.isnan(fr.fill)
+    assert fr.ranges == (auto_range(lost, "kpas"), auto_range(lost, "kdas"))
+    for r in fr.ranges:
+        assert np.all(np.isfinite(r)) and r[0] < r[1]
+
+
+def test_a_design_the_criterion_does_not_certify_is_framed_on_its_exactly_stable_region():
+    # C = 30, E = 10: criterion 25·60 − 5·|C||E| − C² < 0, but the exact test
+    # a1²a0 + a1 b1 b0 − b0² = 1500 + 1500 − 900 > 0 (same-sign skew parts help)
+    aff = _toy(gains=(0.0, 0.0, 0.0, 10.0))
+    fr = framed_ranges(aff, None, ("kpas", "kdas"))
+    assert fr.which == "certified" and fr.region == "stable"
+    assert all(s.startswith("the design is not certified") for s in fr.sources)
+    gmap = gain_section(aff, None, resolution=41)
+    assert gmap.framing.region == "stable" and gmap.stable.mean() >= 0.25
+
+
+def test_per_axis_spans_set_each_automatic_range():
+    aff = _toy(gains=(10.0, 3.0, 1.0, 0.0))
+    gmap = gain_section(aff, None, ("kpas", "kds"), resolution=5, span=(1.0, 3.0), frame="auto")
+    assert (gmap.values[0][0], gmap.values[0][-1]) == auto_range(aff, "kpas", 1.0) == (-13.0, 13.0)
+    assert (gmap.values[1][0], gmap.values[1][-1]) == auto_range(aff, "kds", 3.0) == (0.0, 31.0)
+    assert gmap.range_sources == ("auto_range (span 1)", "auto_range (span 3)")
+    mixed = gain_section(aff, None, ("kpas", "kds"), ranges=((-5.0, 5.0), None), resolution=5)
+    assert mixed.range_sources[0] == "explicit" and mixed.values[0][0] == -5.0
+    assert mixed.framing.sources[1].startswith("certified edge")
+    assert search_range(aff, "kps", 2.0) == (-10.0, 30.0)  # auto_range's rule without the cut
+    assert auto_range(aff, "kps", 2.0) == (0.0, 30.0)
+    for bad in ((1.0,), (1.0, -2.0), (1.0, np.inf)):
+        with pytest.raises(ValueError, match="span"):
+            gain_section(aff, None, span=bad)
+    with pytest.raises(ValueError, match="frame"):
+        gain_section(aff, None, frame="tight")
+    with pytest.raises(ValueError, match="which"):
+        framed_ranges(aff, None, which="exact")
+    with pytest.raises(ValueError, match="margin"):
+        framed_ranges(aff, None, margin=-0.1)
+    with pytest.raises(ValueError, match="fill"):
+        framed_ranges(aff, None, fill=1.0)
+    with pytest.raises(ValueError, match="kpas"):
+        framed_ranges(aff, None, search=((1.0, -1.0), None))
+    with pytest.raises(ValueError, match="frame the axes"):
+        gain_section(aff, None, ("kps", "kds"), ranges=framed_ranges(aff, None))
+
+
+@pytest.fixture(scope="module")
+def demo():
+    """Seed 000's demo design: the whole-arm ellipse solved by the co-design NLP."""
+    from codesign.nlp import NLPOptions, build_nlp
+
+    model, problem, comb = whole_arm_ellipse()
+    nlp = build_nlp(problem, NLPOptions(stability="criterion", omega0=900.0))
+    cell_lo = np.array([0.45, 0.45, 0.0, 0.0, 0.0, 0.0])
+    cell_hi = np.array([0.80, 0.80, 0.45, 0.45, 0.0, 0.0])
+    result = nlp.solve(comb, cell_lo, cell_hi)
+    assert result.success, result.message
+    return model, result.point
+
+
+def _demo_line(model, point, gain, quantity):
+    """Margin (criterion by sqrtm/SVD) or σ (eigenvalues of A) along one gain, from the model."""
+    j = model.controller.gain_names.index(gain)
+
+    def f(value):
+        gains = np.array(point.gains)
+        gains[j] = value
+        lin = model.linearize(replace(point, gains=gains))
+        if quantity == "sigma":
+            return -np.max(np.linalg.eigvals(lin.A).real)
+        W = np.linalg.inv(np.real(scipy.linalg.sqrtm(lin.D)))
+        P, Q = W @ lin.Kp @ W, W @ lin.Kd @ W
+        alpha = np.linalg.eigvalsh((P + P.T) / 2).min()
+        beta = np.linalg.eigvalsh((Q + Q.T) / 2).min()
+        gamma, delta = np.linalg.norm((P - P.T) / 2, 2), np.linalg.norm((Q - Q.T) / 2, 2)
+        if alpha <= 0 or beta <= 0:
+            return -1.0
+        return 1 - (gamma**2 + beta * gamma * delta) / (alpha * beta**2)
+
+    return f, float(point.gains[j])
+
+
+def _interval(f, v, lo, hi, n):
+    """The interval around ``v`` where ``f > 0`` on a grid over [lo, hi], edges by brentq."""
+    grid = np.linspace(lo, hi, n)
+    inside = np.array([f(x) > 0 for x in grid])
+    k = int(np.searchsorted(grid, v))
+    below = np.flatnonzero(~inside[:k])
+    above = np.flatnonzero(~inside[k:])
+    assert f(v) > 0 and below.size and above.size, "the interval must end within [lo, hi]"
+    a, b = below[-1], k + above[0]
+    return brentq(f, grid[a], grid[a + 1], xtol=1e-9), brentq(f, grid[b - 1], grid[b], xtol=1e-9)
+
+
+@pytest.mark.slow
+def test_default_sections_of_the_seed000_demo_design_frame_its_certified_region(demo):
+    model, point = demo
+    before = gain_section(model, point, ("kpas", "kdas"), frame="auto", robust_resolution=5)
+    assert before.certified.mean() < 0.05  # the gain-only rule: a sliver of the frame
+    f, v = _demo_line(model, point, "kpas", "margin")
+    a, b = _interval(f, v, -1500.0, 1500.0, 61)  # the certified kpas interval, independently
+    for axes in (("kpas", "kdas"), ("kps", "kds")):
+        gmap = gain_section(model, point, axes)
+        assert 0.25 <= gmap.certified.mean() <= 0.8, axes  # legible, and its edges in view
+        assert not gmap.certified[0, 0], axes
+        for values in gmap.values:
+            assert np.all(np.isfinite(values))
+    gmap = gain_section(model, point, ("kpas", "kdas"))
+    lo, hi = gmap.values[0][[0, -1]]
+    assert lo < a and b < hi and (b - a) >= 0.5 * (hi - lo)  # the whole band, with room
+    rob = gmap.robustness[0].certified
+    np.testing.assert_allclose([v - rob.down, v + rob.up], [a, b], rtol=1e-4)
+
+
+@pytest.mark.slow
+def test_stable_framing_of_the_seed000_demo_design_contains_the_eigenvalue_stable_interval(demo):
+    model, point = demo
+    fr = framed_ranges(model, point, ("kpas", "kdas"), which="stable")
+    f, v = _demo_line(model, point, "kpas", "sigma")
+    a, b = _interval(f, v, -6e4, 6e4, 121)  # σ from numpy's eigenvalues of A along kpas
+    lo, hi = fr.ranges[0]
+    assert lo < a and b < hi and abs(a) > 5e3 and b > 5e3
+    np.testing.assert_allclose([lo, hi], [a - 0.25 * (b - a), b + 0.25 * (b - a)], rtol=1e-4)
+    certified = framed_ranges(model, point, ("kpas", "kdas"))
+    assert hi - lo > 20 * (certified.ranges[0][1] - certified.ranges[0][0])
+    assert fr.fallback[1] and fr.ranges[1] == auto_range(affine_gains(model, point), "kdas")
+    wide = gain_section(model, point, ranges=fr)
+    assert wide.stable.mean() >= 0.25 and not wide.stable.all()
+
+
+# ---------------------------------------------------------------------------
 # ranges, units, serialisation, bad input
 # ---------------------------------------------------------------------------
 
@@ -338,7 +538,7 @@ def test_automatic_ranges_follow_the_documented_rule():
     assert auto_range(aff, "kds") == (0.0, 21.0)  # other d-gain is 0: scale from all gains
     zero = _toy(gains=(0.0, 0.0, 0.0, 0.0))
     assert auto_range(zero, "kps", span=3.0) == (0.0, 3.0)
-    values = gain_section(aff, None, axes=("kpas", "kps"), resolution=(11, 5)).values
+    values = gain_section(aff, None, axes=("kpas", "kps"), resolution=(11, 5), frame="auto").values
     np.testing.assert_array_equal(values[0], -values[0][::-1])
     assert values[0][5] == 0.0 and values[1][0] == 0.0 and values[1][-1] == 30.0
 
@@ -361,6 +561,24 @@ def test_to_arrays_names_every_array_with_units_and_axes():
     assert "robustness_kpas_certified_up" in bundle.attrs
     with pytest.raises(ValueError, match="nope"):
         bundle.array("nope")
+    # the layout stored before framing existed is all still there; framing only adds
+    old = {"axes", "gain_names", "gain_units", "gains", "sigma_tol", "label"} | {
+        f"robustness_{g}_{r}_{k}"
+        for g in ("kpas", "kdas")
+        for r in ("certified", "stable")
+        for k in ("inside", "down", "up", "down_relative", "up_relative")
+    } | {"robustness_kpas_extent", "robustness_kdas_extent"}  # fmt: skip
+    assert old <= set(bundle.attrs)
+    added = set(bundle.attrs) - old
+    assert added == {"frame_region", "frame_fill"} | {
+        f"range_{k}_{g}" for k in ("source", "fallback", "crop") for g in ("kpas", "kdas")
+    }
+    assert bundle.attrs["range_source_kpas"] == gmap.range_sources[0]
+    assert bundle.attrs["frame_region"] == "certified"
+    explicit = gain_section(_toy(), None, ranges=((-1.0, 1.0), (-2.0, 2.0)), resolution=5)
+    attrs = explicit.to_arrays().attrs
+    assert set(attrs) - old == {"range_source_kpas", "range_source_kdas"}
+    assert attrs["range_source_kdas"] == "explicit"
 
 
 def test_bad_map_input_raises_value_errors_naming_the_problem():

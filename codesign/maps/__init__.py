@@ -20,7 +20,11 @@ What this module makes:
 
 - :func:`gain_section`: a 2-D cross-section through the design's gains
   (:class:`GainMap`, Figure-2 style), with the design's distances to the edges of
-  the certified and the exactly stable regions (:class:`Robustness`);
+  the certified and the exactly stable regions (:class:`Robustness`); its axes
+  frame the certified region by default;
+- :func:`framed_ranges`: those axis ranges (:class:`FramedRanges`), from the
+  regions' edges along 1-D sweeps through the design point, certified or
+  exactly stable (for a second, wider map);
 - :func:`gain_grid`: the same on an N-D grid (all gains by default);
 - :func:`sweep`: one gain swept, margin and decay rate (:class:`GainSweep`);
 - :func:`robustness`: edge distances along one gain from a fine 1-D sweep (not a
@@ -35,10 +39,11 @@ it certifies, ``α, β, γ, δ`` and the exact decay rate ``σ = −max Re λ(A)
 Import convention::
 
     import codesign as cds
-    from codesign.maps import gain_section
+    from codesign.maps import framed_ranges, gain_section
 
     gmap = gain_section(model, point, axes=("kpas", "kdas"), resolution=101)
-    gmap.certified.mean(), gmap.robustness[0].certified.down
+    gmap.certified.mean(), gmap.robustness[0].certified.down, gmap.range_sources
+    wide = gain_section(model, point, ranges=framed_ranges(model, point, which="stable"))
 """
 
 from codesign.maps._gains import (
@@ -47,6 +52,7 @@ from codesign.maps._gains import (
     auto_range,
     gain_units,
     is_antisymmetric,
+    search_range,
 )
 from codesign.maps._regions import (
     Arc,
@@ -58,10 +64,12 @@ from codesign.maps._regions import (
 from codesign.maps._sections import (
     ArrayBundle,
     EdgeDistance,
+    FramedRanges,
     GainMap,
     GainSweep,
     NamedArray,
     Robustness,
+    framed_ranges,
     gain_grid,
     gain_section,
     robustness,
@@ -73,6 +81,7 @@ __all__ = [
     "Arc",
     "ArrayBundle",
     "EdgeDistance",
+    "FramedRanges",
     "GainMap",
     "GainSweep",
     "NamedArray",
@@ -81,11 +90,13 @@ __all__ = [
     "Robustness",
     "affine_gains",
     "auto_range",
+    "framed_ranges",
     "gain_grid",
     "gain_section",
     "gain_units",
     "is_antisymmetric",
     "robustness",
+    "search_range",
     "stable_arcs",
     "stable_regions",
     "sweep",

@@ -341,6 +341,37 @@ def _resolution(resolution: Any, k: int) -> tuple[int, ...]:
     return tuple(int(r) for r in res)
 
 
+def _check_span(owner: str, span: Any) -> float:
+    real = isinstance(span, int | float | np.integer | np.floating) and not isinstance(span, bool)
+    if not (real and math.isfinite(span) and span > 0):
+        raise ValueError(f"{owner}: span must be a finite number > 0, got {span!r}")
+    return float(span)
+
+
+def _spans(span: Any, k: int, owner: str = "span") -> tuple[float, ...]:
+    """``span`` as one half-width factor per axis: a scalar for all, or ``k`` of them."""
+    if np.ndim(span) == 0:
+        return (_check_span(owner, span),) * k
+    spans = tuple(span)
+    if len(spans) != k:
+        raise ValueError(f"{owner}: span must be one number or {k} of them, got {span!r}")
+    return tuple(_check_span(owner, s) for s in spans)
+
+
+def _half_width(aff: AffineGains, name: str, span: float) -> tuple[float, float]:
+    """``(v, h)``: the design value of ``name`` and the half-width ``span · max(|v|, s)``."""
+    j = aff.index(name)
+    v = float(aff.gains[j])
+    others = [i for i in range(len(aff.gain_names)) if i != j]
+    same = [i for i in others if _is_derivative(aff.gain_names[i]) == _is_derivative(name)]
+    scale = 0.0
+    for group in (same, others):
+        scale = max((abs(float(aff.gains[i])) for i in group), default=0.0)
+        if scale > 0:
+            break
+    return v, span * max(abs(v), scale if scale > 0 else 1.0)
+
+
 def auto_range(aff: AffineGains, name: str, span: float = 2.0) -> tuple[float, float]:
     """Default axis range of gain ``name`` around the design value.
 
@@ -351,6 +382,10 @@ def auto_range(aff: AffineGains, name: str, span: float = 2.0) -> tuple[float, f
     cut at 0 when ``v ≥ 0`` (a negative symmetric gain destabilises); an
     anti-symmetric gain (name contains ``"as"``) gets ``[−(|v| + h), |v| + h]``,
     both signs and centred on 0, so sign symmetries (e.g. in ``kdas``) show.
+
+    The rule knows the gains only, not the regions: :func:`framed_ranges`
+    frames a map on the regions' edges and falls back on this rule where an
+    edge is not found.
 
     Parameters
     ----------
@@ -365,30 +400,53 @@ def auto_range(aff: AffineGains, name: str, span: float = 2.0) -> tuple[float, f
     (float, float)
         ``(lo, hi)`` in the gain's unit.
     """
-    if not (isinstance(span, int | float) and math.isfinite(span) and span > 0):
-        raise ValueError(f"auto_range: span must be a finite number > 0, got {span!r}")
-    j = aff.index(name)
-    v = float(aff.gains[j])
-    others = [i for i in range(len(aff.gain_names)) if i != j]
-    same = [i for i in others if _is_derivative(aff.gain_names[i]) == _is_derivative(name)]
-    scale = 0.0
-    for group in (same, others):
-        scale = max((abs(float(aff.gains[i])) for i in group), default=0.0)
-        if scale > 0:
-            break
-    h = span * max(abs(v), scale if scale > 0 else 1.0)
+    v, h = _half_width(aff, name, _check_span("auto_range", span))
     if is_antisymmetric(name):
         return -(abs(v) + h), abs(v) + h
     return (max(v - h, 0.0) if v >= 0 else v - h), v + h
 
 
+def search_range(aff: AffineGains, name: str, span: float = 100.0) -> tuple[float, float]:
+    """Range in which :func:`framed_ranges` looks for the region edges of gain ``name``.
+
+    :func:`auto_range`'s rule with a wider default ``span`` and without the cut at
+    0 for symmetric gains (the region edge of a symmetric gain may lie at a
+    negative value: ``[v − h, v + h]``); anti-symmetric gains get
+    ``[−(|v| + h), |v| + h]``.
+
+    Parameters
+    ----------
+    aff : AffineGains
+    name : str
+        Gain name.
+    span : float
+        Half-width in units of the gain scale [-], > 0.
+
+    Returns
+    -------
+    (float, float)
+        ``(lo, hi)`` in the gain's unit; it contains the design value.
+    """
+    v, h = _half_width(aff, name, _check_span("search_range", span))
+    if is_antisymmetric(name):
+        return -(abs(v) + h), abs(v) + h
+    return v - h, v + h
+
+
+def _check_range(name: str, rng: Any) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in rng)
+    except (TypeError, ValueError):
+        raise ValueError(f"range of gain {name!r} must be a (lo, hi) pair, got {rng!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f"range of gain {name!r} must be finite with lo < hi, got {rng!r}")
+    return lo, hi
+
+
 def _axis_values(
     aff: AffineGains, name: str, rng: Any, n: int, span: float
 ) -> tuple[np.ndarray, tuple[float, float]]:
-    lo, hi = auto_range(aff, name, span) if rng is None else rng
-    lo, hi = float(lo), float(hi)
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"range of gain {name!r} must be finite with lo < hi, got {rng!r}")
+    lo, hi = _check_range(name, auto_range(aff, name, span) if rng is None else rng)
     values = np.linspace(lo, hi, n)
     if math.isclose(lo, -hi, rel_tol=1e-15):  # make a range centred on 0 exactly mirror
         values = 0.5 * (values - values[::-1])
