@@ -89,6 +89,30 @@ def _hatched_region(ax, x, y, z, level, top, hatch):
 # ---------------------------------------------------------------------------
 
 
+def _robustness_bars(ax, gain_map: GainMap) -> bool:
+    """Bars from the design to each certified edge found within the frame; True if any.
+
+    An edge that was not found (distance ``inf``) or lies outside the axes'
+    range gets no bar: a bar always ends at an edge, marked by a tick.
+    """
+    x0, y0 = gain_map.design
+    limits = [(float(np.min(v)), float(np.max(v))) for v in gain_map.values]
+    drawn = False
+    for r, horizontal, (lo, hi) in zip(gain_map.robustness, (True, False), limits, strict=False):
+        e = r.certified
+        if not e.inside:
+            continue
+        for dist, sign in ((e.down, -1.0), (e.up, 1.0)):
+            edge = r.value + sign * dist
+            if not (math.isfinite(edge) and dist > 0 and lo <= edge <= hi):
+                continue
+            xs, ys = ([r.value, edge], [y0, y0]) if horizontal else ([x0, x0], [r.value, edge])
+            ax.plot(xs, ys, color="k", lw=1.0, marker="|" if horizontal else "_", ms=9,
+                    markevery=[1], label="_certified edge distance")  # fmt: skip
+            drawn = True
+    return drawn
+
+
 def plot_gain_section(
     gain_map: GainMap,
     ax=None,
@@ -148,20 +172,9 @@ def plot_gain_section(
         ax.contour(x, y, sigma, levels=[tol], colors="k", linewidths=1.6)
         handles.append(Line2D([], [], color="k", lw=1.6, label="exact edge (σ = 0)"))
     x0, y0 = gain_map.design
-    if show_robustness:
-        drawn = False
-        for r, horizontal in zip(gain_map.robustness, (True, False), strict=True):
-            e = r.certified
-            if not e.inside:
-                continue
-            lo = r.value - min(e.down, r.value - r.extent[0])
-            hi = r.value + min(e.up, r.extent[1] - r.value)
-            xs, ys = ([lo, hi], [y0, y0]) if horizontal else ([x0, x0], [lo, hi])
-            ax.plot(xs, ys, color="k", lw=1.0, marker="|" if horizontal else "_", ms=9)
-            drawn = True
-        if drawn:
-            label = "design's distance to certified edge"
-            handles.append(Line2D([], [], color="k", lw=1.0, marker="|", ms=9, label=label))
+    if show_robustness and _robustness_bars(ax, gain_map):
+        label = "design's distance to certified edge"
+        handles.append(Line2D([], [], color="k", lw=1.0, marker="|", ms=9, label=label))
     style = {"ls": "none", "marker": "*", "ms": 13, "mfc": "white", "mec": "k", "mew": 1.2}
     ax.plot([x0], [y0], label="design", zorder=5, **style)
     handles.append(Line2D([], [], label="design", **style))
@@ -420,6 +433,17 @@ def _cell_edges(x: np.ndarray, y: np.ndarray, mask: np.ndarray) -> LineCollectio
     return LineCollection(segments, colors="k", linewidths=1.2, label="_region edge")
 
 
+_LABEL_PT = 14.0
+"""Approximate diameter of a region number's circle [pt] (``fontsize="small"``)."""
+
+
+def _cell_size_pt(ax, n1: int, n2: int) -> float:
+    """The smaller side of one grid cell on the page [pt], at the axes' current size."""
+    box = ax.get_window_extent()
+    scale = 72.0 / ax.figure.dpi
+    return min(box.width / n1, box.height / n2) * scale
+
+
 def plot_regions(
     s1,
     s2,
@@ -428,8 +452,16 @@ def plot_regions(
     *,
     labels: tuple[str, str] = ("s₁: contact 1", "s₂: contact 2"),
     periodic: tuple[bool, bool] = (True, True),
+    title: str | None = None,
 ) -> Figure:
     """Grasp-region map over two contact positions (k = 2), regions numbered.
+
+    Each region's number sits on its most interior cell. A region too thin for
+    the number's circle (its most interior cell is closer to the region's edge
+    than the circle's diameter, e.g. a single cell) is numbered beside it
+    instead, with a leader line to that cell, and a single-cell region is also
+    outlined, so the circle never hides a region. The legend sits to the right
+    of the axes, clear of the title and of the map.
 
     Parameters
     ----------
@@ -443,6 +475,8 @@ def plot_regions(
         Axis names; "[arc-length fraction]" is appended.
     periodic : (bool, bool)
         Passed to :func:`codesign.maps.stable_regions`.
+    title : str, optional
+        Axes title.
 
     Returns
     -------
@@ -454,7 +488,10 @@ def plot_regions(
         raise ValueError(
             f"plot_regions: mask_or_margin must be {(s1.size, s2.size)}, got {z.shape}"
         )
-    fig, ax = _figure(ax, figsize=(6.4, 5.2))
+    own = ax is None
+    fig, ax = _figure(ax, figsize=(7.4, 5.2))
+    if own:
+        ax.set_anchor("W")  # the equal-aspect box shrinks to the left, leaving the legend room
     if z.dtype == bool:
         mask = z
         ax.pcolormesh(
@@ -467,46 +504,66 @@ def plot_regions(
         mesh = ax.pcolormesh(
             s1, s2, np.ma.masked_invalid(margin).T, cmap="viridis", shading="nearest"
         )
-        fig.colorbar(mesh, ax=ax, label="best criterion margin m [-]")
+        fig.colorbar(
+            mesh, ax=ax, label="best criterion margin m [-]", location="bottom", shrink=0.8
+        )
         handles = [Patch(facecolor="white", edgecolor="0.5", label="infeasible (blank)")]
     regions = stable_regions(mask, periodic=periodic)
     if mask.any() and not mask.all():
         ax.add_collection(_cell_edges(s1, s2, mask))
         label = "region edge" if z.dtype == bool else "region edge (m > 0)"
         handles.append(Line2D([], [], color="k", lw=1.2, label=label))
+    ax.set_xlim(*_cell_bounds(s1)[[0, -1]])
+    ax.set_ylim(*_cell_bounds(s2)[[0, -1]])
+    ax.set_aspect("equal", adjustable="box")
+    cell_pt = _cell_size_pt(ax, s1.size, s2.size)
+    bx, by = _cell_bounds(s1), _cell_bounds(s2)
+    circle = {"boxstyle": "circle,pad=0.2", "fc": "white", "ec": "k", "lw": 0.6}
+    beside = outlined = False
     for r in regions.regions:
         i, j = r.interior_cell
-        ax.text(
-            s1[i],
-            s2[j],
+        if r.interior_depth * cell_pt >= _LABEL_PT:
+            ax.text(s1[i], s2[j], str(r.label), ha="center", va="center", fontsize="small",
+                    bbox=circle)  # fmt: skip
+            continue
+        # beside the region, towards the middle of the axes, with a leader line
+        dx = 1.0 if s1[i] <= 0.5 * (bx[0] + bx[-1]) else -1.0
+        dy = 1.0 if s2[j] <= 0.5 * (by[0] + by[-1]) else -1.0
+        off = max(1.5 * _LABEL_PT, 1.5 * cell_pt)
+        ax.annotate(
             str(r.label),
+            xy=(s1[i], s2[j]),
+            xytext=(dx * off, dy * off),
+            textcoords="offset points",
             ha="center",
             va="center",
             fontsize="small",
-            bbox={"boxstyle": "circle,pad=0.2", "fc": "white", "ec": "k", "lw": 0.6},
+            bbox=circle,
+            arrowprops={"arrowstyle": "-", "color": "k", "lw": 0.8, "shrinkA": 0, "shrinkB": 0},
         )
+        beside = True
+        if r.size == 1:
+            w, h = bx[i + 1] - bx[i], by[j + 1] - by[j]
+            cell = Rectangle((bx[i], by[j]), w, h, fill=False, ec="k", lw=1.6, label="_single cell")
+            ax.add_patch(cell)
+            outlined = True
     if regions.regions:
-        handles.append(
-            Line2D(
-                [],
-                [],
-                ls="none",
-                marker="o",
-                mfc="white",
-                mec="k",
-                label="region no. (most interior cell)",
-            )
-        )
+        label = "region no. (most interior cell)"
+        handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec="k", label=label))
+    if beside:
+        handles.append(Line2D([], [], color="k", lw=0.8, label="no. of a thin region (leader)"))
+    if outlined:
+        handles.append(Patch(facecolor="none", edgecolor="k", lw=1.6, label="single-cell region"))
     ax.set_xlabel(f"{labels[0]} [arc-length fraction]")
     ax.set_ylabel(f"{labels[1]} [arc-length fraction]")
-    ax.set_aspect("equal", adjustable="box")
+    if title:
+        ax.set_title(title, fontsize="medium")
     ax.legend(
         handles=handles,
-        loc="lower center",
-        bbox_to_anchor=(0.5, 1.02),
-        ncol=2,
-        fontsize="small",
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
         borderaxespad=0,
+        fontsize="small",
     )
     return fig
 

@@ -11,15 +11,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.contour import ContourSet
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
 from matplotlib.quiver import Quiver
+from matplotlib.transforms import Bbox
 from problems import RUBBER, random_grasp
 
 import gripper_topologies
-from codesign.maps import AffineGains, gain_section, sweep
+from codesign.maps import AffineGains, gain_section, stable_regions, sweep
 from codesign.model import GraspModel
 from codesign.objects import Ellipse
 from codesign.plots import (
@@ -53,6 +55,13 @@ def _contour_levels(ax):
     return [list(c.levels) for c in ax.get_children() if isinstance(c, ContourSet) and not c.filled]
 
 
+def _drawn(fig):
+    """Draw ``fig`` on an Agg canvas and return the renderer (for window extents)."""
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return canvas.get_renderer()
+
+
 def _saves(fig, tmp_path, name):
     path = tmp_path / f"{name}.png"
     fig.savefig(path, dpi=60)
@@ -84,6 +93,43 @@ def test_gain_section_plot_draws_on_a_given_axes_and_rejects_other_input():
     assert plot_gain_section(gmap, ax=ax) is fig
     with pytest.raises(ValueError, match="2-D GainMap"):
         plot_gain_section(sweep(_toy(), None, "kpas"))
+
+
+def _bars(ax):
+    return [ln for ln in ax.get_lines() if ln.get_label() == "_certified edge distance"]
+
+
+def test_gain_section_plot_draws_bars_only_to_edges_found_inside_the_frame(tmp_path):
+    # kpas = −c cancels the skew part: along kdas the region never ends (distances inf);
+    # along kpas its edges are −50 ± 5√60 (closed form)
+    edges = -50.0 + np.array([-1.0, 1.0]) * 5 * np.sqrt(60.0)
+    gmap = gain_section(_toy(), None, ranges=((-120.0, 20.0), (-25.0, 25.0)), resolution=41)
+    assert gmap.robustness[1].certified.down == gmap.robustness[1].certified.up == np.inf
+    fig = plot_gain_section(gmap)
+    (ax,) = fig.axes
+    bars = _bars(ax)
+    assert len(bars) == 2  # none along kdas: an infinite distance draws nothing
+    for bar in bars:
+        xy = bar.get_xydata()
+        assert np.all(np.isfinite(xy)) and np.all(xy[:, 1] == 0.0) and xy[0, 0] == -50.0
+    np.testing.assert_allclose(sorted(b.get_xdata()[1] for b in bars), edges, rtol=1e-4)
+    _saves(fig, tmp_path, "section_bars")
+    cut = gain_section(_toy(), None, ranges=((-70.0, 20.0), (-25.0, 25.0)), resolution=41)
+    (bar,) = _bars(plot_gain_section(cut).axes[0])  # the lower edge is outside the frame
+    np.testing.assert_allclose(bar.get_xdata()[1], edges[1], rtol=1e-4)
+    # the default, framed section: every drawn line and contour has finite coordinates
+    for axes in (("kpas", "kdas"), ("kps", "kds")):
+        ax = plot_gain_section(gain_section(_toy(), None, axes, resolution=41)).axes[0]
+        x, y = ax.get_xlim(), ax.get_ylim()
+        for line in ax.get_lines():
+            xy = line.get_xydata()
+            assert np.all(np.isfinite(xy)), (axes, line.get_label())
+            if line.get_label() != "design":
+                assert np.all((x[0] <= xy[:, 0]) & (xy[:, 0] <= x[1]))
+                assert np.all((y[0] <= xy[:, 1]) & (xy[:, 1] <= y[1]))
+        for cs in ax.collections:
+            for path in getattr(cs, "get_paths", list)():
+                assert np.all(np.isfinite(path.vertices))
 
 
 def test_grasp_plot_draws_every_pad_joint_force_cone_and_approach(tmp_path):
@@ -140,6 +186,57 @@ def test_region_plot_numbers_each_region_and_outlines_it(tmp_path):
     _saves(fig, tmp_path, "regions_margin")
     with pytest.raises(ValueError, match="must be"):
         plot_regions(s, s[:5], mask)
+
+
+def _region_mask():
+    mask = np.zeros((24, 24), dtype=bool)
+    mask[10:16, 10:16] = True  # a 6 × 6 block
+    mask[3, 20] = True  # a single cell
+    return np.arange(24) / 24, mask
+
+
+@pytest.mark.parametrize("kind", ["mask", "margin"])
+def test_region_plot_legend_clears_the_title_the_map_and_the_colour_bar(kind, tmp_path):
+    s, mask = _region_mask()
+    z = mask if kind == "mask" else np.where(mask, 0.5, np.nan)
+    fig = plot_regions(s, s, z, title="grasp regions of the ellipse")
+    renderer = _drawn(fig)
+    ax = fig.axes[0]
+    legend = ax.get_legend().get_window_extent(renderer)
+    assert ax.get_title() == "grasp regions of the ellipse"
+    assert not legend.overlaps(ax.title.get_window_extent(renderer))
+    assert not legend.overlaps(ax.get_window_extent(renderer))
+    for other in fig.axes[1:]:  # the colour bar
+        assert not legend.overlaps(other.get_tightbbox(renderer))
+    # inside the figure
+    assert legend.x1 <= fig.bbox.x1 + 1 and legend.y1 <= fig.bbox.y1 + 1
+    _saves(fig, tmp_path, f"regions_legend_{kind}")
+
+
+def test_region_plot_numbers_a_single_cell_beside_it_and_outlines_it(tmp_path):
+    s, mask = _region_mask()
+    fig = plot_regions(s, s, mask)
+    renderer = _drawn(fig)
+    (ax,) = [a for a in fig.axes if a.get_legend() is not None]
+    texts = {t.get_text(): t for t in ax.texts}
+    assert sorted(texts) == ["1", "2"]
+    big = stable_regions(mask).regions[0]
+    i, j = big.interior_cell
+    assert texts["1"].get_position() == (s[i], s[j])  # a big region: number on its cell
+    single = texts["2"]  # the single cell (3, 20): number beside it, a leader line to it
+    assert single.xy == (s[3], s[20]) and single.arrow_patch is not None
+    step = 1 / 24
+    cell = Bbox(ax.transData.transform([[s[3] - step / 2, s[20] - step / 2],
+                                        [s[3] + step / 2, s[20] + step / 2]]))  # fmt: skip
+    assert not single.get_bbox_patch().get_window_extent(renderer).overlaps(cell)
+    (outline,) = [p for p in ax.patches if p.get_label() == "_single cell"]
+    np.testing.assert_allclose([*outline.get_xy(), outline.get_width(), outline.get_height()],
+                               [s[3] - step / 2, s[20] - step / 2, step, step])  # fmt: skip
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "single-cell region" in labels
+    _saves(fig, tmp_path, "regions_single_cell")
+    fig, ax = plt.subplots()
+    assert plot_regions(s, s, mask, ax=ax) is fig
 
 
 def test_coverage_plot_marks_the_best_cell_in_one_and_two_dimensions(tmp_path):
