@@ -36,6 +36,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle, Wedge
 
+from codesign.errors import ArgumentError
 from codesign.maps import GainMap, GainSweep, stable_regions
 
 __all__ = [
@@ -147,7 +148,7 @@ def plot_gain_section(
     matplotlib.figure.Figure
     """
     if not isinstance(gain_map, GainMap) or len(gain_map.axes) != 2:
-        raise ValueError("plot_gain_section: gain_map must be a 2-D GainMap (gain_section)")
+        raise ArgumentError("plot_gain_section: gain_map must be a 2-D GainMap (gain_section)")
     fig, ax = _figure(ax, figsize=(8.4, 4.8) if margin_colorbar else (6.8, 4.8))
     x, y = gain_map.values
     margin = _clipped_margin(gain_map.margin).T
@@ -280,7 +281,7 @@ def plot_grasp(model, point, shape=None, ax=None, *, force_scale: float | None =
     if force_scale is None:
         force_scale = 0.15 * scene / f_max if f_max > 0 else 1.0
     if not (isinstance(force_scale, int | float) and force_scale > 0):
-        raise ValueError(f"plot_grasp: force_scale must be > 0 [m/N], got {force_scale!r}")
+        raise ArgumentError(f"plot_grasp: force_scale must be > 0 [m/N], got {force_scale!r}")
     mu = float(getattr(model.contact_law, "mu", 0.0))
     cone_len = 1.5 * float(np.max(radii))
     for i in range(model.k):
@@ -372,7 +373,7 @@ def plot_sweep(sweep: GainSweep, ax=None) -> Figure:
     matplotlib.figure.Figure
     """
     if not isinstance(sweep, GainSweep):
-        raise ValueError(f"plot_sweep: sweep must be a GainSweep, got {type(sweep).__name__}")
+        raise ArgumentError(f"plot_sweep: sweep must be a GainSweep, got {type(sweep).__name__}")
     fig, ax = _figure(ax)
     v = sweep.values
     (h1,) = ax.plot(v, _clipped_margin(sweep.margin), color="k", lw=1.6, label="criterion margin m")
@@ -485,7 +486,7 @@ def plot_regions(
     s1, s2 = np.asarray(s1, dtype=float), np.asarray(s2, dtype=float)
     z = np.asarray(mask_or_margin)
     if z.shape != (s1.size, s2.size):
-        raise ValueError(
+        raise ArgumentError(
             f"plot_regions: mask_or_margin must be {(s1.size, s2.size)}, got {z.shape}"
         )
     own = ax is None
@@ -608,12 +609,12 @@ def plot_coverage(
         axis_values = (axis_values,)
     values = tuple(np.asarray(a, dtype=float) for a in axis_values)
     if v.ndim not in (1, 2) or len(names) != v.ndim or len(values) != v.ndim:
-        raise ValueError(
+        raise ArgumentError(
             f"plot_coverage: need a 1-D or 2-D cell_values with one name and one value array per "
             f"axis, got shape {v.shape}, {len(names)} names, {len(values)} axes"
         )
     if tuple(a.size for a in values) != v.shape:
-        raise ValueError(f"plot_coverage: axis sizes {[a.size for a in values]} != {v.shape}")
+        raise ArgumentError(f"plot_coverage: axis sizes {[a.size for a in values]} != {v.shape}")
     fig, ax = _figure(ax)
     best = np.unravel_index(int(np.nanargmax(v)), v.shape)
     annotate = v.size <= 150 if annotate is None else annotate

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from codesign.errors import ModelError
 from codesign.model import is_antisymmetric, is_derivative
 from codesign.stability import criterion, decay_rate
 
@@ -83,9 +84,9 @@ def gain_units(model) -> tuple[str, ...]:
 def _frozen_array(owner: str, name: str, value: Any, shape: tuple | None = None) -> np.ndarray:
     arr = np.array(value, dtype=float)
     if shape is not None and arr.shape != shape:
-        raise ValueError(f"{owner}: {name} must have shape {shape}, got {arr.shape}")
+        raise ModelError(f"{owner}: {name} must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{owner}: {name} must be finite")
+        raise ModelError(f"{owner}: {name} must be finite")
     arr.flags.writeable = False
     return arr
 
@@ -133,12 +134,12 @@ class AffineGains:
         owner = "AffineGains"
         D = np.asarray(self.D, dtype=float)
         if D.ndim != 2 or D.shape[0] != D.shape[1] or D.shape[0] == 0:
-            raise ValueError(f"{owner}: D must be a square (n, n) matrix, got shape {D.shape}")
+            raise ModelError(f"{owner}: D must be a square (n, n) matrix, got shape {D.shape}")
         n = D.shape[0]
         names = tuple(str(g) for g in self.gain_names)
         m = len(names)
         if len(set(names)) != m:
-            raise ValueError(f"{owner}: gain_names must be unique, got {names}")
+            raise ModelError(f"{owner}: gain_names must be unique, got {names}")
         object.__setattr__(self, "gain_names", names)
         object.__setattr__(self, "D", _frozen_array(owner, "D", D, (n, n)))
         for name in ("Kp0", "Kd0"):
@@ -149,7 +150,7 @@ class AffineGains:
         object.__setattr__(self, "gains", _frozen_array(owner, "gains", self.gains, (m,)))
         units = tuple(self.gain_units) if self.gain_units else ("-",) * m
         if len(units) != m:
-            raise ValueError(f"{owner}: gain_units must have {m} entries, got {len(units)}")
+            raise ModelError(f"{owner}: gain_units must have {m} entries, got {len(units)}")
         object.__setattr__(self, "gain_units", units)
 
     @property
@@ -160,14 +161,14 @@ class AffineGains:
     def index(self, name: str) -> int:
         """Position of gain ``name`` in the gains vector; ``ValueError`` if unknown."""
         if name not in self.gain_names:
-            raise ValueError(f"unknown gain {name!r}; the controller's gains are {self.gain_names}")
+            raise ModelError(f"unknown gain {name!r}; the controller's gains are {self.gain_names}")
         return self.gain_names.index(name)
 
     def matrices(self, gains: Any) -> tuple[np.ndarray, np.ndarray]:
         """``(Kp, Kd)`` for gains of shape ``(..., n_gains)`` → shapes ``(..., n, n)``."""
         g = np.asarray(gains, dtype=float)
         if g.shape[-1:] != (len(self.gain_names),):
-            raise ValueError(
+            raise ModelError(
                 f"AffineGains.matrices: gains must end in {len(self.gain_names)}, got {g.shape}"
             )
         Kp = self.Kp0 + np.einsum("...j,jab->...ab", g, self.Kp_basis)
@@ -191,12 +192,12 @@ def affine_gains(model, point) -> AffineGains:
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         If the gripper has no gains (a fixture: n_g = 0).
     """
     ctrl = model.controller
     if ctrl.n_gains == 0:
-        raise ValueError(
+        raise ModelError(
             f"affine_gains: topology {model.topology.name!r} has no joints, so no gains to map"
         )
     lin = model.linearize(replace(point, gains=np.zeros(ctrl.n_gains)))
@@ -222,10 +223,10 @@ def affine_gains(model, point) -> AffineGains:
 def _as_affine(model, point) -> AffineGains:
     if isinstance(model, AffineGains):
         if point is not None:
-            raise ValueError("pass either (model, point) or an AffineGains with point=None")
+            raise ModelError("pass either (model, point) or an AffineGains with point=None")
         return model
     if point is None:
-        raise ValueError("point (a GraspPoint) is required with a GraspModel")
+        raise ModelError("point (a GraspPoint) is required with a GraspModel")
     return affine_gains(model, point)
 
 
@@ -320,14 +321,14 @@ def _resolution(resolution: Any, k: int) -> tuple[int, ...]:
     if len(res) != k or any(
         isinstance(r, bool) or not isinstance(r, int | np.integer) or r < 2 for r in res
     ):
-        raise ValueError(f"resolution must be an int >= 2 or {k} of them, got {resolution!r}")
+        raise ModelError(f"resolution must be an int >= 2 or {k} of them, got {resolution!r}")
     return tuple(int(r) for r in res)
 
 
 def _check_span(owner: str, span: Any) -> float:
     real = isinstance(span, int | float | np.integer | np.floating) and not isinstance(span, bool)
     if not (real and math.isfinite(span) and span > 0):
-        raise ValueError(f"{owner}: span must be a finite number > 0, got {span!r}")
+        raise ModelError(f"{owner}: span must be a finite number > 0, got {span!r}")
     return float(span)
 
 
@@ -337,7 +338,7 @@ def _spans(span: Any, k: int, owner: str = "span") -> tuple[float, ...]:
         return (_check_span(owner, span),) * k
     spans = tuple(span)
     if len(spans) != k:
-        raise ValueError(f"{owner}: span must be one number or {k} of them, got {span!r}")
+        raise ModelError(f"{owner}: span must be one number or {k} of them, got {span!r}")
     return tuple(_check_span(owner, s) for s in spans)
 
 
@@ -420,9 +421,9 @@ def _check_range(name: str, rng: Any) -> tuple[float, float]:
     try:
         lo, hi = (float(x) for x in rng)
     except (TypeError, ValueError):
-        raise ValueError(f"range of gain {name!r} must be a (lo, hi) pair, got {rng!r}") from None
+        raise ModelError(f"range of gain {name!r} must be a (lo, hi) pair, got {rng!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"range of gain {name!r} must be finite with lo < hi, got {rng!r}")
+        raise ModelError(f"range of gain {name!r} must be finite with lo < hi, got {rng!r}")
     return lo, hi
 
 

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 import scipy.ndimage
 
+from codesign.errors import ModelError
+
 # ---------------------------------------------------------------------------
 # grasp regions on the boundary (seed 004)
 # ---------------------------------------------------------------------------
@@ -77,11 +79,11 @@ def stable_arcs(s: Any, feasible_mask: Any) -> tuple[Arc, ...]:
     s = np.asarray(s, dtype=float).reshape(-1)
     mask = np.asarray(feasible_mask).reshape(-1)
     if mask.dtype != bool:
-        raise ValueError(f"stable_arcs: feasible_mask must be boolean, got dtype {mask.dtype}")
+        raise ModelError(f"stable_arcs: feasible_mask must be boolean, got dtype {mask.dtype}")
     if mask.shape != s.shape or s.size == 0:
-        raise ValueError(f"stable_arcs: s {s.shape} and mask {mask.shape} must match, non-empty")
+        raise ModelError(f"stable_arcs: s {s.shape} and mask {mask.shape} must match, non-empty")
     if not (np.all(np.isfinite(s)) and s[0] >= 0 and s[-1] < 1 and np.all(np.diff(s) > 0)):
-        raise ValueError("stable_arcs: s must be strictly increasing in [0, 1)")
+        raise ModelError("stable_arcs: s must be strictly increasing in [0, 1)")
     n = s.size
     edges = 0.5 * (s + np.roll(s, -1) + np.where(np.arange(n) == n - 1, 1.0, 0.0)) % 1.0
     width = (edges - np.roll(edges, 1)) % 1.0  # cell j is [edges[j-1], edges[j]]
@@ -193,12 +195,12 @@ def stable_regions(
     """
     mask = np.asarray(mask2d)
     if mask.dtype != bool or mask.ndim != 2 or mask.size == 0:
-        raise ValueError(
+        raise ModelError(
             f"stable_regions: mask2d must be a non-empty 2-D boolean array, got "
             f"{mask.dtype} {mask.shape}"
         )
     if connectivity not in (1, 2):
-        raise ValueError(f"stable_regions: connectivity must be 1 or 2, got {connectivity!r}")
+        raise ModelError(f"stable_regions: connectivity must be 1 or 2, got {connectivity!r}")
     periodic = (bool(periodic[0]), bool(periodic[1]))
     structure = scipy.ndimage.generate_binary_structure(2, connectivity)
     raw, count = scipy.ndimage.label(mask, structure=structure)

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from codesign.errors import ModelError
 from codesign.maps._gains import (
     _FIELDS,
     _MAX_POINTS,
@@ -324,12 +325,12 @@ class FramedRanges(Sequence):
 
 def _check_axes(aff: AffineGains, axes: Any) -> tuple[str, ...]:
     if isinstance(axes, str):
-        raise ValueError(f"axes must be a sequence of gain names, got {axes!r}")
+        raise ModelError(f"axes must be a sequence of gain names, got {axes!r}")
     axes = tuple(str(a) for a in axes)
     if not axes:
-        raise ValueError("axes must name at least one gain")
+        raise ModelError("axes must name at least one gain")
     if len(set(axes)) != len(axes):
-        raise ValueError(f"axes must be distinct gains, got {axes}")
+        raise ModelError(f"axes must be distinct gains, got {axes}")
     for a in axes:
         aff.index(a)
     return axes
@@ -383,17 +384,17 @@ def _frame(aff, axes, explicit, which, margin, spans, search, search_span, fill,
     """:func:`framed_ranges` with explicit ranges kept on the axes where ``explicit`` has one."""
     k = len(axes)
     if which not in _FRAME_REGIONS:
-        raise ValueError(f"which must be 'certified' or 'stable', got {which!r}")
+        raise ModelError(f"which must be 'certified' or 'stable', got {which!r}")
     if isinstance(margin, bool) or not (
         isinstance(margin, int | float) and math.isfinite(margin) and margin >= 0
     ):
-        raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
+        raise ModelError(f"margin must be a finite number >= 0, got {margin!r}")
     if isinstance(fill, bool) or not (isinstance(fill, int | float) and 0 <= fill < 1):
-        raise ValueError(f"fill must be a number in [0, 1), got {fill!r}")
+        raise ModelError(f"fill must be a number in [0, 1), got {fill!r}")
     if search is None:
         search = (None,) * k
     if len(search) != k:
-        raise ValueError(f"search must have {k} (lo, hi) pairs or None, got {search!r}")
+        raise ModelError(f"search must have {k} (lo, hi) pairs or None, got {search!r}")
     searches = [
         search_range(aff, a, search_span) if s is None else _check_range(a, s)
         for a, s in zip(axes, search, strict=True)
@@ -535,7 +536,7 @@ def framed_ranges(
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         Unknown or repeated gain, bad ``which``, ``margin``, ``fill``, span or
         search range.
     """
@@ -577,7 +578,7 @@ class ArrayBundle:
         for a in self.arrays:
             if a.name == name:
                 return a
-        raise ValueError(f"no array {name!r}; have {[a.name for a in self.arrays]}")
+        raise ModelError(f"no array {name!r}; have {[a.name for a in self.arrays]}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -711,15 +712,15 @@ def _gain_map(aff, axes, ranges, resolution, span, robust_resolution, sigma_tol,
     spans = _spans(span, k)
     axes = _check_axes(aff, axes)
     if frame not in _FRAMES:
-        raise ValueError(f"frame must be one of {_FRAMES}, got {frame!r}")
+        raise ModelError(f"frame must be one of {_FRAMES}, got {frame!r}")
     if isinstance(ranges, FramedRanges):
         if ranges.axes != axes:
-            raise ValueError(f"ranges frame the axes {ranges.axes}, not {axes}")
+            raise ModelError(f"ranges frame the axes {ranges.axes}, not {axes}")
         framing, entries = ranges, ranges.ranges
     else:
         entries = (None,) * k if ranges is None else tuple(ranges)
         if len(entries) != k:
-            raise ValueError(f"ranges must have {k} (lo, hi) pairs or None, got {ranges!r}")
+            raise ModelError(f"ranges must have {k} (lo, hi) pairs or None, got {ranges!r}")
         framing = None
         if frame != "auto" and any(e is None for e in entries):
             framing = _frame(aff, axes, entries, frame, frame_margin, spans, None, _SEARCH_SPAN,
@@ -817,12 +818,12 @@ def gain_section(
 
     Raises
     ------
-    ValueError
+    codesign.errors.ModelError
         Unknown gain name, repeated axis, bad range, span, frame or resolution,
         no gains.
     """
     if isinstance(axes, str) or len(axes) != 2:
-        raise ValueError(f"gain_section: axes must be two gain names, got {axes!r}")
+        raise ModelError(f"gain_section: axes must be two gain names, got {axes!r}")
     aff = _as_affine(model, point)
     return _gain_map(aff, tuple(axes), ranges, resolution, span, robust_resolution, sigma_tol,
                      workers, frame, frame_margin)  # fmt: skip
@@ -856,10 +857,10 @@ def gain_grid(
     aff = _as_affine(model, point)
     axes = tuple(aff.gain_names if axes is None else axes)
     if not axes:
-        raise ValueError("gain_grid: axes must name at least one gain")
+        raise ModelError("gain_grid: axes must name at least one gain")
     res = _resolution(resolution, len(axes))
     if math.prod(res) > _MAX_POINTS:
-        raise ValueError(f"gain_grid: {math.prod(res)} grid points exceed {_MAX_POINTS}")
+        raise ModelError(f"gain_grid: {math.prod(res)} grid points exceed {_MAX_POINTS}")
     return _gain_map(aff, axes, ranges, res, span, robust_resolution, sigma_tol, workers, frame,
                      frame_margin)  # fmt: skip
 
@@ -903,7 +904,7 @@ class GainSweep:
         of them is not finite (margin ``-inf``).
         """
         if quantity not in ("margin", "decay_rate"):
-            raise ValueError(f"quantity must be 'margin' or 'decay_rate', got {quantity!r}")
+            raise ModelError(f"quantity must be 'margin' or 'decay_rate', got {quantity!r}")
         f = getattr(self, quantity)
         pos = f > 0
         out = []
@@ -938,6 +939,6 @@ def sweep(model, point=None, gain: str = "kpas", values: Any = None, *, workers=
         values, _ = _axis_values(aff, gain, None, 401, 2.0)
     v = np.array(values, dtype=float).reshape(-1)
     if v.size == 0 or not np.all(np.isfinite(v)):
-        raise ValueError(f"sweep: values must be a non-empty finite 1-D array, got {values!r}")
+        raise ModelError(f"sweep: values must be a non-empty finite 1-D array, got {values!r}")
     out = _evaluate(aff, [j], [v], workers)
     return GainSweep(gain, aff.gain_units[j], v, float(aff.gains[j]), **out)
