@@ -21,7 +21,11 @@ derivative of the model's ``δt_i(q)`` — so the simulation and the linearisati
 agree to first order.
 
 The verdict reports ``decays``, ``grows``, ``contact lost`` or ``slipped``, with
-the exponential rate fitted to the trajectory.
+the exponential rate fitted to the trajectory. By default the run starts exactly
+on the least-damped mode of the linearisation and lasts a few of its time
+constants and periods; the rate is fitted to that mode's amplitude ``|wᴴ Δz(t)|``
+(``w`` its left eigenvector), which for the linear system is exactly
+``exp(Re λ t)`` — monotone, so no envelope of an oscillating curve is needed.
 
 Import convention::
 
@@ -38,6 +42,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import scipy.linalg
 from scipy.integrate import solve_ivp
 
 from codesign.errors import ModelError
@@ -69,17 +74,29 @@ class SimulationResult:
         (the linear model no longer applies), else ``decays`` or ``grows`` by the
         sign of the fitted rate.
     rate : float
-        Fitted exponential decay rate σ [1/s] of the deviation (positive = decays).
+        Fitted exponential decay rate σ [1/s] (positive = decays) of the slowest
+        mode the initial deviation excites: the log-linear least-squares slope of
+        ``envelope``. On the default direction this is the least-damped mode, to
+        compare with ``predicted_rate``.
     predicted_rate : float
         ``−max Re λ(A)`` of the linearisation [1/s], for comparison.
     perturbation : ndarray (n,)
-        Initial deviation Δq from the equilibrium.
+        Initial deviation Δq from the equilibrium; the initial velocity Δq' is
+        ``qd[0]`` (zero unless the run starts on a mode).
     success : bool
         Whether the integrator reached the final time.
     message : str
         The integrator's status message.
     wall_time : float
         Seconds spent integrating [s].
+    envelope : ndarray (m,) or None
+        Amplitude ``|wᴴ Δz(t)| / |wᴴ Δz(0)|`` [-] of the fitted mode along the
+        trajectory (``w`` its left eigenvector, ``Δz = (Δq, Δq')``): exactly
+        ``exp(Re λ t)`` for the linearised system, so monotone. None when not
+        computed.
+    fitted_eigenvalue : complex
+        Eigenvalue λ of A whose mode ``rate`` was fitted to [1/s] (NaN when not
+        computed).
     """
 
     t: np.ndarray
@@ -94,6 +111,8 @@ class SimulationResult:
     success: bool
     message: str
     wall_time: float
+    envelope: np.ndarray | None = None
+    fitted_eigenvalue: complex = complex("nan")
 
     @property
     def contact_lost(self) -> bool:
@@ -110,7 +129,10 @@ def fit_exponential_rate(t, deviation, period=None) -> float:
     """Least-squares rate σ of ``deviation(t) ≈ C·exp(−σ t)``.
 
     When the dominant motion oscillates (``period`` given, [s]) the fit uses the
-    maximum of each period-long window, i.e. the envelope.
+    maximum of each period-long window, i.e. the envelope; with fewer than three
+    whole periods in ``t`` it falls back to the raw curve, whose oscillation then
+    biases the slope. :meth:`Simulator.run` avoids that by fitting a monotone
+    modal amplitude (no ``period``).
 
     Parameters
     ----------
@@ -125,9 +147,20 @@ def fit_exponential_rate(t, deviation, period=None) -> float:
     -------
     float
         σ [1/s]; positive when the deviation decays.
+
+    Raises
+    ------
+    ModelError
+        When ``t`` and ``deviation`` are not 1-D of one length ≥ 2.
     """
     t = np.asarray(t, dtype=float)
-    y = np.log(np.maximum(np.asarray(deviation, dtype=float), 1e-300))
+    deviation = np.asarray(deviation, dtype=float)
+    if t.ndim != 1 or deviation.shape != t.shape or t.size < 2:
+        raise ModelError(
+            f"fit_exponential_rate: t and deviation must be 1-D of one length >= 2, "
+            f"got shapes {t.shape} and {deviation.shape}"
+        )
+    y = np.log(np.maximum(deviation, 1e-300))
     if period is not None and np.isfinite(period) and period > 0:
         edges = np.arange(t[0], t[-1] + period, period)
         tt, yy = [], []
@@ -242,11 +275,13 @@ class Simulator:
         t_end: float | None = None,
         n_time_constants: float = 3.0,
         max_time: float = 5.0,
-        max_cycles: float = 2000.0,
+        max_cycles: float = 200.0,
         samples: int = 2000,
         rtol: float = 1e-9,
         atol: float = 1e-13,
         rng=None,
+        *,
+        n_periods: float = 3.0,
     ) -> SimulationResult:
         """Simulate the grasp at ``point`` from a perturbed equilibrium.
 
@@ -254,100 +289,182 @@ class Simulator:
         ----------
         point : GraspPoint
             The equilibrium (its ``tau_star`` None: the balancing feed-forward).
+            Every contact must be closed there (``δn* > 0``).
         perturbation : float
             Size of the initial deviation as a fraction of the smallest contact
-            overlap δn* (1 % by default): the largest change of any contact
-            displacement (δn or δt) at ``t = 0`` is ``perturbation · min δn*`` to
-            first order.
+            overlap δn* (1 % by default): the largest first-order amplitude of any
+            contact displacement (δn or δt) in the initial motion is
+            ``perturbation · min δn*``. For a fixed direction the motion starts at
+            rest and that amplitude is the change at ``t = 0``; on the slowest mode
+            it is the amplitude of the mode's oscillation, which bounds the change
+            at ``t = 0``.
         direction : {"slowest", "random"} or array_like (n,)
-            Direction of Δq: the configuration part of the slowest (dominant)
-            eigenvector of A, a random direction, or a given vector.
+            ``"slowest"`` (default): start exactly on the least-damped mode of the
+            linearisation, ``(Δq, Δq') = Re(c v)`` with ``v`` the eigenvector of A
+            for the eigenvalue of largest real part, so no other mode is excited (to
+            first order). ``"random"`` or a vector: ``Δq`` in that direction, from
+            rest.
         t_end : float, optional
-            Final time [s]; by default ``n_time_constants / |max Re λ(A)|``, capped at
-            ``max_time`` and at ``max_cycles`` periods of the fastest mode (stiff
-            metal contacts oscillate at ~10⁵ rad/s: without the cap a lightly damped
-            grasp would take hours to integrate; the fitted rate then covers a
-            shorter window).
+            Final time [s]. By default ``n_time_constants / |Re λ|`` of the fitted
+            mode (the slowest one unless the direction leaves it unexcited), and for
+            a decaying oscillatory mode at least ``n_periods`` of its periods (but
+            never so long that it decays below 1e-6 of its start), capped at
+            ``max_time`` and at ``max_cycles`` periods of the fastest excited mode
+            (stiff metal contacts oscillate at ~10⁴–10⁵ rad/s: without the cap a
+            lightly damped grasp would take hours to integrate; the fitted rate then
+            covers a shorter window, which the modal envelope resolves because it
+            does not oscillate).
+        n_time_constants : float
+            Default horizon in time constants ``1/|Re λ|`` of the fitted mode.
+        max_time : float
+            Cap of the default horizon [s].
+        max_cycles : float
+            Cap of the default horizon in periods ``2π/|λ|`` of the fastest mode the
+            initial deviation excites (the slowest mode itself for
+            ``direction="slowest"``, every mode otherwise).
         samples : int
-            Number of output samples.
+            Number of output samples (at least 4).
         rtol, atol : float
             Integrator tolerances.
         rng : numpy.random.Generator, optional
             For ``direction="random"``.
+        n_periods : float
+            Least default horizon in periods ``2π/|Im λ|`` of the fitted mode when it
+            oscillates and decays.
+
+        Returns
+        -------
+        SimulationResult
+            ``rate`` is fitted to the modulus of the modal coordinate ``wᴴ Δz(t)``
+            (``w`` the left eigenvector of A, ``Δz = (Δq, Δq')``) of the slowest mode
+            the initial deviation excites; see :class:`SimulationResult`.
+
+        Raises
+        ------
+        ModelError
+            On a bad direction or option, an open contact at the equilibrium or a
+            non-finite linearisation.
+
+        Notes
+        -----
+        For the linearised system ``d(wᴴΔz)/dt = λ wᴴΔz`` exactly, whatever else is
+        excited, so ``|wᴴΔz(t)| = |wᴴΔz(0)| e^{Re λ t}`` is a monotone envelope
+        without the mode's oscillation; its log-linear least-squares slope is the
+        fitted rate. A departure of the nonlinear trajectory from the linearisation
+        shows as a departure of this envelope from a straight line in log scale.
         """
+        _check_run_options(perturbation, t_end, n_time_constants, n_periods, max_time,
+                           max_cycles, samples, rtol, atol)  # fmt: skip
         m = self.model
-        lin = m.linearize(point)
-        eig, vec = np.linalg.eig(lin.A)
-        dominant = int(np.argmax(eig.real))
-        lam = eig[dominant]
-        predicted = float(-lam.real)
+        n = m.n
         eq = m.equilibrium(point)
         tau = point.tau_star if point.tau_star is not None else eq.tau_star
+        dn_star = eq.contacts.dn
+        if m.k and not np.all(dn_star > 0):
+            raise ModelError(
+                f"simulate: every contact must be closed at the equilibrium; "
+                f"overlaps δn* = {dn_star.tolist()} m"
+            )
+        lin = m.linearize(point)
+        if not np.all(np.isfinite(lin.A)):
+            raise ModelError("simulate: the linearisation at the point is not finite")
+        eig, left, right = scipy.linalg.eig(lin.A, left=True, right=True)
+        predicted = float(-np.max(eig.real))
 
-        if isinstance(direction, str):
-            if direction == "slowest":
-                v = vec[: m.n, dominant]
-                v = (v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v))]))).real
-            elif direction == "random":
-                rng = np.random.default_rng(0) if rng is None else rng
-                v = rng.standard_normal(m.n)
-            else:
+        # ---- initial deviation: the slowest mode, or a direction from rest ----
+        slowest = _least_damped(eig)
+        on_mode = isinstance(direction, str) and direction == "slowest"
+        if on_mode:
+            v = right[:, slowest]
+            vq = v[:n]
+            # phase that makes Re(Δq) as large as possible: start near a turning point
+            vq_sq = vq @ vq
+            v = v * np.exp(-0.5j * np.angle(vq_sq)) if abs(vq_sq) > 0 else v
+            vq, vqd = v[:n], v[n:]
+        elif isinstance(direction, str):
+            if direction != "random":
                 raise ModelError(
                     f"simulate: direction must be 'slowest', 'random' or a vector, "
                     f"got {direction!r}"
                 )
+            rng = np.random.default_rng(0) if rng is None else rng
+            vq, vqd = rng.standard_normal(n).astype(complex), np.zeros(n, complex)
         else:
-            v = np.asarray(direction, dtype=float).reshape(-1)
-            if v.shape != (m.n,):
-                raise ModelError(f"simulate: direction must have {m.n} entries")
-        if not np.any(v):
+            vq = np.asarray(direction, dtype=float).reshape(-1)
+            if vq.shape != (n,):
+                raise ModelError(f"simulate: direction must have {n} entries, got {vq.size}")
+            if not np.all(np.isfinite(vq)):
+                raise ModelError("simulate: the direction must be finite")
+            vq, vqd = vq.astype(complex), np.zeros(n, complex)
+        if not np.any(vq) and not np.any(vqd):
             raise ModelError("simulate: the perturbation direction is zero")
 
-        # scale so the largest first-order change of any contact displacement (normal
-        # or tangential) is perturbation · min δn*
-        dn_star = eq.contacts.dn
-        h = 1e-7 / max(np.max(np.abs(v)), 1e-300)
-        c_plus, c_minus = m.contacts(point, point.q + h * v), m.contacts(point, point.q - h * v)
-        change = np.concatenate([c_plus.dn - c_minus.dn, c_plus.dt - c_minus.dt])
-        slope = np.max(np.abs(change)) / (2 * h)
-        scale = perturbation * np.min(dn_star) / slope if slope > 0 else perturbation
-        dq = scale * v
+        # scale so that the largest first-order amplitude of any contact displacement
+        # (normal or tangential) is perturbation · min δn*
+        size = perturbation * (np.min(dn_star) if m.k else 1.0)
+        change = np.abs(self._contact_change(point, vq.real) +
+                        1j * self._contact_change(point, vq.imag))  # fmt: skip
+        slope = float(np.max(change)) if change.size else 0.0
+        # a direction that moves no contact: scale the coordinates themselves
+        scale = size / (slope if slope > 0 else np.max(np.abs(np.concatenate([vq, vqd]))))
+        dq, dqd = scale * vq.real, scale * vqd.real
         q0 = point.q + dq
         s0 = m.contacts(point, q0).dt
 
+        # ---- modes: coordinates y = Wᴴ Δz with Wᴴ V = I, and the ones excited ----
+        norms = np.einsum("ij,ij->j", left.conj(), right)
+        left = left / np.where(np.abs(norms) > 0, norms, 1.0).conj()
+        y0 = np.abs(left.conj().T @ np.concatenate([dq, dqd]))
+        excited = ~(y0 < _EXCITED * np.max(y0))  # NaN counts as excited
+        # the fastest excited mode [rad/s] sets the integrator's step
+        if on_mode:  # only the slowest mode (and its conjugate), to first order
+            fitted, omega_top = slowest, float(abs(eig[slowest]))
+        else:
+            fitted = _least_damped(np.where(excited, eig, -np.inf))
+            omega_top = float(np.max(np.abs(eig[excited])))
+        lam = eig[fitted]
+
         if t_end is None:
-            fastest = float(np.max(np.abs(eig)))  # [rad/s]: sets the integrator's step
-            t_end = min(n_time_constants / max(abs(lam.real), 1e-12), max_time,
-                        max_cycles * 2 * np.pi / max(fastest, 1e-12))  # fmt: skip
+            sigma = float(-lam.real)
+            t_end = n_time_constants / abs(sigma) if sigma != 0 else np.inf
+            if sigma > 0 and abs(lam.imag) > 0:
+                t_end = max(t_end, n_periods * 2 * np.pi / abs(lam.imag))
+                t_end = min(t_end, np.log(1 / _FLOOR) / sigma)
+            t_end = min(t_end, max_time, max_cycles * 2 * np.pi / max(omega_top, 1e-12))
         pars = m._inputs(point, tau_star=tau)
-        par_values = [np.asarray(ca.DM(pars[name])) for name in self._par_names]
+        par_values = [ca.DM(pars[name]) for name in self._par_names]
+        # the point's parameters folded in: one argument per call is ~5x cheaper
+        z_sym = ca.SX.sym("z", 2 * n + m.k)
+        rhs = ca.Function("grasp_rhs_at_point", [z_sym], [self.rhs(z_sym, *par_values)])
+        rhs_jac = ca.Function("grasp_rhs_jacobian_at_point", [z_sym],
+                              [self.rhs_jacobian(z_sym, *par_values)])  # fmt: skip
 
         def f(_t, z):
-            return np.asarray(self.rhs(z, *par_values)).ravel()
+            return np.asarray(rhs(z)).ravel()
 
         def jac(_t, z):
-            return np.asarray(self.rhs_jacobian(z, *par_values))
+            return np.asarray(rhs_jac(z))
 
-        z0 = np.concatenate([q0, np.zeros(m.n), s0])
+        z0 = np.concatenate([q0, dqd, s0])
         t_eval = np.linspace(0.0, t_end, samples)
         start = time.perf_counter()
         sol = solve_ivp(f, (0.0, t_end), z0, method="LSODA", t_eval=t_eval, jac=jac,
                         rtol=rtol, atol=atol)  # fmt: skip
         wall = time.perf_counter() - start
         z = sol.y.T
-        dn = np.empty((z.shape[0], m.k))
-        slip = np.empty((z.shape[0], m.k), dtype=bool)
-        for j, zj in enumerate(z):
-            out = self.contact_flags(zj, *par_values)
-            dn[j] = np.asarray(out[0]).ravel()
-            slip[j] = np.asarray(out[1]).ravel() > 0.5
-        q_traj, qd_traj = z[:, : m.n], z[:, m.n : 2 * m.n]
-        omega = max(abs(lam), 1e-12)
-        deviation = np.sqrt(
-            np.sum((q_traj - point.q) ** 2, axis=1) + np.sum((qd_traj / omega) ** 2, axis=1)
-        )
-        period = 2 * np.pi / abs(lam.imag) if abs(lam.imag) > 1e-9 * omega else None
-        rate = fit_exponential_rate(sol.t, deviation, period) if sol.t.size > 3 else np.nan
+        if z.shape[0]:
+            flags = self.contact_flags.map(z.shape[0])(sol.y, *par_values)
+            dn = np.asarray(flags[0]).T.reshape(-1, m.k)
+            slip = np.asarray(flags[1]).T.reshape(-1, m.k) > 0.5
+        else:
+            dn, slip = np.empty((0, m.k)), np.empty((0, m.k), dtype=bool)
+        q_traj, qd_traj = z[:, :n], z[:, n : 2 * n]
+
+        # ---- rate: log-linear fit of the fitted mode's amplitude |wᴴ Δz(t)| ----
+        amplitude = np.abs(np.hstack([q_traj - point.q, qd_traj]) @ left[:, fitted].conj())
+        envelope = amplitude / amplitude[0] if amplitude.size and amplitude[0] > 0 else amplitude
+        keep = amplitude >= _FLOOR * np.max(amplitude) if amplitude.size else amplitude > 0
+        rate = fit_exponential_rate(sol.t[keep], amplitude[keep]) if np.sum(keep) > 3 else np.nan
         if np.any(dn <= 0):
             verdict = "contact lost"
         elif np.any(slip):
@@ -367,4 +484,49 @@ class Simulator:
             success=bool(sol.success),
             message=str(sol.message),
             wall_time=wall,
+            envelope=envelope,
+            fitted_eigenvalue=complex(lam),
         )
+
+    def _contact_change(self, point: GraspPoint, v) -> np.ndarray:
+        """First-order change ``∂(δn, δt)/∂q · v`` (2k,) by central differences."""
+        m = self.model
+        size = float(np.max(np.abs(v))) if np.size(v) else 0.0
+        if size == 0:
+            return np.zeros(2 * m.k)
+        h = 1e-7
+        u = np.asarray(v, dtype=float) / size
+        c_plus, c_minus = m.contacts(point, point.q + h * u), m.contacts(point, point.q - h * u)
+        change = np.concatenate([c_plus.dn - c_minus.dn, c_plus.dt - c_minus.dt])
+        return size * change / (2 * h)
+
+
+# a mode counts as excited when its initial modal coordinate is ≥ this × the largest one
+# (well above the ~perturbation² that the nonlinearity feeds into an unexcited mode)
+_EXCITED = 1e-3
+_FLOOR = 1e-6  # the rate is fitted where the mode's amplitude is ≥ this × its largest
+
+
+def _least_damped(eig) -> int:
+    """Index of the eigenvalue of largest real part (of a conjugate pair, Im ≥ 0)."""
+    eig = np.asarray(eig)
+    top = np.max(eig.real)
+    ties = np.flatnonzero(eig.real >= top - 1e-12 * max(abs(top), 1.0))
+    return int(ties[np.argmax(eig.imag[ties])])
+
+
+def _check_run_options(perturbation, t_end, n_time_constants, n_periods, max_time, max_cycles,
+                       samples, rtol, atol) -> None:  # fmt: skip
+    """ModelError on a non-finite or non-positive option of :meth:`Simulator.run`."""
+    positive = {"perturbation": perturbation, "n_time_constants": n_time_constants,
+                "max_time": max_time, "max_cycles": max_cycles, "rtol": rtol,
+                "atol": atol}  # fmt: skip
+    if t_end is not None:
+        positive["t_end"] = t_end
+    for name, value in positive.items():
+        if not (np.isscalar(value) and np.isfinite(value) and value > 0):
+            raise ModelError(f"simulate: {name} must be a positive finite number, got {value!r}")
+    if not (np.isscalar(n_periods) and np.isfinite(n_periods) and n_periods >= 0):
+        raise ModelError(f"simulate: n_periods must be ≥ 0, got {n_periods!r}")
+    if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 4:
+        raise ModelError(f"simulate: samples must be an integer ≥ 4, got {samples!r}")

@@ -6,11 +6,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from problems import RUBBER, random_grasp, whole_arm_ellipse
 
 import gripper_topologies
 from codesign.contact import HertzWalton, LinearSpring
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
+from codesign.nlp import NLPOptions, build_nlp
 from codesign.simulate import Simulator, fit_exponential_rate
 
 
@@ -31,6 +33,27 @@ def _ellipse_in_fixture(law, a, b, r, delta, axis):
     return model, point
 
 
+def _eigenvalues(model, point):
+    """Eigenvalues of ``[[0, I], [−D⁻¹Kp, −D⁻¹Kd]]`` built here with numpy, slowest first."""
+    lin = model.linearize(point)
+    n = lin.D.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(lin.D, lin.Kp), -np.linalg.solve(lin.D, lin.Kd)]])  # fmt: skip
+    lam = np.linalg.eigvals(A)
+    return lam[np.argsort(-lam.real)]
+
+
+@pytest.fixture(scope="module")
+def demo_design():
+    """The grasp ``make demo`` prints: seed 000's ellipse in the 2R whole-arm finger,
+    designed by the co-design NLP in criterion mode (ω0 = 900 rad/s) as in
+    :mod:`codesign.demo`."""
+    model, problem, comb = whole_arm_ellipse()
+    result = build_nlp(problem, NLPOptions(stability="criterion", omega0=900.0)).solve(comb)
+    assert result.success, result.message
+    return model, result.point
+
+
 def test_exponential_fit_recovers_a_known_rate():
     t = np.linspace(0, 2, 4001)
     y = 3.0 * np.exp(-1.7 * t) * np.abs(np.cos(40 * t) + 0.1)
@@ -47,8 +70,8 @@ def test_stable_grasp_decays_at_the_rate_of_its_eigenvalues():
     result = Simulator(model).run(point, perturbation=0.01)
     assert result.success
     assert result.verdict == "decays"
-    assert abs(result.rate - sigma) <= 0.1 * sigma
-    assert result.rate == pytest.approx(result.predicted_rate, rel=0.1)
+    assert abs(result.rate - sigma) <= 0.05 * sigma
+    assert result.rate == pytest.approx(result.predicted_rate, rel=0.05)
 
 
 @pytest.mark.slow
@@ -60,7 +83,7 @@ def test_snapping_grasp_with_an_unstable_eigenvalue_grows():
     assert sigma < 0
     result = Simulator(model).run(point, perturbation=0.01)
     assert result.verdict == "grows"
-    assert abs(result.rate - sigma) <= 0.1 * abs(sigma)
+    assert abs(result.rate - sigma) <= 0.05 * abs(sigma)
 
 
 @pytest.mark.slow
@@ -87,3 +110,126 @@ def test_simulation_rejects_a_bad_direction():
         sim.run(point, direction="sideways")
     with pytest.raises(ModelError, match="direction"):
         sim.run(point, direction=[1.0, 0.0])
+
+
+@pytest.mark.slow
+def test_fitted_rate_matches_slowest_eigenvalue_on_the_demo_design(demo_design):
+    model, point = demo_design
+    lam = _eigenvalues(model, point)[0]
+    sigma = -lam.real
+    assert sigma > 0 and lam.imag != 0  # a decaying oscillation: the case the fit got wrong
+    result = Simulator(model).run(point, perturbation=0.01)
+    assert result.success
+    assert result.verdict == "decays"
+    assert abs(result.rate - sigma) <= 0.05 * sigma
+    # the run covers several periods of the slowest mode, not ~1.25 of them
+    assert result.t[-1] >= 3 * 2 * np.pi / abs(lam.imag) * (1 - 1e-9)
+
+
+@pytest.mark.slow
+def test_nonlinear_demo_trajectory_follows_the_linearised_system_from_the_same_start(
+    demo_design,
+):
+    # the simulator's own dynamics, checked against Δz(t) = expm(A t) Δz(0) built here
+    from scipy.linalg import expm
+
+    model, point = demo_design
+    result = Simulator(model).run(point, perturbation=0.01, samples=200)
+    lin = model.linearize(point)
+    n = lin.D.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(lin.D, lin.Kp), -np.linalg.solve(lin.D, lin.Kd)]])  # fmt: skip
+    z0 = np.concatenate([result.q[0] - point.q, result.qd[0]])
+    linear = np.array([expm(A * t) @ z0 for t in result.t])[:, :n]
+    deviation = result.q - point.q
+    scale = np.max(np.abs(deviation), axis=0)
+    assert np.max(np.abs(deviation - linear) / scale) < 5e-3  # measured 5e-4
+
+
+def _disc_between_linear_springs(b_n=2.0, b_t=40.0):
+    """A disc of radius 40 mm squeezed 1 mm between two pads of linear springs along y.
+
+    Moving along the contact normal y changes both overlaps by ∓y exactly, so that
+    motion is the linear oscillator ``m y'' + 2 b_n y' + 2 k_n y = 0`` (decay rate
+    ``b_n / m``), and a sideways x motion is ``m x'' + 2 b_t x' + κ x = 0`` (rate
+    ``b_t / m``) — ``κ`` holds the preload's geometric terms, but not the damping.
+    """
+    law = LinearSpring(k_n=2e4, k_t=2e4, mu=0.8, b_n=b_n, b_t=b_t)
+    return _ellipse_in_fixture(law, 0.04, 0.04, 0.01, 1e-3, "minor")
+
+
+@pytest.mark.slow
+def test_fitted_rate_is_the_closed_form_rate_of_a_disc_between_linear_springs():
+    model, point = _disc_between_linear_springs(b_n=2.0, b_t=40.0)
+    m, k_n, b_n = point.mass, 2e4, 2.0
+    sigma = b_n / m  # [1/s], the least-damped motion (sideways: b_t/m is 20 x faster)
+    omega = np.sqrt(2 * k_n / m - sigma**2)  # [rad/s]
+    result = Simulator(model).run(point, perturbation=0.01)
+    assert result.verdict == "decays"
+    assert abs(result.rate - sigma) <= 0.05 * sigma
+    assert result.fitted_eigenvalue.imag == pytest.approx(omega, rel=1e-3)
+    # the fitted envelope is the closed-form exp(−σ t), without the oscillation
+    np.testing.assert_allclose(result.envelope, np.exp(-sigma * result.t), rtol=1e-3)
+
+
+@pytest.mark.slow
+def test_a_sideways_push_is_fitted_to_the_tangential_mode_it_excites():
+    model, point = _disc_between_linear_springs(b_n=2.0, b_t=40.0)
+    sigma_t = 40.0 / point.mass  # [1/s]: the sideways push leaves the normal mode at rest
+    result = Simulator(model).run(point, perturbation=0.01, direction=[1.0, 0.0, 0.0])
+    assert result.verdict == "decays"
+    assert abs(result.rate - sigma_t) <= 0.05 * sigma_t
+    assert result.predicted_rate == pytest.approx(2.0 / point.mass, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_growing_oscillation_of_the_demo_design_with_negative_joint_damping_grows(
+    demo_design,
+):
+    model, point = demo_design
+    gains = point.gains.copy()
+    gains[model.controller.gain_names.index("kds")] = -10.0  # [N·m·s/rad]: pumps energy in
+    unstable = replace(point, gains=gains)
+    lam = _eigenvalues(model, unstable)[0]
+    assert lam.real > 0 and lam.imag != 0  # flutter, not divergence
+    # 0.1 %: the growth by e³ over the run stays inside the friction cones
+    result = Simulator(model).run(unstable, perturbation=1e-3)
+    assert result.verdict == "grows"
+    assert abs(result.rate + lam.real) <= 0.05 * lam.real
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", gripper_topologies.available())
+def test_fitted_rate_matches_the_eigenvalues_on_every_topology(name):
+    model = GraspModel(gripper_topologies.load(name), RUBBER, "scalar")
+    point = random_grasp(model, np.random.default_rng(1))
+    sigma = -_eigenvalues(model, point)[0].real
+    assert sigma > 0
+    result = Simulator(model).run(point, perturbation=0.01)
+    assert result.verdict == "decays"
+    assert abs(result.rate - sigma) <= 0.05 * sigma
+
+
+def test_simulation_rejects_bad_options():
+    model, point = _disc_between_linear_springs()
+    sim = Simulator(model)
+    for options, word in [({"perturbation": 0.0}, "perturbation"),
+                          ({"perturbation": np.nan}, "perturbation"),
+                          ({"t_end": -1.0}, "t_end"), ({"samples": 3}, "samples"),
+                          ({"max_cycles": 0.0}, "max_cycles"), ({"n_periods": -1.0}, "n_periods"),
+                          ({"direction": [np.nan, 0.0, 0.0]}, "direction"),
+                          ({"direction": [0.0, 0.0, 0.0]}, "direction")]:  # fmt: skip
+        with pytest.raises(ModelError, match=word):
+            sim.run(point, **options)
+
+
+def test_simulation_rejects_an_equilibrium_with_an_open_contact():
+    law = LinearSpring(k_n=2e4, k_t=2e4, mu=0.8, b_n=2.0, b_t=40.0)
+    model, point = _ellipse_in_fixture(law, 0.04, 0.04, 0.01, -1e-4, "minor")  # pads apart
+    with pytest.raises(ModelError, match="closed"):
+        Simulator(model).run(point)
+
+
+def test_exponential_fit_rejects_mismatched_samples():
+    with pytest.raises(ModelError, match="length"):
+        fit_exponential_rate(np.linspace(0, 1, 5), np.ones(4))
