@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tomllib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -54,6 +55,32 @@ def _error(verb: str, exc: BaseException) -> None:
     print(f"codesign {verb}: error: {message}", file=sys.stderr)
 
 
+# ---- study overrides (--set) ----
+
+
+def _setting(text: str) -> tuple[str, object]:
+    """``--set KEY=VALUE``: a dotted study key and a TOML value (bare words are strings)."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"must be KEY=VALUE, e.g. search.samples=8, got {text!r}")
+    try:
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value.strip()
+    return key.strip(), parsed
+
+
+def _add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--set", dest="overrides", action="append", type=_setting, default=[],
+                   metavar="KEY=VALUE",
+                   help="override a study value, e.g. --set search.samples=8 (repeatable; "
+                   "the results file records the effective study)")  # fmt: skip
+
+
+def _overrides(args: argparse.Namespace) -> dict:
+    return dict(getattr(args, "overrides", None) or [])
+
+
 # ---- check ----
 
 
@@ -62,7 +89,7 @@ def _check(args: argparse.Namespace) -> int:
     status = EXIT_OK
     for path in args.studies:
         try:
-            s = study.load(path)
+            s = study.load(path, _overrides(args))
         except (CodesignError, OSError) as exc:
             _error("check", exc)
             status = EXIT_BAD_INPUT
@@ -82,6 +109,7 @@ def _add_check(subparsers: argparse._SubParsersAction, common: argparse.Argument
         "one line per file; exits 2 if any file is invalid.",
     )
     p.add_argument("studies", nargs="+", type=Path, metavar="STUDY", help="study file (.toml)")
+    _add_set(p)
     p.set_defaults(handler=_check)
 
 
@@ -91,7 +119,7 @@ def _run(args: argparse.Namespace) -> int:
     from codesign.app import run_study
     from codesign.app.progress import StageBars
 
-    s = study.load(args.study)
+    s = study.load(args.study, _overrides(args))
     with StageBars(s.name) as bars:
         outcome = run_study(s, workers=args.workers, scheduler=args.scheduler,
                             resume=args.resume, progress=None if args.quiet else bars,
@@ -112,6 +140,7 @@ def _add_run(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
         "results file chunk by chunk and marks it complete at the end.",
     )  # fmt: skip
     p.add_argument("study", type=Path, metavar="STUDY", help="study file (.toml)")
+    _add_set(p)
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, metavar="N",
                        help="local worker processes (default: all cores; 1 = serial)")  # fmt: skip
@@ -147,19 +176,25 @@ def _add_show(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 def _plan(args: argparse.Namespace) -> int:
     from codesign.app import plan_study
 
-    ok, text = plan_study(study.load(args.study))
+    outcome = plan_study(study.load(args.study, _overrides(args)), output=args.output)
     if not args.quiet:
-        print(text)
-    return EXIT_OK if ok else EXIT_INFEASIBLE
+        print(outcome.text)
+        print(f"{outcome.path}: {len(outcome.designs)} grasp(s) stored in "
+              f"{outcome.wall_time:.1f} s")  # fmt: skip
+    return EXIT_OK if outcome.success else EXIT_INFEASIBLE
 
 
 def _add_plan(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     p = subparsers.add_parser(
         "plan", parents=[common], help="plan a grasp for a given gripper (Algorithm 6.2)",
         description="Plan the least-force stable grasp of each object for the study's "
-        "gripper (its fixed dimensions; free ones, e.g. the base, are placed).",
+        "gripper (its fixed dimensions; free ones, e.g. the base, are placed) and write a "
+        "results file like run's (the grasps as designs, /plan per object).",
     )  # fmt: skip
     p.add_argument("study", type=Path, metavar="STUDY", help="study file (.toml)")
+    _add_set(p)
+    p.add_argument("--output", type=Path, default=None, metavar="FILE",
+                   help="results file (default: the study's [output] path)")  # fmt: skip
     p.set_defaults(handler=_plan)
 
 
@@ -199,8 +234,9 @@ def _map(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"{args.results}: stored /regions/{name}")
         return EXIT_OK
-    name = compute_map(args.results, args.design, axes=axes, resolution=args.res,
-                       span=args.span, overwrite=True)  # fmt: skip
+    name = compute_map(args.results, args.design, axes=axes,
+                       resolution=61 if args.res is None else args.res, span=args.span,
+                       frame=args.frame, overwrite=True)  # fmt: skip
     if not args.quiet:
         print(f"{args.results}: stored /maps/{name}")
     return EXIT_OK
@@ -217,10 +253,27 @@ def _add_map(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--axes", default="kpas,kdas",
                    help="two gains, e.g. kpas,kdas; or s1,s2 for the grasp-region map of the "
                    "design's gripper over the two contact positions (seed 004)")  # fmt: skip
-    p.add_argument("--res", type=int, default=61, metavar="N",
-                   help="grid points per axis (boundary samples for s1,s2)")  # fmt: skip
-    p.add_argument("--span", type=float, default=2.0, help="relative half-range of the axes")
+    p.add_argument("--res", type=int, default=None, metavar="N",
+                   help="grid points per axis (default 61); for s1,s2 the boundary samples "
+                   "(default: the study's [search] samples)")  # fmt: skip
+    p.add_argument("--frame", choices=("certified", "stable", "auto"), default="certified",
+                   help="frame the axes on the certified region (what the design "
+                   "guarantees), the wider exactly-stable region, or the plain spans")  # fmt: skip
+    p.add_argument("--span", type=_spans, default=2.0, metavar="S[,S]",
+                   help="relative half-range of the axes where no region edge frames them, "
+                   "one value or one per axis (default 2)")  # fmt: skip
     p.set_defaults(handler=_map)
+
+
+def _spans(text: str) -> float | tuple[float, float]:
+    """``--span``: one positive number or two separated by a comma."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number or two, got {text!r}") from None
+    if len(values) not in (1, 2) or not all(v > 0 and v < float("inf") for v in values):
+        raise argparse.ArgumentTypeError(f"must be one or two finite numbers > 0, got {text!r}")
+    return values[0] if len(values) == 1 else values
 
 
 # ---- plot ----
@@ -254,7 +307,7 @@ def _add_plot(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 def _thresholds(args: argparse.Namespace) -> int:
     from codesign.app.thresholds import study_threshold_curves, write_threshold_outputs
 
-    s = study.load(args.study)
+    s = study.load(args.study, _overrides(args))
     out = args.out if args.out is not None else Path("results") / f"{s.name}_thresholds"
     curves = study_threshold_curves(s)
     table, files = write_threshold_outputs(curves, out, s.name)
@@ -275,6 +328,7 @@ def _add_thresholds(
         "table and the curves (PNG, PDF).",
     )  # fmt: skip
     p.add_argument("study", type=Path, metavar="STUDY", help="study file (.toml)")
+    _add_set(p)
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default: results/<study>_thresholds)")  # fmt: skip
     p.set_defaults(handler=_thresholds)

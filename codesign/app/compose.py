@@ -98,6 +98,7 @@ def synthesis_spec(study) -> SynthesisSpec:
         samples=search.samples,
         preselect=search.preselect,
         chunk_size=study.output.chunk_size,
+        placement=gripper.placement,
         simulate=False,  # the runner simulates each stored design itself (full trajectory)
     )
 

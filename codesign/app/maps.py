@@ -21,14 +21,51 @@ from pathlib import Path
 import numpy as np
 
 from codesign import results as cres
-from codesign.app.compose import synthesis_spec
+from codesign.app.compose import gain_bounds, synthesis_spec
 from codesign.app.stored import design_point, load_study
 from codesign.errors import ModelError, ResultsError
-from codesign.maps import gain_section
+from codesign.maps import framed_ranges, gain_section
 from codesign.planning import grasp_region_map
 from codesign.synthesis import solvers_for
 
-__all__ = ["compute_map", "compute_region_map"]
+__all__ = ["MAP_SUFFIX", "compute_map", "compute_region_map", "section_through"]
+
+MAP_SUFFIX = {"certified": "", "stable": "_stable", "auto": "_auto"}
+"""Suffix of a map's name ``<design>_<a>_<b><suffix>`` by its framing."""
+
+
+def section_through(model, point, study, axes, *, frame: str = "certified",
+                    resolution: int = 61, span=2.0):  # fmt: skip
+    """A gain section through a design, framed on its region within the study's gain bounds.
+
+    The framing's 1-D edge searches (:func:`codesign.maps.framed_ranges`) stay
+    inside the study's ``[control]`` gain bounds, so a ``"stable"`` map shows the
+    exactly stable region the design space can reach, not edges beyond it.
+
+    Parameters
+    ----------
+    model : codesign.model.GraspModel
+    point : codesign.model.GraspPoint
+    study : codesign.study.Study
+    axes : (str, str)
+    frame : {"certified", "stable", "auto"}
+    resolution : int
+        Grid points per axis.
+    span : float or (float, float)
+        Fallback half-range relative to the design's gains [-].
+
+    Returns
+    -------
+    codesign.maps.GainMap
+    """
+    if frame == "auto":
+        return gain_section(model, point, axes, resolution=resolution, span=span, frame="auto")
+    lower, upper = gain_bounds(study)
+    names = model.controller.gain_names
+    search = [(float(lower[names.index(a)]), float(upper[names.index(a)])) for a in axes]
+    ranges = framed_ranges(model, point, axes, which=frame, span=span, search=search)
+    return gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span,
+                        frame=frame)  # fmt: skip
 
 
 def _check_name(what: str, name) -> str:
@@ -47,9 +84,10 @@ def compute_map(
     design_id,
     axes: tuple[str, str] = ("kpas", "kdas"),
     resolution: int = 61,
-    span: float = 2.0,
+    span: float | Sequence[float] = 2.0,
     name: str | None = None,
     *,
+    frame: str = "certified",
     ranges: Sequence[tuple[float, float] | None] | None = None,
     overwrite: bool = False,
     study_dir=None,
@@ -71,12 +109,17 @@ def compute_map(
         Two gain names of the design's controller, e.g. ``("kpas", "kdas")``.
     resolution : int
         Grid points per axis, >= 2.
-    span : float
-        Half-width of the automatic axis ranges, see :func:`codesign.maps.auto_range`.
+    span : float or (float, float)
+        Fallback half-range of the axes relative to the design's gains [-] (one
+        or one per axis), see :func:`codesign.maps.auto_range`.
     name : str, optional
-        Group name; default ``"<design_id>_<axis0>_<axis1>"``.
+        Group name; default ``"<design_id>_<axis0>_<axis1>"`` plus the frame's
+        :data:`MAP_SUFFIX`.
+    frame : {"certified", "stable", "auto"}
+        How the axes are framed (:func:`section_through`): on the certified
+        region (default), the exactly stable one, or the plain spans.
     ranges : ((lo, hi) or None, (lo, hi) or None), optional
-        Explicit axis ranges [gain units]; ``None`` entries use ``auto_range``.
+        Explicit axis ranges [gain units]; they replace the framing.
     overwrite : bool
         Replace an existing map of that name; otherwise it is an error.
     study_dir : path-like, optional
@@ -102,9 +145,13 @@ def compute_map(
         raise ModelError(f"compute_map: axes must be two gain names, got {axes!r}")
     axes = tuple(str(a) for a in axes)
     design = _check_name("design_id", design_id)
-    name = f"{design}_{axes[0]}_{axes[1]}" if name is None else _check_name("name", name)
+    if frame not in MAP_SUFFIX:
+        raise ModelError(f"compute_map: frame must be one of {list(MAP_SUFFIX)}, got {frame!r}")
+    default = f"{design}_{axes[0]}_{axes[1]}{MAP_SUFFIX[frame]}"
+    name = default if name is None else _check_name("name", name)
     with cres.open(path, warn=False) as res:
         model, point, _ = design_point(res, design, study_dir=study_dir)
+        study = load_study(res, study_dir)
         exists = name in res.maps
     if exists and not overwrite:
         raise ResultsError(
@@ -122,17 +169,23 @@ def compute_map(
             f"compute_map: axes must be two different gains of design {design!r}, one of "
             f"{', '.join(names)}; got {','.join(axes)}"
         )
-    gmap = gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span)
+    if ranges is not None:
+        gmap = gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span)
+    else:
+        gmap = section_through(model, point, study, axes, frame=frame, resolution=resolution,
+                               span=span)  # fmt: skip
     return cres.append_map(path, name, gmap, design=design, overwrite=True)
 
 
-def compute_region_map(path, design_id, samples: int = 24, name=None, *, study_dir=None,
-                       overwrite: bool = False) -> str:  # fmt: skip
+def compute_region_map(path, design_id, samples: int | None = None, name=None, *,
+                       study_dir=None, overwrite: bool = False) -> str:  # fmt: skip
     """Grasp-region map (seed 004) of a stored design's gripper: ``/regions/<name>``.
 
     Every ordered pair of ``samples`` boundary samples of the design's object is tried
     with the design's dimensions held fixed (:func:`codesign.planning.grasp_region_map`);
-    the file's status is left as it is.
+    the file's status is left as it is. By default the study's own boundary samples
+    (``[search] samples``) are used, so the map contains the samples the design's
+    grasp was found at; a multiple of them refines it.
 
     Returns
     -------
@@ -148,6 +201,7 @@ def compute_region_map(path, design_id, samples: int = 24, name=None, *, study_d
     spec = synthesis_spec(study)
     scenario = next((s for s in spec.scenarios if s.name == scenario_name), spec.scenarios[0])
     nlp = solvers_for(spec).nlp
+    samples = study.search.samples if samples is None else samples
     region = grasp_region_map(nlp, scenario, np.asarray(design.dims, dtype=float), samples=samples)
     name = f"{design_id}_regions" if name is None else str(name)
     return cres.append_region_map(path, name, region, overwrite=overwrite)

@@ -1,50 +1,137 @@
 """Algorithm 6.2 for a study's gripper: what ``codesign plan`` does.
 
+For each object of the study, the least-force stable grasp of the study's given
+gripper (its fixed dimensions; dimensions with ``lower < upper`` stay free, e.g.
+the base placed by the robot) is planned, simulated nonlinearly and written to a
+results file like ``codesign run``'s: ``/object/<name>``, the best grasp as
+``/designs/<name>`` (with its linearisation, contacts and simulation),
+``/plan/<name>`` (every combination's status, force bound and verified force),
+``/timings``; so ``show``, ``plot``, ``map`` and ``simulate`` work on it.
+
 Import convention::
 
     import codesign as cds
-    ok, text = cds.app.plan.plan_study(cds.study.load("studies/plan_parallel_jaw.toml"))
+    outcome = cds.app.plan.plan_study(cds.study.load("studies/plan_parallel_jaw.toml"))
 """
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 
+from codesign import results as results_io
 from codesign.app.compose import plan_options, synthesis_spec
+from codesign.errors import StudyError
 from codesign.planning import Planner
+from codesign.scenario import body_boundary
+from codesign.stability import Simulator
 from codesign.synthesis import solvers_for
 
-__all__ = ["plan_study"]
+__all__ = ["PlanOutcome", "plan_study"]
 
 
-def plan_study(study) -> tuple[bool, str]:
-    """Algorithm 6.2 for the study's gripper (its fixed dimensions) and first object.
+@dataclass(frozen=True)
+class PlanOutcome:
+    """What ``plan`` produced.
 
-    Dimensions with ``lower < upper`` in the study stay free (e.g. the gripper's
-    base, placed by the robot); the others are the given gripper.
+    Attributes
+    ----------
+    path : Path
+        The results file.
+    success : bool
+        Every object has a stable grasp.
+    text : str
+        One paragraph per object (what ``codesign plan`` prints).
+    designs : tuple of str
+        The design ids of the best grasps stored.
+    wall_time : float
+        Seconds [s].
     """
+
+    path: Path
+    success: bool
+    text: str
+    designs: tuple
+    wall_time: float
+
+
+def plan_study(study, *, output: Path | None = None) -> PlanOutcome:
+    """Plan every object's grasp for the study's gripper and write a results file.
+
+    Parameters
+    ----------
+    study : codesign.study.Study
+    output : Path, optional
+        Results file; default the study's ``[output] path``.
+
+    Raises
+    ------
+    StudyError
+        If the results file exists.
+    """
+    start = time.perf_counter()
+    path = Path(output if output is not None else study.output.path)
+    if path.exists():
+        raise StudyError(f"{path}: results file exists; remove it to plan again")
     spec = synthesis_spec(study)
     solvers = solvers_for(spec)
+    model = solvers.model
     dims = [d.nominal if d.fixed else 0.5 * (d.lower + d.upper) for d in study.gripper.dimensions]
     free = tuple(study.gripper.free_dimensions)
     bounds = {d.name: (d.lower, d.upper) for d in study.gripper.dimensions if not d.fixed}
-    planner = Planner(solvers.nlp, plan_options(study))
-    lines = []
-    ok_all = True
-    for scen in spec.scenarios:
-        plan = planner.plan(scen, np.asarray(dims, dtype=float), free, bounds)
-        ok_all &= bool(plan.success)
-        if not plan.success:
-            lines.append(f"{scen.name}: no stable grasp: {plan.reason}")
-            continue
-        best = plan.best
-        res = best.result
-        where = np.round(best.s, 4).tolist()
-        lines.append(f"{scen.name}: best grasp at boundary fractions {where},"
-                     f" total force {best.total_force:.4g} N^2, margin {res.margin:.4g},"
-                     f" decay rate {res.decay_rate:.4g} 1/s; {plan.n_solves} NLP solves,"
-                     f" {len(plan.ranking)} stable grasps ranked")  # fmt: skip
-        lines.append(
-            f"  gains {np.round(res.gains, 4).tolist()}, q_g {np.round(res.q_g, 4).tolist()}"
-        )
-    return ok_all, "\n".join(lines)
+    options = plan_options(study)
+    planner = Planner(solvers.nlp, options)
+    simulator = Simulator(model)
+    lines, designs, ok_all = [], [], True
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with results_io.ResultsWriter(path, study.source_text, study.name) as writer:
+        for scen in spec.scenarios:
+            writer.write_object(scen.name, body_boundary(scen, options.samples), mass=scen.mass,
+                                inertia=scen.inertia, pose=scen.pose, centroid=scen.centroid,
+                                wrench=scen.wrench, gravity=scen.gravity)  # fmt: skip
+            plan = planner.plan(scen, np.asarray(dims, dtype=float), free, bounds)
+            ok_all &= bool(plan.success)
+            design = ""
+            if plan.success:
+                res = plan.best.result
+                try:
+                    sim = simulator.run(res.point)
+                except (RuntimeError, ValueError):  # recorded as no simulation, not fatal
+                    sim = None
+                design = scen.name
+                writer.write_design(design, res, model, sim, scenario=scen.name,
+                                    combination=plan.best.combination)  # fmt: skip
+                designs.append(design)
+            writer.write_plan(scen.name, plan, design)
+            lines.append(_paragraph(scen.name, plan, model))
+        writer.write_timings(total=time.perf_counter() - start)
+        writer.complete()
+    return PlanOutcome(path, ok_all, "\n".join(lines), tuple(designs),
+                       time.perf_counter() - start)  # fmt: skip
+
+
+def _paragraph(name: str, plan, model) -> str:
+    """One object's plan in words, with names and units."""
+    if not plan.success:
+        return f"{name}: no stable grasp: {plan.reason}"
+    best, res = plan.best, plan.best.result
+    from codesign.maps import gain_units
+
+    where = ", ".join(f"{s:.4f}" for s in best.s)
+    gains = ", ".join(
+        f"{n} = {v:.4g} {u}"
+        for n, v, u in zip(model.controller.gain_names, res.gains, gain_units(model), strict=True)
+    )
+    joints = ", ".join(
+        f"{j.name or f'joint {i}'} = {v:.4g} {'rad' if j.kind == 'revolute' else 'm'}"
+        for i, (j, v) in enumerate(zip(model.topology.joints, res.q_g, strict=True))
+    )
+    return (
+        f"{name}: best grasp at boundary fractions s = ({where}), total force "
+        f"{best.total_force:.4g} N^2, criterion margin {res.margin:.4g}, decay rate "
+        f"{res.decay_rate:.4g} 1/s; {plan.n_solves} NLP solves, {len(plan.ranking)} stable "
+        f"grasps ranked\n  gains: {gains}\n  joints: {joints}"
+    )

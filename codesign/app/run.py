@@ -25,6 +25,9 @@ Import convention::
 
 from __future__ import annotations
 
+import contextlib
+import io
+import itertools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -34,8 +37,8 @@ import numpy as np
 
 from codesign import results as results_io
 from codesign.app.compose import synthesis_spec
+from codesign.app.maps import MAP_SUFFIX, section_through
 from codesign.errors import StudyError
-from codesign.maps import gain_section
 from codesign.nlp import CodesignResult
 from codesign.parallel import make_executor
 from codesign.results import FeasibilityRow
@@ -134,11 +137,13 @@ def run_study(
         return [CellRecord(**row) for row in table]
 
     with writer, make_executor(workers, scheduler) as executor:
-        _declare(writer, spec)
-        result = run_synthesis(spec, progress=progress, executor=executor, stored=stored,
-                               on_unit=writer.append_feasibility)  # fmt: skip
-        _write_rejected(writer, result)
-        designs, t_sim, t_maps = _write_designs(writer, spec, study, result, progress)
+        with _captured(writer):
+            _declare(writer, spec)
+            result = run_synthesis(spec, progress=progress, executor=executor, stored=stored,
+                                   on_unit=writer.append_feasibility,
+                                   on_log=writer.append_log)  # fmt: skip
+            _write_rejected(writer, result)
+            designs, t_sim, t_maps = _write_designs(writer, spec, study, result, progress)
         writer.write_timings(
             build=result.timings.build, force_stage=result.timings.force_stage,
             nlp=result.timings.nlp, refine=result.timings.refine, simulate=t_sim, maps=t_maps,
@@ -147,6 +152,18 @@ def run_study(
         writer.complete()
     return RunOutcome(path, bool(result.success and designs), result.message, designs,
                       counts["units"], counts["resumed"], time.perf_counter() - start)  # fmt: skip
+
+
+@contextlib.contextmanager
+def _captured(writer):
+    """Send what the solvers print in this process to the results file's ``/log``."""
+    buffer = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+            yield
+    finally:
+        if buffer.getvalue():
+            writer.append_log(buffer.getvalue())
 
 
 def _declare(writer, spec) -> None:
@@ -196,19 +213,19 @@ def _write_designs(writer, spec, study, result, progress) -> tuple[tuple[str, ..
     solvers = solvers_for(spec)
     model = solvers.model
     simulator = Simulator(model)
-    cases = [case for case in refined.scenarios if case.point is not None]
-    sections = [tuple(a) for a in study.maps.sections or ()]
-    n_maps = sum(case.success for case in cases) * len(
-        [a for a in sections if all(g in model.controller.gain_names for g in a)]
-    )
-    ids, t_sim, start = [], 0.0, time.perf_counter()
-    for n, case in enumerate(cases):
+    # only verified scenarios become designs; /refinement records every one and why
+    cases = [(i, case) for i, case in enumerate(refined.scenarios) if case.success]
+    sections = study.maps.sections  # resolved by the study (its documented default)
+    frames = study.maps.frames
+    n_maps = len(cases) * len(sections) * len(frames)
+    ids, stored, start = [], {}, time.perf_counter()
+    for n, (i, case) in enumerate(cases):
         if progress is not None:
             progress("simulate", n, len(cases))
         record = case.verification
         message = record.message
         try:
-            sim = simulator.run(record.point) if record.ok else None
+            sim = simulator.run(record.point)
         except (RuntimeError, ValueError) as exc:  # recorded, not fatal
             sim, message = None, f"{message} simulation failed: {exc}".strip()
         design = CodesignResult(
@@ -217,21 +234,23 @@ def _write_designs(writer, spec, study, result, progress) -> tuple[tuple[str, ..
             objective=record.total_force, verification=record,
         )  # fmt: skip
         ids.append(f"design{n}")
+        stored[i] = ids[-1]
         writer.write_design(ids[-1], design, model, sim, scenario=case.scenario,
                             combination=case.combination, cell=refined.cell)  # fmt: skip
+    writer.write_refinement(refined, stored)
     t_sim = time.perf_counter() - start
     if progress is not None:
         progress("simulate", len(cases), len(cases))
     start, maps_done = time.perf_counter(), 0
-    for design_id, case in zip(ids, cases, strict=True):
-        for axes in sections:
-            if case.success and all(a in model.controller.gain_names for a in axes):
-                gmap = gain_section(model, case.point, axes=axes,
-                                    resolution=study.maps.resolution,
-                                    span=study.maps.span)  # fmt: skip
-                writer.write_map(f"{design_id}_{axes[0]}_{axes[1]}", gmap, design=design_id)
-                maps_done += 1
-                if progress is not None:
-                    progress("maps", maps_done, n_maps)
+    for design_id, (_, case) in zip(ids, cases, strict=True):
+        for axes, frame in itertools.product(sections, frames):
+            gmap = section_through(model, case.point, study, axes, frame=frame,
+                                   resolution=study.maps.resolution,
+                                   span=study.maps.span)  # fmt: skip
+            name = f"{design_id}_{axes[0]}_{axes[1]}{MAP_SUFFIX[frame]}"
+            writer.write_map(name, gmap, design=design_id)
+            maps_done += 1
+            if progress is not None:
+                progress("maps", maps_done, n_maps)
     t_maps = time.perf_counter() - start
     return tuple(ids), t_sim, t_maps

@@ -9,12 +9,22 @@ Import convention::
 
 from __future__ import annotations
 
+import tomllib
+
 import numpy as np
 
 from codesign import results as results_io
 from codesign.errors import ResultsError
 
 __all__ = ["design_summary", "simulation_report", "summary"]
+
+
+def _stability(res) -> str:
+    """The study's ``[control] stability`` read from the stored TOML (no model built)."""
+    try:
+        return str(tomllib.loads(res.study_toml).get("control", {}).get("stability", "criterion"))
+    except (tomllib.TOMLDecodeError, TypeError, AttributeError):
+        return "criterion"
 
 
 def summary(path) -> str:
@@ -35,10 +45,24 @@ def summary(path) -> str:
             statuses, counts = np.unique(np.asarray(table.status, dtype=str), return_counts=True)
             top = sorted(zip(counts.tolist(), statuses.tolist(), strict=True), reverse=True)[:4]
             lines.append("    statuses: " + ", ".join(f"{s} x {c}" for c, s in top))
+        stability = _stability(f)
         for design_id, d in f.designs.items():
-            lines.append(f"  {design_id}: margin {d.margin:.4g}, certified {bool(d.certified)},"
-                         f" decay rate {d.decay_rate:.4g} 1/s,"
-                         f" success {bool(d.success)}")  # fmt: skip
+            obj = f" ({d.scenario})" if d.scenario else ""
+            verdict = "certified" if d.certified else "NOT certified"
+            how = (f"Lyapunov-certified (exact mode), decay rate {d.decay_rate:.4g} 1/s"
+                   if stability == "exact" else
+                   f"criterion margin {d.margin:.4g} ({verdict}), decay rate "
+                   f"{d.decay_rate:.4g} 1/s")  # fmt: skip
+            lines.append(f"  {design_id}{obj}: {'verified' if d.success else 'NOT verified'}, "
+                         f"{how}")  # fmt: skip
+        ref = f.refinement
+        if ref is not None:
+            served = int(np.count_nonzero(ref.success))
+            lines.append(f"  refinement ({ref.attrs.get('method', '?')}): serves {served} of "
+                         f"{len(ref.success)} scenarios")  # fmt: skip
+            for obj, ok, why in zip(ref.object, ref.success, ref.message, strict=True):
+                if not ok:
+                    lines.append(f"    not served: {obj}: {why}")
         if f.maps:
             lines.append("  maps: " + ", ".join(f.maps))
         if f.timings:
@@ -48,31 +72,68 @@ def summary(path) -> str:
     return "\n".join(lines)
 
 
+def _units(res, d):
+    """Units of a stored design's dimensions, gains and coordinates, from its model."""
+    from codesign.app.stored import load_study
+    from codesign.maps import gain_units
+    from codesign.model import GraspModel
+
+    study = load_study(res)
+    model = GraspModel(study.topology, study.contact.build_law(), d.controller)
+    topo = model.topology
+    joints = ["rad" if j.kind == "revolute" else "m" for j in topo.joints]
+    return ([dim.unit for dim in topo.dimensions], list(gain_units(model)),
+            ["m", "m", "rad", *joints], study.control)  # fmt: skip
+
+
+def _certificate(d, control) -> str:
+    """How the design is certified, in the words of its stability mode."""
+    if control.stability == "exact":
+        return (
+            f"certified by a Lyapunov certificate (exact mode): decay rate σ = "
+            f"{d.decay_rate:.4g} 1/s >= sigma_min = {control.sigma_min:.4g} 1/s"
+        )
+    verdict = "certified" if d.certified else "NOT certified"
+    return (
+        f"{verdict} by the criterion α β² − β γ δ − γ² > 0: margin m = {d.margin:.4g} "
+        f"(>= margin_min {control.margin_min:.3g}); α = {d.alpha:.4g} 1/s², β = "
+        f"{d.beta:.4g} 1/s, γ = {d.gamma:.4g} 1/s², δ = {d.delta:.4g} 1/s"
+    )
+
+
 def design_summary(path, design_id: str) -> str:
-    """A text description of one stored design."""
+    """A text description of one stored design, every number with its name and unit."""
     with results_io.open(path, warn=False) as f:
         if design_id not in f.designs:
             raise ResultsError(f"{path}: no design {design_id!r}; stored: {list(f.designs)}")
         d = f.designs[design_id]
-        lines = [f"{design_id} of {f.study_name!r} ({d.status}): success {bool(d.success)}"]
-        lines.append("  dimensions [m]: " + ", ".join(
-            f"{n} = {v:.4f}" for n, v in zip(d.dimension_names, d.dims, strict=True)))  # fmt: skip
-        lines.append("  gains: " + ", ".join(
-            f"{n} = {v:.4g}" for n, v in zip(d.gain_names, d.gains, strict=True)))  # fmt: skip
-        lines.append(f"  q = {np.round(d.q, 5).tolist()}")
-        lines.append(f"  alpha {d.alpha:.4g}, beta {d.beta:.4g}, gamma {d.gamma:.4g},"
-                     f" delta {d.delta:.4g}, margin {d.margin:.4g},"
-                     f" certified {bool(d.certified)}")  # fmt: skip
-        lines.append(f"  decay rate {d.decay_rate:.4g} 1/s; eigenvalues (max real part)"
-                     f" {np.max(np.real(d.eigenvalues)):.4g}")  # fmt: skip
+        dim_units, gain_u, q_units, control = _units(f, d)
+        obj = f" grasping {d.scenario!r}" if d.scenario else ""
+        lines = [f"{design_id} of {f.study_name!r}{obj} ({d.status}): "
+                 f"{'verified' if d.success else 'NOT verified'}"]  # fmt: skip
+        lines.append("  dimensions: " + ", ".join(
+            f"{n} = {v:.4g} {u}" for n, v, u in zip(d.dimension_names, d.dims, dim_units,
+                                                   strict=True)))  # fmt: skip
+        if len(d.gains):
+            lines.append("  gains: " + ", ".join(
+                f"{n} = {v:.4g} {u}" for n, v, u in zip(d.gain_names, d.gains, gain_u,
+                                                       strict=True)))  # fmt: skip
+        lines.append("  configuration q*: " + ", ".join(
+            f"{n} = {v:.5g} {u}" for n, v, u in zip(d.coordinate_names, d.q, q_units,
+                                                   strict=True)))  # fmt: skip
+        lines.append("  " + _certificate(d, control))
+        lines.append(f"  eigenvalues: decay rate −max Re λ = {d.decay_rate:.4g} 1/s "
+                     f"({len(d.eigenvalues)} eigenvalues of the state matrix)")  # fmt: skip
         c = d.contacts
-        lines.append(f"  contacts: f_n {np.round(c.f_n, 4).tolist()} N, f_t"
-                     f" {np.round(c.f_t, 4).tolist()} N,"
-                     f" dn {np.round(c.dn * 1e3, 4).tolist()} mm")  # fmt: skip
+        for i in range(len(c.f_n)):
+            lines.append(f"  contact {i}: f_n = {c.f_n[i]:.4g} N, f_t = {c.f_t[i]:.4g} N, "
+                         f"overlap δn = {c.dn[i] * 1e3:.4g} mm")  # fmt: skip
         if d.simulation is not None:
             s = d.simulation
-            lines.append(f"  simulation: {s.verdict}, rate {s.rate:.4g} 1/s"
-                         f" (eigenvalues {s.predicted_rate:.4g} 1/s)")  # fmt: skip
+            lines.append(f"  nonlinear simulation: {s.verdict}, fitted rate {s.rate:.4g} 1/s "
+                         f"(eigenvalues {s.predicted_rate:.4g} 1/s)")  # fmt: skip
+        if d.message:
+            lines.append(f"  note: {d.message}")
     return "\n".join(lines)
 
 

@@ -283,7 +283,7 @@ class Verification:
 
     ok: bool
     message: str
-    point: GraspPoint
+    point: GraspPoint | None
     dn: np.ndarray
     f_n: np.ndarray
     f_t: np.ndarray
@@ -300,8 +300,13 @@ class Verification:
     linearization: object = None
 
     @classmethod
-    def failed(cls, model: GraspModel, point: GraspPoint, message: str, dn=None) -> Verification:
-        """The record of a grasp whose check could not be evaluated: NaN quantities."""
+    def failed(cls, model: GraspModel, point: GraspPoint | None, message: str,
+               dn=None) -> Verification:  # fmt: skip
+        """The record of a grasp whose check could not be evaluated: NaN quantities.
+
+        ``point`` is None when there was no grasp to check at all (e.g. an object
+        with no feasible combination); :attr:`dims` and the like are then absent.
+        """
         nan_k = np.full(model.k, np.nan)
         return cls(
             ok=False, message=message, point=point,

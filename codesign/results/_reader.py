@@ -334,6 +334,47 @@ def map_dataset(path, name: str):
 
 
 @dataclass(frozen=True, eq=False)
+class PlanView:
+    """``/plan/<object>``: Algorithm 6.2 for one object of a given gripper.
+
+    ``indices`` (m, k) boundary samples of each combination, ``status`` and
+    ``message`` per combination, ``force_bound`` and ``total_force`` [N²],
+    ``best_s`` the best grasp's boundary fractions [-]; ``attrs``: ``success``,
+    ``reason``, ``mode``, ``n_solves``, ``best`` (row, -1 if none), ``design``
+    (the id the best grasp is stored as under ``/designs``).
+    """
+
+    name: str
+    indices: np.ndarray
+    status: np.ndarray
+    message: np.ndarray
+    force_bound: np.ndarray
+    total_force: np.ndarray
+    best_s: np.ndarray
+    attrs: Mapping[str, Any]
+
+
+@dataclass(frozen=True, eq=False)
+class RefinementView:
+    """``/refinement``: per scenario of the refined design, served or not.
+
+    ``object`` (names), ``combination``, ``success``, ``message`` (why not),
+    ``margin`` [-], ``decay_rate`` [1/s], ``design`` (the id it was stored as,
+    ``""`` when not served); ``attrs``: ``method``, ``status``, ``message``,
+    ``success``, ``cell``, ``worst_margin``, ``iterations``.
+    """
+
+    object: np.ndarray
+    combination: np.ndarray
+    success: np.ndarray
+    message: np.ndarray
+    margin: np.ndarray
+    decay_rate: np.ndarray
+    design: np.ndarray
+    attrs: Mapping[str, Any]
+
+
+@dataclass(frozen=True, eq=False)
 class RegionView:
     """``/regions/<name>``: a grasp-region map over the two contact positions (seed 004).
 
@@ -561,6 +602,37 @@ class ResultsFile:
                 attrs=types.MappingProxyType(dict(_attrs(g))),
             )
         return types.MappingProxyType(out)
+
+    @cached_property
+    def plans(self) -> Mapping[str, PlanView]:
+        """``/plan``: Algorithm 6.2's outcome per object (empty for a design study)."""
+        out = {}
+        for name, g in self._f["plan"].items() if "plan" in self._f else ():
+            out[name] = PlanView(
+                name=name, attrs=types.MappingProxyType(dict(_attrs(g))),
+                **{k: L.read(g[k]) for k in ("indices", "status", "message", "force_bound",
+                                              "total_force", "best_s")},
+            )  # fmt: skip
+        return types.MappingProxyType(out)
+
+    @cached_property
+    def log(self) -> tuple[str, ...]:
+        """``/log``: what the solvers printed during the run, one line per entry."""
+        if "log" not in self._f:
+            return ()
+        return tuple(str(x) for x in L.read(self._f["log"]))
+
+    @cached_property
+    def refinement(self) -> RefinementView | None:
+        """``/refinement``: the refinement's outcome per object (None if not written)."""
+        if "refinement" not in self._f:
+            return None
+        g = self._f["refinement"]
+        return RefinementView(
+            attrs=types.MappingProxyType(dict(_attrs(g))),
+            **{k: L.read(g[k]) for k in ("object", "combination", "success", "message",
+                                          "margin", "decay_rate", "design")},
+        )  # fmt: skip
 
     @cached_property
     def timings(self) -> Mapping[str, float]:

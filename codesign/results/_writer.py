@@ -725,7 +725,11 @@ class ResultsWriter:
         record = design_record(result, model)  # computed before anything is replaced
         scen = "" if scenario is None else self._scenario(scenario)
         g = self._replace("designs", name)
-        fill_design(g, record, result, model, simulation, scen, int(combination), int(cell))
+        try:
+            fill_design(g, record, result, model, simulation, scen, int(combination), int(cell))
+        except BaseException:  # never leave a half-written design behind
+            del self._file["designs"][name]
+            raise
         self._file.flush()
 
     def write_map(self, name, gain_map, *, design=None) -> None:
@@ -766,6 +770,101 @@ class ResultsWriter:
         check_bundle(bundle, "write_region_map")
         self._writable().require_group("regions")
         fill_bundle(self._replace("regions", name), bundle)
+        self._file.flush()
+
+    def append_log(self, text: str) -> int:
+        """Append what the solvers printed (one entry per non-empty line) to ``/log``.
+
+        CasADi's and IPOPT's warnings are kept with the results instead of being
+        lost in (or breaking) the terminal's progress bar. Returns the lines added.
+        """
+        lines = [line.rstrip() for line in str(text).splitlines() if line.strip()]
+        if not lines:
+            return 0
+        f = self._writable()
+        if "log" not in f:
+            ds = f.create_dataset("log", shape=(0,), maxshape=(None,), chunks=(256,),
+                                  dtype=h5py.string_dtype())  # fmt: skip
+            ds.attrs["units"] = ""
+        ds = f["log"]
+        n = ds.shape[0]
+        ds.resize((n + len(lines),))
+        ds[n:] = lines
+        self._file.flush()
+        return len(lines)
+
+    def write_plan(self, scenario, plan, design: str = "") -> None:
+        """Store Algorithm 6.2's outcome for one object: ``/plan/<object>``.
+
+        Parameters
+        ----------
+        scenario : str
+            The object (written with :meth:`write_object` first).
+        plan : codesign.planning.PlanResult
+            Every combination's status and message, the force stage's bound and
+            the verified total force [N²], the best grasp.
+        design : str
+            The design id the best grasp was stored as (``""`` if none).
+        """
+        name = self._scenario(scenario)
+        f = self._writable()
+        plans = f.require_group("plan")
+        if name in plans:
+            if not self.resumed:
+                raise ResultsError(f"ResultsWriter: /plan/{name} is already written")
+            del plans[name]
+        g = plans.create_group(name)
+        best = plan.best
+        for key, value in (("success", bool(plan.success)), ("reason", _single_line(plan.reason)),
+                           ("mode", str(plan.mode)), ("n_solves", int(plan.n_solves)),
+                           ("design", str(design)),
+                           ("best", -1 if best is None else int(best.combination))):  # fmt: skip
+            g.attrs[key] = value
+        L.put(g, "indices", np.asarray(plan.combinations, dtype=np.int64), "1")
+        L.put(g, "status", np.asarray(plan.status, dtype=str), "")
+        L.put(g, "message", np.array([_single_line(m) for m in plan.message], dtype=str), "")
+        L.put(g, "force_bound", np.asarray(plan.force_bound, dtype=float), "N^2")
+        L.put(g, "total_force", np.asarray(plan.total_force, dtype=float), "N^2")
+        L.put(g, "best_s", np.full(0, np.nan) if best is None else np.asarray(best.s, float), "1")
+        self._file.flush()
+
+    def write_refinement(self, refined, designs: Mapping[int, str] | None = None) -> None:
+        """Store the refinement's outcome per object: ``/refinement``.
+
+        Every scenario of the refined design is recorded — served or not — with
+        its object, combination, verdict and why, so a study that cannot serve
+        all its objects says precisely which and why (no design is written for
+        an unserved scenario).
+
+        Parameters
+        ----------
+        refined : codesign.synthesis.RefinedDesign
+        designs : mapping, optional
+            Scenario position in ``refined.scenarios`` → the design id it was stored as.
+        """
+        designs = dict(designs or {})
+        f = self._writable()
+        if "refinement" in f:
+            if not self.resumed:
+                raise ResultsError("ResultsWriter: /refinement is already written")
+            del f["refinement"]
+        g = f.create_group("refinement")
+        for key, value in (("method", refined.method), ("status", refined.status),
+                           ("message", _single_line(refined.message, 2000)),
+                           ("success", bool(refined.success)), ("cell", int(refined.cell)),
+                           ("worst_margin", float(refined.worst_margin)),
+                           ("iterations", int(refined.iterations))):  # fmt: skip
+            g.attrs[key] = value
+        cases = refined.scenarios
+        L.put(g, "object", np.array([c.object_name for c in cases], dtype=str), "")
+        L.put(g, "combination", np.array([c.combination for c in cases], dtype=np.int64), "1")
+        L.put(g, "success", np.array([bool(c.success) for c in cases], dtype=bool), "1")
+        L.put(g, "message", np.array([_single_line(c.message) for c in cases], dtype=str), "")
+        L.put(g, "margin", np.array([float(c.margin) for c in cases], dtype=float), "1")
+        L.put(g, "decay_rate", np.array([float(c.decay_rate) for c in cases], dtype=float),
+              "1/s")  # fmt: skip
+        L.put(g, "design", np.array([designs.get(i, "") for i in range(len(cases))], dtype=str),
+              "")  # fmt: skip
         self._file.flush()
 
     def write_timings(self, timings: Mapping[str, float] | None = None, /, **named: float) -> None:

@@ -345,6 +345,10 @@ class SolverSpec:
         return dict(self.options)
 
 
+MAP_FRAMES = ("certified", "stable", "auto")
+"""How a stored map frames its axes (``[maps] frames``)."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class MapsSpec:
     """Stability-region maps: ``[maps]`` (2-D cross-sections of gain space through a design)."""
@@ -354,8 +358,15 @@ class MapsSpec:
     ``(kpas, kdas), (kps, kds)`` for the scalar structure, the first stiffness/damping pair else."""
     resolution: int = 61
     """Grid points per axis, >= 5."""
-    span: float = 2.0
-    """Half-range of each axis relative to the design's gain, ``g* (1 ± span)`` [-], > 0."""
+    span: float | tuple[float, float] = 2.0
+    """Half-range of an axis relative to the design's gain, ``g* (1 ± span)`` [-], > 0, where no
+    region edge frames it (the fallback of the framing); one number, or ``[span0, span1]`` per
+    axis."""
+    frames: tuple[str, ...] = ("certified", "stable")
+    """Maps stored per section: ``"certified"`` frames the region the criterion certifies (what
+    the design guarantees; map ``<design>_<a>_<b>``), ``"stable"`` the wider exactly-stable
+    region (``<design>_<a>_<b>_stable``), ``"auto"`` the plain ``g* (1 ± span)`` ranges
+    (``<design>_<a>_<b>_auto``)."""
     full_grid: bool = False
     """Evaluate both measures at every grid point (True), or let the mapper refine only near
     the region boundaries (False)."""
@@ -377,7 +388,18 @@ class MapsSpec:
                 out.append((a, b))
             put(self, "sections", tuple(out))
         put(self, "resolution", _integer(f"{k}.resolution", self.resolution, 5))
-        put(self, "span", _positive(f"{k}.span", self.span, "-"))
+        if isinstance(self.span, list | tuple):
+            put(self, "span", _vector(f"{k}.span", self.span, 2, "-"))
+            for i, v in enumerate(self.span):
+                _positive(f"{k}.span[{i}]", v, "-")
+        else:
+            put(self, "span", _positive(f"{k}.span", self.span, "-"))
+        frames = self.frames
+        if isinstance(frames, str) or not isinstance(frames, list | tuple) or not frames:
+            raise InvalidStudyKey(f"{k}.frames", frames,
+                                  f"must be a non-empty array of {list(MAP_FRAMES)}")  # fmt: skip
+        put(self, "frames", tuple(_choice(f"{k}.frames[{i}]", f, MAP_FRAMES)
+                                  for i, f in enumerate(frames)))  # fmt: skip
         put(self, "full_grid", _boolean(f"{k}.full_grid", self.full_grid))
 
 

@@ -356,7 +356,7 @@ def loads(text: str, source: str = "<string>", base_dir: str | os.PathLike | Non
     return _parse(text, source, None, Path.cwd() if base_dir is None else Path(base_dir))
 
 
-def load(path: str | os.PathLike) -> Study:
+def load(path: str | os.PathLike, overrides: Mapping[str, Any] | None = None) -> Study:
     """Read, parse and validate a study file.
 
     Parameters
@@ -364,6 +364,13 @@ def load(path: str | os.PathLike) -> Study:
     path : path-like
         The ``.toml`` study file; relative input paths inside it are resolved
         against its directory.
+    overrides : mapping, optional
+        Dotted keys of tables and values that replace the file's, e.g.
+        ``{"search.samples": 8, "maps.resolution": 21}`` (``codesign run --set``):
+        a smaller run of the same study. They are validated like the file's own
+        values; the study's :attr:`Study.source_text` is then the effective study
+        (:func:`dumps`) under a comment naming the file and the overrides, so a
+        results file records exactly what ran.
 
     Returns
     -------
@@ -373,7 +380,8 @@ def load(path: str | os.PathLike) -> Study:
     Raises
     ------
     StudyError
-        The file is missing or unreadable, or as :func:`loads`.
+        The file is missing or unreadable, an override names no table key, or
+        as :func:`loads`.
     """
     p = Path(path)
     try:
@@ -382,7 +390,33 @@ def load(path: str | os.PathLike) -> Study:
         raise StudyError(f"{p}: study file not found") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise StudyError(f"{p}: cannot read the study file: {exc}") from None
-    return _parse(text, str(p), p, p.resolve().parent)
+    if not overrides:
+        return _parse(text, str(p), p, p.resolve().parent)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(f"{p}: invalid TOML: {exc}") from None
+    for key, value in overrides.items():
+        *tables, leaf = str(key).split(".")
+        node: Any = data
+        for t in tables:
+            top = node is data and t in _TOP_KEYS
+            node = node.setdefault(t, {}) if top else node.get(t)
+            if not isinstance(node, dict):
+                break
+        if not tables or not leaf or not isinstance(node, dict):
+            raise StudyError(
+                f"{p}: override {key!r} must be a dotted key into a table of the study, e.g. "
+                "search.samples (arrays of tables such as [[object]] cannot be overridden)"
+            )
+        node[leaf] = value
+    try:
+        built = _build(data, text, p, p.resolve().parent)
+    except InvalidStudyKey as exc:
+        raise exc.located(f"{p} (with overrides)") from None
+    told = ", ".join(f"{k} = {_toml_value(v)}" for k, v in overrides.items())
+    effective = f"# {p.name} with the overrides {told}\n" + dumps(built)
+    return dataclasses.replace(built, source_text=effective)
 
 
 def _parse(text: str, source: str, path: Path | None, base_dir: Path) -> Study:

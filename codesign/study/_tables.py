@@ -389,6 +389,10 @@ class GripperSpec:
     """Dimension bounds and grid; resolved to all of the topology's dimensions, in its order."""
     clearance: float = 0.01
     """Smallest distance between links and the object [m], >= 0."""
+    placement: tuple[str, ...] = ()
+    """Dimensions that place the gripper rather than shape it (e.g. ``["palm_y"]``): with
+    several objects the refinement lets each object have its own value (the robot positions
+    the gripper for each), within the cell's bounds; the other dimensions are shared."""
     torque_limits: tuple[float, ...] | None = None
     """Actuator limits per joint [N·m or N], > 0 (inf allowed); default the topology's."""
     joint_lower: tuple[float, ...] | None = None
@@ -425,6 +429,17 @@ class GripperSpec:
         base = self._load(options)
         put(self, "clearance", _nonnegative(f"{k}.clearance", self.clearance, "m"))
         put(self, "dimensions", self._resolve(base, fixed, unlisted))
+        place = self.placement
+        if isinstance(place, str) or not isinstance(place, list | tuple):
+            raise InvalidStudyKey(f"{k}.placement", place, "must be an array of dimension names")
+        for i, name in enumerate(place):
+            if name not in base.dimension_names:
+                raise InvalidStudyKey(
+                    f"{k}.placement[{i}]", name, f"not a dimension of {base.name!r}"
+                    f"{_suggest(str(name), base.dimension_names)} "
+                    f"(dimensions: {', '.join(base.dimension_names)})",
+                )  # fmt: skip
+        put(self, "placement", tuple(place))
         n = base.n_joints
         for name, default, unit in (
             ("torque_limits", base.torque_limits, "N·m or N"),

@@ -54,6 +54,7 @@ from __future__ import annotations
 
 from codesign.synthesis._cells import (
     Intersection,
+    UnitOutput,
     build_solvers,
     intersect,
     run_unit,
@@ -82,6 +83,7 @@ __all__ = [
     "SynthesisSpec",
     "SynthesisTimings",
     "SynthesisUnit",
+    "UnitOutput",
     "build_solvers",
     "intersect",
     "prepare",

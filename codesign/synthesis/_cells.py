@@ -9,6 +9,8 @@ Import convention::
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import time
 from dataclasses import dataclass, replace
@@ -127,9 +129,24 @@ def solvers_for(spec: SynthesisSpec) -> _Solvers:
     return process_state(build_solvers, spec)
 
 
-def unit_task(solvers: _Solvers, unit: SynthesisUnit) -> list[CellRecord]:
+@dataclass(frozen=True, eq=False)
+class UnitOutput:
+    """What one work unit returns: its records and what the solvers printed meanwhile.
+
+    ``log`` holds CasADi's and IPOPT's warnings (e.g. "NLP is overconstrained"),
+    captured so that they reach the results file's log instead of the terminal.
+    """
+
+    records: list
+    log: str
+
+
+def unit_task(solvers: _Solvers, unit: SynthesisUnit) -> UnitOutput:
     """Executor entry point: :func:`solve_unit` with the worker's cached solvers."""
-    return solve_unit(solvers.nlp, unit)
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+        records = solve_unit(solvers.nlp, unit)
+    return UnitOutput(records, buffer.getvalue())
 
 
 def run_unit(spec: SynthesisSpec, unit: SynthesisUnit) -> list[CellRecord]:

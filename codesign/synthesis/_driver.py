@@ -9,6 +9,7 @@ Import convention::
 
 from __future__ import annotations
 
+import sys
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -213,6 +214,7 @@ def run_synthesis(
     executor: Executor | None = None,
     stored: Callable[[SynthesisUnit], list | None] | None = None,
     on_unit: Callable[[list], None] | None = None,
+    on_log: Callable[[str], None] | None = None,
 ):
     """Run Algorithm 6.1 for ``spec``.
 
@@ -231,6 +233,9 @@ def run_synthesis(
         resumed run); such units are not solved again.
     on_unit : callable, optional
         ``on_unit(records)`` as each *solved* unit finishes (e.g. to write it).
+    on_log : callable, optional
+        ``on_log(text)`` with what the solvers printed while a unit ran (CasADi's
+        and IPOPT's warnings); without it the text is printed to stderr.
 
     Returns
     -------
@@ -269,10 +274,12 @@ def run_synthesis(
     if progress is not None and count[0] == 0:
         progress("solve", 0, total)
 
-    def finished(_index: int, recs: list) -> None:
+    def finished(_index: int, out) -> None:
         if on_unit is not None:
-            on_unit(recs)
-        collect(recs)
+            on_unit(out.records)
+        if out.log:
+            (on_log or (lambda text: print(text, end="", file=sys.stderr)))(out.log)
+        collect(out.records)
 
     if executor is None:
         executor = SerialExecutor()

@@ -99,14 +99,28 @@ class RefinedDesign:
     scenarios: tuple
 
 
-def _multi_scenario(solvers, combs, starts, lo, hi, share_gains):
+def _shared_entries(spec, layout, share_gains: bool) -> list[np.ndarray]:
+    """Positions in ``x`` one gripper shares: its non-placement dimensions (and the gains)."""
+    dims = np.arange(layout.dims.start, layout.dims.stop)[spec.shared_dims]
+    gains = np.arange(layout.gains.start, layout.gains.stop)
+    return [dims] + ([gains] if share_gains and gains.size else [])
+
+
+def _with_placement(spec, dims, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds fixing the shared dimensions at ``dims``, placement free in ``[lo, hi]``."""
+    placed = np.ones(len(dims), dtype=bool)
+    placed[spec.shared_dims] = False
+    return np.where(placed, lo, dims), np.where(placed, hi, dims)
+
+
+def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
     """Max worst-case margin over scenarios with shared dims (and gains): x per scenario."""
     mnlp = solvers.margin_nlp
     sl, oracle = mnlp.layout, mnlp.solver.oracle()
     data = [mnlp.solver_inputs(c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
     xs = [ca.MX.sym(f"x_{r}", mnlp.n_x) for r in range(len(combs))]
     t = ca.MX.sym("t")  # worst-case margin [-] (exact mode: certified σ/ω0)
-    shared = [sl.dims] + ([sl.gains] if share_gains else [])
+    shared = _shared_entries(spec, sl, share_gains)
     g, lbg, ubg = [], [], []
     x0 = [d.x0.copy() for d in data]
     for part in shared:
@@ -121,8 +135,8 @@ def _multi_scenario(solvers, combs, starts, lo, hi, share_gains):
         ubg += [d.ubg, [0.0]]
         margins.append(-float(oracle(ca.DM(np.clip(x0[r], d.lbx, d.ubx)), d.p)[0]))
         for part in shared if r else ():
-            g.append(x[part] - xs[0][part])  # shared dimensions (and gains)
-            n = part.stop - part.start
+            g.append(x[part.tolist()] - xs[0][part.tolist()])  # shared dimensions (and gains)
+            n = part.size
             lbg.append(np.zeros(n))
             ubg.append(np.zeros(n))
     ipopt = {"print_level": 0, "sb": "yes", "tol": 1e-8,
@@ -180,14 +194,12 @@ def _attempt(spec, solvers, picks, combs, starts, lo, hi, modes=None):
     """Multi-scenario NLP (shared gains first if asked), verified; None if it fails."""
     mnlp, status, iters, elapsed = solvers.margin_nlp, "", 0, 0.0
     for share in modes or ([True, False] if spec.share_gains else [False]):
-        _, status, it, dt, xs, _ = _multi_scenario(solvers, combs, starts, lo, hi, share)
+        _, status, it, dt, xs, _ = _multi_scenario(spec, solvers, combs, starts, lo, hi, share)
         iters, elapsed = iters + it, elapsed + dt
         if status in _USABLE:  # the point is judged by verify(), not by IPOPT's status
-            sl = mnlp.layout
             for x in xs:  # decode with exactly the shared values of scenario 0
-                x[sl.dims] = xs[0][sl.dims]
-                if share:
-                    x[sl.gains] = xs[0][sl.gains]
+                for part in _shared_entries(spec, mnlp.layout, share):
+                    x[part] = xs[0][part]
             checked = tuple(_checked(spec, solvers, pk, mnlp.point(c, x))
                             for pk, c, x in zip(picks, combs, xs, strict=True))  # fmt: skip
             if all(r.success for r in checked):
@@ -245,15 +257,16 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
             pts, nrm, outline = world_contacts(cand[2])
             dn_lo, dn_hi = penetration_bounds(solvers.problem, 1 / np.maximum(
                 cand[2].geometry.curvature, 1e-12), pad_radii(solvers.model, dims))  # fmt: skip
-            place = reach.search(ReachTask(pts, nrm, dims, dims, dims, cand[2].dn, dn_lo, dn_hi,
+            d_lo, d_hi = _with_placement(spec, dims, lo, hi)
+            place = reach.search(ReachTask(pts, nrm, d_lo, d_hi, dims, cand[2].dn, dn_lo, dn_hi,
                                            outline))  # fmt: skip
             if not place.residual.size or place.residual[0] > 0.05:
                 dropped.append(cand[1][:2])
                 continue
             new = (cand[0], cand[1], replace(cand[2], dn=place.dn[0]),
-                   dict(cand[3], dims0=dims, q_g0=place.q_g[0]))  # fmt: skip
+                   dict(cand[3], dims0=place.dims[0], q_g0=place.q_g[0]))  # fmt: skip
             now = [(c[0], c[1], replace(c[2], dn=r.dn, slopes=r.slopes),
-                    {"dims0": dims, "q_g0": r.q_g, "gains0": r.gains})
+                    {"dims0": r.point.dims, "q_g0": r.q_g, "gains0": r.gains})
                    for c, r in zip(kept, checked, strict=True)]  # fmt: skip
             trial = [*now, new]
             res = _attempt(spec, solvers, *zip(*[c[1:] for c in trial], strict=True), lo, hi,
@@ -269,24 +282,95 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
         return RefinedDesign(method, status, message, all(r.success for r in checked), cell,
                              frozen(dims), min(r.margin for r in checked), iters, elapsed,
                              checked)  # fmt: skip
-    # fallback: common dimensions, each base scenario re-solved with them fixed
-    picks, combs, starts = ([c[i] for c in base] for i in (1, 2, 3))
-    best = None
-    for d in [st["dims0"] for st in starts] + [0.5 * (lo + hi)]:
-        results = [solvers.nlp.solve(c, d, d, q_g0=st["q_g0"], gains0=st["gains0"])
-                   for c, st in zip(combs, starts, strict=True)]  # fmt: skip
-        score = (sum(r.success for r in results),
-                 min((r.margin for r in results if r.success), default=-math.inf))  # fmt: skip
-        if best is None or score > best[0]:
-            best = (score, d, results)
-    (n_ok, worst), dims, results = best
-    checked = tuple(
-        _simulated(solvers, RefinedScenario(pk[0], spec.scenarios[pk[0]].name, pk[1], pk[2],
-                                            r.verification), simulate)
-        for pk, r in zip(picks, results, strict=True)
-    )  # fmt: skip
-    message = (f"multi-scenario NLP failed ({status}); common dimensions serve {n_ok} of"
-               f" {len(picks)} scenarios")  # fmt: skip
+    # fallback: the dimensions that serve every object, by solves with fixed dimensions
+    found = _common_dimensions(spec, solvers, studies, cell, lo, hi)
+    iters, elapsed = iters + found.iterations, elapsed + found.solve_time
+    served = [c for c in found.cases if c.success]
+    if len(served) == len(found.cases) and len(served) > 1:
+        # every object is served: maximise the worst margin from these consistent starts
+        starts = [{"dims0": found.dims, "q_g0": c.q_g, "gains0": c.gains} for c in served]
+        combs = [replace(found.combinations[i], dn=c.dn, slopes=c.slopes)
+                 for i, c in enumerate(served)]  # fmt: skip
+        picks = [(c.scenario, c.combination, c.indices) for c in served]
+        res = _attempt(spec, solvers, picks, combs, starts, lo, hi)
+        iters, elapsed = iters + res[2], elapsed + res[3]
+        if res[0] is not None and min(r.margin for r in res[5]) >= min(c.margin for c in served):
+            status, served = res[1], list(res[5])
+    final = served if len(served) == len(found.cases) else found.cases
+    cases = tuple(_simulated(solvers, c, simulate) if c.success else c for c in final)
+    unserved = [c for c in cases if not c.success]
+    message = (
+        f"multi-scenario NLP failed ({status}); common dimensions found by fixed-"
+        f"dimension solves serve {len(cases) - len(unserved)} of {len(cases)} objects"
+    )
+    if unserved:
+        message += "; not served: " + "; ".join(f"{c.object_name}: {c.message}" for c in unserved)
+    worst = min((c.margin for c in cases if c.success), default=math.nan)
     return RefinedDesign("common dimensions, re-solved per scenario", status, message,
-                         all(r.success for r in checked), cell, frozen(dims), worst, iters,
-                         elapsed, checked)  # fmt: skip
+                         not unserved, cell, frozen(found.dims), worst, iters, elapsed,
+                         cases)  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class _CommonDimensions:
+    """The outcome of :func:`_common_dimensions` (internal)."""
+
+    dims: np.ndarray
+    cases: tuple
+    combinations: tuple
+    iterations: int
+    solve_time: float
+
+
+def _common_dimensions(spec, solvers, studies, cell, lo, hi) -> _CommonDimensions:
+    """Dimensions that serve as many objects as possible, the worst margin breaking ties.
+
+    Candidates are the dimensions of each object's best feasible solutions in the
+    cell (``refine_per_object`` per object) and the cell centre. For each, every
+    object is re-solved with the shared dimensions fixed (placement dimensions
+    free in the cell, :attr:`SynthesisSpec.placement`), trying its feasible
+    combinations of the cell best margin first, until one verifies. The first
+    candidate that serves every object wins; otherwise the best one. An object
+    with no feasible combination in the cell is reported as such.
+    """
+    ranked = []
+    for st in studies:
+        rows = np.flatnonzero(st.feasible[:, cell])
+        ranked.append(rows[np.argsort(-st.margin[rows, cell], kind="stable")]
+                      [: spec.refine_per_object])  # fmt: skip
+    candidates = [studies[s].dims[j, cell] for s, rows in enumerate(ranked) for j in rows]
+    candidates.append(0.5 * (lo + hi))
+    iters, elapsed, best = 0, 0.0, None
+    for d in candidates:
+        cases, combs = [], []
+        for s, (st, rows) in enumerate(zip(studies, ranked, strict=True)):
+            case, comb = None, None
+            for j in rows:
+                comb = replace(st.combination(spec, j), dn=st.dn[j, cell],
+                               slopes=st.slopes[j, cell])  # fmt: skip
+                d_lo, d_hi = _with_placement(spec, d, lo, hi)
+                r = solvers.nlp.solve(comb, d_lo, d_hi, dims0=d, q_g0=st.q_g[j, cell],
+                                      gains0=st.gains[j, cell])  # fmt: skip
+                iters, elapsed = iters + r.iterations, elapsed + r.solve_time
+                case = RefinedScenario(s, st.name, int(j), st.combinations.indices[j],
+                                       r.verification)  # fmt: skip
+                if r.success:
+                    break
+                why = r.message or r.status
+                case = replace(case, verification=replace(
+                    r.verification, ok=False,
+                    message=f"no feasible combination with these dimensions ({why})"))  # fmt: skip
+            if case is None:  # the object has no feasible combination in this cell at all
+                record = Verification.failed(solvers.model, None,
+                                             f"no feasible combination in cell {cell}")  # fmt: skip
+                case = RefinedScenario(s, st.name, -1, np.zeros(0, dtype=int), record)
+            cases.append(case)
+            combs.append(comb)
+        score = (sum(c.success for c in cases),
+                 min((c.margin for c in cases if c.success), default=-math.inf))  # fmt: skip
+        if best is None or score > best[0]:
+            best = (score, d, tuple(cases), tuple(combs))
+        if score[0] == len(studies):
+            break
+    _, dims, cases, combs = best
+    return _CommonDimensions(np.asarray(dims, dtype=float), cases, combs, iters, elapsed)

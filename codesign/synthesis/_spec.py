@@ -71,6 +71,10 @@ class SynthesisSpec:
         Feasible combinations per object (best margins first) in the refinement.
     share_gains : bool
         The refinement shares the gains across scenarios (one controller).
+    placement : tuple of str
+        Dimensions that place the gripper per object (e.g. the palm's height): the
+        refinement shares every other dimension and lets these differ per object,
+        within the cell's bounds.
     simulate : bool
         Check every refined scenario by the nonlinear simulation.
     """
@@ -102,6 +106,7 @@ class SynthesisSpec:
     refine: bool = True
     refine_per_object: int = 3
     share_gains: bool = True
+    placement: tuple = ()
     simulate: bool = True
 
     def __post_init__(self):
@@ -134,6 +139,10 @@ class SynthesisSpec:
             raise ModelError(
                 f"{owner}: k must equal the topology's {topo.n_pads} pads, got {self.k}"
             )
+        unknown = [n for n in self.placement if n not in topo.dimension_names]
+        if unknown:
+            raise ModelError(f"{owner}: placement names no dimension of {topo.name!r}: {unknown}")
+        object.__setattr__(self, "placement", tuple(str(n) for n in self.placement))
         for name, low in (("samples", 3), ("chunk_size", 1), ("attempts", 1),
                           ("refine_per_object", 1)):  # fmt: skip
             value = getattr(self, name)
@@ -148,6 +157,12 @@ class SynthesisSpec:
     def n_cells(self) -> int:
         """Number of cells of the dimension grid."""
         return int(np.prod(self.cells))
+
+    @property
+    def shared_dims(self) -> np.ndarray:
+        """Indices of the dimensions one gripper shares across objects (not placement)."""
+        names = self.topology.dimension_names
+        return np.array([i for i, n in enumerate(names) if n not in self.placement], dtype=int)
 
     def cell_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of every cell, shape (n_cells, n_dims) [m].

@@ -1,0 +1,185 @@
+"""Every shipped study, run end to end, and every verb on its output, asserting on content.
+
+Each study runs as shipped except for a documented ``--set`` override that makes it
+smaller while keeping its meaning (fewer boundary samples, coarser maps):
+:data:`REDUCED`. The checks are independent of the code that wrote the file: a
+stored design is rebuilt from the study TOML and must reproduce its stored
+matrices (``design_point``), its eigenvalues are recomputed here with numpy, the
+certified share of a stored map is counted from its cells, and the grasp-region
+map must contain the design's own grasp.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from codesign import results
+from codesign.app import stored
+from codesign.cli import main
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
+
+REDUCED = {
+    "whole_arm_ellipse": ["search.samples=10", "maps.resolution=31"],
+    "fruit_parallel_jaw": ["search.samples=12", "maps.resolution=21"],
+    "fixture_coin_snapping": ["search.samples=16"],
+    "two_finger_trapezoid": ["search.samples=24"],
+    "plan_parallel_jaw": ["search.samples=12"],
+}
+"""The ``--set`` overrides of each study's test run (same study, fewer samples)."""
+
+PLANNED = ("plan_parallel_jaw",)
+"""Studies of a given gripper: ``codesign plan`` (Algorithm 6.2), not ``run``."""
+
+
+def test_every_shipped_study_has_a_test_run():
+    assert sorted(p.stem for p in STUDIES.glob("*.toml")) == sorted(REDUCED)
+
+
+def _sets(name: str) -> list[str]:
+    return [a for s in REDUCED[name] for a in ("--set", s)]
+
+
+@pytest.fixture(scope="module", params=sorted(REDUCED))
+def run(request, tmp_path_factory):
+    name = request.param
+    out = tmp_path_factory.mktemp(name) / f"{name}.h5"
+    verb = "plan" if name in PLANNED else "run"
+    extra = [] if verb == "plan" else ["--workers", "2"]
+    code = main([verb, str(STUDIES / f"{name}.toml"), "--quiet", "--output", str(out),
+                 *extra, *_sets(name)])  # fmt: skip
+    assert out.exists(), f"{verb} {name} wrote no results file (exit {code})"
+    return name, out, code
+
+
+def _designs(path):
+    with results.open(path, warn=False) as f:
+        return dict(f.designs)
+
+
+@pytest.mark.slow
+def test_a_study_ends_with_a_complete_file_and_an_exit_code_that_matches_it(run):
+    name, path, code = run
+    with results.open(path, warn=False) as f:
+        assert f.complete
+        designs, refinement = dict(f.designs), f.refinement
+    if name in PLANNED:
+        assert code == 0 and designs
+        return
+    assert code in (0, 1)
+    assert (code == 0) == bool(designs and (refinement is None or refinement.success.all()))
+    if refinement is not None and not refinement.success.all():
+        for obj, ok, why in zip(refinement.object, refinement.success, refinement.message,
+                                strict=True):  # fmt: skip
+            assert ok or why, f"{obj} not served without a reason"
+
+
+@pytest.mark.slow
+def test_every_stored_design_rebuilds_from_the_file_and_its_eigenvalues_decay(run):
+    _, path, _ = run
+    for design_id, d in _designs(path).items():
+        model, point, _ = stored.design_point(path, design_id)  # raises if D, Kp, Kd differ
+        n = d.D.shape[0]
+        a = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-np.linalg.solve(d.D, d.Kp), -np.linalg.solve(d.D, d.Kd)]])  # fmt: skip
+        sigma = -np.max(np.linalg.eigvals(a).real)
+        assert d.success and sigma > 0, design_id
+        np.testing.assert_allclose(sigma, d.decay_rate, rtol=1e-8)
+
+
+@pytest.mark.slow
+def test_show_names_the_study_its_status_and_every_design(run, capsys):
+    name, path, _ = run
+    assert main(["show", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert f"study {name!r}" in text and "status complete" in text
+    for design_id in _designs(path):
+        assert design_id in text
+        assert main(["show", str(path), "--design", design_id]) == 0
+        one = capsys.readouterr().out
+        assert "[m]" in one and "1/s" in one, one
+
+
+@pytest.mark.slow
+def test_simulate_reports_the_eigenvalue_rate_within_five_percent(run, capsys):
+    _, path, _ = run
+    for design_id, d in _designs(path).items():
+        assert main(["simulate", str(path), "--design", design_id]) == 0
+        sim = stored.simulate_design(path, design_id)
+        assert sim.verdict == "decays", sim.verdict
+        assert math.isclose(sim.rate, d.decay_rate, rel_tol=0.05), (sim.rate, d.decay_rate)
+    capsys.readouterr()
+
+
+@pytest.mark.slow
+def test_stored_maps_frame_a_certified_region_that_covers_a_quarter_of_the_frame(run):
+    _, path, _ = run
+    with results.open(path, warn=False) as f:
+        maps = dict(f.maps)
+        designs = dict(f.designs)
+    for design_id, d in designs.items():
+        if not len(d.gains) or not d.certified:
+            continue
+        certified = [m for n, m in maps.items() if m.design == design_id and
+                     not n.endswith(("_stable", "_auto"))]  # fmt: skip
+        assert certified, f"no certified-frame map of {design_id}"
+        for m in certified:
+            share = float(np.mean(np.asarray(m.certified, dtype=bool)))
+            assert share >= 0.25, (m.name, share)
+            for ax in m.axes:  # the design's own gains lie inside the frame
+                g = d.gains[list(d.gain_names).index(ax)]
+                assert m.values[ax].min() <= g <= m.values[ax].max(), (m.name, ax)
+
+
+@pytest.mark.slow
+def test_map_verb_adds_a_gain_map_and_a_grasp_region_map_with_the_designs_own_grasp(run,
+                                                                                   capsys):  # fmt: skip
+    _, path, _ = run
+    for design_id, d in _designs(path).items():
+        if len(d.gain_names) >= 2:
+            a, b = d.gain_names[0], d.gain_names[1]
+            assert main(["map", str(path), "--design", design_id, "--axes", f"{a},{b}",
+                         "--res", "11"]) == 0  # fmt: skip
+        assert main(["map", str(path), "--design", design_id, "--axes", "s1,s2"]) == 0
+        with results.open(path, warn=False) as f:
+            region = f.regions[f"{design_id}_regions"]
+            combos = f.combinations.get(d.scenario)
+            plans = f.plans
+        if combos is not None:
+            i, j = np.asarray(combos.indices)[d.combination]
+        else:  # a planned grasp: its boundary fractions
+            s = plans[d.scenario].best_s
+            i, j = (int(np.argmin(np.abs(region.s1 - v))) for v in s)
+        assert region.feasible[i, j], f"{design_id}'s own grasp ({i}, {j}) is not in its region"
+    capsys.readouterr()
+
+
+@pytest.mark.slow
+def test_plot_writes_figures_that_show_something(run, tmp_path, capsys):
+    _, path, _ = run
+    out = tmp_path / "figs"
+    assert main(["plot", str(path), "--out", str(out)]) == 0
+    pngs = sorted(out.glob("*.png"))
+    assert pngs
+    for png in pngs:
+        img = imread(png)
+        assert img.std() > 0.02, f"{png.name} is blank"
+    capsys.readouterr()
+
+
+@pytest.mark.slow
+def test_thresholds_verb_on_the_trapezoid_study_writes_its_curves(tmp_path, capsys):
+    study = STUDIES / "two_finger_trapezoid.toml"
+    assert main(["thresholds", str(study), "--out", str(tmp_path)]) == 0
+    rows = next(tmp_path.glob("*.csv")).read_text().splitlines()
+    assert len(rows) > 2
+    capsys.readouterr()
