@@ -250,6 +250,29 @@ def _add_plot(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
     p.set_defaults(handler=_plot)
 
 
+# ---- report ----
+def _report(args: argparse.Namespace) -> int:
+    from codesign.app.report import write_report
+
+    page = write_report(args.results, args.out)
+    if not args.quiet:
+        print(page)
+    return EXIT_OK
+
+
+def _add_report(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "report", parents=[common], help="write a self-contained HTML report of a results file",
+        description="Write one HTML page that opens offline: the study, the designs with "
+        "units, the verification of each design rebuilt from the file, feasibility "
+        "statistics, the maps and figures (embedded) and the timings.",
+    )  # fmt: skip
+    p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="the page (default: RESULTS without .h5 + _report.html)")  # fmt: skip
+    p.set_defaults(handler=_report)
+
+
 # ---- thresholds ----
 def _thresholds(args: argparse.Namespace) -> int:
     from codesign.app.thresholds import study_threshold_curves, write_threshold_outputs
@@ -289,6 +312,7 @@ VERBS: tuple[Callable[[argparse._SubParsersAction, argparse.ArgumentParser], Non
     _add_simulate,
     _add_map,
     _add_plot,
+    _add_report,
     _add_thresholds,
     _add_check,
 )

@@ -31,6 +31,7 @@ from codesign.app.compose import synthesis_spec
 from codesign.app.figures import write_figures
 from codesign.app.maps import compute_map, compute_region_map
 from codesign.app.plan import plan_study
+from codesign.app.report import write_report
 from codesign.app.run import RunOutcome, run_study
 from codesign.app.show import design_summary, simulation_report, summary
 from codesign.app.stored import design_point, simulate_design
@@ -48,4 +49,5 @@ __all__ = [
     "summary",
     "synthesis_spec",
     "write_figures",
+    "write_report",
 ]
