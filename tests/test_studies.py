@@ -6,7 +6,8 @@ smaller while keeping its meaning (fewer boundary samples, coarser maps):
 stored design is rebuilt from the study TOML and must reproduce its stored
 matrices (``design_point``), its eigenvalues are recomputed here with numpy, the
 certified share of a stored map is counted from its cells, and the grasp-region
-map must contain the design's own grasp.
+map must contain the design's own grasp. (``thresholds`` on the trapezoid study is
+tested in ``test_app_thresholds.py``.)
 """
 
 from __future__ import annotations
@@ -87,7 +88,7 @@ def test_a_study_ends_with_a_complete_file_and_an_exit_code_that_matches_it(run)
 def test_every_stored_design_rebuilds_from_the_file_and_its_eigenvalues_decay(run):
     _, path, _ = run
     for design_id, d in _designs(path).items():
-        model, point, _ = stored.design_point(path, design_id)  # raises if D, Kp, Kd differ
+        stored.design_point(path, design_id)  # raises if the rebuilt D, Kp, Kd differ
         n = d.D.shape[0]
         a = np.block([[np.zeros((n, n)), np.eye(n)],
                       [-np.linalg.solve(d.D, d.Kp), -np.linalg.solve(d.D, d.Kd)]])  # fmt: skip
@@ -141,8 +142,7 @@ def test_stored_maps_frame_a_certified_region_that_covers_a_quarter_of_the_frame
 
 
 @pytest.mark.slow
-def test_map_verb_adds_a_gain_map_and_a_grasp_region_map_with_the_designs_own_grasp(run,
-                                                                                   capsys):  # fmt: skip
+def test_map_verb_adds_a_gain_map_and_a_region_map_that_holds_the_designs_grasp(run, capsys):
     _, path, _ = run
     for design_id, d in _designs(path).items():
         if len(d.gain_names) >= 2:
@@ -173,13 +173,4 @@ def test_plot_writes_figures_that_show_something(run, tmp_path, capsys):
     for png in pngs:
         img = imread(png)
         assert img.std() > 0.02, f"{png.name} is blank"
-    capsys.readouterr()
-
-
-@pytest.mark.slow
-def test_thresholds_verb_on_the_trapezoid_study_writes_its_curves(tmp_path, capsys):
-    study = STUDIES / "two_finger_trapezoid.toml"
-    assert main(["thresholds", str(study), "--out", str(tmp_path)]) == 0
-    rows = next(tmp_path.glob("*.csv")).read_text().splitlines()
-    assert len(rows) > 2
     capsys.readouterr()

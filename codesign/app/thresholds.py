@@ -555,17 +555,29 @@ def write_threshold_outputs(curves: ThresholdCurves, out_dir, name: str):
     -------
     tuple of (str, list of Path)
         A text table (aspect ratio, contact height, criterion and exact thresholds
-        [deg]) and the files written.
+        [deg], and a note where the grasp stays certified or stable on the whole
+        grid, so that no threshold exists below its largest angle; the CSV leaves
+        such a threshold empty) and the files written.
     """
     from pathlib import Path
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rows = ["aspect_ratio,contact_height,criterion_threshold_deg,exact_threshold_deg"]
+    top = float(curves.phis_deg[-1])
+
+    def cell(value: float, what: str) -> tuple[str, str]:
+        if math.isfinite(value):
+            return f"{value:.6g}", ""
+        return "", f"{what} on the whole grid (phi <= {top:.4g} deg): no threshold below it"
+
+    rows = ["aspect_ratio [-],contact_height [-],criterion_threshold [deg],"
+            "exact_threshold [deg],note"]  # fmt: skip
     for a, ratio in enumerate(curves.aspect_ratios):
         for h, height in enumerate(curves.contact_heights):
-            rows.append(f"{ratio:.4g},{height:.4g},{curves.criterion_threshold_deg[a, h]:.6g},"
-                        f"{curves.exact_threshold_deg[a, h]:.6g}")  # fmt: skip
+            crit, crit_note = cell(curves.criterion_threshold_deg[a, h], "certified")
+            exact, exact_note = cell(curves.exact_threshold_deg[a, h], "stable")
+            note = "; ".join(n for n in (crit_note, exact_note) if n)
+            rows.append(f"{ratio:.4g},{height:.4g},{crit},{exact},{note}")
     csv = out / f"{name}_thresholds.csv"
     csv.write_text("\n".join(rows) + "\n")
     fig = plot_threshold_curves(curves)
@@ -574,5 +586,5 @@ def write_threshold_outputs(curves: ThresholdCurves, out_dir, name: str):
         path = out / f"{name}_thresholds.{ext}"
         fig.savefig(path, dpi=150)
         files.append(path)
-    table = "\n".join(r.replace(",", "  ") for r in rows)
+    table = "\n".join(r.replace(",", "  ").rstrip() for r in rows)
     return table, files
