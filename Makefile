@@ -21,7 +21,10 @@ demo: $(STAMP)
 	$(BIN)/codesign run studies/$(DEMO).toml
 	$(BIN)/codesign show results/$(DEMO).h5
 	$(BIN)/codesign plot results/$(DEMO).h5 --out results/$(DEMO)_figures
+	$(BIN)/python -m codesign.app.demo --publish results/$(DEMO)_figures results/figures
+	$(BIN)/codesign report results/$(DEMO).h5 --out results/$(DEMO)_report.html
 	@echo "results: results/$(DEMO).h5 (layout: results/README.md), figures: results/$(DEMO)_figures/"
+	@echo "report: results/$(DEMO)_report.html"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -180,11 +180,12 @@ def test_cli_thresholds_writes_the_table_and_the_curves(tmp_path, capsys):
     study_path = Path(__file__).parents[1] / "studies" / "two_finger_trapezoid.toml"
     assert main(["thresholds", str(study_path), "--out", str(tmp_path)]) == 0
     rows = (tmp_path / "two_finger_trapezoid_thresholds.csv").read_text().splitlines()
-    assert rows[0] == ("aspect_ratio [-],contact_height [-],criterion_threshold [deg],"
-                       "exact_threshold [deg],note")
+    assert rows[0] == (
+        "aspect_ratio [-],contact_height [-],criterion_threshold [deg],exact_threshold [deg],note"
+    )
     for row in (r.split(",") for r in rows[1:]):  # an empty threshold always says why
-        assert (row[2] != "" or "certified on the whole grid" in row[4]), row
-        assert (row[3] != "" or "stable on the whole grid" in row[4]), row
+        assert row[2] != "" or "certified on the whole grid" in row[4], row
+        assert row[3] != "" or "stable on the whole grid" in row[4], row
     # the study's own geometry (aspect 0.667, contacts at mid-height): 9.0–9.5 degrees
     own = [r.split(",") for r in rows[1:] if r.startswith("0.6667,0.5,")]
     assert own and 9.0 < float(own[0][3]) < 9.5, own

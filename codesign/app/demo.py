@@ -167,8 +167,25 @@ def _whole_arm_report() -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Print the report; return 0 on success."""
-    del argv
+    """Print the report; return 0 on success.
+
+    ``--publish FIGURES DIR`` instead copies the demo run's headline figures from
+    ``FIGURES`` to ``DIR`` (where the README shows them), with a manifest.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["--publish"]:
+        from codesign.app.figures import publish_headline
+        from codesign.errors import CodesignError
+
+        if len(argv) != 3:
+            print("usage: python -m codesign.app.demo --publish FIGURES DIR", file=sys.stderr)
+            return 2
+        try:
+            print(f"README figures: {publish_headline(argv[1], argv[2])}")
+        except CodesignError as exc:
+            print(f"codesign demo: error: {exc}", file=sys.stderr)
+            return 2
+        return 0
     print(f"codesign {__version__} — report of the numerical core")
     _stiffness_report()
     _bounds_report()

@@ -40,7 +40,16 @@ from codesign.maps import (
 )
 from codesign.model import is_antisymmetric
 
-__all__ = ["CellCoverage", "cell_coverage", "gain_map_from_view", "sweep_values", "write_figures"]
+__all__ = ["HEADLINE", "CellCoverage", "cell_coverage", "gain_map_from_view", "publish_headline",
+           "sweep_values", "write_figures"]  # fmt: skip
+
+HEADLINE = (
+    "design_design0_grasp.png",
+    "map_design0_kpas_kdas.png",
+    "map_design0_kpas_kdas_stable.png",
+    "design_design0_sweep_kpas.png",
+)
+"""The demo's figures the README shows (names as :func:`write_figures` writes them)."""
 
 
 def gain_map_from_view(view: cres.MapView) -> GainMap:
@@ -410,3 +419,33 @@ def _write_region_maps(res, out, fmts, dpi) -> list[Path]:
         fig.axes[0].set_title(f"grasp regions: {name}")
         written += _save(fig, out / f"regions_{_safe(name)}", fmts, dpi)
     return written
+
+
+def publish_headline(figures_dir, out_dir, names: Sequence[str] = HEADLINE) -> Path:
+    """Copy a run's headline figures next to the README and record where they came from.
+
+    ``make demo`` calls this on the figures it has just written, so the README
+    shows the demo's own result. ``MANIFEST.txt`` in ``out_dir`` lists each file
+    with its SHA-256 and the figure of the run it is a copy of.
+
+    Returns
+    -------
+    Path
+        The manifest.
+    """
+    import hashlib
+    import shutil
+
+    src, out = Path(figures_dir), Path(out_dir)
+    missing = [n for n in names if not (src / n).is_file()]
+    if missing:
+        raise ResultsError(f"publish_headline: {src} lacks the figures {missing}")
+    out.mkdir(parents=True, exist_ok=True)
+    lines = [f"# copies of figures written by `codesign plot` into {src.name}/ (make demo)"]
+    for name in names:
+        shutil.copyfile(src / name, out / name)
+        digest = hashlib.sha256((out / name).read_bytes()).hexdigest()
+        lines.append(f"{digest}  {name}  <- {src.name}/{name}")
+    manifest = out / "MANIFEST.txt"
+    manifest.write_text("\n".join(lines) + "\n")
+    return manifest

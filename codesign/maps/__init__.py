@@ -46,6 +46,7 @@ Import convention::
     wide = gain_section(model, point, ranges=framed_ranges(model, point, which="stable"))
 """
 
+from codesign.maps._framing import FramedRanges, framed_ranges
 from codesign.maps._gains import (
     AffineGains,
     affine_gains,
@@ -60,18 +61,14 @@ from codesign.maps._regions import (
     stable_arcs,
     stable_regions,
 )
+from codesign.maps._robustness import EdgeDistance, Robustness, robustness
 from codesign.maps._sections import (
     ArrayBundle,
-    EdgeDistance,
-    FramedRanges,
     GainMap,
     GainSweep,
     NamedArray,
-    Robustness,
-    framed_ranges,
     gain_grid,
     gain_section,
-    robustness,
     sweep,
 )
 
