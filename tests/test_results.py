@@ -373,14 +373,20 @@ def test_every_dataset_carries_a_units_attribute(run_file):
             assert "units" in obj.attrs, name
             unit = obj.attrs["units"]
             is_text = h5py.check_string_dtype(obj.dtype) is not None
-            assert (unit == "") == is_text, name  # "" marks labels and strings, only them
+            if isinstance(unit, np.ndarray):  # one unit per entry of the trailing axes
+                assert not is_text and unit.ndim >= 1 and all(unit.flat), name
+                assert obj.shape[obj.ndim - unit.ndim :] == unit.shape, name
+                assert len(set(unit.flat)) > 1, name  # a shared unit is one string
+            else:
+                assert (unit == "") == is_text, name  # "" marks labels and strings, only them
             seen.append((name, unit))
 
     with h5py.File(path, "r") as f:
         f.visititems(visit)
         assert f["maps/arm_kpas_kdas/margin"].attrs["units"] == "1"  # dimensionless is "1"
         assert f["designs/arm/decay_rate"].attrs["units"] == "1/s"
-        assert f["designs/arm/q"].attrs["units"] == "m, m, rad, rad, rad"  # one per entry
+        q_units = f["designs/arm/q"].attrs["units"]  # one per entry
+        assert q_units.tolist() == ["m", "m", "rad", "rad", "rad"]
         assert f["feasibility/ellipse/solve_time"].attrs["units"] == "s"
         assert f["timings/total"].attrs["units"] == "s"
     assert len(seen) > 150

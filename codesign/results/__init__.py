@@ -14,7 +14,13 @@ dtype and unit — is documented in ``results/README.md``. In short:
   ``/regions/<name>`` the grasp-region maps over the two contact positions,
   ``/timings`` named wall times;
 - every dataset has a ``units`` attribute (``"1"`` dimensionless, ``""`` labels;
-  a comma-separated list gives one unit per entry of the last axis).
+  a string array gives one unit per entry of the trailing axes) and named axes:
+  HDF5 dimension scales in its group (``gain``, ``dimension``, ``coordinate``,
+  ``contact``, ``combination``, ``cell``, ``sample``, …), so every group opens in
+  xarray (engine h5netcdf) with named dimensions and coordinates; maps and
+  region maps are NeXus ``NXdata`` groups (h5web, silx plot them);
+- designs store the classical quality of their contacts beside the stability
+  margin: ``force_closure`` and the Ferrari–Canny ``epsilon``.
 
 :class:`ResultsWriter` writes chunk by chunk and flushes after each; the status
 says ``complete`` only after :meth:`ResultsWriter.complete`, so a killed run never
@@ -22,7 +28,8 @@ looks finished, and :meth:`ResultsWriter.resume` continues it. Work units are
 stored at their (combination, cell) in preallocated tables, so a resumed file
 equals an uninterrupted one (up to timings and timestamps).
 :func:`open` returns a :class:`ResultsFile` with typed, frozen views;
-:func:`append_map` and :func:`append_region_map` add a map to a finished file.
+:func:`append_map` and :func:`append_region_map` add a map to a finished file;
+:func:`export_csv` writes the feasibility tables and the designs as CSV.
 This package is the only code of codesign that touches h5py.
 
 Import convention::
@@ -40,6 +47,7 @@ Import convention::
 from __future__ import annotations
 
 from codesign.results._append import MAPS, REGIONS, append_map, append_region_map
+from codesign.results._export import NOT_COMPUTED, export_csv
 from codesign.results._layout import FORMAT_VERSION
 from codesign.results._reader import (
     CombinationsView,
@@ -61,6 +69,7 @@ from codesign.results._writer import RESERVED_NAMES, FeasibilityRow, ResultsWrit
 __all__ = [
     "FORMAT_VERSION",
     "MAPS",
+    "NOT_COMPUTED",
     "REGIONS",
     "RESERVED_NAMES",
     "CombinationsView",
@@ -78,6 +87,7 @@ __all__ = [
     "SimulationView",
     "append_map",
     "append_region_map",
+    "export_csv",
     "map_dataset",
     "open",
 ]

@@ -4,7 +4,8 @@
 has already finished (a complete file is closed to :class:`ResultsWriter`). The
 map is computed first by the caller; only then is the file opened for writing,
 the group written in exactly the layout of :meth:`ResultsWriter.write_map` (axes
-as HDF5 dimension scales, a ``units`` attribute on every dataset) and flushed.
+as HDF5 dimension scales, a ``units`` attribute on every dataset, NeXus
+``NXdata`` attributes) and flushed.
 A failure while writing removes the half-written group. The file's ``status`` is
 left as it is.
 
@@ -52,6 +53,7 @@ def _append(path, parent: str, name: str, bundle, overwrite: bool, owner: str, *
         g = group.create_group(name)
         try:
             fill_bundle(g, bundle, **attrs)
+            L.mark_nexus_parent(f, group, name)
         except BaseException:
             del group[name]
             raise

@@ -4,8 +4,9 @@ Private module of :mod:`codesign.results`. :func:`design_record` recomputes the
 linearisation, eigenvalues, contact state and pad placement of a design from its
 :class:`~codesign.model.GraspPoint`; :func:`fill_design` writes them with the
 per-contact data that rebuild the object block of Kp without codesign
-(``results/README.md``); :func:`fill_bundle` writes a map with its axes as HDF5
-dimension scales.
+(``results/README.md``) and the classical grasp quality (force closure,
+Ferrari–Canny ε); :func:`fill_bundle` writes a map with its axes as HDF5
+dimension scales and NeXus ``NXdata`` attributes.
 
 Import convention::
 
@@ -15,6 +16,7 @@ Import convention::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +24,7 @@ import h5py
 import numpy as np
 
 from codesign._util import rotation
-from codesign.errors import ResultsError
+from codesign.errors import CodesignError, ResultsError
 from codesign.results import _layout as L
 
 __all__ = ["DesignRecord", "check_bundle", "design_record", "fill_bundle", "fill_design"]
@@ -72,14 +74,20 @@ _SCALAR_UNITS = (
     ("delta", "1/s"),
     ("margin", "1"),
     ("decay_rate", "1/s"),
-    ("residual", "SI (N or N*m)"),
     ("solve_time", "s"),
-    ("objective", "SI (depends on the NLP objective)"),
 )
 
 
+def _residual_units(residual: np.ndarray, f_units) -> str:
+    """Units of ``max |Q_i|``: those of the entry that is largest (``N`` if none is finite)."""
+    r = np.abs(np.asarray(residual, dtype=float).reshape(-1))
+    if r.size == 0 or not np.any(np.isfinite(r)):
+        return "N"
+    return f_units[int(np.nanargmax(r))]
+
+
 def fill_design(g: h5py.Group, rec: DesignRecord, result, model, simulation, scenario: str,
-                combination: int, cell: int) -> None:  # fmt: skip
+                combination: int, cell: int, objective_units: str = "1") -> None:  # fmt: skip
     """Write a design into the empty group ``g``."""
     topo, point = model.topology, result.point
     g.attrs.update(
@@ -89,31 +97,60 @@ def fill_design(g: h5py.Group, rec: DesignRecord, result, model, simulation, sce
     )  # fmt: skip
     q_units, f_units = L.coordinate_units(topo), L.force_units(topo)
     names = L.coordinate_names(topo)
-    L.put(g, "dimension_names", np.array(topo.dimension_names, dtype=str), "")
-    L.put(g, "dims", point.dims, L.join_units(d.unit for d in topo.dimensions),
+    gain_names = model.controller.gain_names
+    L.scale(g, "dimension", np.array(topo.dimension_names, dtype=str), "")
+    L.scale(g, "gain", np.array(gain_names, dtype=str), "")
+    L.scale(g, "coordinate", np.array(names, dtype=str), "")
+    L.scale(g, "generalised_force", np.array(names, dtype=str), "")
+    L.scale(g, "joint", np.array(topo.joint_names, dtype=str), "")
+    L.scale(g, "mode", np.arange(2 * len(names)), "1")
+    L.put(g, "dimension_names", np.array(topo.dimension_names, dtype=str), "",
+          dims=("dimension",))  # fmt: skip
+    L.put(g, "dims", point.dims, [d.unit for d in topo.dimensions], dims=("dimension",),
           components=topo.dimension_names)  # fmt: skip
-    L.put(g, "gain_names", np.array(model.controller.gain_names, dtype=str), "")
-    L.put(g, "gains", point.gains, L.join_units(rec.gain_units),
-          components=model.controller.gain_names)  # fmt: skip
-    L.put(g, "coordinate_names", np.array(names, dtype=str), "")
-    L.put(g, "q", point.q, L.join_units(q_units), components=names)
-    L.put(g, "tau_star", rec.tau_star, L.join_units(f_units[3:]), components=topo.joint_names)
+    L.put(g, "gain_names", np.array(gain_names, dtype=str), "", dims=("gain",))
+    L.put(g, "gains", point.gains, rec.gain_units, dims=("gain",), components=gain_names)
+    L.put(g, "coordinate_names", np.array(names, dtype=str), "", dims=("coordinate",))
+    L.put(g, "q", point.q, q_units, dims=("coordinate",), components=names)
+    L.put(g, "tau_star", rec.tau_star, f_units[3:], dims=("joint",),
+          components=topo.joint_names)  # fmt: skip
     rows = {"row_units": list(f_units), "column_units": list(q_units)}
-    L.put(g, "D", rec.D, "SI: row_units*s^2/column_units", **rows)
-    L.put(g, "Kp", rec.Kp, "SI: row_units/column_units", **rows)
-    L.put(g, "Kd", rec.Kd, "SI: row_units*s/column_units", **rows)
-    L.put(g, "eigenvalues", np.linalg.eigvals(rec.A), "1/s")
-    L.put(g, "equilibrium_residual", rec.residual, L.join_units(f_units), components=names)
+    matrix = ("generalised_force", "coordinate")
+    for key, value, factor in (("D", rec.D, "s^2"), ("Kp", rec.Kp, ""), ("Kd", rec.Kd, "s")):
+        L.put(g, key, value, L.matrix_units(f_units, q_units, factor), dims=matrix, **rows)
+    L.put(g, "eigenvalues", np.linalg.eigvals(rec.A), "1/s", dims=("mode",))
+    L.put(g, "equilibrium_residual", rec.residual, f_units, dims=("generalised_force",),
+          components=names)  # fmt: skip
     for key, unit in _SCALAR_UNITS:
         L.put(g, key, float(getattr(result, key)), unit)
+    L.put(g, "residual", float(result.residual), _residual_units(rec.residual, f_units))
+    L.put(g, "objective", float(result.objective), objective_units)
     L.put(g, "certified", bool(result.certified), "1")
     L.put(g, "iterations", int(result.iterations), "1")
-    _fill_contacts(g.create_group("contacts"), rec, point, model)
+    points, normals = _fill_contacts(g.create_group("contacts"), rec, point, model)
+    _fill_quality(g, points, normals, model.contact_law)
     if simulation is not None:
         _fill_simulation(g.create_group("simulation"), simulation, names, q_units, topo.pad_names)
 
 
-def _fill_contacts(g: h5py.Group, rec: DesignRecord, point, model) -> None:
+def _fill_quality(g: h5py.Group, points: np.ndarray, normals: np.ndarray, law) -> None:
+    """Force closure and the Ferrari–Canny ε of the stored contacts (body frame, law's μ)."""
+    from codesign.forces import grasp_quality
+
+    mu = float(getattr(law, "mu", math.nan))
+    try:
+        quality = grasp_quality(points, normals, mu)
+        closure, epsilon, length = quality.force_closure, quality.epsilon, quality.torque_scale
+        note = ""
+    except CodesignError as exc:  # e.g. no finite contact state: not evaluated
+        closure, epsilon, length, note = False, math.nan, math.nan, str(exc)
+    L.put(g, "force_closure", bool(closure), "1", mu=mu, message=note)
+    L.put(g, "epsilon", float(epsilon), "1", mu=mu, message=note)
+    L.put(g, "epsilon_torque_scale", float(length), "m")
+
+
+def _fill_contacts(g: h5py.Group, rec: DesignRecord, point, model):
+    """Write the per-contact table; returns the body-frame points and outward normals."""
     state, radii = rec.state, rec.pad_radii
     rot, d = rotation(float(point.q[2])), point.q[:2]
     kappa = np.asarray(point.geometry.curvature, dtype=float)
@@ -127,39 +164,53 @@ def _fill_contacts(g: h5py.Group, rec: DesignRecord, point, model) -> None:
     for key, value in law.describe().items():
         g.attrs["law" if key == "law" else f"law_{key}"] = value
     g.attrs["frame"] = "point, normal, sample_point, sample_normal: object body frame; rest: world"
-    L.put(g, "point", (state.object_points - d) @ rot, "m")  # row-wise Rᵀ(x − d)
-    L.put(g, "normal", (-state.normals) @ rot, "1")  # outward: minus the pad → object normal
-    L.put(g, "sample_point", point.geometry.points, "m")
-    L.put(g, "sample_normal", point.geometry.normals, "1")
-    L.put(g, "curvature", kappa, "1/m")
-    L.put(g, "radius_of_curvature", rho, "m")
-    L.put(g, "pad_radius", radii, "m")
-    L.put(g, "effective_radius", r_eff, "m")
-    L.put(g, "pad_centre", rec.pad_centres, "m")
-    L.put(g, "dn", state.dn, "m")
-    L.put(g, "dt", state.dt, "m")
-    L.put(g, "c", point.slopes, "1")
-    L.put(g, "f_n", state.f_n, "N")
-    L.put(g, "f_t", state.f_t, "N")
-    L.put(g, "force", state.forces, "N")
-    L.put(g, "contact_normal", state.normals, "1")
-    L.put(g, "tangent", state.tangents, "1")
-    L.put(g, "stiffness", stiffness, "N/m", rows="f_t, f_n", columns="dt, dn")
+    k = np.asarray(state.dn).reshape(-1).shape[0]
+    L.scale(g, "contact", np.arange(k), "1")
+    L.scale(g, "xy", ("x", "y"), "")
+    L.scale(g, "force_component", ("f_t", "f_n"), "")
+    L.scale(g, "displacement_component", ("dt", "dn"), "")
+    per, vec = ("contact",), ("contact", "xy")
+    points = (state.object_points - d) @ rot  # row-wise Rᵀ(x − d)
+    normals = (-state.normals) @ rot  # outward: minus the pad → object normal
+    L.put(g, "point", points, "m", dims=vec)
+    L.put(g, "normal", normals, "1", dims=vec)
+    L.put(g, "sample_point", point.geometry.points, "m", dims=vec)
+    L.put(g, "sample_normal", point.geometry.normals, "1", dims=vec)
+    L.put(g, "curvature", kappa, "1/m", dims=per)
+    L.put(g, "radius_of_curvature", rho, "m", dims=per)
+    L.put(g, "pad_radius", radii, "m", dims=per)
+    L.put(g, "effective_radius", r_eff, "m", dims=per)
+    L.put(g, "pad_centre", rec.pad_centres, "m", dims=vec)
+    L.put(g, "dn", state.dn, "m", dims=per)
+    L.put(g, "dt", state.dt, "m", dims=per)
+    L.put(g, "c", point.slopes, "1", dims=per)
+    L.put(g, "f_n", state.f_n, "N", dims=per)
+    L.put(g, "f_t", state.f_t, "N", dims=per)
+    L.put(g, "force", state.forces, "N", dims=vec)
+    L.put(g, "contact_normal", state.normals, "1", dims=vec)
+    L.put(g, "tangent", state.tangents, "1", dims=vec)
+    L.put(g, "stiffness", stiffness, "N/m", rows="f_t, f_n", columns="dt, dn",
+          dims=("contact", "force_component", "displacement_component"))  # fmt: skip
+    return np.asarray(points, dtype=float), np.asarray(normals, dtype=float)
 
 
 def _fill_simulation(g: h5py.Group, sim, names, q_units, pad_names) -> None:
     g.attrs["message"] = str(sim.message)
+    L.scale(g, "coordinate", np.array(names, dtype=str), "")
+    L.scale(g, "contact", np.arange(len(pad_names)), "1")
     L.put(g, "verdict", str(sim.verdict), "")
     L.put(g, "rate", float(sim.rate), "1/s")
     L.put(g, "predicted_rate", float(sim.predicted_rate), "1/s")
     L.put(g, "success", bool(sim.success), "1")
     L.put(g, "wall_time", float(sim.wall_time), "s")
-    L.put(g, "perturbation", sim.perturbation, L.join_units(q_units), components=names)
-    L.put(g, "t", sim.t, "s")
-    L.put(g, "q", sim.q, L.join_units(q_units), components=names)
-    L.put(g, "qd", sim.qd, L.join_units([f"{u}/s" for u in q_units]), components=names)
-    L.put(g, "dn", sim.dn, "m", components=pad_names)
-    L.put(g, "slipping", np.asarray(sim.slipping, dtype=bool), "1", components=pad_names)
+    L.put(g, "perturbation", sim.perturbation, q_units, dims=("coordinate",), components=names)
+    L.scale(g, "t", np.asarray(sim.t, dtype=float), "s")
+    traj, pads = ("t", "coordinate"), ("t", "contact")
+    L.put(g, "q", sim.q, q_units, dims=traj, components=names)
+    L.put(g, "qd", sim.qd, [f"{u}/s" for u in q_units], dims=traj, components=names)
+    L.put(g, "dn", sim.dn, "m", dims=pads, components=pad_names)
+    L.put(g, "slipping", np.asarray(sim.slipping, dtype=bool), "1", dims=pads,
+          components=pad_names)  # fmt: skip
 
 
 def check_bundle(bundle, owner: str = "write_map") -> None:
@@ -177,24 +228,39 @@ def _units(u: str) -> str:
     return "1" if u == "-" else u  # codesign.maps writes "-" for dimensionless
 
 
+SIGNAL = "margin"
+"""The NeXus signal of a map or region map: the criterion margin."""
+
+
 def fill_bundle(g: h5py.Group, bundle, **attrs: Any) -> None:
     """Write an :class:`~codesign.maps.ArrayBundle` into the empty group ``g``.
 
     The bundle's attributes (then ``attrs``) become group attributes; its 1-D
     arrays named after themselves become HDF5 dimension scales, and every other
     array has them attached (xarray's h5netcdf engine, h5web and HDFView show
-    named axes).
+    named axes). The group is a NeXus ``NXdata``: ``signal`` (the margin, else
+    the first array on the grid), ``axes`` (the bundle's), ``<axis>_indices``
+    and ``auxiliary_signals`` (the other float arrays on the grid).
     """
     for key, value in {**bundle.attrs, **attrs}.items():
         g.attrs[key] = list(value) if isinstance(value, tuple | list) else value
     scales = {}
     for a in bundle.arrays:
         if len(a.dims) == 1 and a.dims[0] == a.name:
-            ds = L.put(g, a.name, np.asarray(a.data), _units(a.units))
-            ds.make_scale(a.name)
-            scales[a.name] = ds
+            scales[a.name] = L.scale(g, a.name, np.asarray(a.data), _units(a.units))
     for a in bundle.arrays:
         if a.name not in scales:
-            ds = L.put(g, a.name, np.asarray(a.data), _units(a.units))
-            for i, dim in enumerate(a.dims):
-                ds.dims[i].attach_scale(scales[dim])
+            L.put(g, a.name, np.asarray(a.data), _units(a.units), dims=a.dims)
+    axes = [str(x) for x in bundle.attrs.get("axes", ())]
+    grid = [a for a in bundle.arrays if a.name not in scales and list(a.dims) == axes]
+    if not grid:
+        return
+    signal = next((a for a in grid if a.name == SIGNAL), grid[0])
+    g.attrs["NX_class"] = "NXdata"
+    g.attrs["signal"] = signal.name
+    for i, axis in enumerate(axes):
+        g.attrs[f"{axis}_indices"] = i
+    others = [a.name for a in grid
+              if a is not signal and np.asarray(a.data).dtype.kind == "f"]  # fmt: skip
+    if others:
+        g.attrs["auxiliary_signals"] = others

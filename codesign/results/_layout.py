@@ -1,9 +1,11 @@
 """Layout constants and the low-level HDF5 helpers shared by the writer and the reader.
 
 Private module of :mod:`codesign.results`: dataset writing with a ``units``
-attribute, string and boolean handling, reading back into read-only numpy
-arrays, timestamps, the package's git hash and the recursive comparison used to
-make re-declarations on resume idempotent.
+attribute and named dimensions (HDF5 dimension scales), string and boolean
+handling, reading back into read-only numpy arrays, the units of a dataset's
+entries (this layout's and the 1.0 layout's conventions), timestamps, the
+package's git hash and the recursive comparison used to make re-declarations on
+resume idempotent.
 
 Import convention::
 
@@ -35,19 +37,33 @@ __all__ = [
     "coordinate_names",
     "coordinate_units",
     "create_table",
+    "entry_units",
     "force_units",
     "git_hash",
     "groups_equal",
     "join_units",
+    "mark_nexus_parent",
+    "matrix_units",
     "optional_float",
     "put",
     "read",
     "read_attr",
+    "scale",
+    "set_units",
+    "units_attr",
     "utc_now",
 ]
 
-FORMAT_VERSION = "1.0"
-"""Layout version written to the root attribute ``format_version`` (major.minor)."""
+FORMAT_VERSION = "1.1"
+"""Layout version written to the root attribute ``format_version`` (major.minor).
+
+1.1 added named dimensions (HDF5 dimension scales) to every dataset, per-entry
+units as string-array ``units`` attributes, NeXus attributes on the maps and the
+designs' classical quality measures; readers of 1.x open 1.0 files too.
+"""
+
+NEXUS_KEYS = ("NX_class", "signal", "auxiliary_signals", "default")
+"""Group attributes written for NeXus viewers (h5web, silx), not part of a view's ``attrs``."""
 
 STATUS_RUNNING = "running"
 STATUS_COMPLETE = "complete"
@@ -98,8 +114,10 @@ def _is_text(arr: np.ndarray) -> bool:
     )
 
 
-def put(group: h5py.Group, name: str, data: Any, units: str, **attrs: Any) -> h5py.Dataset:
-    """Create dataset ``group[name]`` from ``data`` with a ``units`` attribute.
+def put(
+    group: h5py.Group, name: str, data: Any, units, *, dims: Sequence[str] = (), **attrs: Any
+) -> h5py.Dataset:
+    """Create dataset ``group[name]`` from ``data`` with a ``units`` attribute and named axes.
 
     Strings become UTF-8 variable-length strings, booleans HDF5's boolean enum,
     complex numbers h5py's ``(r, i)`` compound; numbers keep their dtype (ints as
@@ -110,8 +128,12 @@ def put(group: h5py.Group, name: str, data: Any, units: str, **attrs: Any) -> h5
     group : h5py.Group
     name : str
     data : array_like or scalar
-    units : str
-        ``"1"`` for dimensionless numbers, ``""`` for labels and strings.
+    units : str or array_like of str
+        ``"1"`` for dimensionless numbers, ``""`` for labels and strings; one unit
+        per entry of the trailing axes otherwise (see :func:`units_attr`).
+    dims : sequence of str
+        Names of dimension scales in ``group`` (:func:`scale`), one per axis of
+        ``data``, attached to its axes (empty: none).
     **attrs
         Further attributes of the dataset.
     """
@@ -133,18 +155,144 @@ def put(group: h5py.Group, name: str, data: Any, units: str, **attrs: Any) -> h5
     if arr.size > _COMPRESS_ABOVE:
         kwargs.update(chunks=True, compression="gzip", shuffle=True)
     ds = group.create_dataset(name, data=arr, **kwargs)
-    ds.attrs["units"] = units
+    set_units(ds, units)
     for key, value in attrs.items():
         ds.attrs[key] = value
+    attach(ds, group, dims)
     return ds
 
 
+def attach(ds: h5py.Dataset, group: h5py.Group, dims: Sequence[str]) -> None:
+    """Attach the dimension scales ``group[dims[i]]`` to the axes of ``ds``."""
+    if not dims:
+        return
+    if len(dims) != ds.ndim:
+        raise ResultsError(f"put: {ds.name} has {ds.ndim} axes, got dimensions {tuple(dims)}")
+    for i, dim in enumerate(dims):
+        sc = group[dim]
+        if sc.shape != (ds.shape[i],):
+            raise ResultsError(
+                f"put: axis {i} of {ds.name} has length {ds.shape[i]}, the scale {dim!r} {sc.shape}"
+            )
+        ds.dims[i].attach_scale(sc)
+
+
+def scale(group: h5py.Group, name: str, values: Any, units: str) -> h5py.Dataset:
+    """A 1-D dimension scale ``group[name]`` holding ``values`` (names, indices or values).
+
+    xarray (engine h5netcdf), h5web and HDFView show it as the axis ``name`` of
+    every dataset it is attached to (:func:`put` with ``dims``).
+    """
+    values = np.asarray(values)
+    if values.ndim != 1:
+        raise ResultsError(f"scale: {name!r} must be 1-D, got shape {values.shape}")
+    if values.size == 0 and values.dtype.kind not in "iuf":
+        values = np.array([], dtype=object)
+        ds = group.create_dataset(name, shape=(0,), dtype=_STR)
+        set_units(ds, units)
+    else:
+        ds = put(group, name, values, units)
+    ds.make_scale(name)
+    return ds
+
+
+def units_attr(units) -> str | np.ndarray:
+    """The ``units`` attribute for one unit or one unit per entry.
+
+    A str is kept. A sequence (or nested sequences) of units gives their common
+    unit when all agree, ``"1"`` when empty, and otherwise an array of str: the
+    units of the entries of the dataset's trailing axes (the attribute broadcasts
+    against the dataset's shape like a numpy array, e.g. shape (n,) for a vector
+    or a table whose last axis has n components, (n, n) for a matrix).
+    """
+    if isinstance(units, str):
+        return units
+    arr = np.asarray(units, dtype=object)
+    if arr.size == 0:
+        return "1"
+    flat = [str(u) for u in arr.flat]
+    if all(u == flat[0] for u in flat):
+        return flat[0]
+    return np.array(flat, dtype=object).reshape(arr.shape)
+
+
+def set_units(obj: h5py.HLObject, units) -> None:
+    """Write the ``units`` attribute of ``obj`` (see :func:`units_attr`)."""
+    value = units_attr(units)
+    if isinstance(value, str):
+        obj.attrs["units"] = value
+    else:
+        obj.attrs.create("units", value, dtype=_STR)
+
+
+def _over(numerator: str, denominator: str) -> str:
+    """``numerator/denominator`` with a common factor of a ``*``-product cancelled."""
+    parts = numerator.split("*")
+    if denominator in parts:
+        parts.remove(denominator)
+        return "*".join(parts) or "1"
+    return f"{numerator}/{denominator}"
+
+
+def matrix_units(row_units: Sequence[str], column_units: Sequence[str], factor: str = "") -> list:
+    """Units (n, m) of a matrix mapping columns to rows: ``row*factor/column`` per entry.
+
+    ``factor`` is ``""``, ``"s"`` (damping) or ``"s^2"`` (mass matrix); a common
+    factor such as ``N*m/m`` is cancelled to ``N``.
+    """
+    return [[_over(f"{r}*{factor}" if factor else r, c) for c in column_units] for r in row_units]
+
+
+def entry_units(ds: h5py.Dataset) -> str | tuple:
+    """The units of a dataset's entries, from either layout version.
+
+    Returns the single unit (str) when every entry shares it; otherwise a tuple
+    of units along the last axis (nested tuples for a matrix's (rows, columns)).
+    Reads the 1.1 string-array attribute and the 1.0 conventions: a comma-
+    separated list (one unit per entry of the last axis) and
+    ``SI: row_units…/column_units`` with ``row_units``/``column_units`` attributes.
+    A dataset without a ``units`` attribute is an error.
+    """
+    if "units" not in ds.attrs:
+        raise ResultsError(f"{ds.name} has no units attribute")
+    value = read_attr(ds, "units")
+    if isinstance(value, tuple):  # a string array: per entry of the trailing axes
+        return value
+    text = str(value)
+    if text.startswith("SI: row_units") and "row_units" in ds.attrs and "column_units" in ds.attrs:
+        rows, cols = read_attr(ds, "row_units"), read_attr(ds, "column_units")
+        rest = text[len("SI: row_units") :].split("/column_units")[0]
+        factor = rest.lstrip("*")
+        return tuple(tuple(row) for row in matrix_units(rows, cols, factor))
+    if ", " in text and not text.startswith("SI"):
+        return tuple(u.strip() for u in text.split(","))
+    return text
+
+
+def mark_nexus_parent(root: h5py.File, parent: h5py.Group, child: str) -> None:
+    """NeXus bookkeeping for a plottable group ``parent/child`` (an ``NXdata``).
+
+    ``parent`` becomes an ``NXcollection`` and the root an ``NXroot`` (unless they
+    say otherwise already); their ``default`` attributes point at the first
+    plottable group written, so NeXus viewers (h5web) open it by default.
+    """
+    for obj, cls in ((root, "NXroot"), (parent, "NXcollection")):
+        if "NX_class" not in obj.attrs:
+            obj.attrs["NX_class"] = cls
+    if "default" not in parent.attrs:
+        parent.attrs["default"] = child
+    if "default" not in root.attrs:
+        root.attrs["default"] = parent.name.strip("/")
+
+
 def create_table(
-    group: h5py.Group, name: str, shape: tuple[int, ...], kind: str, units: str
-) -> h5py.Dataset:
+    group: h5py.Group, name: str, shape: tuple[int, ...], kind: str, units,
+    dims: Sequence[str] = (),
+) -> h5py.Dataset:  # fmt: skip
     """Preallocated, chunked dataset filled with the neutral value of ``kind``.
 
-    ``kind`` is ``"float"`` (NaN), ``"int"`` (0), ``"bool"`` (False) or ``"str"`` ("").
+    ``kind`` is ``"float"`` (NaN), ``"int"`` (0), ``"bool"`` (False) or ``"str"`` ("");
+    ``units`` and ``dims`` as in :func:`put`.
     """
     dtype, fill = {
         "float": (np.float64, np.nan),
@@ -161,7 +309,8 @@ def create_table(
         chunks=chunks if all(shape) else None,
         compression="gzip" if all(shape) else None,
     )
-    ds.attrs["units"] = units
+    set_units(ds, units)
+    attach(ds, group, dims)
     return ds
 
 
@@ -182,7 +331,10 @@ def read(ds: h5py.Dataset) -> Any:
 
 
 def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
-    """Attribute ``key`` as a Python value (str, float, int, bool, tuple or array)."""
+    """Attribute ``key`` as a Python value (str, float, int, bool, tuple or array).
+
+    String arrays come back as tuples of str (nested tuples for 2-D arrays).
+    """
     if key not in obj.attrs:
         return default
     value = obj.attrs[key]
@@ -190,11 +342,17 @@ def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
         return value.decode()
     if isinstance(value, np.ndarray):
         if value.dtype.kind in ("O", "S", "U"):
-            return tuple(v.decode() if isinstance(v, bytes) else str(v) for v in value)
+            return _text_tuple(value)
         return frozen(value, dtype=None)
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def _text_tuple(value: np.ndarray) -> tuple:
+    if value.ndim > 1:
+        return tuple(_text_tuple(row) for row in value)
+    return tuple(v.decode() if isinstance(v, bytes) else str(v) for v in value.reshape(-1))
 
 
 def coordinate_names(topology) -> tuple[str, ...]:

@@ -13,6 +13,7 @@ Import convention::
 
 from __future__ import annotations
 
+import math
 import types
 import warnings
 from collections.abc import Mapping
@@ -52,7 +53,10 @@ def _fields(group: h5py.Group, names) -> dict[str, Any]:
 
 
 def _attrs(obj: h5py.HLObject) -> Mapping[str, Any]:
-    skip = ("DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME")
+    """A group's attributes without the HDF5 dimension-scale and NeXus bookkeeping."""
+    skip = {"DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME", *L.NEXUS_KEYS}
+    axes = L.read_attr(obj, "axes", ()) if "NX_class" in obj.attrs else ()
+    skip.update(f"{a}_indices" for a in (axes if isinstance(axes, tuple) else (axes,)))
     return types.MappingProxyType({k: L.read_attr(obj, k) for k in obj.attrs if k not in skip})
 
 
@@ -248,6 +252,11 @@ class DesignView:
     ``eigenvalues`` of A [1/s] (complex); ``alpha`` [1/s²], ``beta`` [1/s],
     ``gamma`` [1/s²], ``delta`` [1/s], ``margin`` [-], ``certified``,
     ``decay_rate`` [1/s]; ``contacts``; ``simulation`` (None if not run).
+
+    Classical quality of the contacts (layout 1.1; ``None``/NaN in 1.0 files):
+    ``force_closure``, the Ferrari–Canny ``epsilon`` [-] (the largest ball about
+    the origin in the hull of the friction-cone edge wrenches with unit normal
+    forces, torques divided by ``epsilon_torque_scale`` [m]; 0 without closure).
     """
 
     id: str
@@ -284,6 +293,9 @@ class DesignView:
     objective: float
     contacts: ContactsView
     simulation: SimulationView | None
+    force_closure: bool | None = None
+    epsilon: float = math.nan
+    epsilon_torque_scale: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -514,8 +526,13 @@ class ResultsFile:
         names = ("dims", "gains", "q", "tau_star", "D", "Kp", "Kd", "eigenvalues",
                  "equilibrium_residual", "alpha", "beta", "gamma", "delta", "margin", "certified",
                  "decay_rate", "residual", "iterations", "solve_time", "objective")  # fmt: skip
+        quality = {k: L.read(g[k]) for k in ("force_closure", "epsilon", "epsilon_torque_scale")
+                   if k in g}  # fmt: skip
+        if "force_closure" in quality:
+            quality["force_closure"] = bool(quality["force_closure"])
         return DesignView(
             id=key,
+            **quality,
             dimension_names=tuple(L.read(g["dimension_names"])),
             gain_names=tuple(L.read(g["gain_names"])),
             coordinate_names=tuple(L.read(g["coordinate_names"])),
@@ -566,6 +583,18 @@ class ResultsFile:
     def timings(self) -> Mapping[str, float]:
         """``/timings``: named wall times [s]."""
         return types.MappingProxyType({k: float(L.read(d)) for k, d in self._f["timings"].items()})
+
+    def units(self, name: str) -> str | tuple:
+        """The units of the entries of dataset ``name`` (e.g. ``"designs/best/q"``).
+
+        One str when every entry shares its unit, otherwise a tuple along the
+        last axis (nested tuples (rows, columns) for ``D``, ``Kp``, ``Kd``). Reads
+        the 1.1 string-array ``units`` attributes and the 1.0 comma-separated and
+        ``SI: row_units/column_units`` forms alike.
+        """
+        if name not in self._f or not isinstance(self._f[name], h5py.Dataset):
+            raise ResultsError(f"{self.path}: no dataset {name!r}")
+        return L.entry_units(self._f[name])
 
     def map_dataset(self, name: str):
         """``/maps/<name>`` as an ``xarray.Dataset`` with named axes (see :func:`map_dataset`)."""

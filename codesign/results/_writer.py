@@ -31,11 +31,14 @@ from codesign.results._design import check_bundle, design_record, fill_bundle, f
 __all__ = ["RESERVED_NAMES", "FeasibilityRow", "ResultsWriter"]
 
 RESERVED_NAMES = frozenset(
-    {"dimension_names", "dimension_units", "cells", "cell_lower", "cell_upper", "edges"}
-)
+    {"dimension_names", "dimension_units", "cells", "cell_lower", "cell_upper", "edges",
+     "dimension", "cell"}
+)  # fmt: skip
 """Names a scenario may not have (they are members of ``/feasibility``)."""
 
 _GROUPS = ("object", "combinations", "feasibility", "designs", "maps", "timings")
+XY = ("x", "y")
+"""Values of the ``xy`` scale: the components of planar vectors."""
 _count = itertools.count()
 
 
@@ -115,7 +118,7 @@ _SCALARS = (
     ("iterations", "iterations", "int", "1"),
     ("attempts", "attempts", "int", "1"),
     ("solve_time", "solve_time", "float", "s"),
-    ("objective", "objective", "float", "SI (depends on the NLP objective)"),
+    ("objective", "objective", "float", None),  # the objective_units of start_feasibility
     ("reach_residual", "reach_residual", "float", "m"),
 )
 _VECTORS = ("dims", "q_g", "gains", "dn", "slopes", "f_n", "f_t", "tau_star")
@@ -193,8 +196,10 @@ class ResultsWriter:
         f.attrs["resumed_at"] = ""
         f.attrs["finished"] = ""
         f.attrs["status"] = L.STATUS_RUNNING
+        f.attrs["NX_class"] = "NXroot"
         for group in _GROUPS:
             f.create_group(group)
+        f["maps"].attrs["NX_class"] = "NXcollection"
         f.flush()
         self._attach(f, path, resumed=False)
 
@@ -220,8 +225,8 @@ class ResultsWriter:
         FileNotFoundError
             No such file.
         ValueError
-            Not a codesign results file, another major format version, or the run
-            is already complete.
+            Not a codesign results file, another format version (a file of another
+            layout cannot be continued in this one), or the run is already complete.
         """
         path = Path(path)
         if not path.exists():
@@ -229,10 +234,11 @@ class ResultsWriter:
         f = h5py.File(path, "r+")
         try:
             version = L.read_attr(f, "format_version")
-            if version is None or str(version).split(".")[0] != L.FORMAT_VERSION.split(".")[0]:
+            if version is None or str(version) != L.FORMAT_VERSION:
                 raise ResultsError(
                     f"ResultsWriter.resume: {path} has format_version {version!r}, this "
-                    f"codesign writes {L.FORMAT_VERSION}"
+                    f"codesign writes {L.FORMAT_VERSION}; a run cannot continue in another "
+                    "layout (run it again without resume)"
                 )
             status = L.read_attr(f, "status", "")
             if status == L.STATUS_COMPLETE:
@@ -362,14 +368,17 @@ class ResultsWriter:
         index = self._scenarios.index(name) if name in self._scenarios else len(self._scenarios)
         values = {}
         given = {"pose": pose, "centroid": centroid, "wrench": wrench, "gravity": gravity}
-        for key, n, unit in (("pose", 3, "m, m, rad"), ("centroid", 2, "m"),
-                             ("wrench", 3, "N, N, N*m"), ("gravity", 2, "m/s^2")):  # fmt: skip
+        for key, unit, dim in (("pose", ("m", "m", "rad"), "pose_component"),
+                               ("centroid", ("m", "m"), "xy"),
+                               ("wrench", ("N", "N", "N*m"), "wrench_component"),
+                               ("gravity", ("m/s^2", "m/s^2"), "xy")):  # fmt: skip
             v = np.asarray(given[key], dtype=float).reshape(-1)
-            if v.shape != (n,) or not np.all(np.isfinite(v)):
+            if v.shape != (len(unit),) or not np.all(np.isfinite(v)):
                 raise ResultsError(
-                    f"write_object: {key} must be {n} finite numbers [{unit}], got {v}"
+                    f"write_object: {key} must be {len(unit)} finite numbers "
+                    f"[{', '.join(unit)}], got {v}"
                 )
-            values[key] = (v, unit)
+            values[key] = (v, unit, dim)
         for key, value, unit in (("mass", mass, "kg"), ("inertia", inertia, "kg*m^2")):
             if not (math.isfinite(float(value)) and float(value) > 0):
                 raise ResultsError(
@@ -380,17 +389,22 @@ class ResultsWriter:
             g.attrs["index"] = index
             g.attrs["description"] = str(description or getattr(boundary, "shape_name", ""))
             g.attrs["frame"] = "body"
-            L.put(g, "s", boundary.s, "1")
-            L.put(g, "points", boundary.points, "m")
-            L.put(g, "normals", boundary.normals, "1")
-            L.put(g, "curvature", boundary.curvature, "1/m")
-            L.put(g, "rho", boundary.rho, "m")
-            L.put(g, "centres", boundary.centres, "m")
-            L.put(g, "kind", np.asarray(boundary.kind, dtype=str), "")
+            L.scale(g, "sample", np.arange(np.asarray(boundary.s).shape[0]), "1")
+            L.scale(g, "xy", XY, "")
+            L.scale(g, "pose_component", ("dx", "dy", "theta"), "")
+            L.scale(g, "wrench_component", ("f_x", "f_y", "m_z"), "")
+            per, vec = ("sample",), ("sample", "xy")
+            L.put(g, "s", boundary.s, "1", dims=per)
+            L.put(g, "points", boundary.points, "m", dims=vec)
+            L.put(g, "normals", boundary.normals, "1", dims=vec)
+            L.put(g, "curvature", boundary.curvature, "1/m", dims=per)
+            L.put(g, "rho", boundary.rho, "m", dims=per)
+            L.put(g, "centres", boundary.centres, "m", dims=vec)
+            L.put(g, "kind", np.asarray(boundary.kind, dtype=str), "", dims=per)
             L.put(g, "mass", float(mass), "kg")
             L.put(g, "inertia", float(inertia), "kg*m^2")
-            for key, (v, unit) in values.items():
-                L.put(g, key, v, unit)
+            for key, (v, unit, dim) in values.items():
+                L.put(g, key, v, unit, dims=(dim,))
 
         self._declare("object", name, fill)
         if name not in self._scenarios:
@@ -434,26 +448,33 @@ class ResultsWriter:
         def fill(g: h5py.Group) -> None:
             g.attrs["mu_eff"] = float(getattr(force_stage, "mu_eff", math.nan))
             g.attrs["frame"] = "body"
-            L.put(g, "indices", idx, "1")
-            L.put(g, "preselected", data["kept"].astype(bool), "1")
-            L.put(g, "preselect_reason", data["reasons"].astype(str), "")
-            L.put(g, "force_feasible", data["feasible"].astype(bool), "1")
-            L.put(g, "force_status", data["status"].astype(str), "")
-            L.put(g, "force_reason", data["reason"].astype(str), "")
-            L.put(g, "objective", data["objective"], "N^2")
-            L.put(g, "f_n", data["f_n"], "N")
-            L.put(g, "f_t", data["f_t"], "N")
-            L.put(g, "forces", data["forces"], "N")
-            L.put(g, "dn", data["dn"], "m")
-            L.put(g, "c", data["slopes"], "1")
-            L.put(g, "pad_centres", data["pad_centres"], "m")
-            L.put(g, "approach", data["approach"], "1")
+            L.scale(g, "combination", np.arange(m), "1")
+            L.scale(g, "contact", np.arange(k), "1")
+            L.scale(g, "xy", XY, "")
+            row, per, vec = ("combination",), ("combination", "contact"), (
+                "combination", "contact", "xy")  # fmt: skip
+            L.put(g, "indices", idx, "1", dims=per)
+            L.put(g, "preselected", data["kept"].astype(bool), "1", dims=row)
+            L.put(g, "preselect_reason", data["reasons"].astype(str), "", dims=row)
+            L.put(g, "force_feasible", data["feasible"].astype(bool), "1", dims=row)
+            L.put(g, "force_status", data["status"].astype(str), "", dims=row)
+            L.put(g, "force_reason", data["reason"].astype(str), "", dims=row)
+            L.put(g, "objective", data["objective"], "N^2", dims=row)
+            L.put(g, "f_n", data["f_n"], "N", dims=per)
+            L.put(g, "f_t", data["f_t"], "N", dims=per)
+            L.put(g, "forces", data["forces"], "N", dims=vec)
+            L.put(g, "dn", data["dn"], "m", dims=per)
+            L.put(g, "c", data["slopes"], "1", dims=per)
+            L.put(g, "pad_centres", data["pad_centres"], "m", dims=vec)
+            L.put(g, "approach", data["approach"], "1", dims=vec)
 
         self._declare("combinations", name, fill)
 
     # ---- feasibility -------------------------------------------------------
 
-    def start_feasibility(self, model, cell_lower, cell_upper, cells) -> None:
+    def start_feasibility(
+        self, model, cell_lower, cell_upper, cells, *, objective_units: str = "1"
+    ) -> None:
         """Create the combination × cell tables of every declared object: ``/feasibility``.
 
         Each table is preallocated with one entry per work unit (combination,
@@ -470,6 +491,9 @@ class ResultsWriter:
         cells : sequence of int (n_dims,)
             Cells per dimension; the cells must be the Cartesian product of the
             per-dimension intervals in C order (the last dimension fastest).
+        objective_units : str
+            Units of the NLP objective: ``"1"`` (the NLP's objectives are scaled to
+            be dimensionless) except ``"m^2"`` for ``min_size`` (Σ dims²).
         """
         from codesign.maps import gain_units
 
@@ -508,16 +532,20 @@ class ResultsWriter:
         dim_units = tuple(d.unit for d in topo.dimensions)
         joint_units = L.coordinate_units(topo)[3:]
         torque_units = L.force_units(topo)[3:]
+        names = topo.dimension_names
+        per_cell = ("cell", "dimension")
 
         def header(g: h5py.Group) -> None:
-            L.put(g, "dimension_names", np.array(topo.dimension_names, dtype=str), "")
-            L.put(g, "dimension_units", np.array(dim_units, dtype=str), "")
-            L.put(g, "cells", counts, "1")
-            L.put(g, "cell_lower", lower, L.join_units(dim_units), components=topo.dimension_names)
-            L.put(g, "cell_upper", upper, L.join_units(dim_units), components=topo.dimension_names)
+            L.scale(g, "dimension", np.array(names, dtype=str), "")
+            L.scale(g, "cell", np.arange(n_cells), "1")
+            L.put(g, "dimension_names", np.array(names, dtype=str), "", dims=("dimension",))
+            L.put(g, "dimension_units", np.array(dim_units, dtype=str), "", dims=("dimension",))
+            L.put(g, "cells", counts, "1", dims=("dimension",))
+            L.put(g, "cell_lower", lower, dim_units, dims=per_cell, components=names)
+            L.put(g, "cell_upper", upper, dim_units, dims=per_cell, components=names)
             eg = g.create_group("edges")
             for d, e in enumerate(edges):
-                L.put(eg, topo.dimension_names[d], e, dim_units[d])
+                L.scale(eg, names[d], e, dim_units[d])
 
         f = self._writable()
         if "cell_lower" not in f["feasibility"]:
@@ -534,15 +562,22 @@ class ResultsWriter:
                         f"ResultsWriter.resume: /feasibility in {self.path} has other cells "
                         "than declared now; the study changed since the interrupted run"
                     )
+        # per-entry vectors: (entries, units, names, dimension scale)
         vectors = {
-            "dims": (nd, L.join_units(dim_units), topo.dimension_names),
-            "q_g": (n_g, L.join_units(joint_units), topo.joint_names),
-            "gains": (model.controller.n_gains, L.join_units(gain_units(model)),
-                      model.controller.gain_names),
-            "dn": (k, "m", topo.pad_names), "slopes": (k, "1", topo.pad_names),
-            "f_n": (k, "N", topo.pad_names), "f_t": (k, "N", topo.pad_names),
-            "tau_star": (n_g, L.join_units(torque_units), topo.joint_names),
+            "dims": (nd, dim_units, names, "dimension"),
+            "q_g": (n_g, joint_units, topo.joint_names, "joint"),
+            "gains": (model.controller.n_gains, gain_units(model), model.controller.gain_names,
+                      "gain"),
+            "dn": (k, "m", topo.pad_names, "contact"),
+            "slopes": (k, "1", topo.pad_names, "contact"),
+            "f_n": (k, "N", topo.pad_names, "contact"),
+            "f_t": (k, "N", topo.pad_names, "contact"),
+            "tau_star": (n_g, torque_units, topo.joint_names, "joint"),
         }  # fmt: skip
+        if not isinstance(objective_units, str):
+            raise ResultsError(
+                f"start_feasibility: objective_units must be a str, got {objective_units!r}"
+            )
         for name in self._scenarios:
             if name not in f["combinations"]:
                 raise ResultsError(f"start_feasibility: write_combinations({name!r}, ...) first")
@@ -550,12 +585,20 @@ class ResultsWriter:
 
             def tables(g: h5py.Group, m=m) -> None:
                 g.attrs["n_units"] = m * n_cells
-                L.create_table(g, "done", (m, n_cells), "bool", "1")
+                L.scale(g, "combination", np.arange(m), "1")
+                L.scale(g, "cell", np.arange(n_cells), "1")
+                L.scale(g, "dimension", np.array(names, dtype=str), "")
+                L.scale(g, "joint", np.array(topo.joint_names, dtype=str), "")
+                L.scale(g, "gain", np.array(model.controller.gain_names, dtype=str), "")
+                L.scale(g, "contact", np.arange(k), "1")
+                unit_dims = ("combination", "cell")
+                L.create_table(g, "done", (m, n_cells), "bool", "1", unit_dims)
                 for ds, _, kind, unit in _SCALARS:
-                    L.create_table(g, ds, (m, n_cells), kind, unit)
-                for ds, (n, unit, names) in vectors.items():
-                    L.create_table(g, ds, (m, n_cells, n), "float", unit)
-                    g[ds].attrs["components"] = list(names)
+                    unit = objective_units if unit is None else unit
+                    L.create_table(g, ds, (m, n_cells), kind, unit, unit_dims)
+                for ds, (n, unit, labels, dim) in vectors.items():
+                    L.create_table(g, ds, (m, n_cells, n), "float", unit, (*unit_dims, dim))
+                    g[ds].attrs["components"] = list(labels)
 
             if name not in f["feasibility"]:
                 tables(f["feasibility"].create_group(name))
@@ -694,7 +737,7 @@ class ResultsWriter:
 
     def write_design(
         self, design_id, result, model, simulation=None, *, scenario=None,
-        combination: int = -1, cell: int = -1,
+        combination: int = -1, cell: int = -1, objective_units: str = "1",
     ) -> None:  # fmt: skip
         """Store a design and everything needed to check it: ``/designs/<id>``.
 
@@ -718,6 +761,15 @@ class ResultsWriter:
             The object the design grasps.
         combination, cell : int
             Its combination and cell (-1: none).
+        objective_units : str
+            Units of ``result.objective`` (see :meth:`start_feasibility`).
+
+        Notes
+        -----
+        The design also stores the classical grasp quality of its contacts
+        (``force_closure`` and the Ferrari–Canny ``epsilon``, computed by
+        :func:`codesign.forces.grasp_quality` from the stored body-frame contact
+        points, outward normals and the contact law's μ).
         """
         name = L.check_name("write_design", "design_id", design_id)
         if result.point is None:
@@ -725,7 +777,8 @@ class ResultsWriter:
         record = design_record(result, model)  # computed before anything is replaced
         scen = "" if scenario is None else self._scenario(scenario)
         g = self._replace("designs", name)
-        fill_design(g, record, result, model, simulation, scen, int(combination), int(cell))
+        fill_design(g, record, result, model, simulation, scen, int(combination), int(cell),
+                    objective_units=str(objective_units))  # fmt: skip
         self._file.flush()
 
     def write_map(self, name, gain_map, *, design=None) -> None:
@@ -733,7 +786,8 @@ class ResultsWriter:
 
         The axes are 1-D datasets named after the gains and made HDF5 dimension
         scales; every value on the grid has them attached, so xarray (engine
-        h5netcdf), h5web and HDFView show named axes.
+        h5netcdf), h5web and HDFView show named axes. The group is a NeXus
+        ``NXdata`` with ``signal = "margin"``, so h5web and silx plot it.
 
         Parameters
         ----------
@@ -749,6 +803,7 @@ class ResultsWriter:
         bundle = gain_map.to_arrays()
         check_bundle(bundle)
         fill_bundle(self._replace("maps", name), bundle, design=design)
+        L.mark_nexus_parent(self._file, self._file["maps"], name)
         self._file.flush()
 
     def write_region_map(self, name, region_map) -> None:
@@ -766,6 +821,7 @@ class ResultsWriter:
         check_bundle(bundle, "write_region_map")
         self._writable().require_group("regions")
         fill_bundle(self._replace("regions", name), bundle)
+        L.mark_nexus_parent(self._file, self._file["regions"], name)
         self._file.flush()
 
     def write_timings(self, timings: Mapping[str, float] | None = None, /, **named: float) -> None:
