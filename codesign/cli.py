@@ -326,6 +326,27 @@ def _add_report(subparsers: argparse._SubParsersAction, common: argparse.Argumen
     p.set_defaults(handler=_report)
 
 
+# ---- export ----
+def _export(args: argparse.Namespace) -> int:
+    from codesign.app import export_tables
+
+    files = export_tables(args.results, args.csv)
+    if not args.quiet:
+        print("\n".join(str(f) for f in files))
+    return EXIT_OK
+
+
+def _add_export(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "export", parents=[common], help="write a results file's tables as CSV",
+        description="Write the feasibility table(s) (one row per object, combination and "
+        "cell) and the designs (one row each) as CSV files, units in the headers.",
+    )  # fmt: skip
+    p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
+    p.add_argument("--csv", type=Path, required=True, metavar="DIR", help="output folder")
+    p.set_defaults(handler=_export)
+
+
 # ---- thresholds ----
 def _thresholds(args: argparse.Namespace) -> int:
     from codesign.app.thresholds import study_threshold_curves, write_threshold_outputs
@@ -366,6 +387,7 @@ VERBS: tuple[Callable[[argparse._SubParsersAction, argparse.ArgumentParser], Non
     _add_simulate,
     _add_map,
     _add_plot,
+    _add_export,
     _add_report,
     _add_thresholds,
     _add_check,

@@ -14,7 +14,8 @@ dispatches. One module per job:
 - :mod:`~codesign.app.plan`: ``codesign plan`` (Algorithm 6.2 for a study's gripper);
 - :mod:`~codesign.app.maps`: ``codesign map`` (a gain section or a grasp-region
   map through a stored design, appended to its file);
-- :mod:`~codesign.app.figures`: ``codesign plot``;
+- :mod:`~codesign.app.figures`: ``codesign plot``; :mod:`~codesign.app.report`:
+  ``codesign report`` (one HTML page); :mod:`~codesign.app.export`: ``codesign export``;
 - :mod:`~codesign.app.thresholds`: seed 001's trapezoid threshold study;
 - :mod:`~codesign.app.demo`: the numerical core's report (``python -m codesign.app.demo``).
 
@@ -28,6 +29,7 @@ Import convention::
 from __future__ import annotations
 
 from codesign.app.compose import synthesis_spec
+from codesign.app.export import export_tables
 from codesign.app.figures import write_figures
 from codesign.app.maps import compute_map, compute_region_map
 from codesign.app.plan import plan_study
@@ -42,6 +44,7 @@ __all__ = [
     "compute_region_map",
     "design_point",
     "design_summary",
+    "export_tables",
     "plan_study",
     "run_study",
     "simulate_design",

@@ -235,8 +235,16 @@ def _write_designs(writer, spec, study, result, progress) -> tuple[tuple[str, ..
         )  # fmt: skip
         ids.append(f"design{n}")
         stored[i] = ids[-1]
-        writer.write_design(ids[-1], design, model, sim, scenario=case.scenario,
-                            combination=case.combination, cell=refined.cell)  # fmt: skip
+        writer.write_design(
+            ids[-1],
+            design,
+            model,
+            sim,
+            scenario=case.scenario,
+            combination=case.combination,
+            cell=refined.cell,
+            objective_units="N^2",
+        )  # objective: the total force Σ|F_i|²
     writer.write_refinement(refined, stored)
     t_sim = time.perf_counter() - start
     if progress is not None:

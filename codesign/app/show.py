@@ -124,6 +124,10 @@ def design_summary(path, design_id: str) -> str:
         lines.append("  " + _certificate(d, control))
         lines.append(f"  eigenvalues: decay rate −max Re λ = {d.decay_rate:.4g} 1/s "
                      f"({len(d.eigenvalues)} eigenvalues of the state matrix)")  # fmt: skip
+        if d.force_closure is not None:
+            closure = "yes" if d.force_closure else "no"
+            lines.append(f"  grasp quality: force closure {closure}, Ferrari–Canny ε = "
+                         f"{d.epsilon:.4g} (per unit total normal force)")  # fmt: skip
         c = d.contacts
         for i in range(len(c.f_n)):
             lines.append(f"  contact {i}: f_n = {c.f_n[i]:.4g} N, f_t = {c.f_t[i]:.4g} N, "

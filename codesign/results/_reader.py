@@ -634,10 +634,10 @@ class ResultsFile:
 
     @cached_property
     def log(self) -> tuple[str, ...]:
-        """``/log``: what the solvers printed during the run, one line per entry."""
+        """``/log/text``: what the solvers printed during the run, one line per entry."""
         if "log" not in self._f:
             return ()
-        return tuple(str(x) for x in L.read(self._f["log"]))
+        return tuple(str(x) for x in L.read(self._f["log"]["text"]))
 
     @cached_property
     def refinement(self) -> RefinementView | None:

@@ -829,7 +829,7 @@ class ResultsWriter:
         self._file.flush()
 
     def append_log(self, text: str) -> int:
-        """Append what the solvers printed (one entry per non-empty line) to ``/log``.
+        """Append what the solvers printed (one entry per non-empty line) to ``/log/text``.
 
         CasADi's and IPOPT's warnings are kept with the results instead of being
         lost in (or breaking) the terminal's progress bar. Returns the lines added.
@@ -839,15 +839,31 @@ class ResultsWriter:
             return 0
         f = self._writable()
         if "log" not in f:
-            ds = f.create_dataset("log", shape=(0,), maxshape=(None,), chunks=(256,),
-                                  dtype=h5py.string_dtype())  # fmt: skip
-            ds.attrs["units"] = ""
-        ds = f["log"]
-        n = ds.shape[0]
-        ds.resize((n + len(lines),))
-        ds[n:] = lines
+            g = f.create_group("log")
+            line = g.create_dataset("line", shape=(0,), maxshape=(None,), chunks=(256,),
+                                    dtype=np.int64)  # fmt: skip
+            line.attrs["units"] = "1"
+            line.make_scale("line")
+            text = g.create_dataset("text", shape=(0,), maxshape=(None,), chunks=(256,),
+                                    dtype=h5py.string_dtype())  # fmt: skip
+            text.attrs["units"] = ""
+            text.dims[0].attach_scale(line)
+        g = f["log"]
+        n = g["text"].shape[0]
+        for name in ("line", "text"):
+            g[name].resize((n + len(lines),))
+        g["line"][n:] = np.arange(n, n + len(lines))
+        g["text"][n:] = lines
         self._file.flush()
         return len(lines)
+
+    @staticmethod
+    def _k(plan) -> int:
+        """Contacts per combination of a plan (its best grasp's, or the table's columns)."""
+        if plan.best is not None:
+            return len(plan.best.s)
+        shape = np.shape(plan.combinations)
+        return int(shape[1]) if len(shape) == 2 else 0
 
     def write_plan(self, scenario, plan, design: str = "") -> None:
         """Store Algorithm 6.2's outcome for one object: ``/plan/<object>``.
@@ -876,12 +892,18 @@ class ResultsWriter:
                            ("design", str(design)),
                            ("best", -1 if best is None else int(best.combination))):  # fmt: skip
             g.attrs[key] = value
-        L.put(g, "indices", np.asarray(plan.combinations, dtype=np.int64), "1")
-        L.put(g, "status", np.asarray(plan.status, dtype=str), "")
-        L.put(g, "message", np.array([_single_line(m) for m in plan.message], dtype=str), "")
-        L.put(g, "force_bound", np.asarray(plan.force_bound, dtype=float), "N^2")
-        L.put(g, "total_force", np.asarray(plan.total_force, dtype=float), "N^2")
-        L.put(g, "best_s", np.full(0, np.nan) if best is None else np.asarray(best.s, float), "1")
+        indices = np.asarray(plan.combinations, dtype=np.int64).reshape(-1, self._k(plan))
+        L.scale(g, "combination", np.arange(indices.shape[0], dtype=np.int64), "1")
+        L.scale(g, "contact", np.arange(indices.shape[1], dtype=np.int64), "1")
+        on = {"dims": ("combination",)}
+        L.put(g, "indices", indices, "1", dims=("combination", "contact"))
+        L.put(g, "status", np.asarray(plan.status, dtype=str), "", **on)
+        L.put(g, "message", np.array([_single_line(m) for m in plan.message], dtype=str), "",
+              **on)  # fmt: skip
+        L.put(g, "force_bound", np.asarray(plan.force_bound, dtype=float), "N^2", **on)
+        L.put(g, "total_force", np.asarray(plan.total_force, dtype=float), "N^2", **on)
+        best_s = np.full(indices.shape[1], np.nan) if best is None else np.asarray(best.s, float)
+        L.put(g, "best_s", best_s, "1", dims=("contact",))
         self._file.flush()
 
     def write_refinement(self, refined, designs: Mapping[int, str] | None = None) -> None:
@@ -912,15 +934,19 @@ class ResultsWriter:
                            ("iterations", int(refined.iterations))):  # fmt: skip
             g.attrs[key] = value
         cases = refined.scenarios
-        L.put(g, "object", np.array([c.object_name for c in cases], dtype=str), "")
-        L.put(g, "combination", np.array([c.combination for c in cases], dtype=np.int64), "1")
-        L.put(g, "success", np.array([bool(c.success) for c in cases], dtype=bool), "1")
-        L.put(g, "message", np.array([_single_line(c.message) for c in cases], dtype=str), "")
-        L.put(g, "margin", np.array([float(c.margin) for c in cases], dtype=float), "1")
+        L.scale(g, "scenario", np.arange(len(cases), dtype=np.int64), "1")
+        on = {"dims": ("scenario",)}
+        L.put(g, "object", np.array([c.object_name for c in cases], dtype=str), "", **on)
+        L.put(g, "combination", np.array([c.combination for c in cases], dtype=np.int64), "1",
+              **on)  # fmt: skip
+        L.put(g, "success", np.array([bool(c.success) for c in cases], dtype=bool), "1", **on)
+        L.put(g, "message", np.array([_single_line(c.message) for c in cases], dtype=str), "",
+              **on)  # fmt: skip
+        L.put(g, "margin", np.array([float(c.margin) for c in cases], dtype=float), "1", **on)
         L.put(g, "decay_rate", np.array([float(c.decay_rate) for c in cases], dtype=float),
-              "1/s")  # fmt: skip
+              "1/s", **on)  # fmt: skip
         L.put(g, "design", np.array([designs.get(i, "") for i in range(len(cases))], dtype=str),
-              "")  # fmt: skip
+              "", **on)  # fmt: skip
         self._file.flush()
 
     def write_timings(self, timings: Mapping[str, float] | None = None, /, **named: float) -> None:
