@@ -8,6 +8,7 @@ here touches ``rcParams``. Figures print in grey: regions are told apart by fill
 grey levels and hatching, lines by style, and colour maps are ``viridis`` or
 ``Greys`` (monotone in lightness).
 
+- :func:`plot_simulation`: a stored simulation's decay against the eigenvalues;
 - :func:`plot_gain_section`: a :class:`codesign.maps.GainMap` section, Figure-2
   style (certified region filled, exactly stable region hatched and outlined at
   ``σ = 0``, design point and its distances to the certified edges);
@@ -443,6 +444,58 @@ def _cell_size_pt(ax, n1: int, n2: int) -> float:
     box = ax.get_window_extent()
     scale = 72.0 / ax.figure.dpi
     return min(box.width / n1, box.height / n2) * scale
+
+
+def plot_simulation(t, deviation, names, rate: float, predicted_rate: float, verdict: str = "",
+                    ax=None) -> Figure:  # fmt: skip
+    """A nonlinear simulation's decay: each coordinate's deviation and the fitted envelopes.
+
+    Each coordinate's deviation from the equilibrium is divided by its largest
+    magnitude (so metres and radians share one axis) and drawn on a log scale,
+    with the eigenvalues' envelope ``exp(−σ t)`` and the fitted ``exp(−rate t)``:
+    a grasp that decays as predicted runs parallel to the dashed line.
+
+    Parameters
+    ----------
+    t : array_like (samples,)
+        Times [s].
+    deviation : array_like (samples, n)
+        ``q(t) − q*`` per coordinate [m or rad].
+    names : sequence of str
+        Coordinate names, with units.
+    rate, predicted_rate : float
+        Fitted and eigenvalue decay rates [1/s].
+    verdict : str
+        The simulation's verdict, for the title.
+    ax : matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    dev = np.asarray(deviation, dtype=float).reshape(t.size, -1)
+    if dev.shape[1] != len(names) or t.size < 2:
+        raise ArgumentError(f"plot_simulation: need (samples, {len(names)}) deviations over >= 2"
+                            f" times, got {dev.shape} over {t.size}")  # fmt: skip
+    fig, ax = _figure(ax)
+    scale = np.max(np.abs(dev), axis=0)
+    floor = 1e-12
+    for j, name in enumerate(names):
+        if scale[j] > 0:
+            ax.semilogy(t, np.maximum(np.abs(dev[:, j]) / scale[j], floor), lw=0.8, alpha=0.7,
+                        label=name)  # fmt: skip
+    for r, style, label in ((predicted_rate, "--", "eigenvalues: exp(−σ t)"),
+                            (rate, ":", "fitted: exp(−rate t)")):  # fmt: skip
+        if math.isfinite(r):
+            ax.semilogy(t, np.exp(-r * (t - t[0])), "k" + style, lw=1.6,
+                        label=f"{label}, {r:.4g} 1/s")  # fmt: skip
+    ax.set_ylim(max(floor, 1e-6), 2.0)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|q − q*| / max |q − q*| [-]")
+    ax.set_title(f"nonlinear simulation: {verdict}" if verdict else "nonlinear simulation")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
+    return fig
 
 
 def plot_regions(

@@ -21,6 +21,7 @@ from matplotlib.transforms import Bbox
 from problems import RUBBER, random_grasp
 
 import gripper_topologies
+from codesign.errors import ArgumentError
 from codesign.maps import AffineGains, gain_section, stable_regions, sweep
 from codesign.model import GraspModel
 from codesign.objects import Ellipse
@@ -254,3 +255,20 @@ def test_coverage_plot_marks_the_best_cell_in_one_and_two_dimensions(tmp_path):
     _saves(fig, tmp_path, "coverage_1d")
     with pytest.raises(ValueError, match="axis"):
         plot_coverage(cov, ["a"], [x])
+
+
+def test_simulation_plot_draws_each_coordinate_and_the_two_envelopes():
+    from codesign.plots import plot_simulation
+
+    t = np.linspace(0.0, 0.5, 101)
+    dev = np.column_stack([1e-4 * np.exp(-4 * t) * np.cos(40 * t), 2e-3 * np.exp(-4 * t)])
+    fig = plot_simulation(t, dev, ["x [m]", "theta [rad]"], 4.1, 4.0, "decays")
+    ax = fig.axes[0]
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert labels[:2] == ["x [m]", "theta [rad]"]
+    envelope = next(line for line in ax.get_lines() if line.get_label().startswith("eigen"))
+    np.testing.assert_allclose(envelope.get_ydata()[-1], np.exp(-4.0 * 0.5), rtol=1e-12)
+    theta = ax.get_lines()[1].get_ydata()  # normalised by its own largest deviation
+    np.testing.assert_allclose(theta, np.exp(-4 * t), rtol=1e-12)
+    with pytest.raises(ArgumentError, match="plot_simulation"):
+        plot_simulation(t, dev, ["x [m]"], 4.1, 4.0)

@@ -330,6 +330,8 @@ def write_figures(
 
     - ``map_<map>``: every 2-D map, Figure-2 style (:func:`codesign.plots.plot_gain_section`);
     - ``design_<id>_grasp``: the grasp to scale (:func:`codesign.plots.plot_grasp`);
+    - ``design_<id>_simulation``: the stored nonlinear simulation's decay against
+      the eigenvalues (:func:`codesign.plots.plot_simulation`);
     - ``design_<id>_sweep_<gain>``: criterion margin and exact decay rate along
       ``kpas`` (or the first anti-symmetric gain) over :func:`sweep_values`;
     - ``coverage_<object>`` and, for several objects, ``coverage_all_objects``:
@@ -382,11 +384,21 @@ def write_figures(
             model, point, shape = _design_point(res, did, study, models, check=True)
             fig = plots.plot_grasp(model, point, shape)
             fig.axes[0].set_title(
-                f"design {did}: criterion margin m = {d.margin:.3g}, decay rate σ = "
+                f"design {did}: criterion margin m = {d.margin:.4g}, decay rate σ = "
                 f"{d.decay_rate:.3g} 1/s",
                 fontsize="medium",
             )
             written += _save(fig, out / f"design_{_safe(did)}_grasp", fmts, dpi)
+            sim = d.simulation
+            if sim is not None and len(sim.t) >= 2:
+                units = ["m", "m", "rad", *("rad" if j.kind == "revolute" else "m"
+                                            for j in model.topology.joints)]  # fmt: skip
+                names = [f"{n} [{u}]" for n, u in zip(d.coordinate_names, units, strict=True)]
+                fig = plots.plot_simulation(sim.t, np.asarray(sim.q) - np.asarray(d.q), names,
+                                            sim.rate, sim.predicted_rate, sim.verdict)  # fmt: skip
+                fig.suptitle(f"design {did}: nonlinear simulation from a perturbed equilibrium",
+                             fontsize="medium")  # fmt: skip
+                written += _save(fig, out / f"design_{_safe(did)}_simulation", fmts, dpi)
             if model.controller.n_gains:
                 gain = _sweep_gain(model.controller.gain_names)
                 aff = affine_gains(model, point)
