@@ -122,8 +122,9 @@ def _run(args: argparse.Namespace) -> int:
     s = study.load(args.study, _overrides(args))
     with StageBars(s.name) as bars:
         outcome = run_study(s, workers=args.workers, scheduler=args.scheduler,
-                            resume=args.resume, progress=None if args.quiet else bars,
-                            output=args.output)  # fmt: skip
+                            resume=args.resume or args.force_resume,
+                            force_resume=args.force_resume,
+                            progress=None if args.quiet else bars, output=args.output)  # fmt: skip
     if not args.quiet:
         print(f"{outcome.path}: {len(outcome.designs)} design(s) "
               f"{', '.join(outcome.designs)}; {outcome.n_units} work units"
@@ -148,6 +149,9 @@ def _add_run(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
                        help="Dask scheduler address, e.g. tcp://host:8786")  # fmt: skip
     p.add_argument("--resume", action="store_true",
                    help="continue a killed run from its results file")  # fmt: skip
+    p.add_argument("--force-resume", action="store_true",
+                   help="resume even though the study changed since the file was written "
+                   "(recorded in the file)")  # fmt: skip
     p.add_argument("--output", type=Path, default=None, metavar="FILE",
                    help="results file (default: the study's [output] path)")  # fmt: skip
     p.set_defaults(handler=_run)

@@ -104,7 +104,7 @@ def test_plot_writes_figures(tiny_run, tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_killed_run_resumes_to_the_uninterrupted_result(tiny_run, tmp_path):
+def test_killed_run_shows_and_resumes_to_the_uninterrupted_result(tiny_run, tmp_path, capsys):
     path = tmp_path / "killed.h5"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
@@ -129,6 +129,10 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tiny_run, tmp_path):
     assert proc.returncode == -signal.SIGKILL, seen[-500:]
     with results_io.open(path, warn=False) as f:
         assert not f.complete and f.status == "running"
+    # a killed run's file is readable by show and report as it is
+    assert main(["show", str(path)]) == 0
+    assert "status running" in capsys.readouterr().out
+    assert main(["report", str(path), "--out", str(tmp_path / "killed.html"), "--quiet"]) == 0
     assert main(["run", str(TINY), "--resume", "--workers", "1", "--quiet",
                  "--output", str(path)]) == 0  # fmt: skip
     _assert_same(_tables(tiny_run), _tables(path))
@@ -203,3 +207,26 @@ def test_an_internal_fault_exits_3_and_asks_for_a_report(tiny_run, capsys, monke
     err = capsys.readouterr().err
     assert "Traceback" in err and "TypeError: an internal fault" in err
     assert "this is a bug in codesign, please report it" in err.strip().splitlines()[-1]
+
+
+def test_resume_refuses_a_changed_study_and_names_what_changed(tiny_run, tmp_path, capsys):
+    path = tmp_path / "copy.h5"
+    path.write_bytes(tiny_run.read_bytes())
+    argv = ["run", str(TINY), "--resume", "--quiet", "--output", str(path),
+            "--set", "control.margin_min=0.01"]  # fmt: skip
+    assert main(argv) == 2
+    err = _one_line_error(capsys)
+    assert "the study changed" in err and "control.margin_min" in err and "--force-resume" in err
+    before = path.read_bytes()
+    assert main([*argv, "--force-resume"]) == 0  # a complete file is left as it is
+    assert path.read_bytes() == before
+
+
+def test_a_new_run_never_truncates_an_existing_file(tiny_run, tmp_path, capsys):
+    from codesign.results import ResultsWriter
+
+    path = tmp_path / "taken.h5"
+    path.write_bytes(tiny_run.read_bytes())
+    with pytest.raises(FileExistsError):
+        ResultsWriter(path, TINY.read_text(), "tiny")
+    assert path.read_bytes() == tiny_run.read_bytes()

@@ -29,6 +29,7 @@ import contextlib
 import io
 import itertools
 import time
+import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -89,6 +90,7 @@ def run_study(
     resume: bool = False,
     progress: Progress | None = None,
     output: Path | None = None,
+    force_resume: bool = False,
 ) -> RunOutcome:
     """Run a study and write its results file.
 
@@ -105,11 +107,15 @@ def run_study(
         ``progress(stage, done, total)`` (see :data:`Progress`).
     output : Path, optional
         Results file; default the study's ``[output] path``.
+    force_resume : bool
+        Resume even if the study's TOML differs from the one the file was written
+        with (the file records it in its ``forced_resume`` attribute).
 
     Raises
     ------
     StudyError
-        If the results file exists and ``resume`` is not set.
+        If the results file exists and ``resume`` is not set, or ``resume`` finds
+        that the study changed (the message names the keys) without ``force_resume``.
     """
     start = time.perf_counter()
     path = Path(output if output is not None else study.output.path)
@@ -118,10 +124,19 @@ def run_study(
                          "or remove it to start again")  # fmt: skip
     if resume and path.exists():
         with results_io.open(path, warn=False) as done_file:
+            changed = _changed_keys(done_file.study_toml, study.source_text)
+            if changed and not force_resume:
+                raise StudyError(
+                    f"{path}: the study changed since this file was written ({', '.join(changed)});"
+                    " --resume would mix two studies: remove the file to start again, or pass "
+                    "--force-resume to continue it anyway (recorded in the file)"
+                )
             if done_file.complete:
                 designs = tuple(done_file.designs)
                 return RunOutcome(path, bool(designs), "already complete", designs, 0, 0, 0.0)
         writer = results_io.ResultsWriter.resume(path)
+        if changed:
+            writer.note("forced_resume", f"resumed with a changed study: {', '.join(changed)}")
     else:
         path.parent.mkdir(parents=True, exist_ok=True)
         writer = results_io.ResultsWriter(path, study.source_text, study.name)
@@ -164,6 +179,30 @@ def _captured(writer):
     finally:
         if buffer.getvalue():
             writer.append_log(buffer.getvalue())
+
+
+def _changed_keys(stored: str, current: str) -> list[str]:
+    """Dotted keys whose values differ between two study TOML texts (comments ignored)."""
+
+    def flat(text: str) -> dict:
+        try:
+            data = tomllib.loads(text or "")
+        except tomllib.TOMLDecodeError:
+            return {"<unparsable study TOML>": text}
+        out = {}
+
+        def walk(node, prefix):
+            if isinstance(node, dict):
+                for k, v in node.items():
+                    walk(v, f"{prefix}{k}.")
+            else:
+                out[prefix.rstrip(".")] = node
+
+        walk(data, "")
+        return out
+
+    a, b = flat(stored), flat(current)
+    return sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
 
 
 def _declare(writer, spec) -> None:

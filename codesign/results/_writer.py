@@ -186,7 +186,18 @@ class ResultsWriter:
                 f"ResultsWriter.resume({str(path)!r}) to continue it"
             )
         path.parent.mkdir(parents=True, exist_ok=True)
-        f = h5py.File(path, "w")
+        try:  # exclusive creation: never truncate a file another run made meanwhile
+            f = h5py.File(path, "w" if overwrite else "x")
+        except (FileExistsError, BlockingIOError) as exc:
+            raise FileExistsError(
+                f"ResultsWriter: {path} was created by someone else: {exc}"
+            ) from exc
+        except OSError as exc:
+            if "exist" in str(exc).lower():
+                raise FileExistsError(
+                    f"ResultsWriter: {path} was created by someone else meanwhile"
+                ) from exc
+            raise
         f.attrs["format_version"] = L.FORMAT_VERSION
         f.attrs["codesign_version"] = codesign.__version__
         f.attrs["git_hash"] = L.git_hash()
@@ -826,6 +837,14 @@ class ResultsWriter:
         self._writable().require_group("regions")
         fill_bundle(self._replace("regions", name), bundle)
         L.mark_nexus_parent(self._file, self._file["regions"], name)
+        self._file.flush()
+
+    def note(self, key: str, text: str) -> None:
+        """Record a root attribute about the run itself (e.g. ``forced_resume``)."""
+        key = L.check_name("note", "key", key)
+        if key in ("status", "study_toml", "format_version", "created", "finished"):
+            raise ResultsError(f"note: {key!r} is managed by the writer")
+        self._writable().attrs[key] = _single_line(text, 2000)
         self._file.flush()
 
     def append_log(self, text: str) -> int:
