@@ -32,7 +32,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from codesign import __version__, study
-from codesign.errors import CodesignError
+from codesign.errors import CodesignError, RunInterrupted
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK",
            "VERBS", "build_parser", "main"]  # fmt: skip
@@ -445,6 +445,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         return args.handler(args)
+    except RunInterrupted as exc:
+        _error(args.verb, exc)
+        return 128 + exc.signum
     except (CodesignError, OSError) as exc:
         _error(args.verb, exc)
         return EXIT_BAD_INPUT

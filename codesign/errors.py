@@ -18,6 +18,7 @@ __all__ = [
     "CodesignError",
     "ModelError",
     "ResultsError",
+    "RunInterrupted",
     "StudyError",
     "TopologyError",
     "VerificationError",
@@ -42,6 +43,20 @@ class TopologyError(CodesignError, ValueError):
 
 class ResultsError(CodesignError, ValueError):
     """Invalid results file or request on one: not a codesign file, no such design or map."""
+
+
+class RunInterrupted(CodesignError):
+    """A run stopped on a signal (SIGINT, SIGTERM); its results file is resumable.
+
+    Attributes
+    ----------
+    signum : int
+        The signal's number; the CLI exits with ``128 + signum`` (130, 143).
+    """
+
+    def __init__(self, message: str, signum: int):
+        super().__init__(message)
+        self.signum = int(signum)
 
 
 class StudyError(CodesignError, ValueError):

@@ -31,7 +31,7 @@ def test_every_error_of_the_family_is_a_value_error_for_stdlib_callers():
     for name in errors.__all__:
         cls = getattr(errors, name)
         assert issubclass(cls, errors.CodesignError), name
-        if cls is not errors.CodesignError:
+        if cls not in (errors.CodesignError, errors.RunInterrupted):  # not a bad value
             assert issubclass(cls, ValueError), name
 
 

@@ -13,6 +13,7 @@ tested in ``test_app_thresholds.py``.)
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import matplotlib
@@ -107,7 +108,12 @@ def test_show_names_the_study_its_status_and_every_design(run, capsys):
         assert design_id in text
         assert main(["show", str(path), "--design", design_id]) == 0
         one = capsys.readouterr().out
-        assert "[m]" in one and "1/s" in one, one
+        d = _designs(path)[design_id]
+        for n in d.dimension_names:  # every dimension with its value and unit
+            assert re.search(rf"{n} = \S+ m\b", one), (n, one)
+        for n in d.gain_names:
+            assert re.search(rf"{n} = \S+ N\S*/(rad|m)\b", one), (n, one)
+        assert "decay rate" in one and "1/s" in one, one
 
 
 @pytest.mark.slow

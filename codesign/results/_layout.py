@@ -16,6 +16,7 @@ Import convention::
 from __future__ import annotations
 
 import datetime
+import functools
 import math
 import subprocess
 from collections.abc import Sequence
@@ -78,8 +79,11 @@ def utc_now() -> str:
     return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
 
+@functools.cache
 def git_hash() -> str:
     """``git rev-parse HEAD`` of the checkout holding the package, ``"unknown"`` otherwise.
+
+    Read once per process, so every file a process writes records the same code.
 
     A ``"+dirty"`` suffix marks uncommitted changes to tracked files.
     """
