@@ -32,7 +32,7 @@ STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 REDUCED = {
     "whole_arm_ellipse": ["search.samples=10", "maps.resolution=31"],
-    "fruit_parallel_jaw": ["search.samples=12", "maps.resolution=21"],
+    "fruit_parallel_jaw": ["search.samples=12", "search.refine_per_object=1", "maps.resolution=21"],
     "fixture_coin_snapping": ["search.samples=16"],
     "two_finger_trapezoid": ["search.samples=24"],
     "plan_parallel_jaw": ["search.samples=12"],

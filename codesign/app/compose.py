@@ -97,6 +97,7 @@ def synthesis_spec(study) -> SynthesisSpec:
         cells=tuple(d.cells for d in dims),
         samples=search.samples,
         preselect=search.preselect,
+        refine_per_object=search.refine_per_object,
         chunk_size=study.output.chunk_size,
         placement=gripper.placement,
         simulate=False,  # the runner simulates each stored design itself (full trajectory)

@@ -6,7 +6,8 @@ the base placed by the robot) is planned, simulated nonlinearly and written to a
 results file like ``codesign run``'s: ``/object/<name>``, the best grasp as
 ``/designs/<name>`` (with its linearisation, contacts and simulation),
 ``/plan/<name>`` (every combination's status, force bound and verified force),
-``/timings``; so ``show``, ``plot``, ``map`` and ``simulate`` work on it.
+the ``[maps]`` sections through each grasp, ``/timings``; so ``show``, ``plot``,
+``map`` and ``simulate`` work on it.
 
 Import convention::
 
@@ -16,6 +17,7 @@ Import convention::
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +26,7 @@ import numpy as np
 
 from codesign import results as results_io
 from codesign.app.compose import plan_options, synthesis_spec
+from codesign.app.maps import MAP_SUFFIX, section_through
 from codesign.errors import StudyError
 from codesign.planning import Planner
 from codesign.scenario import body_boundary
@@ -105,6 +108,12 @@ def plan_study(study, *, output: Path | None = None) -> PlanOutcome:
                 writer.write_design(design, res, model, sim, scenario=scen.name,
                                     combination=plan.best.combination)  # fmt: skip
                 designs.append(design)
+                for axes, frame in itertools.product(study.maps.sections, study.maps.frames):
+                    gmap = section_through(model, res.point, study, axes, frame=frame,
+                                           resolution=study.maps.resolution,
+                                           span=study.maps.span)  # fmt: skip
+                    writer.write_map(f"{design}_{axes[0]}_{axes[1]}{MAP_SUFFIX[frame]}", gmap,
+                                     design=design)  # fmt: skip
             writer.write_plan(scen.name, plan, design)
             lines.append(_paragraph(scen.name, plan, model))
         writer.write_timings(total=time.perf_counter() - start)

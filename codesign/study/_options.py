@@ -179,6 +179,9 @@ class SearchSpec:
     """Continuous mode: how many of the best discrete grasps start a continuous search, >= 1."""
     max_combinations: int | None = None
     """Cap on the combinations tried, >= 1; None = all."""
+    refine_per_object: int = 3
+    """Algorithm 6.1's refinement: feasible combinations per object (best margins first) the
+    refined gripper is to serve, each a stored design, >= 1."""
     seed: int = 0
     """Random seed >= 0 (reserved: every search step is deterministic today)."""
 
@@ -197,6 +200,8 @@ class SearchSpec:
                 "max_combinations",
                 _integer(f"{k}.max_combinations", self.max_combinations, 1),
             )
+        put(self, "refine_per_object", _integer(f"{k}.refine_per_object",
+                                                self.refine_per_object, 1))  # fmt: skip
         put(self, "seed", _integer(f"{k}.seed", self.seed, 0))
 
 
