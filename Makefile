@@ -27,7 +27,7 @@ demo: $(STAMP)
 	@echo "report: results/$(DEMO)_report.html"
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
