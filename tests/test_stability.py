@@ -2,19 +2,23 @@
 
 References used: eigenvalues of the state matrix (``np.linalg.eigvals``), roots of
 complex quadratics (``np.roots``), closed forms of damped oscillators, the
-``D^-1/2`` definition through ``scipy.linalg.sqrtm``, and bisection on the
-numeric criterion for the NLP encodings.
+``D^-1/2`` definition through ``scipy.linalg.sqrtm``, 50-digit mpmath evaluations
+of α, β, γ, δ and of the eigenvalues (for the rounding-sound verdicts on
+ill-conditioned systems), and bisection on the numeric criterion for the NLP
+encodings.
 """
 
 from __future__ import annotations
 
 import casadi as ca
+import mpmath
 import numpy as np
 import pytest
 import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from codesign.errors import ModelError
 from codesign.stability import (
     ConstraintBlock,
     criterion,
@@ -23,6 +27,7 @@ from codesign.stability import (
     lyapunov_certificate,
     lyapunov_constraints,
     psd_cholesky,
+    stability_verdict,
     state_matrix,
 )
 
@@ -88,6 +93,122 @@ def exact_family(alpha: float, beta: float, gamma: float, delta: float, L: np.nd
         L @ (alpha * np.eye(2) + gamma * J) @ L.T,
         L @ (beta * np.eye(2) - delta * J) @ L.T,
     )
+
+
+MP_DIGITS = 50
+
+
+def mp_criterion(D: np.ndarray, Kp: np.ndarray, Kd: np.ndarray) -> tuple:
+    """50-digit α, β, γ, δ of the given float matrices (Cholesky, inverse, eigsy)."""
+    with mpmath.workdps(MP_DIGITS):
+        Li = mpmath.inverse(mpmath.cholesky(mpmath.matrix(D.tolist())))
+
+        def parts(X: np.ndarray):  # split first: a symmetric X has an exactly zero skew part
+            M = mpmath.matrix(X.tolist())
+            return Li * ((M + M.T) / 2) * Li.T, Li * ((M - M.T) / 2) * Li.T
+
+        (Ps, Pa), (Qs, Qa) = parts(Kp), parts(Kd)
+
+        def skew_norm(S):
+            return mpmath.sqrt(max(0, max(mpmath.eigsy(S.T * S, eigvals_only=True))))
+
+        return (
+            min(mpmath.eigsy(Ps, eigvals_only=True)),
+            min(mpmath.eigsy(Qs, eigvals_only=True)),
+            skew_norm(Pa),
+            skew_norm(Qa),
+        )
+
+
+def mp_criterion_holds(a, b, g, d) -> bool:
+    return bool(a > 0 and b > 0 and a * b**2 - b * g * d - g**2 > 0)
+
+
+def mp_max_real_eig(D: np.ndarray, Kp: np.ndarray, Kd: np.ndarray):
+    """50-digit max Re λ of [[0, I], [−D⁻¹Kp, −D⁻¹Kd]] (mpmath.eig)."""
+    n = D.shape[0]
+    with mpmath.workdps(MP_DIGITS):
+        lower = -(
+            mpmath.inverse(mpmath.matrix(D.tolist())) * mpmath.matrix(np.hstack([Kp, Kd]).tolist())
+        )
+        A = mpmath.zeros(2 * n, 2 * n)
+        for i in range(n):
+            A[i, n + i] = 1
+            for j in range(2 * n):
+                A[n + i, j] = lower[i, j]
+        return max(mpmath.re(x) for x in mpmath.eig(A, left=False, right=False))
+
+
+def tiny_eigenvalue(rng: np.random.Generator, n: int, small: float) -> np.ndarray:
+    """A unit-norm symmetric matrix with eigenvalues 1, 0.1…1 and ``small``."""
+    Q = np.linalg.qr(rng.standard_normal((n, n)))[0]
+    e = np.r_[1.0, rng.uniform(0.1, 1.0, n - 2), small]
+    S = (Q * e) @ Q.T
+    return 0.5 * (S + S.T)
+
+
+def ill_conditioned_system(
+    family: str,
+    seed: int,
+    n: int,
+    log_cond: float,
+    log_scales: tuple[float, float, float],
+    log_small: float,
+    sign: float,
+):
+    """One adversarial system (D, Kp, Kd) of the named family (see the benchmark).
+
+    ``log_cond`` is log10 κ(D); ``log_scales`` the log10 sizes of D, K̂p, K̂d;
+    ``sign·10**log_small`` the small relative quantity of the family (α or β
+    relative to its matrix, the skew part, or the margin of the exact family).
+    """
+    rng = np.random.default_rng(seed)
+    Q = np.linalg.qr(rng.standard_normal((n, n)))[0]
+    e = 10.0 ** (-log_cond * np.r_[0.0, rng.uniform(0, 1, n - 2), 1.0])
+    D = 10.0 ** log_scales[0] * (Q * e) @ Q.T
+    D = 0.5 * (D + D.T)
+    L = np.linalg.cholesky(D)
+    k, c = 10.0 ** log_scales[1], 10.0 ** log_scales[2]
+    small = sign * 10.0**log_small
+    if family == "tiny_alpha":
+        Kp_hat = k * (tiny_eigenvalue(rng, n, small) + abs(small) * random_skew(rng, n))
+        Kd_hat = c * (random_spd(rng, n) + rng.uniform(0, 1) * random_skew(rng, n))
+    elif family == "tiny_beta":
+        Kp_hat = k * (random_spd(rng, n) + 1e-2 * abs(small) * random_skew(rng, n))
+        Kd_hat = c * (tiny_eigenvalue(rng, n, small) + rng.uniform(0, 1) * random_skew(rng, n))
+    elif family == "boundary":  # the exact family, margin ±10**log_small
+        alpha, beta = k, c
+        delta = c * rng.uniform(0, 2)
+        gamma = skew_scale_for_margin(alpha, beta, 1.0, delta, small)
+        extra = random_spd(rng, n - 2) + 1.5 * np.eye(n - 2)
+        Kp_hat = scipy.linalg.block_diag(alpha * np.eye(2) + gamma * J, alpha * extra)
+        Kd_hat = scipy.linalg.block_diag(beta * np.eye(2) - delta * J, beta * extra)
+    else:  # "magnitudes": generic systems with a skew part of any size
+        t = 10.0 ** rng.uniform(-3, 1)
+        Kp_hat = k * (random_spd(rng, n) + t * random_skew(rng, n))
+        Kd_hat = c * (random_spd(rng, n) + rng.uniform(0, 2) * random_skew(rng, n))
+    return D, L @ Kp_hat @ L.T, L @ Kd_hat @ L.T
+
+
+ill_conditioned_systems = st.builds(
+    ill_conditioned_system,
+    family=st.sampled_from(["tiny_alpha", "tiny_beta", "boundary", "magnitudes"]),
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(2, 4),
+    log_cond=st.floats(0.0, 10.0),
+    log_scales=st.tuples(*3 * [st.floats(-8.0, 8.0)]),
+    log_small=st.floats(-18.0, -1.0),
+    sign=st.sampled_from([-1.0, 1.0]),
+)
+
+
+def issue_example(degrees: float = 1.5):
+    """The issue's system: Kp = D^½ R(θ) diag(1e8, −1e-9) Rᵀ D^½, Kd = 0.1 D."""
+    D = np.array([[2.0, 0.5], [0.5, 1.0]])
+    t = np.deg2rad(degrees)
+    R = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    half = np.real(scipy.linalg.sqrtm(D))
+    return D, half @ R @ np.diag([1e8, -1e-9]) @ R.T @ half, 0.1 * D
 
 
 # ---- the criterion is sufficient ---------------------------------------------------
@@ -204,15 +325,27 @@ def test_seed001_misprinted_bound_accepts_an_unstable_system():
 
 
 def test_without_skew_damping_criterion_is_gamma_below_sqrt_alpha_times_beta():
+    """δ = 0: certified iff γ < √α·β, with α, β, γ from 50-digit arithmetic (mpmath)."""
     rng = np.random.default_rng(11)
+    outcomes = set()
     for _ in range(40):
         n = int(rng.integers(2, 6))
         D = random_spd(rng, n)
-        Kp = 50.0 * random_spd(rng, n) + rng.uniform(0, 3) * random_skew(rng, n)
+        Kp_s, Kp_as = 50.0 * random_spd(rng, n), random_skew(rng, n)
         Kd = random_spd(rng, n)  # symmetric: δ = 0
+        a, b, g, _ = mp_criterion(D, Kp_s + Kp_as, Kd)
+        # scale the skew part so that γ/(√α·β) straddles 1 by at least 1e-3
+        ratio = rng.choice([-1.0, 1.0]) * 10.0 ** rng.uniform(-3.0, -0.5) + 1.0
+        Kp = Kp_s + float(ratio * mpmath.sqrt(a) * b / g) * Kp_as
+        a, b, g, d = mp_criterion(D, Kp, Kd)
+        assert d == 0
         result = criterion(D, Kp, Kd)
         assert result.delta == 0.0
-        assert result.certified == (result.gamma < np.sqrt(result.alpha) * result.beta)
+        exact = bool(g < mpmath.sqrt(a) * b)
+        assert result.certified is exact
+        assert result.verdict == ("certified" if exact else "not certified")
+        outcomes.add(exact)
+    assert outcomes == {True, False}
     # and on the exact family the boundary γ = √α·β separates stable from unstable
     for factor, stable in ((1 - 1e-4, True), (1 + 1e-4, False)):
         D, Kp, Kd = exact_family(400.0, 0.5, factor * 20.0 * 0.5, 0.0, np.eye(2))
@@ -230,6 +363,100 @@ def test_symmetric_system_has_margin_exactly_one():
     np.testing.assert_array_equal(result.delta, 0.0)
     np.testing.assert_array_equal(result.margin, 1.0)
     assert np.all(result.certified)
+    # a zero skew part is exactly zero after the split, and so is its rounding bound
+    np.testing.assert_array_equal(result.gamma_error, 0.0)
+    np.testing.assert_array_equal(result.delta_error, 0.0)
+    np.testing.assert_array_equal(result.margin_lower, 1.0)
+
+
+# ---- rounding: certificates that hold for the exact matrices ---------------------------
+
+
+@settings(max_examples=150, deadline=None)
+@given(system=ill_conditioned_systems)
+def test_criterion_never_certifies_when_the_50_digit_criterion_fails(system):
+    """On ill-conditioned families the verdict and the error bounds hold in 50 digits.
+
+    certified ⇒ the exact criterion holds; "not certified" ⇒ it fails; and every
+    exact quantity lies within its reported rounding bound of the float value.
+    """
+    D, Kp, Kd = system
+    result = criterion(D, Kp, Kd)
+    a, b, g, d = mp_criterion(D, Kp, Kd)
+    exact = mp_criterion_holds(a, b, g, d)
+    if result.certified:
+        assert exact
+    if result.verdict == "not certified":
+        assert not exact
+    for value, got, bound in (
+        (a, result.alpha, result.alpha_error),
+        (b, result.beta, result.beta_error),
+        (g, result.gamma, result.gamma_error),
+        (d, result.delta, result.delta_error),
+    ):
+        assert abs(value - mpmath.mpf(got)) <= bound
+    if a > 0 and b > 0:
+        margin = 1 - (g**2 + b * g * d) / (a * b**2)
+        assert result.margin_lower <= margin <= result.margin_upper
+
+
+def test_issue_example_is_not_certified_and_its_stability_is_indeterminate():
+    """D = [[2, .5], [.5, 1]], Kp = D^½ R(1.5°) diag(1e8, −1e-9) Rᵀ D^½: unstable in 50 digits."""
+    D, Kp, Kd = issue_example()
+    a, *_ = mp_criterion(D, Kp, Kd)
+    assert a < 0  # the exact α: not certifiable
+    growth = mp_max_real_eig(D, Kp, Kd)
+    assert growth > 0  # and the system is unstable, by a growth rate of ~1e-8 1/s
+    result = criterion(D, Kp, Kd)
+    assert not result.certified and result.verdict in ("indeterminate", "not certified")
+    assert abs(a - mpmath.mpf(result.alpha)) <= result.alpha_error
+    verdict = stability_verdict(D, Kp, Kd)
+    assert verdict.verdict == "indeterminate" and not verdict.stable
+    assert verdict.decay_rate_lower <= -growth <= verdict.decay_rate_upper
+
+
+def test_rounding_that_flips_the_sign_of_alpha_never_yields_a_certificate():
+    """Over rotations of the issue's example the float α̂ has either sign, the exact α < 0.
+
+    Point values alone (α̂ > 0, α̂β̂² − β̂γ̂δ̂ − γ̂² > 0, the previous test) certify
+    some of them with a margin ≈ 1; the rounding-sound verdict certifies none.
+    """
+    fooled = 0
+    for degrees in np.arange(0.5, 5.0, 0.1):
+        D, Kp, Kd = issue_example(degrees)
+        result = criterion(D, Kp, Kd)
+        a, *_ = mp_criterion(D, Kp, Kd)
+        naive = result.alpha > 0 and result.alpha * result.beta**2 - result.gamma**2 > 0
+        if a < 0:
+            fooled += bool(naive)
+            assert not result.certified
+        assert result.verdict != "certified"
+    assert fooled >= 1
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_well_conditioned_grasp_like_designs_are_still_certified(n: int):
+    """Masses ~0.3 kg, inertias ~1e-3 kg·m², ‖K‖ up to 1e4, margins 0.1–1: all certified.
+
+    The rounding bounds are negligible there: the verdict agrees with the
+    50-digit criterion and the bounds are within 1e-9 of the margin.
+    """
+    rng = np.random.default_rng(40 + n)
+    for _ in range(20):
+        scales = np.r_[0.3, 0.3, 1e-3, 10.0 ** rng.uniform(-4, -2, n - 3)]
+        D = random_spd(rng, n, scales=np.sqrt(scales))
+        Kp_s = 1e4 * random_spd(rng, n, scales=np.sqrt(scales))
+        Kp_as = 1e4 * np.sqrt(scales)[:, None] * random_skew(rng, n) * np.sqrt(scales)[None, :]
+        Kd = 20.0 * random_spd(rng, n, scales=np.sqrt(scales)) + 0.5 * random_skew(rng, n) * 1e-2
+        c0 = criterion(D, Kp_s + Kp_as, Kd)
+        m = rng.uniform(0.1, 1.0)
+        Kp = Kp_s + skew_scale_for_margin(c0.alpha, c0.beta, c0.gamma, c0.delta, m) * Kp_as
+        result = criterion(D, Kp, Kd)
+        assert result.certified and result.verdict == "certified"
+        assert result.margin == pytest.approx(m, abs=1e-6)
+        assert result.margin_upper - result.margin_lower < 1e-9
+        assert mp_criterion_holds(*mp_criterion(D, Kp, Kd))
+        assert stability_verdict(D, Kp, Kd).stable
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 6])
@@ -255,7 +482,10 @@ def test_criterion_is_batched_over_leading_axes():
     Kp = 40 * np.eye(n) + rng.standard_normal((3, 4, n, n))
     Kd = 2 * np.eye(n) + 0.3 * rng.standard_normal((3, 4, n, n))
     result = criterion(D, Kp, Kd)
-    for field in ("alpha", "beta", "gamma", "delta", "margin", "certified"):
+    for field in (
+        "alpha", "beta", "gamma", "delta", "margin", "certified", "verdict", "margin_lower",
+        "margin_upper", "alpha_error", "beta_error", "gamma_error", "delta_error",
+    ):  # fmt: skip
         assert np.shape(getattr(result, field)) == (3, 4)
     for i in range(3):
         for j in range(4):
@@ -270,6 +500,7 @@ def test_criterion_is_batched_over_leading_axes():
     )
     single = criterion(D[0, 0], Kp[0, 0], Kd[0, 0])
     assert isinstance(single.alpha, float) and isinstance(single.certified, bool)
+    assert isinstance(single.verdict, str) and isinstance(single.alpha_error, float)
 
 
 def test_threaded_criterion_and_decay_rate_equal_the_single_threaded_ones():
@@ -281,7 +512,12 @@ def test_threaded_criterion_and_decay_rate_equal_the_single_threaded_ones():
     one, two = criterion(D, Kp, Kd, workers=1), criterion(D, Kp, Kd, workers=2)
     np.testing.assert_array_equal(one.margin, two.margin)
     np.testing.assert_array_equal(one.certified, two.certified)
+    np.testing.assert_array_equal(one.verdict, two.verdict)
+    np.testing.assert_array_equal(one.alpha_error, two.alpha_error)
     np.testing.assert_array_equal(decay_rate(D, Kp, Kd, workers=2), decay_rate(D, Kp, Kd))
+    v1, v2 = stability_verdict(D, Kp, Kd), stability_verdict(D, Kp, Kd, workers=2)
+    np.testing.assert_array_equal(v1.verdict, v2.verdict)
+    np.testing.assert_array_equal(v1.eigenvalue_error, v2.eigenvalue_error)
     assert one.certified.any() and not one.certified.all()
 
 
@@ -294,16 +530,16 @@ def test_threaded_criterion_and_decay_rate_equal_the_single_threaded_ones():
         (np.eye(3), "2x2|3x3"),
     ],
 )
-def test_bad_inertia_is_rejected_with_a_named_value_error(D: np.ndarray, match: str):
+def test_bad_inertia_is_rejected_with_a_named_model_error(D: np.ndarray, match: str):
     Kp, Kd = np.eye(2), np.eye(2)
-    for fn in (criterion, state_matrix, decay_rate):
-        with pytest.raises(ValueError, match=match):
+    for fn in (criterion, state_matrix, decay_rate, stability_verdict):
+        with pytest.raises(ModelError, match=match):
             fn(D, Kp, Kd)
 
 
 def test_non_spd_inertia_in_a_batch_names_its_index():
     D = np.stack([np.eye(2), np.diag([1.0, -2.0]), np.eye(2)])
-    with pytest.raises(ValueError, match=r"D must be positive definite.*-2.*\(1,\)"):
+    with pytest.raises(ModelError, match=r"D must be positive definite.*-2.*\(1,\)"):
         criterion(D, np.eye(2), np.eye(2))
 
 
@@ -323,6 +559,58 @@ def test_decay_rate_matches_the_damped_oscillator_closed_form():
     np.testing.assert_allclose(got, expected, rtol=1e-7, atol=1e-12)
     assert (got > 0).any() and (got < 0).any()  # stable and unstable oscillators
     assert decay_rate([[2.0]], [[8.0]], [[0.4]]) == pytest.approx(0.1)  # λ = −0.1 ± 1.997i
+
+
+@settings(max_examples=40, deadline=None)
+@given(system=ill_conditioned_systems.filter(lambda s: s[0].shape[0] <= 3))
+def test_stability_verdict_encloses_the_50_digit_decay_rate(system):
+    """decay_rate_lower ≤ −max Re λ ≤ decay_rate_upper with λ from 50-digit eigenvalues.
+
+    Hence "stable" ⇒ every exact eigenvalue in Re < 0, "unstable" ⇒ one in Re > 0.
+    """
+    D, Kp, Kd = system
+    v = stability_verdict(D, Kp, Kd)
+    sigma = -mp_max_real_eig(D, Kp, Kd)
+    assert v.decay_rate_lower <= sigma <= v.decay_rate_upper
+    if v.stable:
+        assert sigma > 0
+    if v.verdict == "unstable":
+        assert sigma < 0
+
+
+def test_stability_verdict_matches_the_damped_oscillator_closed_form():
+    rng = np.random.default_rng(4)
+    count = 200
+    m = 10.0 ** rng.uniform(-2, 1, count)
+    k = 10.0 ** rng.uniform(-1, 6, count) * rng.choice([1.0, 1.0, 1.0, -1.0], count)
+    c = 10.0 ** rng.uniform(-3, 3, count) * rng.choice([1.0, 1.0, -1.0], count)
+    v = stability_verdict(m[:, None, None], k[:, None, None], c[:, None, None])
+    expected = np.empty(count)
+    for i in range(count):  # σ = −max Re of the roots of m s² + c s + k, in 50 digits
+        with mpmath.workdps(MP_DIGITS):
+            mi, ki, ci = (mpmath.mpf(float(x)) for x in (m[i], k[i], c[i]))
+            disc = ci**2 - 4 * mi * ki
+            exact = ci / (2 * mi) if disc < 0 else (ci - mpmath.sqrt(disc)) / (2 * mi)
+            assert v.decay_rate_lower[i] <= exact <= v.decay_rate_upper[i]
+            expected[i] = float(exact)
+    resolved = np.abs(expected) > 1e-6 * np.sqrt(np.abs(k) / m)
+    np.testing.assert_array_equal(v.stable[resolved], expected[resolved] > 0)
+    np.testing.assert_array_equal((v.verdict == "unstable")[resolved], expected[resolved] < 0)
+    assert v.stable.any() and (v.verdict == "unstable").any()
+    single = stability_verdict([[2.0]], [[8.0]], [[0.4]])  # λ = −0.1 ± 1.997i
+    assert single.verdict == "stable" and isinstance(single.stable, bool)
+    assert single.decay_rate_lower <= 0.1 <= single.decay_rate_upper
+
+
+def test_critically_damped_system_is_stable_through_the_criterion():
+    """A defective A (λ = −10, twice per mode) defeats Bauer–Fike; the criterion still certifies."""
+    D, Kp, Kd = np.eye(3), 100.0 * np.eye(3), 20.0 * np.eye(3)
+    v = stability_verdict(D, Kp, Kd)
+    assert v.eigenvalue_error == np.inf
+    assert v.verdict == "stable" and v.decay_rate_lower == 0.0
+    assert v.decay_rate == pytest.approx(10.0, rel=1e-6)  # closed form: (c/2m)
+    # negative critical damping: unstable, and it must not come out stable
+    assert stability_verdict(D, Kp, -Kd).verdict != "stable"
 
 
 def test_state_matrix_has_the_documented_blocks():

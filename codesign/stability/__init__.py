@@ -9,11 +9,17 @@ controller's skew part) is checked here in three independent ways (MODEL.md §6)
   corrected form ``α β² − β γ δ − γ² > 0`` with its dimensionless margin
   (seed 001's printed ``γ < √(αβ)`` is a misprint and is *not* used);
 - :func:`state_matrix` and :func:`decay_rate`: the ground truth, the eigenvalues
-  of ``A = [[0, I], [−D⁻¹Kp, −D⁻¹Kd]]``;
+  of ``A = [[0, I], [−D⁻¹Kp, −D⁻¹Kd]]``; :func:`stability_verdict` encloses the
+  exact decay rate despite rounding (Bauer–Fike with an a-posteriori residual);
 - :func:`lyapunov_certificate`: a numeric Lyapunov certificate of a decay rate.
 
 All three are vectorised over any leading axes of stacked ``(..., n, n)``
-matrices (the Lyapunov check takes one system). For the co-design NLPs the module
+matrices (the Lyapunov check takes one system). Float64 verdicts account for
+rounding: ``Criterion.certified`` holds only if the criterion holds for the
+exact ``α, β, γ, δ`` of the given matrices within rigorous rounding bounds, and
+``Criterion.verdict`` is "certified", "indeterminate" (float64 cannot tell) or
+"not certified"; :class:`StabilityVerdict` says "stable", "indeterminate" or
+"unstable" in the same sense. For the co-design NLPs the module
 also provides smooth CasADi encodings, each returned as a :class:`ConstraintBlock`
 (its own decision variables, bounds, initial guess and constraints) that a
 builder concatenates with :meth:`ConstraintBlock.concat` and hands to
@@ -27,10 +33,12 @@ builder concatenates with :meth:`ConstraintBlock.concat` and hands to
 Import convention::
 
     import codesign as cds
-    from codesign.stability import criterion, decay_rate
+    from codesign.stability import criterion, decay_rate, stability_verdict
 
     c = criterion(D, Kp, Kd)         # c.alpha, c.beta, c.gamma, c.delta, c.margin, c.certified
-    sigma = decay_rate(D, Kp, Kd)    # [1/s], > 0 iff asymptotically stable
+    c.verdict                        # "certified", "indeterminate" or "not certified"
+    sigma = decay_rate(D, Kp, Kd)    # [1/s], > 0 iff asymptotically stable (float64 estimate)
+    v = stability_verdict(D, Kp, Kd) # v.verdict: "stable", "indeterminate" or "unstable"
 """
 
 from codesign.stability._blocks import ConstraintBlock, psd_cholesky
@@ -44,9 +52,11 @@ from codesign.stability._nlp import (
 from codesign.stability._numeric import (
     Criterion,
     LyapunovCertificate,
+    StabilityVerdict,
     criterion,
     decay_rate,
     lyapunov_certificate,
+    stability_verdict,
     state_matrix,
 )
 
@@ -57,6 +67,7 @@ __all__ = [
     "LyapunovBlock",
     "LyapunovCertificate",
     "LyapunovEquationBlock",
+    "StabilityVerdict",
     "criterion",
     "criterion_constraints",
     "decay_rate",
@@ -64,5 +75,6 @@ __all__ = [
     "lyapunov_constraints",
     "lyapunov_equation_constraints",
     "psd_cholesky",
+    "stability_verdict",
     "state_matrix",
 ]
