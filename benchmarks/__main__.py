@@ -2,7 +2,10 @@
 
 Each ``benchmarks/bench_<name>.py`` module has a ``main()`` that measures and
 prints; this runner imports them in alphabetical order (or only the names given)
-so that ``make bench`` is one command. Benchmarks are never run by the tests.
+so that ``make bench`` is one command. A ``main()`` that checks something (e.g.
+``certificates``: no false certificate) returns a non-zero int on failure; the
+runner still runs the others and then exits with 1. Benchmarks are never run by
+the tests.
 """
 
 from __future__ import annotations
@@ -27,11 +30,17 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         print(f"unknown benchmark(s) {unknown}; available: {names}", file=sys.stderr)
         return 2
+    failed = []
     for name in wanted:
         print(f"==== {name} " + "=" * max(0, 60 - len(name)), flush=True)
         start = time.perf_counter()
-        importlib.import_module(f"benchmarks.bench_{name}").main()
+        status = importlib.import_module(f"benchmarks.bench_{name}").main()
         print(f"---- {name}: {time.perf_counter() - start:.1f} s wall\n", flush=True)
+        if status:
+            failed.append(name)
+    if failed:
+        print(f"failed check(s) in benchmark(s) {failed}", file=sys.stderr)
+        return 1
     return 0
 
 
