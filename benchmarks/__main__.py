@@ -3,6 +3,11 @@
 Each ``benchmarks/bench_<name>.py`` module has a ``main()`` that measures and
 prints; this runner imports them in alphabetical order (or only the names given)
 so that ``make bench`` is one command. Benchmarks are never run by the tests.
+
+``mutations`` (the mutation check of the physics tests, minutes of test runs) is
+not a measurement and runs only when named: ``python -m benchmarks mutations``.
+A ``main()`` that returns a non-zero int makes the runner exit with it (after the
+remaining benchmarks have run).
 """
 
 from __future__ import annotations
@@ -14,6 +19,8 @@ import time
 
 import benchmarks
 
+OPT_IN = frozenset({"mutations"})  # run only when named
+
 
 def main(argv: list[str] | None = None) -> int:
     """Run the named benchmarks (all when none are named); return an exit code."""
@@ -22,17 +29,22 @@ def main(argv: list[str] | None = None) -> int:
         for m in pkgutil.iter_modules(benchmarks.__path__)
         if m.name.startswith("bench_")
     )
-    wanted = list(argv if argv is not None else sys.argv[1:]) or names
+    wanted = list(argv if argv is not None else sys.argv[1:]) or [
+        n for n in names if n not in OPT_IN
+    ]
     unknown = sorted(set(wanted) - set(names))
     if unknown:
         print(f"unknown benchmark(s) {unknown}; available: {names}", file=sys.stderr)
         return 2
+    status = 0
     for name in wanted:
         print(f"==== {name} " + "=" * max(0, 60 - len(name)), flush=True)
         start = time.perf_counter()
-        importlib.import_module(f"benchmarks.bench_{name}").main()
+        rc = importlib.import_module(f"benchmarks.bench_{name}").main()
+        if isinstance(rc, int) and rc:
+            status = max(status, rc)
         print(f"---- {name}: {time.perf_counter() - start:.1f} s wall\n", flush=True)
-    return 0
+    return status
 
 
 if __name__ == "__main__":

@@ -396,10 +396,7 @@ class Reference:
         Kp = -self._complex_jacobian(lambda q: self.elastic_force(q, point, tau_star=tau), q_star)
         # damping forces: linear in the rates δn' = ∇δn·q', δt' = ∇δt·q'
         star = self.contacts(q_star, point.dims, point.geometry)
-        grad_dn = self._complex_jacobian(
-            lambda q: [c["dn"] for c in self.contacts(q, point.dims, point.geometry)], q_star
-        )
-        grad_dt = self._complex_jacobian(lambda q: self.walton_dt(q, point, star), q_star)
+        grad_dn, grad_dt = self.gradients(point)
         p = self.law.params
         Kd = np.zeros((self.n, self.n))
         for i, c in enumerate(star):
