@@ -346,7 +346,7 @@ def test_the_report_is_self_contained_every_figure_a_decodable_png_data_uri(tiny
     assert urls and all(u.startswith(("data:image/png;base64,", "#")) for u in urls), urls
     assert not [t for t, _ in tags if t in ("script", "link", "iframe", "object", "embed")]
     images = [a["src"] for t, a in tags if t == "img"]
-    assert len(images) == 3  # the grasp, the coverage of the two cells, the grasp regions
+    assert len(images) == 4  # the grasp, its simulation, the coverage of the cells, the regions
     for uri in images:
         grey = _pixels(base64.b64decode(uri.split(",", 1)[1]))
         assert grey.shape[0] > 200 and grey.shape[1] > 200 and _painted(grey)
