@@ -569,3 +569,61 @@ def test_missing_file_is_a_study_error(tmp_path):
         study.load(tmp_path / "nope.toml")
     with pytest.raises(StudyError, match="cannot read"):
         study.load(tmp_path)  # a directory
+
+
+# ---- bounds, ranges and the code a study runs ----
+
+
+def test_shipped_studies_are_plausible_within_the_bounds_and_run_no_module():
+    for path in STUDIES:
+        s = study.load(path)
+        assert s.warnings == (), path
+        assert s.topology_module is None
+        combos = math.perm(s.search.samples, s.search.k)
+        assert len(s.objects) * combos * s.gripper.n_cells <= study.MAX_SOLVES
+
+
+@pytest.mark.parametrize(
+    ("edit", "key", "reason"),
+    [
+        (("[gripper]", "[search]\nsamples = 100001\n\n[gripper]"), "search.samples", "[3, 100000]"),
+        (("[gripper]", "[search]\nsamples = 8.0\n\n[gripper]"), "search.samples",
+         "write 8 without a decimal point"),
+        (("[gripper]", "[maps]\nresolution = 1001\n\n[gripper]"), "maps.resolution", "[5, 1000]"),
+        (("[gripper]", "[search]\nsamples = 1001\n\n[gripper]"), "search.samples",
+         "the bound is 1,000,000 solves"),
+    ],
+    ids=["samples_range", "samples_float", "resolution_range", "solves_bound"],
+)  # fmt: skip
+def test_sizes_are_bounded_with_the_key_and_the_reason(edit, key, reason):
+    with pytest.raises(StudyError) as info:
+        study.loads(MINIMAL.replace(*edit))
+    message = str(info.value)
+    assert f"{key} = " in message and reason in message, message
+
+
+def test_implausible_values_are_warnings_not_errors():
+    s = study.loads(MINIMAL.replace("r = 0.04", "r = 40.0").replace("G = 1e6", "G = 0.5"))
+    assert len(s.warnings) == 2
+    radius, modulus = s.warnings
+    assert radius.startswith("object.r = 40.0: 40 m is outside") and "millimetres" in radius
+    assert modulus.startswith("contact.G = 0.5: 0.5 Pa is outside") and "MPa" in modulus
+    assert set(study.PLAUSIBLE_RANGES) >= {"size", "G", "density", "angle", "mass"}
+
+
+def test_a_study_names_the_topology_module_it_runs(tmp_path):
+    module = tmp_path / "jaw.py"
+    module.write_text("from gripper_topologies.parallel_jaw import build\n")
+    s = study.loads(MINIMAL.replace('"parallel_jaw"', f'"{module}"'))
+    assert s.topology_module == module
+    assert s.topology.name == "parallel_jaw"
+
+
+def test_a_topology_module_that_raises_is_one_study_error(tmp_path):
+    module = tmp_path / "broken_build.py"
+    module.write_text("def build():\n    raise KeyError('pad')\n")
+    with pytest.raises(StudyError) as info:
+        study.loads(MINIMAL.replace('"parallel_jaw"', f'"{module}"'))
+    message = str(info.value)
+    assert "gripper.topology" in message and "build() raised KeyError: 'pad'" in message
+    assert "\n" not in message

@@ -37,10 +37,20 @@ the study file. :func:`dumps` writes that canonical form back as TOML, and
 ``loads(dumps(s)) == s``. The verbatim file text is kept in
 :attr:`Study.source_text` (for the results file).
 
+Loading also bounds the work a study asks for (errors: objects × P(samples, k)
+× cells co-design solves ≤ :data:`MAX_SOLVES`, map points per design ≤
+:data:`MAX_MAP_POINTS`, each with the estimate in the message), tries the
+solver options that load a library in a child process, and runs a topology
+*module* (a path) first in a child process, so that one that raises, exits or
+crashes is one error. Values outside their plausible physical range
+(:data:`PLAUSIBLE_RANGES`: a 300 m link, G = 0.5 Pa, a density of 0.95 kg/m³ —
+values in mm, MPa, g/cm³) are not errors: :attr:`Study.warnings` lists them.
+
 The implementation is split by concern (private modules, re-exported here):
-``_checks`` (errors, value checks, TOML literals), ``_tables`` (object, contact,
-gripper), ``_options`` (control, loads, search, solver, maps, output) and
-``_study`` (the Study, loading and writing).
+``_checks`` (errors, value checks, TOML literals), ``_bounds`` (work bounds and
+plausible ranges), ``_tables`` (object, contact, gripper), ``_options``
+(control, loads, search, solver, maps, output) and ``_study`` (the Study,
+loading and writing).
 
 Import convention::
 
@@ -53,6 +63,14 @@ Import convention::
 
 from __future__ import annotations
 
+from codesign.study._bounds import (
+    MAX_CELLS,
+    MAX_MAP_POINTS,
+    MAX_RESOLUTION,
+    MAX_SAMPLES,
+    MAX_SOLVES,
+    PLAUSIBLE_RANGES,
+)
 from codesign.study._checks import InvalidStudyKey
 from codesign.study._options import (
     SEARCH_MODES,
@@ -69,6 +87,12 @@ from codesign.study._tables import LAWS, SHAPES, ContactSpec, DimensionSpec, Gri
 
 __all__ = [
     "LAWS",
+    "MAX_CELLS",
+    "MAX_MAP_POINTS",
+    "MAX_RESOLUTION",
+    "MAX_SAMPLES",
+    "MAX_SOLVES",
+    "PLAUSIBLE_RANGES",
     "SEARCH_MODES",
     "SHAPES",
     "STABILITY_MODES",

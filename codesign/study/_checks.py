@@ -120,11 +120,21 @@ def _nonnegative(key: str, v: Any, unit: str, what: str = "must"):
     return _real(key, v, unit, lambda x: x >= 0, f"{what} be >= 0".strip())
 
 
-def _integer(key: str, v: Any, minimum: int, what: str = "") -> int:
+INT64_MAX = 2**63 - 1
+"""The largest integer a results file (HDF5 int64) holds."""
+
+
+def _integer(key: str, v: Any, minimum: int, what: str = "", maximum: int = INT64_MAX) -> int:
+    """``v`` as an int in ``[minimum, maximum]``; a TOML integer (``8``, not ``8.0`` or ``1e9``)."""
     if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Integral):
-        raise InvalidStudyKey(key, v, f"must be an integer{what}, got {_kind(v)}")
-    if v < minimum:
+        hint = ""
+        if _is_number(v) and math.isfinite(v) and float(v).is_integer():
+            hint = f" (write {int(v)} without a decimal point or exponent)"
+        raise InvalidStudyKey(key, v, f"must be an integer{what}, got {_kind(v)}{hint}")
+    if v < minimum and maximum >= INT64_MAX:
         raise InvalidStudyKey(key, v, f"must be an integer >= {minimum}{what}")
+    if not minimum <= v <= maximum:
+        raise InvalidStudyKey(key, v, f"must be an integer in [{minimum}, {maximum}]{what}")
     return int(v)
 
 

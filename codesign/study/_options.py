@@ -9,10 +9,15 @@ Import convention::
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
+import json
 import math
 import os
 import re
+import signal
+import subprocess
+import sys
 import tempfile
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -20,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from codesign.model import CONTROLLER_STRUCTURES
+from codesign.study._bounds import MAX_RESOLUTION, MAX_SAMPLES
 from codesign.study._checks import (
     InvalidStudyKey,
     _boolean,
@@ -164,9 +170,12 @@ class SearchSpec:
     """The grasp search of Algorithms 6.1 / 6.2: ``[search]``."""
 
     samples: int = 64
-    """Boundary samples N (candidate contact points), >= 3."""
+    """Boundary samples N (candidate contact points), an integer in [3, 100000]; with the
+    cells, objects × P(N, k) × cells co-design solves must stay within 10⁶ (see
+    :data:`codesign.study.MAX_SOLVES`)."""
     k: int | None = None
-    """Contacts per grasp; must equal the topology's pad count (the default, filled in on load)."""
+    """Contacts per grasp, <= 64; must equal the topology's pad count (the default, filled in
+    on load)."""
     preselect: bool = True
     """Reject combinations that cannot be in equilibrium within the friction cones first."""
     first_feasible: bool = False
@@ -176,33 +185,34 @@ class SearchSpec:
     variables sliding along the boundary); used by ``codesign plan`` (Algorithm 6.2),
     Algorithm 6.1 always searches the samples."""
     multistart: int = 1
-    """Continuous mode: how many of the best discrete grasps start a continuous search, >= 1."""
+    """Continuous mode: how many of the best discrete grasps start a continuous search, in
+    [1, 1000]."""
     max_combinations: int | None = None
     """Cap on the combinations tried, >= 1; None = all."""
     refine_per_object: int = 3
     """Algorithm 6.1's refinement: feasible combinations per object (best margins first) the
-    refined gripper is to serve, each a stored design, >= 1."""
+    refined gripper is to serve, each a stored design (with its maps), in [1, 100]."""
     seed: int = 0
-    """Random seed >= 0 (reserved: every search step is deterministic today)."""
+    """Random seed in [0, 2³² − 1] (reserved: every search step is deterministic today)."""
 
     def __post_init__(self) -> None:
         k, put = "search", object.__setattr__
-        put(self, "samples", _integer(f"{k}.samples", self.samples, 3))
+        put(self, "samples", _integer(f"{k}.samples", self.samples, 3, maximum=MAX_SAMPLES))
         if self.k is not None:
-            put(self, "k", _integer(f"{k}.k", self.k, 1))
+            put(self, "k", _integer(f"{k}.k", self.k, 1, maximum=64))
         put(self, "preselect", _boolean(f"{k}.preselect", self.preselect))
         put(self, "first_feasible", _boolean(f"{k}.first_feasible", self.first_feasible))
         _choice(f"{k}.mode", self.mode, SEARCH_MODES)
-        put(self, "multistart", _integer(f"{k}.multistart", self.multistart, 1))
+        put(self, "multistart", _integer(f"{k}.multistart", self.multistart, 1, maximum=1000))
         if self.max_combinations is not None:
             put(
                 self,
                 "max_combinations",
                 _integer(f"{k}.max_combinations", self.max_combinations, 1),
             )
-        put(self, "refine_per_object", _integer(f"{k}.refine_per_object",
-                                                self.refine_per_object, 1))  # fmt: skip
-        put(self, "seed", _integer(f"{k}.seed", self.seed, 0))
+        refine = _integer(f"{k}.refine_per_object", self.refine_per_object, 1, maximum=100)
+        put(self, "refine_per_object", refine)
+        put(self, "seed", _integer(f"{k}.seed", self.seed, 0, maximum=2**32 - 1))
 
 
 @contextlib.contextmanager
@@ -276,6 +286,12 @@ def _check_solver_option(key: str, name: str, value: Any) -> None:
     if name.startswith("ipopt."):
         if isinstance(value, bool):
             raise InvalidStudyKey(key, value, 'IPOPT takes "yes"/"no" strings, not booleans')
+        if isinstance(value, int) and not -(2**31) <= value < 2**31:
+            raise InvalidStudyKey(key, value, "IPOPT's integer options are 32-bit: must be in "
+                                  f"[{-(2**31)}, {2**31 - 1}]")  # fmt: skip
+        if isinstance(value, float) and not math.isfinite(value):
+            raise InvalidStudyKey(key, value, "must be finite (IPOPT writes infinity as 1e19 or "
+                                  "larger)")  # fmt: skip
         error = _probe_nlpsol({name: value})
         if error:
             raise InvalidStudyKey(key, value, f"rejected by IPOPT: {error}")
@@ -313,6 +329,69 @@ _COMMON_NLPSOL_OPTIONS = (
 )
 
 
+_LIBRARY_OPTIONS = ("linear_solver", "linear_system_scaling", "hsllib", "pardisolib",
+                    "option_file_name")  # fmt: skip
+"""IPOPT options that make it load a shared library (or read a file) when it solves: they are
+tried by a solve in a child process, since a missing library can crash the solver."""
+
+_SOLVE_MARK = "@@codesign-solver-probe@@"
+_SOLVE_SCRIPT = f"""
+import json, sys
+import casadi as ca
+options = json.loads(sys.argv[1])
+options.update({{"ipopt.print_level": 5, "ipopt.sb": "yes", "print_time": False}})
+options.pop("ipopt.output_file", None)
+x = ca.SX.sym("x")
+solver = ca.nlpsol("probe", "ipopt", {{"x": x, "f": (x - 1) ** 2, "g": x}}, options)
+solver(x0=0, lbg=-10, ubg=10)
+print("\\n{_SOLVE_MARK}" + json.dumps(solver.stats()["return_status"]), flush=True)
+"""
+_BROKEN_STATUSES = ("Invalid_Option", "Unrecoverable_Exception", "NonIpopt_Exception_Thrown",
+                    "Insufficient_Memory", "Internal_Error")  # fmt: skip
+SOLVE_PROBE_TIMEOUT = 120.0
+"""Seconds the solver-options probe may take [s]."""
+
+
+@functools.lru_cache(maxsize=32)
+def _probe_solve(options_json: str) -> str:
+    """Solve a one-variable NLP with the options in a child process; "" or what went wrong.
+
+    IPOPT loads its linear solver (HSL's MA27…MA97, Pardiso, SPRAL) from a shared
+    library when it first solves, not when the solver is built; a library that is
+    absent makes the solve fail with ``Invalid_Option`` and can then crash the
+    interpreter. A child process survives both and says which.
+    """
+    try:
+        done = subprocess.run([sys.executable, "-c", _SOLVE_SCRIPT, options_json],
+                              capture_output=True, text=True, timeout=SOLVE_PROBE_TIMEOUT,
+                              check=False, stdin=subprocess.DEVNULL)  # fmt: skip
+    except subprocess.TimeoutExpired:
+        return (
+            f"a one-variable solve with these options did not finish in {SOLVE_PROBE_TIMEOUT:g} s"
+        )
+    except OSError as exc:
+        return f"cannot start a Python process to try the options: {exc}"
+    printed = done.stdout + "\n" + done.stderr
+    why = [line.split("Exception message:", 1)[1].strip() for line in printed.splitlines()
+           if "Exception message:" in line]  # fmt: skip
+    status = next((line[len(_SOLVE_MARK):].strip('" ') for line in done.stdout.splitlines()
+                   if line.startswith(_SOLVE_MARK)), None)  # fmt: skip
+    if status is not None and status not in _BROKEN_STATUSES and done.returncode == 0:
+        return ""
+    if why:
+        return f"IPOPT cannot solve with this setting: {why[0]}"
+    if status in _BROKEN_STATUSES:
+        return f"a one-variable solve with them ends with IPOPT status {status}"
+    if done.returncode < 0:
+        try:
+            name = signal.Signals(-done.returncode).name
+        except ValueError:
+            name = f"signal {-done.returncode}"
+        return f"a one-variable solve with them crashed the solver ({name})"
+    last = (done.stderr.strip().splitlines() or [""])[-1]
+    return f"a one-variable solve with them failed (exit status {done.returncode}): {last[:200]}"
+
+
 def _has_nlpsol_option(name: str) -> bool:
     import casadi as ca
 
@@ -333,7 +412,12 @@ class SolverSpec:
     numbers, strings or booleans (IPOPT's switches are ``"yes"``/``"no"``
     strings); nested tables are rejected. Each option is checked on load by
     building a one-variable IPOPT solver with it (IPOPT rejects unknown names and
-    out-of-range values). The runner's own defaults apply to keys not given here.
+    out-of-range values), and options that make IPOPT load a library
+    (``"ipopt.linear_solver"``, ``linear_system_scaling``, ``hsllib``, ``pardisolib``,
+    ``option_file_name``) by a one-variable solve in a child process: a linear solver this
+    build of IPOPT cannot load (e.g. ``"ma97"`` without the HSL library) is an error here,
+    not a crash of the run. Integer options must fit IPOPT's 32-bit integers. The
+    runner's own defaults apply to keys not given here.
     """
 
     options: tuple[tuple[str, bool | int | float | str], ...] = ()
@@ -343,6 +427,15 @@ class SolverSpec:
         options = _pairs("solver", self.options)
         for name, value in options.items():
             _check_solver_option(f"solver.{_toml_key(name)}", name, value)
+        loading = [n for n in options if n.removeprefix("ipopt.") in _LIBRARY_OPTIONS
+                   and n.startswith("ipopt.")]  # fmt: skip
+        if loading:
+            error = _probe_solve(json.dumps(dict(sorted(options.items()))))
+            if error:
+                name = loading[0]
+                hint = (" (IPOPT's default linear solver, mumps, needs no library)"
+                        if name == "ipopt.linear_solver" else "")  # fmt: skip
+                raise InvalidStudyKey(f"solver.{_toml_key(name)}", options[name], error + hint)
         object.__setattr__(self, "options", tuple(sorted(options.items())))
 
     def nlpsol_options(self) -> dict[str, bool | int | float | str]:
@@ -362,7 +455,8 @@ class MapsSpec:
     """Gain pairs ``[["kpas", "kdas"], ...]`` (names of ``Controller.gain_names``); default
     ``(kpas, kdas), (kps, kds)`` for the scalar structure, the first stiffness/damping pair else."""
     resolution: int = 61
-    """Grid points per axis, >= 5."""
+    """Grid points per axis, in [5, 1000]; resolution² × sections × frames must stay within
+    4·10⁶ points per design (:data:`codesign.study.MAX_MAP_POINTS`)."""
     span: float | tuple[float, float] = 2.0
     """Half-range of an axis relative to the design's gain, ``g* (1 ± span)`` [-], > 0, where no
     region edge frames it (the fallback of the framing); one number, or ``[span0, span1]`` per
@@ -392,7 +486,8 @@ class MapsSpec:
                     raise InvalidStudyKey(key, pair, "needs two different gains")
                 out.append((a, b))
             put(self, "sections", tuple(out))
-        put(self, "resolution", _integer(f"{k}.resolution", self.resolution, 5))
+        put(self, "resolution", _integer(f"{k}.resolution", self.resolution, 5,
+                                           maximum=MAX_RESOLUTION))  # fmt: skip
         if isinstance(self.span, list | tuple):
             put(self, "span", _vector(f"{k}.span", self.span, 2, "-"))
             for i, v in enumerate(self.span):
@@ -417,7 +512,7 @@ class OutputSpec:
     figures: Path | None = None
     """Folder for figures; default ``results/<study name>_figures``."""
     chunk_size: int = 16
-    """Combinations per work unit (parallel task), >= 1."""
+    """Combinations per work unit (parallel task), in [1, 100000]."""
 
     def __post_init__(self) -> None:
         for name in ("path", "figures"):
@@ -426,4 +521,5 @@ class OutputSpec:
                 if not isinstance(value, str | os.PathLike) or not str(value):
                     raise InvalidStudyKey(f"output.{name}", value, "must be a non-empty path")
                 object.__setattr__(self, name, Path(value))
-        object.__setattr__(self, "chunk_size", _integer("output.chunk_size", self.chunk_size, 1))
+        chunk = _integer("output.chunk_size", self.chunk_size, 1, maximum=100_000)
+        object.__setattr__(self, "chunk_size", chunk)

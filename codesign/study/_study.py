@@ -22,6 +22,7 @@ from typing import Any
 from codesign.errors import StudyError
 from codesign.kinematics import Topology
 from codesign.model import Controller
+from codesign.study._bounds import check_work, output_warnings, plausibility
 from codesign.study._checks import (
     InvalidStudyKey,
     _kind,
@@ -54,9 +55,11 @@ class Study:
     """A whole design study: one dataclass per table, plus the file it came from.
 
     Creation resolves the defaults that depend on other tables (``name``,
-    ``search.k``, ``maps.sections``, ``output.path``/``figures``) and checks the
-    tables against each other. ``path`` and ``source_text`` do not take part in
-    equality.
+    ``search.k``, ``maps.sections``, ``output.path``/``figures``), checks the
+    tables against each other and the work against the bounds of
+    :data:`codesign.study.MAX_SOLVES` and :data:`codesign.study.MAX_MAP_POINTS`
+    (the estimate in the message). ``path`` and ``source_text`` do not take part
+    in equality.
     """
 
     objects: tuple[ObjectSpec, ...]
@@ -142,6 +145,25 @@ class Study:
         path = out.path if out.path is not None else Path("results") / f"{name}.h5"
         figures = out.figures if out.figures is not None else Path("results") / f"{name}_figures"
         put(self, "output", dataclasses.replace(out, path=path, figures=figures))
+        check_work(self)
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """Values outside their plausible physical range, one message each (``key = value: …``).
+
+        See :data:`codesign.study.PLAUSIBLE_RANGES`; and ``[output]`` paths that leave the
+        working directory. The CLI prints them on stderr; they do not stop a run.
+        """
+        return plausibility(self) + output_warnings(self)
+
+    @property
+    def topology_module(self) -> Path | None:
+        """The user's topology module the study runs (``gripper.topology`` as a path), or None.
+
+        Loading, checking or running such a study executes that Python file.
+        """
+        topology = self.gripper.topology
+        return Path(topology) if _is_topology_path(topology) else None
 
     @property
     def topology(self) -> Topology:

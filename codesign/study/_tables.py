@@ -32,6 +32,7 @@ from codesign.objects import (
     SplineShape,
     SuperEllipse,
 )
+from codesign.study._bounds import MAX_CELLS
 from codesign.study._checks import (
     InvalidStudyKey,
     _choice,
@@ -329,7 +330,8 @@ class DimensionSpec:
     upper: float
     """Upper bound [m, or rad], >= lower."""
     cells: int = 1
-    """Grid cells along this dimension for Algorithm 6.1 (1 = not gridded); 1 if fixed."""
+    """Grid cells along this dimension for Algorithm 6.1 (1 = not gridded), in [1, 10000]; 1 if
+    fixed. The product over the dimensions counts in the work bound (``search.samples``)."""
     nominal: float | None = None
     """Nominal value / initial guess [m or rad] in [lower, upper]; default: the topology's,
     clipped to the bounds."""
@@ -344,7 +346,7 @@ class DimensionSpec:
             raise InvalidStudyKey(
                 f"{k}.lower", self.lower, f"must be <= upper = {self.upper} [m or rad]"
             )
-        put(self, "cells", _integer(f"{k}.cells", self.cells, 1))
+        put(self, "cells", _integer(f"{k}.cells", self.cells, 1, maximum=MAX_CELLS))
         if self.fixed and self.cells != 1:
             raise InvalidStudyKey(f"{k}.cells", self.cells, "a fixed dimension has 1 cell")
         if self.nominal is not None:
@@ -364,7 +366,7 @@ class DimensionSpec:
 
 
 def _is_topology_path(name: str) -> bool:
-    return name.endswith(".py") or "/" in name or os.sep in name
+    return gripper_topologies.is_path(name)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -382,7 +384,10 @@ class GripperSpec:
 
     topology: str
     """A name from ``gripper_topologies.available()`` or a path to a ``.py`` module defining
-    ``build(**options)``, relative to the study file (absolute after loading)."""
+    ``build(**options)``, relative to the study file (absolute after loading). A module is
+    Python code that loading the study runs: first in a child process
+    (:func:`gripper_topologies.probe`, so that a module that raises, exits or crashes is one
+    error), then in this one."""
     options: tuple[tuple[str, Any], ...] = ()
     """Keyword options of the topology's ``build`` (``[gripper.options]``), sorted by name."""
     dimensions: tuple[DimensionSpec, ...] = ()
@@ -464,11 +469,15 @@ class GripperSpec:
 
     def _load(self, options: dict[str, Any]) -> Topology:
         try:
+            if _is_topology_path(self.topology):  # user code: try it in a child process first
+                gripper_topologies.probe(self.topology, **options)
             return gripper_topologies.load(self.topology, **options)
         except (CodesignError, ValueError, TypeError) as exc:  # build() is user code
             module = ("does not exist", "import", "does not define", "must return")
             key = "gripper.options" if options else "gripper.topology"
-            if any(s in str(exc) for s in module) and "does not accept" not in str(exc):
+            if "does not accept" not in str(exc) and (
+                _is_topology_path(self.topology) or any(s in str(exc) for s in module)
+            ):
                 key = "gripper.topology"
             raise InvalidStudyKey(key, None, f"{type(exc).__name__}: {exc}") from None
 
