@@ -1,5 +1,8 @@
 """Text reports of results files: what ``codesign show`` and ``codesign simulate`` print.
 
+Every line is passed through :func:`printable`: the strings a results file
+holds (names, statuses, messages) reach the terminal escaped.
+
 Import convention::
 
     import codesign as cds
@@ -10,13 +13,52 @@ Import convention::
 from __future__ import annotations
 
 import tomllib
+import types
 
 import numpy as np
 
 from codesign import results as results_io
 from codesign.errors import ResultsError
 
-__all__ = ["design_summary", "simulation_report", "summary"]
+__all__ = ["design_summary", "printable", "simulation_report", "summary"]
+
+
+def printable(text: object) -> str:
+    """``text`` with every non-printable character escaped, safe to print to a terminal.
+
+    Control characters (ESC of ANSI sequences, CR, LF, BEL, backspace, the C1
+    controls), format characters (bidirectional overrides, zero-width marks) and
+    line separators become ``\\xNN``/``\\uNNNN`` escapes, so a string read from
+    a file can neither move the cursor, recolour the terminal nor forge lines.
+    Everything :meth:`str.isprintable` accepts (letters, ``·``, ``³``, ``α``, the
+    space) is kept.
+
+    Parameters
+    ----------
+    text : object
+        Converted with :class:`str` first.
+
+    Returns
+    -------
+    str
+        One line.
+    """
+    s = str(text)
+    if s.isprintable():
+        return s
+    return "".join(c if c.isprintable() else _escaped(c) for c in s)
+
+
+def _escaped(c: str) -> str:
+    code = ord(c)
+    if code < 0x100:
+        return f"\\x{code:02x}"
+    return f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
+
+
+def _lines(lines) -> str:
+    """The report's lines, each escaped (every string in them may come from the file)."""
+    return "\n".join(printable(line) for line in lines)
 
 
 def _stability(res) -> str:
@@ -69,11 +111,48 @@ def summary(path) -> str:
             lines.append(
                 "  timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())
             )
-    return "\n".join(lines)
+    return _lines(lines)
+
+
+def _file_units(res, d, name: str, n: int) -> list[str]:
+    """Units of the ``n`` entries of ``/designs/<id>/<name>``, from its ``units`` attribute."""
+    units = res.units(f"designs/{d.id}/{name}")
+    units = [units] * n if isinstance(units, str) else [str(u) for u in units]
+    if len(units) != n:
+        raise ResultsError(f"{res.path}: designs/{d.id}/{name} has {n} entries, {len(units)} units")
+    return units
+
+
+def _control(res):
+    """The study's ``[control]`` stability settings, parsed from the stored TOML (nothing built)."""
+    try:
+        control = tomllib.loads(res.study_toml).get("control", {})
+    except (tomllib.TOMLDecodeError, TypeError, AttributeError):
+        control = {}
+    control = control if isinstance(control, dict) else {}
+
+    def number(key: str) -> float:
+        value = control.get(key, 0.0)
+        return float(value) if isinstance(value, int | float) else float("nan")
+
+    return types.SimpleNamespace(stability=str(control.get("stability", "criterion")),
+                                 margin_min=number("margin_min"),
+                                 sigma_min=number("sigma_min"))  # fmt: skip
 
 
 def _units(res, d):
-    """Units of a stored design's dimensions, gains and coordinates, from its model."""
+    """Units of a stored design's dimensions, gains and coordinates.
+
+    Read from the datasets' ``units`` attributes (the file alone: nothing is
+    imported, so an untrusted file shows too); from the model rebuilt from the
+    stored study only for a file without them.
+    """
+    try:
+        return (_file_units(res, d, "dims", len(d.dims)),
+                _file_units(res, d, "gains", len(d.gains)),
+                _file_units(res, d, "q", len(d.q)), _control(res))  # fmt: skip
+    except ResultsError:
+        pass
     from codesign.app.stored import load_study
     from codesign.maps import gain_units
     from codesign.model import GraspModel
@@ -138,12 +217,12 @@ def design_summary(path, design_id: str) -> str:
                          f"(eigenvalues {s.predicted_rate:.4g} 1/s)")  # fmt: skip
         if d.message:
             lines.append(f"  note: {d.message}")
-    return "\n".join(lines)
+    return _lines(lines)
 
 
 def simulation_report(design_id: str, sim) -> str:
     """One paragraph on a nonlinear simulation (:class:`codesign.stability.SimulationResult`)."""
-    return (f"{design_id}: {sim.verdict}; fitted rate {sim.rate:.4g} 1/s"
-            f" vs {sim.predicted_rate:.4g}"
-            f" 1/s from the eigenvalues; {sim.t[-1]:.3g} s simulated in {sim.wall_time:.2f} s;"
-            f" integrator: {sim.message}")  # fmt: skip
+    return printable(f"{design_id}: {sim.verdict}; fitted rate {sim.rate:.4g} 1/s"
+                     f" vs {sim.predicted_rate:.4g}"
+                     f" 1/s from the eigenvalues; {sim.t[-1]:.3g} s simulated in "
+                     f"{sim.wall_time:.2f} s; integrator: {sim.message}")  # fmt: skip

@@ -11,6 +11,13 @@ checks that its linearisation reproduces the stored ``D``, ``Kp``, ``Kd`` and
 equilibrium residual (:class:`~codesign.errors.VerificationError` if not).
 :func:`simulate_design` simulates it nonlinearly from the file alone.
 
+A results file is data, and may come from someone else: rebuilding its study
+imports nothing beyond this package unless trusted. A study that names its
+topology by name (``"whole_arm_2r"``) is rebuilt from the package and the
+file; one that names a topology *module* by path — or sets solver options that
+load libraries or files — is refused (:class:`~codesign.errors.ResultsError`)
+unless ``trust=True`` or inside :func:`trusting` (the CLI's ``--trust``).
+
 Import convention::
 
     import codesign as cds
@@ -19,29 +26,133 @@ Import convention::
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import tomllib
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
+import gripper_topologies
 from codesign import results as cres
 from codesign import study as cstudy
+from codesign.app.show import printable
 from codesign.errors import ResultsError, VerificationError
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
 from codesign.stability import Simulator
 
-__all__ = ["design_point", "load_study", "simulate_design"]
+__all__ = [
+    "check_trust",
+    "design_point",
+    "load_study",
+    "simulate_design",
+    "trusting",
+    "untrusted_code",
+]
 
 _REL_TOL = 1e-8
 """Relative tolerance of the rebuilt D, Kp, Kd against the stored ones [-]."""
 
 
-def load_study(res: cres.ResultsFile, study_dir=None) -> cstudy.Study:
-    """The study stored verbatim in a results file (relative paths resolved at ``study_dir``)."""
+_TRUST: contextvars.ContextVar[bool] = contextvars.ContextVar("codesign_trust", default=False)
+
+_UNTRUSTED_SOLVER_KEYS = ("ipopt.hsllib", "ipopt.pardisolib", "ipopt.option_file_name",
+                          "ipopt.output_file", "jit", "compiler")  # fmt: skip
+"""``[solver]`` keys of a stored study that name a library to load, a file to read or write,
+or a compiler to run: honoured only for a trusted file."""
+
+
+@contextlib.contextmanager
+def trusting(trust: bool = True) -> Iterator[None]:
+    """Within the block, rebuild studies of results files as if ``trust=trust`` were given.
+
+    The CLI's ``--trust`` wraps a verb in ``trusting(True)``; calls that pass
+    ``trust=`` explicitly are not affected.
+    """
+    token = _TRUST.set(bool(trust))
+    try:
+        yield
+    finally:
+        _TRUST.reset(token)
+
+
+def untrusted_code(text: str) -> str | None:
+    """What a stored study TOML would run or load beyond this package, or None.
+
+    A topology module named by path (``gripper.topology``: the file is imported and
+    run), or ``[solver]`` options that load a library, read or write a file, or run a
+    compiler. Topologies named by name are this package's own and need no trust.
+    The text is parsed, not validated (nothing is built).
+    """
+    try:
+        data = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, TypeError):
+        return None  # the study does not load at all; loading it says why
+    gripper = data.get("gripper")
+    topology = gripper.get("topology") if isinstance(gripper, dict) else None
+    if isinstance(topology, str) and gripper_topologies.is_path(topology):
+        return (f"its study's gripper.topology is the Python module {printable(repr(topology))},"
+                " which rebuilding a design imports and runs")  # fmt: skip
+    solver = data.get("solver")
+    for key in _UNTRUSTED_SOLVER_KEYS if isinstance(solver, dict) else ():
+        if key in solver:
+            return (f"its study's [solver] sets {key!r} = {printable(repr(solver[key]))}, which "
+                    "makes the solver load, read, write or compile files")  # fmt: skip
+    return None
+
+
+def check_trust(path, *, trust: bool | None = None) -> None:
+    """Refuse (ResultsError) a results file whose study would run code, unless trusted.
+
+    What :func:`load_study` checks, for a file by path: the CLI asks it before a verb
+    that rebuilds designs, so that the refusal is the verb's answer (exit 2) even where
+    the verb would otherwise note a failed rebuild and go on.
+    """
+    if _TRUST.get() if trust is None else trust:
+        return
+    with cres.open(path, warn=False) as res:
+        why = untrusted_code(res.study_toml)
+    if why is not None:
+        raise ResultsError(
+            f"{path}: {why}; pass --trust (trust=True) only if you trust this file and that code"
+        )
+
+
+def load_study(res: cres.ResultsFile, study_dir=None, *, trust: bool | None = None) -> cstudy.Study:
+    """The study stored verbatim in a results file (relative paths resolved at ``study_dir``).
+
+    Parameters
+    ----------
+    res : codesign.results.ResultsFile
+    study_dir : path-like, optional
+        Directory the study's relative paths are resolved against; default the
+        current directory.
+    trust : bool, optional
+        Allow a study that would run code named in the file (:func:`untrusted_code`:
+        a topology module given by path, library-loading solver options). Default: as
+        set by :func:`trusting` (off unless the CLI's ``--trust`` was given). A
+        study naming its topology by name never needs it.
+
+    Raises
+    ------
+    codesign.errors.ResultsError
+        An empty study TOML, or an untrusted file whose study would run code.
+    codesign.errors.StudyError
+        The stored study does not load.
+    """
     text = res.study_toml
     if not isinstance(text, str) or not text.strip():
         raise ResultsError(
             f"{res.path}: the root attribute study_toml is empty; the model cannot be rebuilt"
         )
+    if not (_TRUST.get() if trust is None else trust):
+        why = untrusted_code(text)
+        if why is not None:
+            raise ResultsError(
+                f"{res.path}: {why}; pass --trust (trust=True) only if you trust this file and "
+                "that code"
+            )
     base = Path.cwd() if study_dir is None else Path(study_dir)
     return cstudy.loads(text, source=f"{res.path} (study_toml)", base_dir=base)
 
@@ -143,7 +254,8 @@ def _design_point(res, design_id, study, model_cache: dict, check: bool):
     return model, point, shape
 
 
-def design_point(results_file, design_id, *, study_dir=None, check: bool = True):
+def design_point(results_file, design_id, *, study_dir=None, check: bool = True,
+                 trust: bool | None = None):  # fmt: skip
     """Rebuild a stored design's model and grasp point from the results file alone.
 
     The model comes from the study TOML stored in the file (topology with its
@@ -168,6 +280,8 @@ def design_point(results_file, design_id, *, study_dir=None, check: bool = True)
         Linearise the rebuilt point and require ``D``, ``Kp``, ``Kd`` to match
         the stored ones to 1e-8 (relative) and the equilibrium residual to
         1e-8 of the largest contact force [N].
+    trust : bool, optional
+        See :func:`load_study`.
 
     Returns
     -------
@@ -180,7 +294,7 @@ def design_point(results_file, design_id, *, study_dir=None, check: bool = True)
     Raises
     ------
     codesign.errors.ResultsError
-        No such design, or an empty study TOML.
+        No such design, an empty study TOML, or an untrusted study that would run code.
     codesign.errors.VerificationError
         A topology/controller/name mismatch, or a rebuilt linearisation that
         differs from the stored one.
@@ -189,13 +303,14 @@ def design_point(results_file, design_id, *, study_dir=None, check: bool = True)
         ``study_dir``).
     """
     if isinstance(results_file, cres.ResultsFile):
-        return _design_point(results_file, design_id, load_study(results_file, study_dir), {},
-                             check)  # fmt: skip
+        study = load_study(results_file, study_dir, trust=trust)
+        return _design_point(results_file, design_id, study, {}, check)
     with cres.open(results_file, warn=False) as res:
-        return _design_point(res, design_id, load_study(res, study_dir), {}, check)
+        return _design_point(res, design_id, load_study(res, study_dir, trust=trust), {}, check)
 
 
-def simulate_design(path, design_id: str, perturbation: float = 0.01):
+def simulate_design(path, design_id: str, perturbation: float = 0.01, *,
+                    trust: bool | None = None):  # fmt: skip
     """Simulate a stored design nonlinearly from the file alone.
 
     Parameters
@@ -206,11 +321,13 @@ def simulate_design(path, design_id: str, perturbation: float = 0.01):
         The design.
     perturbation : float
         Initial deviation, a fraction of the smallest overlap [-], in (0, 1).
+    trust : bool, optional
+        See :func:`load_study`.
 
     Returns
     -------
     codesign.stability.SimulationResult
     """
     with cres.open(path, warn=False) as f:
-        model, point, _shape = design_point(f, design_id)
+        model, point, _shape = design_point(f, design_id, trust=trust)
     return Simulator(model).run(point, perturbation=perturbation)
