@@ -8,12 +8,24 @@ itself lives in the application floor :mod:`codesign.app` (and
 
 Exit codes: :data:`EXIT_OK` (0) success, :data:`EXIT_INFEASIBLE` (1) a study
 finished with no feasible design, :data:`EXIT_BAD_INPUT` (2) bad input — a
-usage error, any error codesign raises on purpose
+usage error or a bad argument value (``--res 0``, ``--span -1``,
+``--perturbation nan``), any error codesign raises on purpose
 (:class:`~codesign.errors.CodesignError`: a bad study, argument or results
-file) or an unreadable input file (:class:`OSError`), reported as one line on
-stderr, never a traceback; :data:`EXIT_INTERRUPTED` (130) Ctrl-C;
-:data:`EXIT_INTERNAL` (3) an internal fault (a bug): the traceback, then one line
-asking to report it.
+file), an unreadable input file (:class:`OSError`) or running out of memory —
+reported as one line on stderr, never a traceback; 128 + the signal's number
+for a run stopped by a signal (130 Ctrl-C, 143 SIGTERM); :data:`EXIT_INTERNAL`
+(3) an internal fault (a bug): one line asking to report it, and the traceback
+with ``--debug``.
+
+Every string that came from a file (a study, a results file) is printed through
+:func:`codesign.app.show.printable`, so control characters reach the terminal
+escaped. Warnings — implausible study values, output paths outside the working
+directory, a study that runs a topology module — are one line each on stderr,
+``codesign <verb>: warning: ...``, also with ``--quiet``; ``--quiet`` silences
+everything else but errors (progress, summaries, and what CasADi and IPOPT print
+through Python's streams). The read verbs (``show``, ``plot``, ``map``,
+``simulate``, ``report``) never import code a results file names unless given
+``--trust`` (:func:`codesign.app.stored.load_study`).
 
 Import convention::
 
@@ -26,9 +38,12 @@ Import convention::
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
+import math
 import sys
 import tomllib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from codesign import __version__, study
@@ -46,13 +61,77 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
 """An internal fault of codesign (a bug to report)."""
 EXIT_INTERRUPTED = 130
-"""Interrupted by the user (Ctrl-C)."""
+"""Interrupted by the user (Ctrl-C); a signal ends a run with 128 + its number (SIGTERM: 143)."""
+
+MAX_MAP_RESOLUTION = 1000
+"""Largest ``map --res`` for a gain map: 10⁶ points (:data:`codesign.study.MAX_RESOLUTION`)."""
+MAX_REGION_SAMPLES = 200
+"""Largest ``map --axes s1,s2 --res``: N² = 40 000 grasp NLP solves (about 15 CPU-minutes)."""
 
 
-def _error(verb: str, exc: BaseException) -> None:
-    """Print ``codesign <verb>: error: <message>`` as one line on stderr."""
-    message = " ".join(str(exc).split()) or type(exc).__name__
-    print(f"codesign {verb}: error: {message}", file=sys.stderr)
+def _printable(text: object) -> str:
+    from codesign.app.show import printable
+
+    return printable(text)
+
+
+def _one_line(text: object) -> str:
+    return _printable(" ".join(str(text).split()))
+
+
+def _error(verb: str, exc: BaseException | str, stream=None) -> None:
+    """Print ``codesign <verb>: error: <message>`` as one line on stderr (escaped)."""
+    message = _one_line(exc) or type(exc).__name__
+    print(f"codesign {verb}: error: {message}", file=sys.stderr if stream is None else stream)
+
+
+def _warn(args: argparse.Namespace, message: str) -> None:
+    """Print ``codesign <verb>: warning: <message>`` as one line on the real stderr."""
+    stream = getattr(args, "stderr", None) or sys.stderr
+    print(f"codesign {args.verb}: warning: {_one_line(message)}", file=stream)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line: the error, then the usage."""
+
+    def error(self, message: str):  # type: ignore[override]
+        usage = " ".join(self.format_usage().split())
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {_one_line(message)}; {usage}\n")
+
+
+# ---- typed arguments ----
+
+
+def _bounded_int(low: int, high: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be an integer in [{low}, {high}], got {value}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def _fraction(text: str) -> float:
+    """A finite number in (0, 1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 1), got {text!r}") from None
+    if not (math.isfinite(value) and 0 < value < 1):
+        raise argparse.ArgumentTypeError(f"must be a finite number in (0, 1), got {text!r}")
+    return value
+
+
+def _name(text: str) -> str:
+    """A design id: non-empty, without '/'."""
+    if not text or "/" in text or text in (".", ".."):
+        raise argparse.ArgumentTypeError(f"must be a design name without '/', got {text!r}")
+    return text
 
 
 # ---- study overrides (--set) ----
@@ -84,6 +163,20 @@ def _overrides(args: argparse.Namespace) -> dict:
 # ---- check ----
 
 
+def _study_warnings(args: argparse.Namespace, s: study.Study, verb_runs: str) -> None:
+    """The study's warnings on stderr, and a warning that it runs a topology module."""
+    explicit_output = getattr(args, "output", None) is not None
+    for message in s.warnings:
+        if explicit_output and message.startswith("output.path"):
+            continue
+        _warn(args, f"{s.path}: {message}")
+    module = s.topology_module
+    if module is not None:
+        _warn(args, f"{s.path}: gripper.topology is the Python module {str(module)!r}: "
+              f"{verb_runs} it with your rights (run, plan and check all import it; check "
+              "tries it in a child process first)")  # fmt: skip
+
+
 def _check(args: argparse.Namespace) -> int:
     """Validate each study file; one line per file, exit 2 if any is invalid."""
     status = EXIT_OK
@@ -91,11 +184,16 @@ def _check(args: argparse.Namespace) -> int:
         try:
             s = study.load(path, _overrides(args))
         except (CodesignError, OSError) as exc:
-            _error("check", exc)
+            _error("check", exc, args.stderr)
             status = EXIT_BAD_INPUT
             continue
+        _study_warnings(args, s, "check ran")
+        out = s.output.path
+        if out is not None and Path(out).exists():
+            _warn(args, f"{path}: the results file {str(Path(out).resolve())!r} exists; run "
+                  "refuses to replace it (--resume continues it)")  # fmt: skip
         if not args.quiet:
-            print(f"ok: {path} ({s.summary()})")
+            print(_printable(f"ok: {path} ({s.summary()})"))
     return status
 
 
@@ -105,8 +203,11 @@ def _add_check(subparsers: argparse._SubParsersAction, common: argparse.Argument
         parents=[common],
         help="validate study files",
         description="Validate study files (TOML) without running them: every table, key and "
-        "value is checked, the topology is built and the solver options are tried. Prints "
-        "one line per file; exits 2 if any file is invalid.",
+        "value is checked, the work is bounded (combinations x cells, map points; the "
+        "estimate in the message), the topology is built (a topology module runs in a child "
+        "process first) and the solver options are tried (those loading a library by a "
+        "solve in a child process). Prints one line per file; values outside their "
+        "plausible physical range are warnings. Exits 2 if any file is invalid.",
     )
     p.add_argument("studies", nargs="+", type=Path, metavar="STUDY", help="study file (.toml)")
     _add_set(p)
@@ -120,16 +221,17 @@ def _run(args: argparse.Namespace) -> int:
     from codesign.app.progress import StageBars
 
     s = study.load(args.study, _overrides(args))
-    with StageBars(s.name) as bars:
+    _study_warnings(args, s, "run runs")
+    with StageBars(s.name, file=args.stderr) as bars:
         outcome = run_study(s, workers=args.workers, scheduler=args.scheduler,
                             resume=args.resume or args.force_resume,
                             force_resume=args.force_resume,
                             progress=None if args.quiet else bars, output=args.output)  # fmt: skip
     if not args.quiet:
-        print(f"{outcome.path}: {len(outcome.designs)} design(s) "
-              f"{', '.join(outcome.designs)}; {outcome.n_units} work units"
-              f" ({outcome.n_resumed} resumed) in {outcome.wall_time:.1f} s"
-              + (f"; {outcome.message}" if outcome.message else ""))  # fmt: skip
+        print(_printable(f"{Path(outcome.path).resolve()}: {len(outcome.designs)} design(s) "
+                         f"{', '.join(outcome.designs)}; {outcome.n_units} work units"
+                         f" ({outcome.n_resumed} resumed) in {outcome.wall_time:.1f} s"
+                         + (f"; {outcome.message}" if outcome.message else "")))  # fmt: skip
     return EXIT_OK if outcome.success else EXIT_INFEASIBLE
 
 
@@ -143,7 +245,7 @@ def _add_run(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("study", type=Path, metavar="STUDY", help="study file (.toml)")
     _add_set(p)
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None, metavar="N",
+    where.add_argument("--workers", type=_bounded_int(1, 4096), default=None, metavar="N",
                        help="local worker processes (default: all cores; 1 = serial)")  # fmt: skip
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler address, e.g. tcp://host:8786")  # fmt: skip
@@ -165,6 +267,14 @@ def _show(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_trust(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--trust", action="store_true",
+                   help="allow rebuilding a study that runs code named in the results file (a "
+                   "topology module given by path, solver options loading libraries); without "
+                   "it such a file is refused. Studies naming a built-in topology need no "
+                   "trust")  # fmt: skip
+
+
 def _add_show(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     p = subparsers.add_parser(
         "show", parents=[common], help="summarise a results file",
@@ -172,7 +282,9 @@ def _add_show(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
         "--design ID describes one design.",
     )  # fmt: skip
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
-    p.add_argument("--design", default=None, metavar="ID", help="one design, e.g. design0")
+    p.add_argument("--design", type=_name, default=None, metavar="ID",
+                   help="one design, e.g. design0")  # fmt: skip
+    _add_trust(p)
     p.set_defaults(handler=_show)
 
 
@@ -180,11 +292,13 @@ def _add_show(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 def _plan(args: argparse.Namespace) -> int:
     from codesign.app import plan_study
 
-    outcome = plan_study(study.load(args.study, _overrides(args)), output=args.output)
+    s = study.load(args.study, _overrides(args))
+    _study_warnings(args, s, "plan runs")
+    outcome = plan_study(s, output=args.output)
     if not args.quiet:
-        print(outcome.text)
-        print(f"{outcome.path}: {len(outcome.designs)} grasp(s) stored in "
-              f"{outcome.wall_time:.1f} s")  # fmt: skip
+        print("\n".join(_printable(line) for line in str(outcome.text).splitlines()))
+        print(_printable(f"{Path(outcome.path).resolve()}: {len(outcome.designs)} grasp(s) "
+                         f"stored in {outcome.wall_time:.1f} s"))  # fmt: skip
     return EXIT_OK if outcome.success else EXIT_INFEASIBLE
 
 
@@ -206,7 +320,7 @@ def _add_plan(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 def _simulate(args: argparse.Namespace) -> int:
     from codesign.app import simulate_design, simulation_report
 
-    sim = simulate_design(args.results, args.design, args.perturbation)
+    sim = simulate_design(args.results, args.design, args.perturbation, trust=args.trust)
     print(simulation_report(args.design, sim))
     return EXIT_OK
 
@@ -218,11 +332,13 @@ def _add_simulate(subparsers: argparse._SubParsersAction, common: argparse.Argum
         "nonlinear grasp from a small perturbation (separation and slip included).",
     )  # fmt: skip
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
-    p.add_argument("--design", required=True, metavar="ID", help="design id, e.g. design0")
+    p.add_argument("--design", type=_name, required=True, metavar="ID",
+                   help="design id, e.g. design0")  # fmt: skip
     p.add_argument(
-        "--perturbation", type=float, default=0.01,
-        help="initial deviation, fraction of the smallest overlap (default 0.01)",
+        "--perturbation", type=_fraction, default=0.01,
+        help="initial deviation, fraction of the smallest overlap, in (0, 1) (default 0.01)",
     )  # fmt: skip
+    _add_trust(p)
     p.set_defaults(handler=_simulate)
 
 
@@ -234,15 +350,19 @@ def _map(args: argparse.Namespace) -> int:
     if len(axes) != 2:
         raise CodesignError(f"--axes must name two gains separated by a comma, got {args.axes!r}")
     if axes == ("s1", "s2"):
+        if args.res is not None and not 3 <= args.res <= MAX_REGION_SAMPLES:
+            raise CodesignError(f"--res for --axes s1,s2 counts boundary samples (N² grasp "
+                                f"solves): must be in [3, {MAX_REGION_SAMPLES}], got "
+                                f"{args.res}")  # fmt: skip
         name = compute_region_map(args.results, args.design, samples=args.res, overwrite=True)
         if not args.quiet:
-            print(f"{args.results}: stored /regions/{name}")
+            print(_printable(f"{args.results}: stored /regions/{name}"))
         return EXIT_OK
     name = compute_map(args.results, args.design, axes=axes,
                        resolution=61 if args.res is None else args.res, span=args.span,
                        frame=args.frame, overwrite=True)  # fmt: skip
     if not args.quiet:
-        print(f"{args.results}: stored /maps/{name}")
+        print(_printable(f"{args.results}: stored /maps/{name}"))
     return EXIT_OK
 
 
@@ -253,19 +373,23 @@ def _add_map(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
         "decay rate) through a stored design and store it under /maps/<name>.",
     )  # fmt: skip
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
-    p.add_argument("--design", required=True, metavar="ID", help="design id, e.g. design0")
+    p.add_argument("--design", type=_name, required=True, metavar="ID",
+                   help="design id, e.g. design0")  # fmt: skip
     p.add_argument("--axes", default="kpas,kdas",
                    help="two gains, e.g. kpas,kdas; or s1,s2 for the grasp-region map of the "
                    "design's gripper over the two contact positions (seed 004)")  # fmt: skip
-    p.add_argument("--res", type=int, default=None, metavar="N",
-                   help="grid points per axis (default 61); for s1,s2 the boundary samples "
-                   "(default: the study's [search] samples)")  # fmt: skip
+    p.add_argument("--res", type=_bounded_int(2, MAX_MAP_RESOLUTION), default=None,
+                   metavar="N",
+                   help=f"grid points per axis, 2 to {MAX_MAP_RESOLUTION} (default 61); for "
+                   f"s1,s2 the boundary samples, 3 to {MAX_REGION_SAMPLES} (default: the "
+                   "study's [search] samples)")  # fmt: skip
     p.add_argument("--frame", choices=("certified", "stable", "auto"), default="certified",
                    help="frame the axes on the certified region (what the design "
                    "guarantees), the wider exactly-stable region, or the plain spans")  # fmt: skip
     p.add_argument("--span", type=_spans, default=2.0, metavar="S[,S]",
                    help="relative half-range of the axes where no region edge frames them, "
                    "one value or one per axis (default 2)")  # fmt: skip
+    _add_trust(p)
     p.set_defaults(handler=_map)
 
 
@@ -291,7 +415,7 @@ def _plot(args: argparse.Namespace) -> int:
     )
     files = write_figures(args.results, out)
     if not args.quiet:
-        print(f"{len(files)} files in {out}")
+        print(_printable(f"{len(files)} files in {Path(out).resolve()}"))
     return EXIT_OK
 
 
@@ -304,6 +428,7 @@ def _add_plot(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default: RESULTS without .h5 + _figures)")  # fmt: skip
+    _add_trust(p)
     p.set_defaults(handler=_plot)
 
 
@@ -313,7 +438,7 @@ def _report(args: argparse.Namespace) -> int:
 
     page = write_report(args.results, args.out)
     if not args.quiet:
-        print(page)
+        print(_printable(Path(page).resolve()))
     return EXIT_OK
 
 
@@ -327,6 +452,7 @@ def _add_report(subparsers: argparse._SubParsersAction, common: argparse.Argumen
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
     p.add_argument("--out", type=Path, default=None, metavar="FILE",
                    help="the page (default: RESULTS without .h5 + _report.html)")  # fmt: skip
+    _add_trust(p)
     p.set_defaults(handler=_report)
 
 
@@ -336,7 +462,7 @@ def _export(args: argparse.Namespace) -> int:
 
     files = export_tables(args.results, args.csv)
     if not args.quiet:
-        print("\n".join(str(f) for f in files))
+        print("\n".join(_printable(f) for f in files))
     return EXIT_OK
 
 
@@ -356,12 +482,13 @@ def _thresholds(args: argparse.Namespace) -> int:
     from codesign.app.thresholds import study_threshold_curves, write_threshold_outputs
 
     s = study.load(args.study, _overrides(args))
+    _study_warnings(args, s, "thresholds runs")
     out = args.out if args.out is not None else Path("results") / f"{s.name}_thresholds"
     curves = study_threshold_curves(s)
     table, files = write_threshold_outputs(curves, out, s.name)
     if not args.quiet:
         print(table)
-        print(f"{len(files)} files in {out}")
+        print(_printable(f"{len(files)} files in {Path(out).resolve()}"))
     return EXIT_OK
 
 
@@ -406,21 +533,53 @@ def build_parser() -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
     """
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     common.add_argument(
-        "-q", "--quiet", action="store_true", help="print only errors (no progress, no summary)"
-    )
-    parser = argparse.ArgumentParser(
+        "-q", "--quiet", action="store_true",
+        help="print only errors and warnings (no progress, no summary, no solver output)",
+    )  # fmt: skip
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="on an internal error, print the traceback")  # fmt: skip
+    parser = _Parser(
         prog="codesign",
         description="Co-design planar grippers and their PD grasp controllers.",
         epilog="Exit codes: 0 success, 1 no feasible design, 2 bad input, 3 internal error "
-        "(a bug), 130 interrupted.",
+        "(a bug), 130 interrupted (128 + signal).",
     )
     parser.add_argument("--version", action="version", version=f"codesign {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error, print the traceback (any verb)")  # fmt: skip
     subparsers = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
     for add in VERBS:
         add(subparsers, common)
     return parser
+
+
+@contextlib.contextmanager
+def _silenced(quiet: bool) -> Iterator[None]:
+    """With ``quiet``, send what Python code prints (CasADi's and IPOPT's too) nowhere."""
+    if not quiet:
+        yield
+        return
+    sink = io.StringIO()
+    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        yield
+
+
+_REBUILDING_VERBS = ("simulate", "map", "plot", "report")
+"""Read verbs that rebuild designs from the stored study: untrusted code is refused first."""
+
+
+def _verb(args: argparse.Namespace) -> int:
+    """Run the verb's handler (read verbs with ``--trust`` as given, default off)."""
+    if not hasattr(args, "trust"):
+        return args.handler(args)
+    from codesign.app.stored import check_trust, trusting
+
+    with trusting(args.trust):
+        if args.verb in _REBUILDING_VERBS:
+            check_trust(args.results)
+        return args.handler(args)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -435,30 +594,41 @@ def main(argv: Sequence[str] | None = None) -> int:
     -------
     int
         The exit code: :data:`EXIT_OK`, :data:`EXIT_INFEASIBLE`, :data:`EXIT_BAD_INPUT`,
-        :data:`EXIT_INTERNAL` or :data:`EXIT_INTERRUPTED` (``--help`` and ``--version``
-        return 0).
+        :data:`EXIT_INTERNAL`, :data:`EXIT_INTERRUPTED` or 128 + a signal's number
+        (``--help`` and ``--version`` return 0).
     """
     parser = build_parser()
     try:
         args = parser.parse_args(None if argv is None else list(argv))
     except SystemExit as exc:  # --help, --version (0) or a usage error (2, already printed)
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    err = sys.stderr
+    args.stderr = err
     try:
-        return args.handler(args)
+        with _silenced(args.quiet):
+            return _verb(args)
     except RunInterrupted as exc:
-        _error(args.verb, exc)
+        _error(args.verb, exc, err)
         return 128 + exc.signum
     except (CodesignError, OSError) as exc:
-        _error(args.verb, exc)
+        _error(args.verb, exc, err)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        _error(args.verb, "out of memory: the request is too large for this machine (a "
+               "study's work is bounded by codesign check; lower the sizes)", err)  # fmt: skip
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"codesign {args.verb}: interrupted", file=sys.stderr)
+        print(f"codesign {args.verb}: interrupted", file=err)
         return EXIT_INTERRUPTED
-    except Exception as exc:  # an internal fault: show it, and say it is a bug
-        import traceback
+    except (Exception, SystemExit) as exc:  # an internal fault: say it is a bug
+        if args.debug:
+            import traceback
 
-        traceback.print_exc(file=sys.stderr)
-        message = " ".join(f"{type(exc).__name__}: {exc}".split())
+            traceback.print_exception(exc, file=err)
+        message = _one_line(f"{type(exc).__name__}: {exc}")
+        hint = (
+            "the traceback above" if args.debug else "the output of the same command with --debug"
+        )
         print(f"codesign {args.verb}: internal error ({message}); this is a bug in codesign, "
-              "please report it with the traceback above", file=sys.stderr)  # fmt: skip
+              f"please report it with {hint}", file=err)  # fmt: skip
         return EXIT_INTERNAL

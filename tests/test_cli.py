@@ -92,3 +92,46 @@ def test_python_dash_m_codesign_runs_the_cli():
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("ok: ")
+
+
+# ---- one-line usage errors, --debug, --trust ----
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [[], ["frobnicate"], ["check"], ["map", "x.h5", "--design", "d", "--res", "0"]],
+    ids=["none", "unknown", "bare", "typed"],
+)
+def test_usage_errors_are_one_line_with_the_usage(argv, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1
+    assert ": error: " in err and "usage: codesign" in err
+
+
+def test_debug_is_accepted_before_and_after_the_verb(capsys):
+    assert main(["--debug", "check", "--quiet", str(STUDIES[0])]) == 0
+    assert main(["check", "--debug", "--quiet", str(STUDIES[0])]) == 0
+    assert capsys.readouterr() == ("", "")
+
+
+@pytest.mark.parametrize("verb", ["show", "plot", "map", "simulate", "report"])
+def test_the_read_verbs_offer_trust(verb, capsys):
+    assert main([verb, "--help"]) == 0
+    assert "--trust" in capsys.readouterr().out
+
+
+def test_check_warns_that_a_topology_module_runs(tmp_path, capsys):
+    (tmp_path / "jaw.py").write_text("from gripper_topologies.parallel_jaw import build\n")
+    study_path = tmp_path / "with_module.toml"
+    study_path.write_text(
+        "[object]\nshape = 'circle'\nr = 0.04\npose = [0.0, 0.12, 0.0]\nmass = 0.2\n\n"
+        "[contact]\nG = 1e6\nnu = 0.45\nmu = 0.6\nf_min = 1.0\nf_max = 20.0\n\n"
+        "[gripper]\ntopology = 'jaw.py'\n"
+    )
+    assert main(["check", str(study_path)]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith(f"ok: {study_path}")
+    (line,) = err.splitlines()
+    assert line.startswith(f"codesign check: warning: {study_path}: gripper.topology is the")
+    assert "jaw.py" in line and "with your rights" in line
