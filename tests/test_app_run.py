@@ -204,9 +204,11 @@ def test_an_internal_fault_exits_3_and_asks_for_a_report(tiny_run, capsys, monke
 
     monkeypatch.setattr(codesign.app, "summary", broken)
     assert main(["show", str(tiny_run)]) == 3
+    err = _one_line_error(capsys)  # one line; the traceback only under --debug
+    assert "TypeError: an internal fault" in err and "bug" in err and "report" in err
+    assert main(["--debug", "show", str(tiny_run)]) == 3
     err = capsys.readouterr().err
     assert "Traceback" in err and "TypeError: an internal fault" in err
-    assert "this is a bug in codesign, please report it" in err.strip().splitlines()[-1]
 
 
 def test_resume_refuses_a_changed_study_and_names_what_changed(tiny_run, tmp_path, capsys):
