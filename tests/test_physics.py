@@ -2,7 +2,7 @@
 
 Energy, overlaps, inertia and eigenvalues here come from ``tests/reference.py``
 (numpy, from MODEL.md), never from ``codesign.model``; the simulator
-(``codesign.simulate``) only integrates.
+(``codesign.stability.Simulator``) only integrates.
 """
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from codesign.simulate import Simulator
 from reference import Reference, random_equilibrium
 from scipy.integrate import solve_ivp
 
 import gripper_topologies
 from codesign.contact import HertzCoulomb, HertzWalton, LinearSpring
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
+from codesign.stability import Simulator
 
 CONSERVATIVE = {
     "linear-springs": LinearSpring(k_n=2e4, k_t=1e4, mu=0.8),

@@ -178,7 +178,7 @@ def test_demo_design_read_back_from_hdf5_matches_the_reference(demo_file):
     below 1e-8 of the largest contact force.
     """
     import gripper_topologies
-    from codesign import figures
+    from codesign.app import stored as app_stored
 
     point, law, topology, stored = _read_design(demo_file, "design0")
     ref = Reference(gripper_topologies.load(topology), law)
@@ -189,7 +189,7 @@ def test_demo_design_read_back_from_hdf5_matches_the_reference(demo_file):
     np.testing.assert_allclose(stored["f_n"], forces[:, 0], rtol=TOL)
     np.testing.assert_allclose(stored["f_t"], forces[:, 1], rtol=TOL, atol=TOL * forces.max())
     np.testing.assert_allclose(want.residual, 0.0, atol=TOL * forces.max())
-    model, rebuilt, _shape = figures.design_point(demo_file, "design0", check=False)
+    model, rebuilt, _shape = app_stored.design_point(demo_file, "design0", check=False)
     lin = model.linearize(rebuilt)
     for name in ("D", "Kp", "Kd"):
         assert rel_error(getattr(lin, name), getattr(want, name)) < TOL, name
