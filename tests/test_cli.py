@@ -55,7 +55,8 @@ def test_check_on_all_shipped_studies_returns_0(capsys):
     assert STUDIES
     assert main(["check", *map(str, STUDIES)]) == 0
     out, err = capsys.readouterr()
-    assert err == ""
+    # no warning about the studies themselves (a results file left by `make demo` is noted)
+    assert all("results file" in line and "exists" in line for line in err.splitlines()), err
     lines = out.splitlines()
     assert len(lines) == len(STUDIES)
     for line, path in zip(lines, STUDIES, strict=True):
