@@ -422,6 +422,7 @@ class ResultsFile:
         if not self.path.exists():
             raise FileNotFoundError(f"codesign.results.open: no file {self.path}")
         self._f = h5py.File(self.path, "r")
+        self._fold_journal()
         version = L.read_attr(self._f, "format_version")
         if version is None:
             self._f.close()
@@ -440,6 +441,28 @@ class ResultsFile:
                 stacklevel=3,
             )
 
+    def _fold_journal(self) -> None:
+        """An unfinished run's file is read with its journal folded in (in memory).
+
+        The units a run stored since its file was last committed are in the
+        journal ``<file>.journal`` (see :class:`codesign.results.ResultsWriter`);
+        the view shows them as :meth:`ResultsWriter.resume` will. The file itself
+        is not changed.
+        """
+        run_id = L.read_attr(self._f, "run_id")
+        if not run_id or L.read_attr(self._f, "status") == L.STATUS_COMPLETE:
+            return
+        records = L.read_journal(self.path, str(run_id))
+        after = int(L.read_attr(self._f, "journal_seq", 0))
+        if not any(int(r["seq"]) > after for r in records):
+            return
+        from codesign.results._writer import replay
+
+        self._f.close()
+        self._f = L.memory_file(self.path.read_bytes())
+        if L.read_attr(self._f, "run_id") == run_id:  # still the same run's file
+            replay(self._f, records, int(L.read_attr(self._f, "journal_seq", 0)))
+
     # ---- root attributes ------------------------------------------------------
 
     def _root(self, key: str) -> Any:
@@ -447,7 +470,7 @@ class ResultsFile:
 
     @property
     def status(self) -> str:
-        """``"running"``, ``"complete"`` or ``"failed: <reason>"``."""
+        """``"running"``, ``"interrupted"``, ``"complete"`` or ``"failed: <reason>"``."""
         return self._root("status")
 
     @property

@@ -14,6 +14,8 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import time
+import uuid
 from collections import defaultdict
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -24,11 +26,18 @@ import h5py
 import numpy as np
 
 import codesign
-from codesign.errors import ResultsError
+from codesign.errors import ResultsError, RunInterrupted
 from codesign.results import _layout as L
 from codesign.results._design import check_bundle, design_record, fill_bundle, fill_design
 
-__all__ = ["RESERVED_NAMES", "FeasibilityRow", "ResultsWriter"]
+__all__ = [
+    "COMMIT_INTERVAL",
+    "COMMIT_SHARE",
+    "RESERVED_NAMES",
+    "FeasibilityRow",
+    "ResultsWriter",
+    "replay",
+]
 
 RESERVED_NAMES = frozenset(
     {"dimension_names", "dimension_units", "cells", "cell_lower", "cell_upper", "edges",
@@ -132,6 +141,90 @@ def _single_line(text: str, limit: int = 400) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+_CAST = {"bool": bool, "int": int, "float": L.optional_float, "str": str}
+
+COMMIT_INTERVAL = 10.0
+"""Least time between two periodic commits of a run's file [s] (see :class:`ResultsWriter`)."""
+COMMIT_SHARE = 0.05
+"""Most of the run's time that periodic commits may take (a big file commits less often)."""
+
+
+def _store_units(f: h5py.File, units: list[dict]) -> None:
+    """Write checked units (journal records) into the tables of ``f``, ``done`` last."""
+    groups: dict[str, list] = defaultdict(list)
+    for unit in units:
+        groups[unit["scenario"]].append(unit)
+    for name, group in groups.items():
+        g = f["feasibility"][name]
+        lo = min(u["combination"] for u in group)
+        hi = max(u["combination"] for u in group) + 1
+        for ds, _, kind, _ in _SCALARS:
+            block = g[ds].asstr()[lo:hi] if kind == "str" else g[ds][lo:hi]
+            block = np.array(block, dtype=object if kind == "str" else block.dtype)
+            for u in group:
+                block[u["combination"] - lo, u["cell"]] = u["values"][ds]
+            g[ds][lo:hi] = block
+        for ds in _VECTORS:
+            block = g[ds][lo:hi]
+            for u in group:
+                block[u["combination"] - lo, u["cell"]] = np.asarray(u["values"][ds], dtype=float)
+            g[ds][lo:hi] = block
+        done = g["done"][lo:hi]
+        for u in group:
+            done[u["combination"] - lo, u["cell"]] = True
+        g["done"][lo:hi] = done
+
+
+def _store_log(f: h5py.File, lines: list[str]) -> None:
+    """Append lines to ``/log`` of ``f`` (created on first use)."""
+    if "log" not in f:
+        g = f.create_group("log")
+        line = g.create_dataset("line", shape=(0,), maxshape=(None,), chunks=(256,),
+                                dtype=np.int64)  # fmt: skip
+        line.attrs["units"] = "1"
+        line.make_scale("line")
+        text = g.create_dataset("text", shape=(0,), maxshape=(None,), chunks=(256,),
+                                dtype=h5py.string_dtype())  # fmt: skip
+        text.attrs["units"] = ""
+        text.dims[0].attach_scale(line)
+    g = f["log"]
+    n = g["text"].shape[0]
+    for name in ("line", "text"):
+        g[name].resize((n + len(lines),))
+    g["line"][n:] = np.arange(n, n + len(lines))
+    g["text"][n:] = lines
+
+
+def _fits(f: h5py.File, unit: dict) -> bool:
+    """A journalled unit has a table and a place in it (else it is not done)."""
+    g = f["feasibility"].get(unit.get("scenario", ""))
+    if not isinstance(g, h5py.Group) or "done" not in g:
+        return False
+    m, n_cells = g["done"].shape
+    return 0 <= unit["combination"] < m and 0 <= unit["cell"] < n_cells
+
+
+def replay(f: h5py.File, records: list[dict], after: int) -> int:
+    """Fold journal records numbered above ``after`` into the in-memory file ``f``.
+
+    Returns the last ``seq`` folded (``after`` if none). Records are applied in
+    order; each is a whole unit chunk or a batch of log lines, so a file with
+    some records folded is one that the writer could have written.
+    """
+    last = after
+    for record in records:
+        seq = int(record["seq"])
+        if seq <= last:
+            continue
+        if record.get("op") == "units":
+            _store_units(f, [u for u in record["units"] if _fits(f, u)])
+        elif record.get("op") == "log":
+            _store_log(f, [str(line) for line in record["lines"]])
+        last = seq  # a record this version does not know is skipped
+    f.attrs["journal_seq"] = last
+    return last
+
+
 class ResultsWriter:
     """Writer of one results file (HDF5), as a context manager.
 
@@ -151,9 +244,27 @@ class ResultsWriter:
             out.complete()
 
     The root attribute ``status`` is ``"running"`` until :meth:`complete`; an
-    exception inside the ``with`` block sets ``"failed: <reason>"`` and
+    exception inside the ``with`` block sets ``"failed: <reason>"`` (a
+    :class:`~codesign.errors.RunInterrupted` sets ``"interrupted"``) and
     re-raises; a killed process leaves ``"running"``. :meth:`resume` reopens such
     a file.
+
+    **Crash safety.** The file on disk is never modified in place. The writer
+    holds it in memory and *commits* it — writes a complete image to a temporary
+    file beside it, syncs it, and renames it over the file — on creation, on
+    resume, after :meth:`start_feasibility`, every :data:`COMMIT_INTERVAL`
+    seconds at most (and never more than :data:`COMMIT_SHARE` of the time), and
+    on :meth:`close` / :meth:`complete`. What must survive a kill in between —
+    each work unit of :meth:`append_feasibility` and each :meth:`append_log` — is
+    first appended to the journal ``<file>.journal`` (checksummed records,
+    synced one by one) and only then to the tables in memory. A process killed
+    at any instruction thus leaves the last committed file, intact, and a journal
+    whose last record may be torn; :meth:`resume` (and :func:`codesign.results.open`)
+    fold the journal's valid records into the file, and a torn record's unit is
+    simply not done. Designs, maps and timings are committed with the next commit
+    (a resumed run writes them again). The journal is also the writer's lock: a
+    second writer of the same file fails at once. It is deleted when the writer
+    closes with everything committed.
 
     Parameters
     ----------
@@ -171,7 +282,7 @@ class ResultsWriter:
     FileExistsError
         ``path`` exists and ``overwrite`` is False.
     codesign.errors.ResultsError
-        ``study_text`` or ``name`` is not a str.
+        ``study_text`` or ``name`` is not a str, or another run is writing ``path``.
     """
 
     def __init__(self, path, study_text: str, name: str, *, overwrite: bool = False):
@@ -180,56 +291,77 @@ class ResultsWriter:
             raise ResultsError(f"ResultsWriter: study_text must be a str, got {type(study_text)}")
         if not isinstance(name, str) or not name:
             raise ResultsError(f"ResultsWriter: name must be a non-empty str, got {name!r}")
-        if path.exists() and not overwrite:
+
+        def taken() -> bool:  # an empty file is the placeholder of a creation that died
+            return not overwrite and path.exists() and path.stat().st_size > 0
+
+        if taken():
             raise FileExistsError(
                 f"ResultsWriter: {path} exists; pass overwrite=True to replace it or "
                 f"ResultsWriter.resume({str(path)!r}) to continue it"
             )
         path.parent.mkdir(parents=True, exist_ok=True)
-        try:  # exclusive creation: never truncate a file another run made meanwhile
-            f = h5py.File(path, "w" if overwrite else "x")
-        except (FileExistsError, BlockingIOError) as exc:
-            raise FileExistsError(
-                f"ResultsWriter: {path} was created by someone else: {exc}"
-            ) from exc
-        except OSError as exc:
-            if "exist" in str(exc).lower():
+        journal = L.Journal.acquire(path)
+        try:
+            if taken():
+                raise FileExistsError(
+                    f"ResultsWriter: {path} was created by someone else meanwhile"
+                )
+            run_id = uuid.uuid4().hex
+            journal.reset(run_id)
+            journal.session()
+            L.remove_temporaries(path)
+            f = L.memory_file()
+            f.attrs["format_version"] = L.FORMAT_VERSION
+            f.attrs["codesign_version"] = codesign.__version__
+            f.attrs["git_hash"] = L.git_hash()
+            f.attrs["study_toml"] = study_text
+            f.attrs["study_name"] = name
+            f.attrs["created"] = L.utc_now()
+            f.attrs["resumed_at"] = ""
+            f.attrs["finished"] = ""
+            f.attrs["status"] = L.STATUS_RUNNING
+            f.attrs["NX_class"] = "NXroot"
+            f.attrs["run_id"] = run_id
+            f.attrs["journal_seq"] = 0
+            for group in _GROUPS:
+                f.create_group(group)
+            f["maps"].attrs["NX_class"] = "NXcollection"
+            self._attach(f, path, resumed=False, journal=journal)
+            empty = path.exists()  # a dead creation's placeholder, replaced below
+            try:
+                self._commit(create=not (overwrite or empty))
+            except FileExistsError as exc:
                 raise FileExistsError(
                     f"ResultsWriter: {path} was created by someone else meanwhile"
                 ) from exc
+        except BaseException:
+            journal.release()
             raise
-        f.attrs["format_version"] = L.FORMAT_VERSION
-        f.attrs["codesign_version"] = codesign.__version__
-        f.attrs["git_hash"] = L.git_hash()
-        f.attrs["study_toml"] = study_text
-        f.attrs["study_name"] = name
-        f.attrs["created"] = L.utc_now()
-        f.attrs["resumed_at"] = ""
-        f.attrs["finished"] = ""
-        f.attrs["status"] = L.STATUS_RUNNING
-        f.attrs["NX_class"] = "NXroot"
-        for group in _GROUPS:
-            f.create_group(group)
-        f["maps"].attrs["NX_class"] = "NXcollection"
-        f.flush()
-        self._attach(f, path, resumed=False)
 
-    def _attach(self, f: h5py.File, path: Path, resumed: bool) -> None:
+    def _attach(self, f: h5py.File, path: Path, resumed: bool, journal: L.Journal) -> None:
         self._f = f
         self.path = path
         self.resumed = resumed
+        self._journal = journal
+        self._committed_at = time.monotonic()
+        self._commit_cost = 0.0
+        self._dirty = True
         objects = f["object"]
         order = sorted(objects, key=lambda n: int(objects[n].attrs["index"]))
         self._scenarios = list(order)
 
     @classmethod
     def resume(cls, path) -> ResultsWriter:
-        """Reopen a file that is not complete (``running`` or ``failed: …``) to continue it.
+        """Reopen a file that is not complete (``running``, ``interrupted``, ``failed: …``).
 
-        Re-declaring objects, combinations and the feasibility tables checks them
-        against the stored ones (an error if the study changed) and writes
-        nothing; :meth:`done` and :meth:`pending` tell which work units are
-        stored; designs and maps written again replace the stored ones.
+        The journal's valid records (the units and log lines stored since the
+        file's last commit) are folded into the file first; a unit whose record
+        is torn or missing is simply not done. Re-declaring objects, combinations
+        and the feasibility tables checks them against the stored ones (an error
+        if the study changed) and writes nothing; :meth:`done` and
+        :meth:`pending` tell which work units are stored; designs and maps
+        written again replace the stored ones.
 
         Raises
         ------
@@ -238,12 +370,21 @@ class ResultsWriter:
         ValueError
             Not a codesign results file, another format version (a file of another
             layout cannot be continued in this one), or the run is already complete.
+        codesign.errors.ResultsError
+            Another run is writing the file.
         """
         path = Path(path)
         if not path.exists():
             raise FileNotFoundError(f"ResultsWriter.resume: no file {path}")
-        f = h5py.File(path, "r+")
+        journal = L.Journal.acquire(path)
+        f = None
         try:
+            try:
+                f = L.memory_file(path.read_bytes())
+            except OSError as exc:
+                raise ResultsError(
+                    f"ResultsWriter.resume: {path} is not an HDF5 file ({exc})"
+                ) from exc
             version = L.read_attr(f, "format_version")
             if version is None or str(version) != L.FORMAT_VERSION:
                 raise ResultsError(
@@ -253,17 +394,47 @@ class ResultsWriter:
                 )
             status = L.read_attr(f, "status", "")
             if status == L.STATUS_COMPLETE:
+                journal.release(remove=True)  # a complete file's journal is stale
                 raise ResultsError(f"ResultsWriter.resume: {path} is already complete")
+            run_id = L.read_attr(f, "run_id", "")
+            if not run_id:
+                run_id = uuid.uuid4().hex
+                f.attrs["run_id"] = run_id
+            folded = int(L.read_attr(f, "journal_seq", 0))
+            records = journal.load(run_id)
+            journal.seq = max(journal.seq, folded)
+            replay(f, records, folded)
+            journal.session()
+            L.remove_temporaries(path)
             f.attrs["status"] = L.STATUS_RUNNING
             f.attrs["resumed_at"] = L.utc_now()
             f.attrs["finished"] = ""
-            f.flush()
+            writer = cls.__new__(cls)
+            writer._attach(f, path, resumed=True, journal=journal)
+            writer._commit()
         except BaseException:
-            f.close()
+            if f is not None and f.id.valid:
+                f.close()
+            journal.release()
             raise
-        writer = cls.__new__(cls)
-        writer._attach(f, path, resumed=True)
         return writer
+
+    # ---- commits -----------------------------------------------------------
+
+    def _commit(self, *, create: bool = False) -> None:
+        """Store the in-memory file atomically (see the class notes)."""
+        start = time.monotonic()
+        L.commit_image(self._f, self.path, create=create)
+        self._committed_at = time.monotonic()
+        self._commit_cost = self._committed_at - start
+        self._dirty = False
+
+    def _changed(self) -> None:
+        """Note a change in memory; commit it if the last commit is old enough."""
+        self._dirty = True
+        wait = max(COMMIT_INTERVAL, self._commit_cost / COMMIT_SHARE)
+        if time.monotonic() - self._committed_at >= wait:
+            self._commit()
 
     # ---- state -------------------------------------------------------------
 
@@ -314,7 +485,7 @@ class ResultsWriter:
         f = self._writable()
         if name not in f[parent]:
             fill(f[parent].create_group(name))
-            f.flush()
+            self._dirty = True
             return True
         if not self.resumed:
             raise ResultsError(f"ResultsWriter: /{parent}/{name} is already written")
@@ -620,7 +791,7 @@ class ResultsWriter:
                         f"ResultsWriter.resume: /feasibility/{name} has shape {g['done'].shape},"
                         f" expected {(m, n_cells)}"
                     )
-        f.flush()
+        self._commit()  # the tables exist on disk before the first unit is journalled
 
     def _table(self, scenario) -> h5py.Group:
         name = self._scenario(scenario)
@@ -678,10 +849,11 @@ class ResultsWriter:
         return out
 
     def append_feasibility(self, rows: Iterable) -> int:
-        """Store a chunk of work units at their (scenario, combination, cell) and flush.
+        """Store a chunk of work units at their (scenario, combination, cell).
 
-        The unit's values are written first and its ``done`` flag last, so a unit
-        interrupted half-way is not marked done. Storing a unit again replaces it.
+        The chunk is checked, appended to the journal as one record (synced to
+        disk: from then on it survives a kill) and then written to the tables,
+        with the ``done`` flag of each unit. Storing a unit again replaces it.
 
         Parameters
         ----------
@@ -693,56 +865,41 @@ class ResultsWriter:
             Number of units written.
         """
         f = self._writable()
-        groups: dict[str, list] = defaultdict(list)
+        units = []
         for row in rows:
             missing = [a for a in _REQUIRED if not hasattr(row, a)]
             if missing:
                 raise ResultsError(f"append_feasibility: a row lacks {missing}: {row!r}")
-            g = self._table(row.scenario)
+            name = self._scenario(row.scenario)
+            g = self._table(name)
             m, n_cells = g["done"].shape
             j, c = int(row.combination), int(row.cell)
             if not (0 <= j < m and 0 <= c < n_cells):
                 raise ResultsError(
                     f"append_feasibility: unit (combination {j}, cell {c}) of "
-                    f"{self._scenario(row.scenario)!r} outside its ({m}, {n_cells}) table"
+                    f"{name!r} outside its ({m}, {n_cells}) table"
                 )
-            groups[self._scenario(row.scenario)].append((j, c, row))
-        written = 0
-        for name, units in groups.items():
-            g = f["feasibility"][name]
-            lo = min(j for j, _, _ in units)
-            hi = max(j for j, _, _ in units) + 1
+            values = {}
             for ds, attr, kind, _ in _SCALARS:
-                block = g[ds].asstr()[lo:hi] if kind == "str" else g[ds][lo:hi]
-                block = np.array(block, dtype=object if kind == "str" else block.dtype)
-                for j, c, row in units:
-                    value = getattr(row, attr, _DEFAULTS.get(attr))
-                    if kind == "float":
-                        value = L.optional_float(value)
-                    elif kind == "str":
-                        value = str(value)
-                    block[j - lo, c] = value
-                g[ds][lo:hi] = block
+                values[ds] = _CAST[kind](getattr(row, attr, _DEFAULTS.get(attr)))
             for ds in _VECTORS:
                 n = g[ds].shape[2]
-                block = g[ds][lo:hi]
-                for j, c, row in units:
-                    value = getattr(row, ds, None)
-                    v = np.full(n, np.nan) if value is None else np.asarray(value, dtype=float)
-                    if v.shape != (n,):
-                        raise ResultsError(
-                            f"append_feasibility: {ds} of unit ({j}, {c}) of {name!r} must have "
-                            f"{n} entries, got shape {v.shape}"
-                        )
-                    block[j - lo, c] = v
-                g[ds][lo:hi] = block
-            done = g["done"][lo:hi]
-            for j, c, _ in units:
-                done[j - lo, c] = True
-            g["done"][lo:hi] = done
-            written += len(units)
-        f.flush()
-        return written
+                value = getattr(row, ds, None)
+                v = np.full(n, np.nan) if value is None else np.asarray(value, dtype=float)
+                if v.shape != (n,):
+                    raise ResultsError(
+                        f"append_feasibility: {ds} of unit ({j}, {c}) of {name!r} must have "
+                        f"{n} entries, got shape {v.shape}"
+                    )
+                values[ds] = [float(x) for x in v]
+            units.append({"scenario": name, "combination": j, "cell": c, "values": values})
+        if not units:
+            return 0
+        seq = self._journal.append({"op": "units", "units": units})
+        _store_units(f, units)
+        f.attrs["journal_seq"] = seq
+        self._changed()
+        return len(units)
 
     # ---- designs, maps, timings ---------------------------------------------
 
@@ -794,7 +951,7 @@ class ResultsWriter:
         except BaseException:  # never leave a half-written design behind
             del self._file["designs"][name]
             raise
-        self._file.flush()
+        self._changed()
 
     def write_map(self, name, gain_map, *, design=None) -> None:
         """Store a stability map on its grid: ``/maps/<name>``.
@@ -819,7 +976,7 @@ class ResultsWriter:
         check_bundle(bundle)
         fill_bundle(self._replace("maps", name), bundle, design=design)
         L.mark_nexus_parent(self._file, self._file["maps"], name)
-        self._file.flush()
+        self._changed()
 
     def write_region_map(self, name, region_map) -> None:
         """Store a grasp-region map over the contact positions: ``/regions/<name>``.
@@ -837,7 +994,7 @@ class ResultsWriter:
         self._writable().require_group("regions")
         fill_bundle(self._replace("regions", name), bundle)
         L.mark_nexus_parent(self._file, self._file["regions"], name)
-        self._file.flush()
+        self._changed()
 
     def note(self, key: str, text: str) -> None:
         """Record a root attribute about the run itself (e.g. ``forced_resume``)."""
@@ -845,7 +1002,7 @@ class ResultsWriter:
         if key in ("status", "study_toml", "format_version", "created", "finished"):
             raise ResultsError(f"note: {key!r} is managed by the writer")
         self._writable().attrs[key] = _single_line(text, 2000)
-        self._file.flush()
+        self._changed()
 
     def append_log(self, text: str) -> int:
         """Append what the solvers printed (one entry per non-empty line) to ``/log/text``.
@@ -857,23 +1014,10 @@ class ResultsWriter:
         if not lines:
             return 0
         f = self._writable()
-        if "log" not in f:
-            g = f.create_group("log")
-            line = g.create_dataset("line", shape=(0,), maxshape=(None,), chunks=(256,),
-                                    dtype=np.int64)  # fmt: skip
-            line.attrs["units"] = "1"
-            line.make_scale("line")
-            text = g.create_dataset("text", shape=(0,), maxshape=(None,), chunks=(256,),
-                                    dtype=h5py.string_dtype())  # fmt: skip
-            text.attrs["units"] = ""
-            text.dims[0].attach_scale(line)
-        g = f["log"]
-        n = g["text"].shape[0]
-        for name in ("line", "text"):
-            g[name].resize((n + len(lines),))
-        g["line"][n:] = np.arange(n, n + len(lines))
-        g["text"][n:] = lines
-        self._file.flush()
+        seq = self._journal.append({"op": "log", "lines": lines})
+        _store_log(f, lines)
+        f.attrs["journal_seq"] = seq
+        self._changed()
         return len(lines)
 
     @staticmethod
@@ -923,7 +1067,7 @@ class ResultsWriter:
         L.put(g, "total_force", np.asarray(plan.total_force, dtype=float), "N^2", **on)
         best_s = np.full(indices.shape[1], np.nan) if best is None else np.asarray(best.s, float)
         L.put(g, "best_s", best_s, "1", dims=("contact",))
-        self._file.flush()
+        self._changed()
 
     def write_refinement(self, refined, designs: Mapping[int, str] | None = None) -> None:
         """Store the refinement's outcome per object: ``/refinement``.
@@ -966,7 +1110,7 @@ class ResultsWriter:
               "1/s", **on)  # fmt: skip
         L.put(g, "design", np.array([designs.get(i, "") for i in range(len(cases))], dtype=str),
               "", **on)  # fmt: skip
-        self._file.flush()
+        self._changed()
 
     def write_timings(self, timings: Mapping[str, float] | None = None, /, **named: float) -> None:
         """Store (or replace) named wall times [s]: ``/timings/<name>``."""
@@ -982,7 +1126,7 @@ class ResultsWriter:
             if key in g:
                 del g[key]
             L.put(g, key, seconds, "s")
-        self._file.flush()
+        self._changed()
 
     # ---- the end -------------------------------------------------------------
 
@@ -1007,20 +1151,44 @@ class ResultsWriter:
                         )
         f.attrs["status"] = L.STATUS_COMPLETE
         f.attrs["finished"] = L.utc_now()
-        f.flush()
+        for key in ("run_id", "journal_seq"):  # bookkeeping of an unfinished run only
+            if key in f.attrs:
+                del f.attrs[key]
+        self._commit()
+        self._journal.release(remove=True)
 
     def fail(self, reason: str) -> None:
-        """Mark the run failed: root ``status = "failed: <reason>"`` (one line)."""
+        """Mark the run failed: root ``status = "failed: <reason>"`` (one line; resumable)."""
         f = self._file
         f.attrs["status"] = f"{L.STATUS_FAILED}: {_single_line(reason)}"
         f.attrs["finished"] = L.utc_now()
-        f.flush()
+        self._dirty = True
+
+    def interrupt(self) -> None:
+        """Mark the run stopped on a signal: root ``status = "interrupted"`` (resumable)."""
+        f = self._file
+        f.attrs["status"] = L.STATUS_INTERRUPTED
+        f.attrs["finished"] = L.utc_now()
+        self._dirty = True
 
     def close(self) -> None:
-        """Flush and close the file (the status is left as it is)."""
-        if self._f.id.valid:
-            self._f.flush()
+        """Commit what is not committed yet and close the file (the status is left as it is).
+
+        With everything committed the journal is deleted; if the commit fails
+        (e.g. the disk is full) the journal is kept and the file stays resumable.
+        """
+        if not self._f.id.valid:
+            self._journal.release()
+            return
+        try:
+            if self._dirty and L.read_attr(self._f, "status") != L.STATUS_COMPLETE:
+                self._commit()
+        except BaseException:
+            self._journal.release()
+            raise
+        finally:
             self._f.close()
+        self._journal.release(remove=True)
 
     def __enter__(self) -> ResultsWriter:
         return self
@@ -1028,7 +1196,10 @@ class ResultsWriter:
     def __exit__(self, exc_type, exc, tb) -> bool:
         try:
             if exc_type is not None and self._f.id.valid and self.status != L.STATUS_COMPLETE:
-                self.fail(f"{exc_type.__name__}: {exc}")
+                if issubclass(exc_type, RunInterrupted):
+                    self.interrupt()
+                else:
+                    self.fail(f"{exc_type.__name__}: {exc}")
         finally:
             self.close()
         return False
