@@ -58,19 +58,39 @@ hands each child the parent's *current* ``sys.path`` and main module, whereas
 ``"forkserver"`` freezes them when its server first starts, for every later pool
 of the process. Its cost — one interpreter start and imports per worker, once
 per executor (about 0.5 s) — is negligible next to a study.
+
+**Workers die with their parent.** Pool workers ignore SIGINT (a terminal's
+Ctrl-C reaches the whole process group; the parent decides what it means) and
+are started with SIGINT blocked, so not even their start-up sees it. On Linux
+each worker asks the kernel for SIGKILL when its parent dies
+(``prctl(PR_SET_PDEATHSIG)``); elsewhere a watchdog thread ends it within a
+second of its parent's death. An executor left by an exception kills its
+workers at once instead of waiting for the units in flight, so a killed or
+interrupted run leaves no process behind (nor the pipes they would hold open).
+
+**Stopping.** :attr:`Executor.stop_check`, if set, is called in this process
+between units and, while a pool or cluster works, every :data:`POLL_INTERVAL`
+seconds; if it raises (e.g. :class:`codesign.errors.RunInterrupted` after a
+signal), the remaining units are cancelled and its exception propagates, as
+for ``on_result``.
 """
 
 from __future__ import annotations
 
 import abc
 import concurrent.futures as cf
+import contextlib
+import ctypes
 import hashlib
 import multiprocessing
 import numbers
 import os
 import pickle
 import reprlib
+import signal
+import sys
 import threading
+import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -99,6 +119,11 @@ STATE_CACHE_SIZE = 4
 
 SCHEDULER_SCHEMES = ("tcp", "tls", "ucx", "ws", "wss")
 """Dask address schemes accepted by :func:`make_executor`."""
+
+POLL_INTERVAL = 0.2
+"""Seconds between two calls of :attr:`Executor.stop_check` while a pool works [s]."""
+
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
 # ---------------------------------------------------------------------------
@@ -189,6 +214,51 @@ def _run_unit(fn: Callable[[Any, Any], Any], unit: Any, key: str | None, payload
         return fn(state, unit)
 
 
+def _parent_death_signal(signum: int) -> bool:
+    """Ask the kernel to send ``signum`` to this process when its parent dies (Linux)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_PDEATHSIG, signum, 0, 0, 0) == 0
+    except (OSError, AttributeError):  # pragma: no cover - no libc prctl
+        return False
+
+
+def _watch_parent(parent: int) -> None:
+    """End this process within a second of its parent's death (the portable fallback)."""
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    os._exit(1)
+
+
+def _worker_init(parent: int) -> None:
+    """Initializer of every pool worker: ignore SIGINT, die with the parent ``parent``."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked at the spawn
+    if not _parent_death_signal(signal.SIGKILL):
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
+
+
+@contextlib.contextmanager
+def _sigint_blocked():
+    """Block SIGINT in this thread meanwhile (processes spawned now inherit the mask).
+
+    A SIGINT that arrives meanwhile is delivered when it ends, not lost.
+    """
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - Windows
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 def _unit_error(index: int, count: int, unit: Any, exc: BaseException) -> UnitError:
     """Build the parent-side error for unit ``index`` (the caller chains ``exc``)."""
     return UnitError(
@@ -222,6 +292,8 @@ class Executor(abc.ABC):
     """
 
     _closed: bool = False
+    stop_check: Callable[[], None] | None = None
+    """Called between units and every :data:`POLL_INTERVAL` s while waiting; may raise to stop."""
 
     @property
     @abc.abstractmethod
@@ -309,15 +381,19 @@ class Executor(abc.ABC):
     ) -> list:
         """Run ``_run_unit(fn, unit, key, payload)`` for every unit (checked inputs)."""
 
-    def close(self) -> None:
-        """Release the workers (idempotent)."""
+    def _check_stop(self) -> None:
+        if self.stop_check is not None:
+            self.stop_check()
+
+    def close(self, *, terminate: bool = False) -> None:
+        """Release the workers (idempotent); ``terminate``: kill the units in flight."""
         self._closed = True
 
     def __enter__(self) -> Executor:
         return self
 
-    def __exit__(self, *exc_info: object) -> None:
-        self.close()
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(terminate=exc_type is not None)
 
     def __repr__(self) -> str:
         state = "closed" if self._closed else f"n_workers={self.n_workers}"
@@ -335,6 +411,7 @@ class SerialExecutor(Executor):
     def _map(self, fn, units, key, payload, on_result):
         results = []
         for index, unit in enumerate(units):
+            self._check_stop()
             try:
                 result = _run_unit(fn, unit, key, payload)
             except Exception as exc:
@@ -366,8 +443,9 @@ class ProcessExecutor(Executor):
             )
         self._workers = int(workers)
         self._pool = cf.ProcessPoolExecutor(
-            max_workers=self._workers, mp_context=multiprocessing.get_context(START_METHOD)
-        )
+            max_workers=self._workers, mp_context=multiprocessing.get_context(START_METHOD),
+            initializer=_worker_init, initargs=(os.getpid(),),
+        )  # fmt: skip
 
     @property
     def n_workers(self) -> int:
@@ -378,24 +456,38 @@ class ProcessExecutor(Executor):
         index_of: dict[cf.Future, int] = {}
         results: list = [None] * len(units)
         try:
-            for index, unit in enumerate(units):
-                index_of[self._pool.submit(_run_unit, fn, unit, key, payload)] = index
-            for future in cf.as_completed(index_of):
-                index = index_of[future]
-                exc = future.exception()
-                if exc is not None:
-                    raise _unit_error(index, len(units), units[index], exc) from exc
-                results[index] = future.result()
-                if on_result is not None:
-                    on_result(index, results[index])
+            with _sigint_blocked():  # workers are spawned here (see the module Notes)
+                for index, unit in enumerate(units):
+                    index_of[self._pool.submit(_run_unit, fn, unit, key, payload)] = index
+            pending = set(index_of)
+            while pending:
+                finished, pending = cf.wait(pending, timeout=POLL_INTERVAL,
+                                            return_when=cf.FIRST_COMPLETED)  # fmt: skip
+                for future in sorted(finished, key=index_of.__getitem__):
+                    index = index_of[future]
+                    exc = future.exception()
+                    if exc is not None:
+                        raise _unit_error(index, len(units), units[index], exc) from exc
+                    results[index] = future.result()
+                    if on_result is not None:
+                        on_result(index, results[index])
+                self._check_stop()
         finally:
             for future in index_of:
                 future.cancel()
         return results
 
-    def close(self) -> None:
-        """Cancel queued units and shut the processes down (idempotent)."""
+    def close(self, *, terminate: bool = False) -> None:
+        """Cancel queued units and shut the processes down (idempotent).
+
+        Waits for the units in flight, or with ``terminate`` kills the workers first.
+        """
         if not self._closed:
+            if terminate:
+                processes = getattr(self._pool, "_processes", None) or {}
+                for process in list(processes.values()):
+                    with contextlib.suppress(OSError, AttributeError):
+                        process.kill()
             self._pool.shutdown(wait=True, cancel_futures=True)
         super().close()
 
@@ -464,12 +556,16 @@ class DaskExecutor(Executor):
                 results[index] = result
                 if on_result is not None:
                     on_result(index, result)
+                self._check_stop()
         finally:
             client.cancel([future for future in futures if not future.done()])
         return results
 
-    def close(self) -> None:
-        """Close the client if this executor created it (idempotent)."""
+    def close(self, *, terminate: bool = False) -> None:
+        """Close the client if this executor created it (idempotent).
+
+        The units still running were cancelled already; ``terminate`` changes nothing.
+        """
         if not self._closed and self._owns_client:
             self._client.close()
         super().close()

@@ -17,6 +17,16 @@ This is what ``codesign run`` does (DESIGN.md "Study files", "Results", "Scale")
 Progress is reported in stages, each counted once: ``solve`` ((combination,
 cell) pairs), ``refine``, ``simulate`` and ``maps`` (designs and maps done).
 
+**Signals.** While a run is in progress (in the main thread), SIGINT and SIGTERM
+do not kill it: the first one asks it to stop at the next safe point — after
+the work unit being solved (the solver is never interrupted: a unit stored is
+always one that ran to its end), or, on a process pool, at once, dropping the
+units in flight (their workers are killed) — then the file is committed with
+status ``interrupted`` (resumable) and
+:class:`~codesign.errors.RunInterrupted` is raised (the CLI exits 128 + signal
+with one line). A second signal stops the process at once; the file is then
+resumable as after a kill.
+
 Import convention::
 
     import codesign as cds
@@ -28,6 +38,9 @@ from __future__ import annotations
 import contextlib
 import io
 import itertools
+import os
+import signal
+import threading
 import time
 import tomllib
 from collections.abc import Callable
@@ -39,7 +52,7 @@ import numpy as np
 from codesign import results as results_io
 from codesign.app.compose import synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, section_through
-from codesign.errors import StudyError
+from codesign.errors import RunInterrupted, StudyError
 from codesign.nlp import CodesignResult
 from codesign.parallel import make_executor
 from codesign.results import FeasibilityRow
@@ -116,13 +129,31 @@ def run_study(
     StudyError
         If the results file exists and ``resume`` is not set, or ``resume`` finds
         that the study changed (the message names the keys) without ``force_resume``.
+    codesign.errors.RunInterrupted
+        SIGINT or SIGTERM stopped the run (see the module notes); the file's
+        status is ``interrupted`` and ``resume=True`` continues it.
+    codesign.errors.ResultsError
+        Another run is writing the same results file.
     """
-    start = time.perf_counter()
     path = Path(output if output is not None else study.output.path)
-    if path.exists() and not resume:
+    with _StopOnSignals(path) as stop:
+        return _run(study, path, workers, scheduler, resume, progress, force_resume, stop)
+
+
+def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) -> RunOutcome:
+    start = time.perf_counter()
+
+    def report(stage: str, done: int, total: int) -> None:  # every report is a safe point
+        stop.check()
+        if progress is not None:
+            progress(stage, done, total)
+
+    # an empty file is what a creation killed half-way leaves where hard links are missing
+    started = path.exists() and path.stat().st_size > 0
+    if started and not resume:
         raise StudyError(f"{path}: results file exists; use --resume to continue it "
                          "or remove it to start again")  # fmt: skip
-    if resume and path.exists():
+    if resume and started:
         with results_io.open(path, warn=False) as done_file:
             changed = _changed_keys(done_file.study_toml, study.source_text)
             if changed and not force_resume:
@@ -152,13 +183,14 @@ def run_study(
         return [CellRecord(**row) for row in table]
 
     with writer, make_executor(workers, scheduler) as executor:
+        executor.stop_check = stop.check
         with _captured(writer):
             _declare(writer, spec)
-            result = run_synthesis(spec, progress=progress, executor=executor, stored=stored,
+            result = run_synthesis(spec, progress=report, executor=executor, stored=stored,
                                    on_unit=writer.append_feasibility,
                                    on_log=writer.append_log)  # fmt: skip
             _write_rejected(writer, result)
-            designs, t_sim, t_maps = _write_designs(writer, spec, study, result, progress)
+            designs, t_sim, t_maps = _write_designs(writer, spec, study, result, report)
         writer.write_timings(
             build=result.timings.build, force_stage=result.timings.force_stage,
             nlp=result.timings.nlp, refine=result.timings.refine, simulate=t_sim, maps=t_maps,
@@ -167,6 +199,51 @@ def run_study(
         writer.complete()
     return RunOutcome(path, bool(result.success and designs), result.message, designs,
                       counts["units"], counts["resumed"], time.perf_counter() - start)  # fmt: skip
+
+
+class _StopOnSignals:
+    """Turn SIGINT and SIGTERM into a stop at the next safe point (see the module notes).
+
+    :meth:`check` raises :class:`~codesign.errors.RunInterrupted` once a signal
+    came. Installed only in the main thread (where Python runs signal handlers);
+    the previous handlers are restored on exit.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.signum: int | None = None
+        self._previous: dict = {}
+
+    def __enter__(self) -> _StopOnSignals:
+        if threading.current_thread() is threading.main_thread():
+            for signum in self.SIGNALS:
+                self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+
+    def _handle(self, signum: int, _frame) -> None:
+        # never raise here: a handler runs inside CasADi's interrupt check too, and
+        # an exception there would end the solve early (and be stored as its result)
+        if self.signum is None:
+            self.signum = signum
+            return
+        os.write(2, f"codesign run: {signal.Signals(signum).name} again, stopping at once; "
+                    f"{self.path} is resumable with --resume\n".encode())  # fmt: skip
+        os._exit(128 + signum)
+
+    def check(self) -> None:
+        """Raise :class:`~codesign.errors.RunInterrupted` if a signal came."""
+        if self.signum is not None:
+            raise RunInterrupted(
+                f"stopped on {signal.Signals(self.signum).name}; {self.path} is resumable "
+                "with --resume",
+                self.signum,
+            )
 
 
 @contextlib.contextmanager
