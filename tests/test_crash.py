@@ -1,0 +1,466 @@
+"""Crash safety: a results file survives any death of its writer and resumes identically.
+
+Deaths are injected deterministically (the fault-injection hooks of
+``benchmarks/bench_kills.py``: the child process dies with ``os._exit`` right
+after the n-th write call of codesign — h5py writes, attributes, groups,
+flushes, and the ``os.write``/``fsync``/``replace``/``link``/``unlink`` of the
+writer's own commits and journal — or half-way through an ``os.write``), and
+real SIGKILL, SIGTERM and SIGINT are sent to real runs. Every killed file is
+resumed and compared with an uninterrupted one: the synthetic writer run of
+``tests/test_results.py`` file against file, and the tiny study's feasibility
+tables and designs as in ``tests/test_app_run.py``. Signals must stop a run at
+a safe point with exit 128 + signal and one line, and a killed ``--workers 2``
+run must leave no process behind. ``python -m benchmarks kills`` runs 100 such
+kills; these tests are a representative subset.
+
+Import convention::
+
+    import codesign as cds
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import h5py
+import pytest
+import test_results as T
+from test_app_run import TINY, _assert_same, _tables
+
+from codesign import results
+from codesign.cli import main
+from codesign.errors import ResultsError, RunInterrupted
+from codesign.parallel import ProcessExecutor, SerialExecutor, _selftest_sleep
+from codesign.results import ResultsWriter
+from codesign.results import _layout as L
+
+ROOT = Path(__file__).resolve().parents[1]
+TESTS = ROOT / "tests"
+
+
+def _load_harness():
+    spec = importlib.util.spec_from_file_location(
+        "codesign_bench_kills", ROOT / "benchmarks" / "bench_kills.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+H = _load_harness()
+
+# the synthetic writer run of tests/test_results.py, in a child with the hooks;
+# argv: the file, and "eager" to commit at every change instead of every 10 s
+WRITER_CHILD = (
+    H.HOOKS
+    + r"""
+sys.path.insert(0, os.environ["CODESIGN_TESTS"])
+from pathlib import Path
+import test_results as T
+from codesign.results import _writer
+if sys.argv[2] == "eager":
+    _writer.COMMIT_INTERVAL, _writer.COMMIT_SHARE = 0.0, float("inf")
+else:
+    _writer.COMMIT_INTERVAL = 1e9
+T._uninterrupted(Path(sys.argv[1]))
+"""
+)
+
+
+def _env(**extra) -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("CODESIGN_KILL")}
+    return {**env, "PYTHONPATH": str(ROOT), "CODESIGN_TESTS": str(TESTS), **extra}
+
+
+def _sidecars(path: Path) -> list[Path]:
+    """The journal and temporary files beside a results file."""
+    return sorted(p for p in path.parent.iterdir() if p.name != path.name and path.name in p.name)
+
+
+# ---------------------------------------------------------------------------
+# the writer, killed at injected points
+# ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """The synthetic run, uninterrupted."""
+    return T._uninterrupted(tmp_path_factory.mktemp("reference") / "run.h5")
+
+
+@pytest.fixture(scope="module")
+def writer_calls(tmp_path_factory) -> dict[str, list[str]]:
+    """Labels (``call@writer_method``) of every hooked call of the synthetic run, per mode."""
+    tmp = tmp_path_factory.mktemp("count")
+    out = {}
+    for mode in ("rare", "eager"):
+        log = tmp / f"{mode}.json"
+        proc = subprocess.run(
+            [sys.executable, "-c", WRITER_CHILD, str(tmp / f"{mode}.h5"), mode],
+            env=_env(CODESIGN_KILL_LOG=str(log)), capture_output=True, text=True, cwd=tmp,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        out[mode] = json.loads(log.read_text())["labels"]
+    return out
+
+
+def _nth(labels: list[str], label: str, occurrence: int) -> int:
+    """The call number (1-based) of the ``occurrence``-th call labelled ``label`` (-1: last)."""
+    hits = [i + 1 for i, lab in enumerate(labels) if lab == label]
+    assert hits, f"no call {label!r} in {sorted(set(labels))}"
+    return hits[occurrence]
+
+
+def _kill_writer_and_resume(tmp: Path, mode: str, at: int) -> Path:
+    path = tmp / f"killed-{mode}-{at}.h5"
+    log = tmp / f"died-{mode}-{at}.json"
+    proc = subprocess.run(
+        [sys.executable, "-c", WRITER_CHILD, str(path), mode],
+        env=_env(CODESIGN_KILL_AT=str(at), CODESIGN_KILL_LOG=str(log)),
+        capture_output=True, text=True, cwd=tmp,
+    )  # fmt: skip
+    assert proc.returncode == 137, f"the child did not die at call {at}: {proc.stderr[-3000:]}"
+    if not path.exists():  # died before the file was created: a resume starts afresh
+        T._uninterrupted(path)
+    else:
+        with results.open(path, warn=False) as res:  # every killed file opens
+            done = res.complete
+        if not done:
+            T._resume_and_finish(path)
+    return path
+
+
+# (label, occurrence, mode): each a place where an unsafe writer used to break the file
+SLOW = pytest.mark.slow
+INJECTED = [
+    pytest.param("link@__init__", 0, "rare", marks=SLOW),  # the file appears
+    pytest.param("create_dataset@write_object", 3, "rare", marks=SLOW),  # declarations in memory
+    pytest.param("replace@start_feasibility", 0, "rare", marks=SLOW),  # tables, no unit yet
+    ("write@append_feasibility", 1, "rare"),  # a torn journal record: its unit is redone
+    pytest.param("fsync@append_feasibility", 2, "rare", marks=SLOW),  # journalled, not in file
+    ("attach_scale@write_map", 0, "rare"),  # inside write_map (once made the file unwalkable)
+    pytest.param("replace@complete", 0, "rare", marks=SLOW),  # complete, journal not deleted
+    ("write@append_feasibility", 3, "eager"),  # 2nd commit's temporary file, torn
+    pytest.param("replace@write_design", 1, "eager", marks=SLOW),  # a design committed
+    pytest.param("__setitem__@write_design", -1, "eager", marks=SLOW),  # half a design in memory
+]
+
+
+@pytest.mark.parametrize(("label", "occurrence", "mode"), INJECTED)
+def test_a_writer_killed_at_a_write_resumes_to_the_uninterrupted_file(
+    label, occurrence, mode, reference, writer_calls, tmp_path
+):
+    at = _nth(writer_calls[mode], label, occurrence)
+    path = _kill_writer_and_resume(tmp_path, mode, at)
+    T._assert_same_files(reference, path)
+    left = [p.name for p in _sidecars(path)]
+    if label == "replace@complete":  # died between the final commit and deleting the journal
+        assert left == [path.name + ".journal"]  # ignored beside a complete file
+    else:
+        assert left == [], "a finished writer leaves no journal or temporary file"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["rare", "eager"])
+def test_a_writer_killed_at_every_seventeenth_write_resumes_identically(
+    mode, reference, writer_calls, tmp_path
+):
+    for at in range(1, len(writer_calls[mode]) + 1, 17):
+        path = _kill_writer_and_resume(tmp_path, mode, at)
+        T._assert_same_files(reference, path)
+
+
+def test_a_torn_or_missing_journal_only_costs_the_units_it_held(reference, tmp_path):
+    path = tmp_path / "torn.h5"
+    child = WRITER_CHILD.replace(
+        "T._uninterrupted(Path(sys.argv[1]))",
+        "w = T.ResultsWriter(Path(sys.argv[1]), T.STUDY_TOML, 'unit')\n"
+        "T._declare(w)\n"
+        "for chunk in T._chunks()[:3]:\n"
+        "    w.append_feasibility(chunk)\n"
+        "os._exit(137)\n",
+    )
+    proc = subprocess.run([sys.executable, "-c", child, str(path), "rare"], env=_env(),
+                          capture_output=True, text=True, cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 137, proc.stderr[-3000:]
+    journal = L.journal_path(path)
+    with h5py.File(path, "r") as f:  # the file on disk: the tables, no unit
+        assert f.attrs["status"] == "running" and not f["feasibility/ellipse/done"][()].any()
+    with results.open(path, warn=False) as res:  # the reader folds the journal in
+        assert res.feasibility["ellipse"].done.all()  # 3 chunks: combinations 0-2, 3-5, 6
+    missing = tmp_path / "missing.h5"
+    missing.write_bytes(path.read_bytes())
+    journal.write_bytes(journal.read_bytes()[:-7])  # the last record torn
+    with ResultsWriter.resume(path) as writer:
+        assert writer.pending("ellipse").tolist() == [6], "only the torn chunk is undone"
+    with ResultsWriter.resume(missing) as writer:  # no journal at all: every unit undone
+        assert writer.pending("ellipse").tolist() == list(range(7))
+    for p in (path, missing):
+        T._resume_and_finish(p)
+        T._assert_same_files(reference, p)
+
+
+def test_a_journal_of_another_run_is_ignored(reference, tmp_path):
+    first, second = tmp_path / "a.h5", tmp_path / "b.h5"
+    T._start_and_stop(first, n_chunks=2)
+    T._start_and_stop(second, n_chunks=1)
+    # a journal with units of run "a" beside file "b" (e.g. files copied around)
+    with ResultsWriter.resume(first) as writer:
+        writer.append_feasibility(T._chunks()[0])
+        L.journal_path(second).write_bytes(L.journal_path(first).read_bytes())
+    with results.open(second, warn=False) as res:
+        assert res.feasibility["ellipse"].done.sum() == 0
+    T._resume_and_finish(second)
+    T._assert_same_files(reference, second)
+
+
+def test_a_complete_file_has_no_journal_and_no_bookkeeping_attributes(reference):
+    assert _sidecars(reference) == []
+    with h5py.File(reference, "r") as f:
+        assert f.attrs["format_version"] == results.FORMAT_VERSION == "1.2"
+        assert "run_id" not in f.attrs and "journal_seq" not in f.attrs
+
+
+def test_a_file_behind_a_symbolic_link_is_committed_behind_it(reference, tmp_path):
+    target, link = tmp_path / "store" / "run.h5", tmp_path / "run.h5"
+    target.parent.mkdir()
+    link.symlink_to(target)
+    T._start_and_stop(link, n_chunks=2)
+    T._resume_and_finish(link)
+    assert link.is_symlink() and target.is_file()
+    T._assert_same_files(reference, target)
+
+
+def test_an_interrupted_run_is_marked_interrupted_and_resumes(reference, tmp_path):
+    path = tmp_path / "interrupted.h5"
+    with pytest.raises(RunInterrupted):
+        with ResultsWriter(path, T.STUDY_TOML, "unit") as writer:
+            T._declare(writer)
+            writer.append_feasibility(T._chunks()[0])
+            raise RunInterrupted("stopped on SIGTERM", signal.SIGTERM)
+    assert _sidecars(path) == []
+    with pytest.warns(results.IncompleteResultsWarning, match="interrupted"):
+        with results.open(path) as res:
+            assert res.status == "interrupted" and not res.complete
+    T._resume_and_finish(path)
+    T._assert_same_files(reference, path)
+
+
+def test_a_second_writer_of_a_file_fails_with_one_line_naming_the_first(tmp_path, capsys):
+    path = tmp_path / "busy.h5"
+    child = WRITER_CHILD.replace(
+        "T._uninterrupted(Path(sys.argv[1]))",
+        "w = T.ResultsWriter(Path(sys.argv[1]), T.STUDY_TOML, 'unit')\n"
+        "print('open', flush=True)\n"
+        "sys.stdin.read()\n",
+    )
+    proc = subprocess.Popen([sys.executable, "-c", child, str(path), "rare"], env=_env(),
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        assert proc.stdout.readline().strip() == "open"
+        with pytest.raises(ResultsError, match=rf"being written by another codesign run \(pid {proc.pid}\)"):  # fmt: skip  # noqa: E501
+            ResultsWriter.resume(path)
+        with pytest.raises(ResultsError, match="being written"):
+            ResultsWriter(tmp_path / "busy.h5", T.STUDY_TOML, "unit", overwrite=True)
+        # the command line: one line, exit 2
+        argv = ["run", str(TINY), "--force-resume", "--quiet", "--output", str(path)]
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "being written by another codesign run" in err
+        with results.open(path, warn=False) as res:  # readers are never locked out
+            assert res.status == "running"
+    finally:
+        proc.stdin.close()
+        proc.wait(timeout=60)
+        proc.stdout.close()
+    with ResultsWriter.resume(path) as writer:  # the lock went with the process
+        assert writer.status == "running"
+
+
+# ---------------------------------------------------------------------------
+# executors: stopping, and workers that die with their parent
+# ---------------------------------------------------------------------------
+
+
+def _stop_after(n: int):
+    calls = []
+
+    def check():
+        calls.append(1)
+        if len(calls) > n:
+            raise RunInterrupted("stop", signal.SIGTERM)
+
+    return check
+
+
+def test_serial_executor_stops_between_units_when_stop_check_raises():
+    executor = SerialExecutor()
+    executor.stop_check = _stop_after(2)
+    done = []
+    with pytest.raises(RunInterrupted):
+        executor.map_units(_selftest_sleep, [0.0] * 5, on_result=lambda i, r: done.append(i))
+    assert done == [0, 1]
+
+
+def test_a_stopped_pool_kills_its_units_in_flight_instead_of_waiting():
+    start = time.monotonic()
+    with pytest.raises(RunInterrupted):
+        with ProcessExecutor(2) as executor:
+            executor.stop_check = _stop_after(0)
+            executor.map_units(_selftest_sleep, [60.0, 60.0, 60.0])
+    assert time.monotonic() - start < 30
+
+
+def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
+    child = (
+        "import json, os, signal, time\n"
+        "from codesign.parallel import ProcessExecutor, _selftest_sleep\n"
+        "got = []\n"
+        "signal.signal(signal.SIGINT, lambda *_: got.append(1))\n"
+        "with ProcessExecutor(2) as ex:\n"
+        "    first = {pid for _, pid in ex.map_units(_selftest_sleep, [0.5, 0.5])}\n"
+        "    os.killpg(0, signal.SIGINT)\n"  # Ctrl-C: the whole process group
+        "    time.sleep(0.5)\n"
+        "    again = {pid for _, pid in ex.map_units(_selftest_sleep, [0.1] * 6)}\n"
+        "print(json.dumps({'got': len(got), 'same': sorted(again) == sorted(again & first)}))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", child], env=_env(), capture_output=True,
+                          text=True, timeout=300, start_new_session=True)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]  # a worker killed by it breaks the pool
+    assert json.loads(proc.stdout) == {"got": 1, "same": True}
+    assert "KeyboardInterrupt" not in proc.stderr
+
+
+def test_sigkill_of_a_pool_owner_leaves_no_worker_or_open_pipe(tmp_path):
+    tag = uuid.uuid4().hex
+    child = (
+        "from codesign.parallel import ProcessExecutor, _selftest_sleep\n"
+        "with ProcessExecutor(2) as ex:\n"
+        "    ex.map_units(_selftest_sleep, [0.1, 0.1])\n"
+        "    print('started', flush=True)\n"
+        "    ex.map_units(_selftest_sleep, [600.0, 600.0])\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", child], env=_env(**{H.TAG: tag}),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True)  # fmt: skip
+    assert proc.stdout.readline().strip() == b"started"
+    assert len(H.processes_tagged(tag)) >= 3  # the owner, its workers, the resource tracker
+    proc.kill()
+    proc.wait()
+    _, closed = H._read_until_eof(proc.stdout, time.monotonic() + 15)  # `| tee` would return
+    proc.stdout.close()
+    assert closed, "a process of the killed run still holds its output pipe"
+    assert H.processes_tagged(tag) == []
+
+
+# ---------------------------------------------------------------------------
+# the tiny study, killed by injection and by real signals
+# ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def tiny_reference(tmp_path_factory):
+    path = tmp_path_factory.mktemp("tiny") / "tiny.h5"
+    assert main(["run", str(TINY), "--workers", "1", "--quiet", "--output", str(path)]) == 0
+    return _tables(path)
+
+
+@pytest.fixture(scope="module")
+def tiny_calls(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("tiny-count")
+    return {w: H.run_counted(ROOT, TINY, tmp, w)["labels"] for w in (1, 2)}
+
+
+def _resume_tiny(path: Path) -> dict:
+    assert main(["run", str(TINY), "--resume", "--workers", "1", "--quiet",
+                 "--output", str(path)]) == 0  # fmt: skip
+    assert _sidecars(path) == []
+    return _tables(path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("workers", "label", "occurrence"),
+    [
+        (1, "write@append_feasibility", 0),  # the first unit's record, torn
+        (1, "fsync@append_feasibility", 3),
+        (1, "create_dataset@write_design", 5),
+        (1, "write@complete", 0),  # the final commit, torn
+        (2, "fsync@append_feasibility", 1),  # pool workers must die too
+        (2, "__setitem__@write_refinement", 0),
+    ],
+)
+def test_the_tiny_study_killed_at_an_injected_write_resumes_identical(
+    workers, label, occurrence, tiny_reference, tiny_calls, tmp_path
+):
+    at = _nth(tiny_calls[workers], label, occurrence)
+    path = tmp_path / "killed.h5"
+    outcome = H.kill_run(H.Kill("inject", workers, at=at), ROOT, TINY, path)
+    assert outcome.returncode == 137, outcome  # (a periodic commit may shift the label)
+    assert outcome.orphans == 0 and outcome.pipe_closed
+    _assert_same(tiny_reference, _resume_tiny(path))
+
+
+def _wait_for_units(path: Path, n: int, proc, timeout: float = 180.0) -> None:
+    """Wait until ``n`` unit records are journalled (the run is solving)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, "the run ended before it could be signalled"
+        try:
+            with h5py.File(path, "r") as f:
+                run_id = f.attrs["run_id"]
+            records = L.read_journal(path, run_id)
+            if sum(r["op"] == "units" for r in records) >= n:
+                return
+        except (OSError, KeyError):
+            pass
+        time.sleep(0.1)
+    raise AssertionError("no unit was stored in time")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("signame", "workers"), [("SIGTERM", 1), ("SIGINT", 2), ("SIGKILL", 2)])
+def test_a_signalled_run_stops_cleanly_leaves_no_process_and_resumes_identical(
+    signame, workers, tiny_reference, tmp_path
+):
+    path, tag = tmp_path / "signalled.h5", uuid.uuid4().hex
+    cmd = [sys.executable, "-m", "codesign", "run", str(TINY), "--workers", str(workers),
+           "--quiet", "--output", str(path)]  # fmt: skip
+    proc = subprocess.Popen(cmd, env=_env(**{H.TAG: tag}), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+    try:
+        _wait_for_units(path, 1, proc)
+        signum = getattr(signal, signame)
+        if signame == "SIGINT":
+            os.killpg(proc.pid, signum)  # Ctrl-C: the whole process group
+        else:
+            proc.send_signal(signum)
+        proc.wait(timeout=120)
+        err, closed = H._read_until_eof(proc.stderr, time.monotonic() + 15)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()
+    assert closed, "a process of the run still holds its stderr"
+    assert H.processes_tagged(tag) == []
+    if signame == "SIGKILL":
+        assert proc.returncode == -signal.SIGKILL
+    else:  # a clean stop: one line naming the signal and --resume, a committed file
+        lines = err.decode().strip().splitlines()
+        assert proc.returncode == 128 + signum, lines
+        assert len(lines) == 1 and signame in lines[0] and "--resume" in lines[0], lines
+        with results.open(path, warn=False) as res:
+            assert res.status == "interrupted"
+        assert _sidecars(path) == [], "a clean stop commits everything"
+    _assert_same(tiny_reference, _resume_tiny(path))
