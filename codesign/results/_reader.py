@@ -674,7 +674,8 @@ class ResultsFile:
                 f"({' '.join(str(exc).split())})"
             ) from None
         try:
-            _check_file(self._f, self.path)
+            _check_file(self._f, self.path)  # the file as it is on disk, before any journal
+            self._fold_journal()
         except BaseException:
             self._f.close()
             raise
@@ -686,6 +687,28 @@ class ResultsFile:
                 stacklevel=3,
             )
 
+    def _fold_journal(self) -> None:
+        """An unfinished run's file is read with its journal folded in (in memory).
+
+        The units a run stored since its file was last committed are in the
+        journal ``<file>.journal`` (see :class:`codesign.results.ResultsWriter`);
+        the view shows them as :meth:`ResultsWriter.resume` will. The file itself
+        is not changed.
+        """
+        run_id = L.read_attr(self._f, "run_id")
+        if not run_id or L.read_attr(self._f, "status") == L.STATUS_COMPLETE:
+            return
+        records = L.read_journal(self.path, str(run_id))
+        after = int(L.read_attr(self._f, "journal_seq", 0))
+        if not any(int(r["seq"]) > after for r in records):
+            return
+        from codesign.results._writer import replay
+
+        self._f.close()
+        self._f = L.memory_file(self.path.read_bytes())
+        if L.read_attr(self._f, "run_id") == run_id:  # still the same run's file
+            replay(self._f, records, int(L.read_attr(self._f, "journal_seq", 0)))
+
     # ---- root attributes ------------------------------------------------------
 
     def _root(self, key: str) -> Any:
@@ -693,7 +716,7 @@ class ResultsFile:
 
     @property
     def status(self) -> str:
-        """``"running"``, ``"complete"`` or ``"failed: <reason>"``."""
+        """``"running"``, ``"interrupted"``, ``"complete"`` or ``"failed: <reason>"``."""
         return self._root("status")
 
     @property
