@@ -22,6 +22,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from test_study import MINIMAL
 
 import gripper_topologies
 from codesign.cli import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_OK, main
@@ -30,25 +31,9 @@ from codesign.errors import RunInterrupted, StudyError, TopologyError
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "tiny_fixture.toml"
 
-BASE = """\
-name = "hostile"
-
-[object]
-shape = "circle"
-r = 0.04
-pose = [0.0, 0.12, 0.0]
-density = 850.0
-thickness = 0.05
-
-[contact]
-G = 1e6
-nu = 0.45
-mu = 0.6
-f_min = 1.0
-f_max = 20.0
-
-[gripper]
-topology = "parallel_jaw"
+BASE = (
+    MINIMAL.replace('name = "minimal"', 'name = "hostile"')
+    + """\
 
 [gripper.dimensions.finger_length]
 lower = 0.03
@@ -66,6 +51,8 @@ resolution = 21
 [output]
 path = "hostile.h5"
 """
+)
+"""The minimal study of ``test_study.py`` with a grid, a search, maps and an output path."""
 
 MODULE_OK = (
     "from gripper_topologies.parallel_jaw import build as _build\n\n"
