@@ -36,7 +36,7 @@ from scipy.optimize import minimize
 import gripper_topologies
 from codesign.contact import rubber_like
 from codesign.model import GraspModel
-from codesign.nlp import GraspProblem, NLPOptions, build_nlp
+from codesign.nlp import GraspProblem, NLPOptions, SolvePolicy, build_nlp
 from codesign.objects import Ellipse
 from codesign.planning import Planner, PlanOptions
 from codesign.scenario import (
@@ -82,7 +82,7 @@ def _spec(topo, law) -> SynthesisSpec:
         options=NLPOptions(stability="criterion", omega0=OMEGA0, ipopt=(("max_iter", 150),)),
         cells=tuple(cells),
         samples=12,
-        attempts=1,
+        policy=SolvePolicy(max_iter=(150,)),
         refine=False,
     )
 

@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 
 import gripper_topologies
 from codesign import study
+from codesign.app import compose
 from codesign.cli import main
 from codesign.contact import HertzCoulomb, HertzWalton, LinearSpring
 from codesign.errors import StudyError
@@ -312,6 +313,21 @@ def test_solver_options_pass_through_verbatim():
     }
 
 
+def test_attempt_policy_keys_set_the_policy_and_leave_ipopts_options_alone():
+    text = MINIMAL + ('[solver]\nattempts = [150, 80, 40]\nretry_on = ["Stalled"]\n'
+                      'screen = false\nstall_window = 0\n"ipopt.tol" = 1e-7\n')  # fmt: skip
+    s = study.loads(text)
+    assert s.solver.nlpsol_options() == {"ipopt.tol": 1e-7}
+    policy = compose.solve_policy(s)
+    assert policy.max_iter == (150, 80, 40) and policy.retry_on == ("Stalled",)
+    assert not policy.screen and policy.stall_window == 0
+    # IPOPT's own cap follows the largest attempt unless the study sets it
+    assert dict(compose.nlp_options(s).ipopt)["max_iter"] == 150
+    capped = study.loads(text + '"ipopt.max_iter" = 60\n')
+    assert dict(compose.nlp_options(capped).ipopt)["max_iter"] == 60
+    assert compose.solve_policy(study.loads(MINIMAL)).max_iter == (200, 100)  # the default
+
+
 def test_a_hand_built_study_equals_the_loaded_one():
     built = study.Study(
         name="minimal",
@@ -469,6 +485,15 @@ BAD = [
     ),
     ("bad_ipopt_value", MINIMAL + '[solver]\n"ipopt.tol" = -1.0\n', ['solver."ipopt.tol"']),
     ("casadi_option_type", MINIMAL + '[solver]\nprint_time = "no"\n', ["solver.print_time"]),
+    ("zero_attempt", MINIMAL + "[solver]\nattempts = [200, 0]\n", ["solver.attempts[1] = 0"]),
+    ("no_attempts", MINIMAL + "[solver]\nattempts = []\n", ["solver.attempts", "1 to 20"]),
+    (
+        "unknown_retry_status",
+        MINIMAL + '[solver]\nretry_on = ["Max_Iter"]\n',
+        ["solver.retry_on[0]", "Maximum_Iterations_Exceeded"],
+    ),
+    ("stall_factor_zero", MINIMAL + "[solver]\nstall_factor = 0.0\n", ["solver.stall_factor"]),
+    ("screen_string", MINIMAL + '[solver]\nscreen = "yes"\n', ["solver.screen", "true or false"]),
     ("zero_chunk_size", MINIMAL + "[output]\nchunk_size = 0\n", ["output.chunk_size = 0"]),
     ("bad_topology_option", MINIMAL + "[gripper.options]\ntravel = -1.0\n", ["gripper.options"]),
     ("unknown_topology_option", MINIMAL + "[gripper.options]\ncolour = 1\n", ["gripper.options"]),

@@ -17,7 +17,7 @@ import pytest
 import gripper_topologies
 from codesign.contact import HertzWalton, rubber_like
 from codesign.model import GraspModel
-from codesign.nlp import NLPOptions
+from codesign.nlp import NLPOptions, SolvePolicy
 from codesign.objects import Circle, Ellipse
 from codesign.scenario import ObjectScenario, enumerate_combinations
 from codesign.stability import criterion
@@ -40,7 +40,8 @@ def _spec(**changes):
         gain_lower=(0.0, -1e4, 0.0, -100.0), gain_upper=(1e4, 1e4, 100.0, 100.0),
         friction_margin=0.8, clearance=0.01,
         options=NLPOptions(stability="criterion", omega0=900.0, ipopt=(("max_iter", 150),)),
-        cells=tuple(cells), samples=8, chunk_size=3, attempts=2, refine_per_object=2,
+        cells=tuple(cells), samples=8, chunk_size=3, policy=SolvePolicy(max_iter=(150, 150)),
+        refine_per_object=2,
     )  # fmt: skip
     return replace(spec, **changes)
 

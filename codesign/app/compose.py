@@ -10,6 +10,8 @@ study is composed once and in one way:
   gain-name grammar (:meth:`codesign.model.Controller.gain_bounds`);
 - :func:`nlp_options`: :class:`~codesign.nlp.NLPOptions` (``omega0`` left out
   of the study → the NLP's documented default; the margin floor is the NLP's);
+- :func:`solve_policy`: :class:`~codesign.nlp.SolvePolicy` (``[solver]``'s
+  attempts, retries, screen and stall rule);
 - :func:`synthesis_spec` and :func:`plan_options`.
 
 Import convention::
@@ -23,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from codesign.model import Controller
-from codesign.nlp import NLPOptions
+from codesign.nlp import NLPOptions, SolvePolicy
 from codesign.planning import PlanOptions
 from codesign.scenario import ObjectScenario
 from codesign.synthesis import SynthesisSpec
@@ -61,14 +63,29 @@ def scenarios(study) -> tuple[ObjectScenario, ...]:
     return tuple(out)
 
 
+def solve_policy(study) -> SolvePolicy:
+    """The attempt policy of each (combination, cell) pair: ``[solver]``'s policy keys."""
+    solver = study.solver
+    return SolvePolicy(max_iter=solver.attempts, retry_on=solver.retry_on, screen=solver.screen,
+                       screen_iter=solver.screen_iter, stall_window=solver.stall_window,
+                       stall_factor=solver.stall_factor)  # fmt: skip
+
+
 def nlp_options(study) -> NLPOptions:
-    """The co-design NLP's options: ``[control]`` stability and ``[solver]`` IPOPT options."""
+    """The co-design NLP's options: ``[control]`` stability and ``[solver]`` IPOPT options.
+
+    IPOPT's ``max_iter`` is the largest attempt's (or the screen's) limit unless the
+    study sets ``"ipopt.max_iter"``, which then caps every attempt.
+    """
     control = study.control
-    ipopt = tuple(
-        (key.removeprefix("ipopt."), value)
+    ipopt = {
+        key.removeprefix("ipopt."): value
         for key, value in study.solver.nlpsol_options().items()
         if key.startswith("ipopt.")
-    )
+    }
+    policy = solve_policy(study)
+    ipopt.setdefault("max_iter", max(*policy.max_iter, policy.screen_iter))
+    ipopt = tuple(ipopt.items())
     extra = {} if control.omega0 is None else {"omega0": control.omega0}
     return NLPOptions(stability=control.stability, margin_min=control.margin_min,
                       sigma_min=control.sigma_min, ipopt=ipopt, **extra)  # fmt: skip
@@ -92,6 +109,7 @@ def synthesis_spec(study) -> SynthesisSpec:
         torque_limits=tuple(gripper.torque_limits) if gripper.torque_limits else None,
         clearance=gripper.clearance,
         options=nlp_options(study),
+        policy=solve_policy(study),
         dims_lower=tuple(d.lower for d in dims),
         dims_upper=tuple(d.upper for d in dims),
         cells=tuple(d.cells for d in dims),

@@ -41,6 +41,13 @@ from codesign.nlp._contact_search import (
     hermite_curve,
 )
 from codesign.nlp._gains import GainsNLP, GainsResult
+from codesign.nlp._policy import (
+    STATUS_ITERATION_LIMIT,
+    STATUS_SCREENED,
+    STATUS_STALLED,
+    IterationGuard,
+    SolvePolicy,
+)
 from codesign.nlp._problem import (
     DEFAULT_OMEGA0,
     MARGIN_FLOOR,
@@ -60,6 +67,9 @@ __all__ = [
     "MARGIN_FLOOR",
     "OBJECTIVES",
     "STABILITY_MODES",
+    "STATUS_ITERATION_LIMIT",
+    "STATUS_SCREENED",
+    "STATUS_STALLED",
     "CodesignNLP",
     "CodesignResult",
     "Combination",
@@ -70,7 +80,9 @@ __all__ = [
     "GainsNLP",
     "GainsResult",
     "GraspProblem",
+    "IterationGuard",
     "NLPOptions",
+    "SolvePolicy",
     "SolverInputs",
     "VariableLayout",
     "Verification",

@@ -9,15 +9,23 @@ from __future__ import annotations
 
 import itertools
 import math
+import signal
 import time
 from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
+from codesign import _interrupt
 from codesign._util import frozen
-from codesign.errors import ModelError
+from codesign.errors import ModelError, RunInterrupted
 from codesign.model import GraspPoint
+from codesign.nlp._policy import (
+    STATUS_ITERATION_LIMIT,
+    STATUS_STALLED,
+    IterationGuard,
+    SolvePolicy,
+)
 from codesign.nlp._problem import (
     CodesignResult,
     Combination,
@@ -115,6 +123,7 @@ class CodesignNLP:
         self.problem = problem
         self.options = options
         self._staged = None  # exact mode's fallback NLPs, built on first need
+        self._screen = None  # the geometry NLP (no stability block), built on first need
         self._build()
 
     # ------------------------------------------------------------------
@@ -254,7 +263,10 @@ class CodesignNLP:
         self.g_names = tuple(g_names) + block.g_names
         ipopt = self._ipopt_defaults()
         ipopt.update(dict(opt.ipopt))
-        solver_options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        # per-attempt iteration limits, the stall rule and stop requests, inside IPOPT's loop
+        self.guard = IterationGuard("codesign_guard", x.numel(), g_all.numel(), p.numel())
+        solver_options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
+                          "iteration_callback": self.guard}  # fmt: skip
         self.solver = ca.nlpsol(
             "codesign", "ipopt", {"x": x, "p": p, "f": J, "g": g_all}, solver_options
         )
@@ -342,6 +354,8 @@ class CodesignNLP:
         gains0=None,
         fixed_gains=None,
         staged: bool = False,
+        max_iter: float = math.inf,
+        stall: SolvePolicy | None = None,
     ) -> CodesignResult:
         """Solve for one combination within one cell of the dimension space.
 
@@ -360,11 +374,21 @@ class CodesignNLP:
             Gains to hold fixed (entries NaN stay free).
         staged : bool
             Fix penetrations and slopes at the force stage's values.
+        max_iter : int, optional
+            IPOPT iterations of this solve (at most IPOPT's own ``max_iter``); a
+            solve stopped there reports ``Maximum_Iterations_Exceeded``.
+        stall : SolvePolicy, optional
+            Apply its stall rule (a solve stopped by it reports ``Stalled``).
+
+        Raises
+        ------
+        codesign.errors.RunInterrupted
+            A stop was requested (:mod:`codesign._interrupt`) during the solve.
         """
         lo, hi = self._cell(dims_lower, dims_upper)
         inputs = self.solver_inputs(comb, lo, hi, dims0=dims0, q_g0=q_g0, gains0=gains0,
                                     fixed_gains=fixed_gains, staged=staged)  # fmt: skip
-        run = self._run(inputs)
+        run = self._run(inputs, max_iter, stall)
         result = self._result(comb, *run)
         if self.options.stability == "exact" and not result.success:
             staged_result = self._staged_exact(comb, lo, hi, dims0, q_g0, gains0, fixed_gains,
@@ -372,6 +396,34 @@ class CodesignNLP:
             if staged_result is not None:
                 return staged_result
         return result
+
+    @property
+    def screen_nlp(self) -> CodesignNLP:
+        """The geometry NLP: this one without its stability constraints (built on first use).
+
+        A relaxation of this NLP (same variables before the stability block, same
+        constraints but those), with IPOPT's ``expect_infeasible_problem`` so that
+        it gives up on an infeasible pair quickly (~25 iterations on the demo study).
+        """
+        if self._screen is None:
+            ipopt = dict(self.options.ipopt)
+            ipopt.setdefault("expect_infeasible_problem", "yes")
+            options = replace(self.options, stability="none", ipopt=tuple(ipopt.items()))
+            self._screen = CodesignNLP(self.problem, options)
+        return self._screen
+
+    def screen(self, comb: Combination, dims_lower=None, dims_upper=None, *, dims0=None,
+               q_g0=None, max_iter: float = math.inf) -> CodesignResult:  # fmt: skip
+        """Solve the geometry NLP (:attr:`screen_nlp`) from the start :meth:`solve` would use.
+
+        Its feasible set contains this NLP's, so when IPOPT finds it locally
+        infeasible (``Infeasible_Problem_Detected``) from this start, the full solve
+        would only confirm it more slowly (the same local verdict, without the
+        stability block's ~90 % of the variables): the pair is rejected without it.
+        Returns the geometry NLP's result.
+        """
+        return self.screen_nlp.solve(comb, dims_lower, dims_upper, dims0=dims0, q_g0=q_g0,
+                                     max_iter=max_iter)  # fmt: skip
 
     def _cell(self, dims_lower, dims_upper) -> tuple[np.ndarray, np.ndarray]:
         topo = self.problem.model.topology
@@ -439,8 +491,19 @@ class CodesignNLP:
             raise ModelError(f"CodesignNLP: {p.size} parameters given, the NLP has {self.n_p}")
         return SolverInputs(x0, p, lbx, ubx, self._lbg.copy(), self._ubg.copy())
 
-    def _run(self, inputs: SolverInputs):
-        """One IPOPT call: ``(x, converged, status, iterations, time [s], objective)``."""
+    def _run(self, inputs: SolverInputs, max_iter: float = math.inf, stall=None):
+        """One IPOPT call: ``(x, converged, status, iterations, time [s], objective)``.
+
+        ``max_iter`` limits this call's iterations (below IPOPT's own ``max_iter``);
+        ``stall`` is a :class:`SolvePolicy` whose stall rule applies. A stop request
+        (:mod:`codesign._interrupt`) ends the solve inside IPOPT's loop and raises
+        :class:`~codesign.errors.RunInterrupted`: a truncated solve is never a result.
+        """
+        if stall is None:
+            self.guard.arm(max_iter)
+        else:
+            self.guard.arm(max_iter, inputs.lbg, inputs.ubg, stall.stall_window,
+                           stall.stall_factor, stall.stall_tol)  # fmt: skip
         start = time.perf_counter()
         sol = self.solver(x0=inputs.x0, p=inputs.p, lbx=inputs.lbx, ubx=inputs.ubx,
                           lbg=inputs.lbg, ubg=inputs.ubg)  # fmt: skip
@@ -448,6 +511,12 @@ class CodesignNLP:
         stats = self.solver.stats()
         status = str(stats.get("return_status", "unknown"))
         iterations = int(stats.get("iter_count", -1))
+        if status == "User_Requested_Stop" or _interrupt.requested():
+            if self.guard.reason == "interrupted" or _interrupt.requested():
+                signum = _interrupt.signal_number() or signal.SIGINT
+                raise RunInterrupted(f"solve stopped on {signal.Signals(signum).name}", signum)
+            status = {"iteration_limit": STATUS_ITERATION_LIMIT,
+                      "stalled": STATUS_STALLED}.get(self.guard.reason, status)  # fmt: skip
         x = np.asarray(sol["x"]).ravel()
         converged = bool(stats.get("success", False))
         return x, converged, status, iterations, elapsed, float(sol["f"])

@@ -404,7 +404,13 @@ def _has_nlpsol_option(name: str) -> bool:
 
 @dataclass(frozen=True, kw_only=True)
 class SolverSpec:
-    """Solver options: ``[solver]``, passed verbatim to ``casadi.nlpsol(..., "ipopt", options)``.
+    """Solver options: ``[solver]``: the attempt policy, and options passed verbatim to
+    ``casadi.nlpsol(..., "ipopt", options)``.
+
+    The bare keys ``attempts``, ``retry_on``, ``screen``, ``screen_iter``,
+    ``stall_window`` and ``stall_factor`` set how each (combination, cell) pair is
+    solved (:class:`codesign.nlp.SolvePolicy`; the fields below). Every other key
+    is an ``nlpsol`` option.
 
     Keys are CasADi ``nlpsol`` option names, so IPOPT's own options take the
     ``ipopt.`` prefix as a *quoted* key: ``"ipopt.max_iter" = 200``,
@@ -422,9 +428,31 @@ class SolverSpec:
 
     options: tuple[tuple[str, bool | int | float | str], ...] = ()
     """The options as ``(name, value)`` pairs, sorted by name."""
+    attempts: tuple[int, ...] = (200, 100)
+    """IPOPT iterations of each attempt at a (combination, cell) pair, 1 to 20 integers in
+    [1, 100000] (a bare integer is one attempt); each attempt starts from the next-best pad
+    placement. ``"ipopt.max_iter"``, when given, caps every attempt. Default ``[200, 100]``
+    (measured on the demo study: same feasible pairs and design as one attempt of 3000)."""
+    retry_on: tuple[str, ...] = ("Maximum_Iterations_Exceeded", "Stalled")
+    """Final statuses of an attempt that earn the next one (IPOPT's status names,
+    ``"Stalled"``, ``"Verification_Failed"``)."""
+    screen: bool = True
+    """Solve the geometry NLP (no stability constraints, a relaxation) first and reject a
+    pair it finds infeasible as ``Screen_Infeasible``."""
+    screen_iter: int = 100
+    """IPOPT iterations of the screen, in [1, 100000] (one that runs out is inconclusive)."""
+    stall_window: int = 60
+    """Iterations in [0, 100000] over which the least constraint violation must fall to
+    ``stall_factor`` of itself, else the attempt stops as ``Stalled``; 0 = never."""
+    stall_factor: float = 0.9
+    """The stall rule's required reduction, in (0, 1] [-]."""
 
     def __post_init__(self) -> None:
         options = _pairs("solver", self.options)
+        for name in POLICY_KEYS:  # the attempt policy's keys, given in the same table
+            if name in options:
+                object.__setattr__(self, name, options.pop(name))
+        self._check_policy()
         for name, value in options.items():
             _check_solver_option(f"solver.{_toml_key(name)}", name, value)
         loading = [n for n in options if n.removeprefix("ipopt.") in _LIBRARY_OPTIONS
@@ -441,6 +469,41 @@ class SolverSpec:
     def nlpsol_options(self) -> dict[str, bool | int | float | str]:
         """A fresh dict of the options, ready for ``casadi.nlpsol``."""
         return dict(self.options)
+
+    def _check_policy(self) -> None:
+        put = functools.partial(object.__setattr__, self)
+        attempts = self.attempts
+        if not isinstance(attempts, list | tuple):
+            attempts = [attempts]
+        if not 1 <= len(attempts) <= 20:
+            raise InvalidStudyKey("solver.attempts", self.attempts, "must list 1 to 20 attempts")
+        put("attempts", tuple(_integer(f"solver.attempts[{i}]", n, 1, maximum=100_000)
+                              for i, n in enumerate(attempts)))  # fmt: skip
+        retry = self.retry_on
+        if not isinstance(retry, list | tuple):
+            raise InvalidStudyKey("solver.retry_on", retry, "must be an array of status names")
+        for i, name in enumerate(retry):
+            _choice(f"solver.retry_on[{i}]", name, RETRY_STATUSES)
+        put("retry_on", tuple(retry))
+        put("screen", _boolean("solver.screen", self.screen))
+        put("screen_iter", _integer("solver.screen_iter", self.screen_iter, 1, maximum=100_000))
+        put("stall_window", _integer("solver.stall_window", self.stall_window, 0,
+                                     maximum=100_000))  # fmt: skip
+        put("stall_factor", _real("solver.stall_factor", self.stall_factor, "-",
+                                  lambda x: 0 < x <= 1, "must be in (0, 1]"))  # fmt: skip
+
+
+POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "stall_window", "stall_factor")
+"""``[solver]`` keys of the attempt policy (:class:`codesign.nlp.SolvePolicy`), not IPOPT's."""
+
+RETRY_STATUSES = (
+    "Maximum_Iterations_Exceeded", "Stalled", "Verification_Failed",
+    "Infeasible_Problem_Detected", "Restoration_Failed", "Search_Direction_Becomes_Too_Small",
+    "Diverging_Iterates", "Error_In_Step_Computation", "Invalid_Number_Detected",
+    "Maximum_CpuTime_Exceeded", "Maximum_WallTime_Exceeded",
+)  # fmt: skip
+"""Statuses ``[solver] retry_on`` may name: IPOPT's failures, ``Stalled`` and
+``Verification_Failed``."""
 
 
 MAP_FRAMES = ("certified", "stable", "auto")

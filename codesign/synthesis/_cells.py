@@ -19,7 +19,7 @@ import numpy as np
 
 from codesign._util import frozen
 from codesign.model import GraspModel
-from codesign.nlp import CodesignNLP, GraspProblem, build_nlp
+from codesign.nlp import STATUS_SCREENED, CodesignNLP, GraspProblem, build_nlp
 from codesign.parallel import process_state
 from codesign.scenario import STATUS_UNREACHABLE, ReachTask, reach_solver, world_contacts
 from codesign.stability import Simulator
@@ -31,7 +31,10 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
 
     The pad placements of all cells of a combination are searched in one batch;
     the cells are then solved in order, and a success passes its gains and slopes
-    on to the next cell of the same combination (warm start).
+    on to the next cell of the same combination (warm start). Each pair follows
+    the unit's :class:`~codesign.nlp.SolvePolicy`: per attempt (the next-best pad
+    placement), the geometry screen, then the full NLP within the attempt's
+    iterations; a retry only after a status the policy names.
     """
     reach, model = reach_solver(nlp), nlp.problem.model
     lower, upper = unit.cells_lower, unit.cells_upper
@@ -62,17 +65,29 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
                     message=f"closest pad placement misses by {best * 1e3:.3g} mm",
                 ))  # fmt: skip
                 continue
-            n_try = min(unit.attempts, int(np.sum(found.residual <= unit.reach_tol)))
+            policy = unit.policy
+            n_try = min(policy.attempts, int(np.sum(found.residual <= unit.reach_tol)))
             iterations, elapsed = 0, 0.0
             for a in range(n_try):
-                slopes = comb.slopes if prev is None else prev.slopes
+                start = replace(comb, dn=found.dn[a], slopes=comb.slopes if prev is None
+                                else prev.slopes)  # fmt: skip
+                if policy.screen:
+                    screen = nlp.screen(start, lower[c], upper[c], dims0=found.dims[a],
+                                        q_g0=found.q_g[a], max_iter=policy.screen_iter)  # fmt: skip
+                    iterations += screen.iterations
+                    elapsed += screen.solve_time
+                    if screen.status == "Infeasible_Problem_Detected":
+                        result = replace(screen, success=False, status=STATUS_SCREENED, message=(
+                            "infeasible without the stability constraints (geometry NLP: "
+                            "IPOPT Infeasible_Problem_Detected)"))  # fmt: skip
+                        break
                 result = nlp.solve(
-                    replace(comb, dn=found.dn[a], slopes=slopes), lower[c], upper[c],
-                    dims0=found.dims[a], q_g0=found.q_g[a],
-                    gains0=None if prev is None else prev.gains,
+                    start, lower[c], upper[c], dims0=found.dims[a], q_g0=found.q_g[a],
+                    gains0=None if prev is None else prev.gains, max_iter=policy.max_iter[a],
+                    stall=policy,
                 )  # fmt: skip
                 iterations, elapsed = iterations + result.iterations, elapsed + result.solve_time
-                if result.success:
+                if result.success or not policy.retries(result.status):
                     break
             records.append(CellRecord.solved(head, result, iterations=iterations, attempts=a + 1,
                                              solve_time=elapsed, reach_residual=best))  # fmt: skip

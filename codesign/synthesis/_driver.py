@@ -153,7 +153,7 @@ def _units(spec, s, boundary, combos, fs, outline, problem, radii, lower, upper)
             for j, r in zip(ids, rows, strict=True)
         )  # fmt: skip
         units.append(SynthesisUnit(s, frozen(ids, int), combs, dn_lo.reshape(rows.shape),
-                                   dn_hi.reshape(rows.shape), lower, upper, spec.attempts,
+                                   dn_hi.reshape(rows.shape), lower, upper, spec.policy,
                                    spec.reach_tol))  # fmt: skip
     return units
 

@@ -20,7 +20,7 @@ from codesign.contact import ContactLaw
 from codesign.errors import ModelError
 from codesign.kinematics import Topology
 from codesign.model import GraspModel
-from codesign.nlp import GraspProblem, NLPOptions
+from codesign.nlp import GraspProblem, NLPOptions, SolvePolicy
 from codesign.scenario import ObjectScenario
 
 
@@ -61,8 +61,10 @@ class SynthesisSpec:
         (:func:`codesign.forces.preselect`) before the force stage.
     chunk_size : int
         Combinations per work unit.
-    attempts : int
-        NLP starts per (combination, cell): distinct reach placements tried in turn.
+    policy : SolvePolicy
+        How each (combination, cell) is solved: attempts (distinct reach placements
+        tried in turn) and their iteration limits, the statuses that earn a retry,
+        the geometry screen and the stall rule (:class:`codesign.nlp.SolvePolicy`).
     reach_tol : float
         Largest pad-placement residual [m] accepted as reachable.
     refine : bool
@@ -101,7 +103,7 @@ class SynthesisSpec:
     ordered: bool = True
     preselect: bool = True
     chunk_size: int = 16
-    attempts: int = 3
+    policy: SolvePolicy = field(default_factory=SolvePolicy)
     reach_tol: float = 1e-5
     refine: bool = True
     refine_per_object: int = 3
@@ -143,8 +145,7 @@ class SynthesisSpec:
         if unknown:
             raise ModelError(f"{owner}: placement names no dimension of {topo.name!r}: {unknown}")
         object.__setattr__(self, "placement", tuple(str(n) for n in self.placement))
-        for name, low in (("samples", 3), ("chunk_size", 1), ("attempts", 1),
-                          ("refine_per_object", 1)):  # fmt: skip
+        for name, low in (("samples", 3), ("chunk_size", 1), ("refine_per_object", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ModelError(f"{owner}: {name} must be an integer >= {low}, got {value!r}")
@@ -152,6 +153,8 @@ class SynthesisSpec:
             raise ModelError(f"{owner}: reach_tol must be > 0 [m], got {self.reach_tol}")
         if not isinstance(self.options, NLPOptions):
             raise ModelError(f"{owner}: options must be NLPOptions, got {self.options!r}")
+        if not isinstance(self.policy, SolvePolicy):
+            raise ModelError(f"{owner}: policy must be a SolvePolicy, got {self.policy!r}")
 
     @property
     def n_cells(self) -> int:
@@ -213,8 +216,8 @@ class SynthesisUnit:
         Penetration range of the reach search [m] (f_min to f_max).
     cells_lower, cells_upper : ndarray (n_cells, n_dims)
         The dimension cells [m].
-    attempts : int
-        NLP starts per (combination, cell).
+    policy : SolvePolicy
+        How each (combination, cell) is solved (attempts, limits, screen, stall rule).
     reach_tol : float
         Accepted pad-placement residual [m].
     """
@@ -226,7 +229,7 @@ class SynthesisUnit:
     dn_upper: np.ndarray
     cells_lower: np.ndarray
     cells_upper: np.ndarray
-    attempts: int = 3
+    policy: SolvePolicy = field(default_factory=SolvePolicy)
     reach_tol: float = 1e-5
 
 

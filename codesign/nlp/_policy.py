@@ -1,0 +1,193 @@
+"""How hard to try: the attempt policy of the co-design solves, and IPOPT's iteration guard
+(private; re-exported by :mod:`codesign.nlp`).
+
+Algorithm 6.1 spends almost all of its time in IPOPT, and most of that in solves
+that fail. :class:`SolvePolicy` says how many starts a (combination, cell) pair
+gets, how many iterations each, which outcomes earn another start, whether a
+cheap geometry screen runs first, and when a solve counts as stalled.
+:class:`IterationGuard` is the IPOPT iteration callback that enforces the
+per-attempt limits, the stall rule and a stop request (:mod:`codesign._interrupt`)
+inside IPOPT's loop.
+
+Import convention::
+
+    import codesign as cds
+    policy = cds.nlp.SolvePolicy(max_iter=(200, 100))
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from codesign import _interrupt
+from codesign.errors import ModelError
+
+__all__ = [
+    "STATUS_ITERATION_LIMIT",
+    "STATUS_SCREENED",
+    "STATUS_STALLED",
+    "IterationGuard",
+    "SolvePolicy",
+]
+
+STATUS_ITERATION_LIMIT = "Maximum_Iterations_Exceeded"
+"""An attempt that used its iterations (IPOPT's own status name, whoever stopped it)."""
+STATUS_STALLED = "Stalled"
+"""An attempt stopped because its constraint violation made no progress (see
+:attr:`SolvePolicy.stall_window`)."""
+STATUS_SCREENED = "Screen_Infeasible"
+"""A pair whose geometry NLP (the co-design NLP without its stability constraints, a
+relaxation) IPOPT found locally infeasible: the full NLP was not started."""
+
+RETRY_STATUSES = (STATUS_ITERATION_LIMIT, STATUS_STALLED)
+
+
+@dataclass(frozen=True)
+class SolvePolicy:
+    """The attempt policy of one (combination, cell) pair.
+
+    Parameters
+    ----------
+    max_iter : tuple of int
+        IPOPT iterations of each attempt; its length is the number of attempts
+        (each from the next-best pad placement of the reach search). Default
+        (200, 100): measured on the demo study, retries rescue solves that ran out
+        of iterations, never ones IPOPT found infeasible.
+    retry_on : tuple of str
+        Final IPOPT statuses that earn another attempt (default: ran out of
+        iterations, or stalled).
+    screen : bool
+        Solve the geometry NLP first (the same NLP without the stability
+        constraints: a relaxation, ~25 iterations); a pair it finds infeasible is
+        recorded as ``Screen_Infeasible`` without the full solve.
+    screen_iter : int
+        Iterations of the screen; one that runs out is inconclusive (the full solve
+        follows), so this limit loses nothing.
+    stall_window : int
+        Iterations over which the least constraint violation must fall to
+        ``stall_factor`` of what it was; a solve that does not is stopped as
+        ``Stalled`` (and retried, like one out of iterations). 0 turns the rule off.
+        It never stops a solve whose violation is below ``stall_tol``. Default 60
+        iterations at factor 0.9: on the demo study no solve that succeeds has such
+        a plateau (the longest, 50 iterations with < 10 % progress, is followed by
+        convergence), while the ones that end out of iterations sit on theirs.
+    stall_factor : float
+        Required reduction of the least violation over the window, in (0, 1].
+    stall_tol : float
+        Violation [scaled constraint units] below which a solve is never called stalled.
+    """
+
+    max_iter: tuple = (200, 100)
+    retry_on: tuple = RETRY_STATUSES
+    screen: bool = True
+    screen_iter: int = 100
+    stall_window: int = 60
+    stall_factor: float = 0.9
+    stall_tol: float = 1e-6
+
+    def __post_init__(self):
+        limits = tuple(int(n) for n in np.atleast_1d(self.max_iter))
+        if not limits or min(limits) < 1 or max(limits) > 2**31 - 1:
+            raise ModelError(
+                f"SolvePolicy: max_iter must be positive counts, got {self.max_iter!r}"
+            )
+        object.__setattr__(self, "max_iter", limits)
+        object.__setattr__(self, "retry_on", tuple(str(s) for s in self.retry_on))
+        if int(self.screen_iter) < 1:
+            raise ModelError(f"SolvePolicy: screen_iter must be >= 1, got {self.screen_iter!r}")
+        object.__setattr__(self, "screen_iter", int(self.screen_iter))
+        if int(self.stall_window) < 0:
+            raise ModelError(f"SolvePolicy: stall_window must be >= 0, got {self.stall_window!r}")
+        object.__setattr__(self, "stall_window", int(self.stall_window))
+        if not 0.0 < float(self.stall_factor) <= 1.0:
+            raise ModelError(
+                f"SolvePolicy: stall_factor must be in (0, 1], got {self.stall_factor!r}"
+            )
+        if not float(self.stall_tol) >= 0.0:
+            raise ModelError(f"SolvePolicy: stall_tol must be >= 0, got {self.stall_tol!r}")
+
+    @property
+    def attempts(self) -> int:
+        """The number of attempts."""
+        return len(self.max_iter)
+
+    def retries(self, status: str) -> bool:
+        """Whether an attempt that ended with ``status`` earns another one."""
+        return status in self.retry_on
+
+    @classmethod
+    def single(cls, max_iter: int) -> SolvePolicy:
+        """One attempt of ``max_iter`` iterations, no screen, no stall rule (a reference)."""
+        return cls(max_iter=(max_iter,), retry_on=(), screen=False, stall_window=0)
+
+
+class IterationGuard(ca.Callback):
+    """IPOPT's iteration callback: an iteration limit, the stall rule and stop requests.
+
+    Called by IPOPT once per iteration with the current iterate; returns 1 to end
+    the solve (IPOPT then reports ``User_Requested_Stop``) and records why in
+    :attr:`reason` (``"iteration_limit"``, ``"stalled"`` or ``"interrupted"``).
+    Call :meth:`arm` before each solve.
+    """
+
+    def __init__(self, name: str, n_x: int, n_g: int, n_p: int):
+        ca.Callback.__init__(self)
+        self._sizes = {"x": n_x, "f": 1, "g": n_g, "lam_x": n_x, "lam_g": n_g, "p": n_p,
+                       "lam_p": n_p}  # fmt: skip
+        self._g = ca.nlpsol_out().index("g")
+        self.arm(math.inf)
+        self.construct(name, {})
+
+    # ---- the Callback protocol ----
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "stop"
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self._sizes[ca.nlpsol_out(i)], 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(1, 1)
+
+    # ---- the rules ----
+    def arm(self, limit: float, lbg=None, ubg=None, window: int = 0, factor: float = 0.5,
+            tol: float = 1e-6) -> None:  # fmt: skip
+        """Reset for a new solve: ``limit`` iterations, stall rule on ``(lbg, ubg)``."""
+        self.limit, self.window, self.factor, self.tol = limit, int(window), factor, tol
+        self.lbg = None if lbg is None else np.asarray(lbg, dtype=float)
+        self.ubg = None if ubg is None else np.asarray(ubg, dtype=float)
+        self.iteration, self.reason, self.best = -1, None, []
+
+    def eval(self, arg):
+        self.iteration += 1  # IPOPT calls once for iteration 0 (the start), then once each
+        if _interrupt.requested():
+            self.reason = "interrupted"
+        elif self.iteration >= self.limit:
+            self.reason = "iteration_limit"
+        elif self.window and self.lbg is not None and self._stalled(arg[self._g]):
+            self.reason = "stalled"
+        return [1 if self.reason else 0]
+
+    def _stalled(self, g) -> bool:
+        g = np.asarray(g, dtype=float).ravel()
+        violation = float(np.max(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0),
+                                 initial=0.0))  # fmt: skip
+        violation = violation if math.isfinite(violation) else math.inf
+        best = min(violation, self.best[-1]) if self.best else violation
+        self.best.append(best)
+        n = len(self.best) - 1
+        if best <= self.tol or n < self.window:
+            return False
+        return best > self.factor * self.best[n - self.window]
