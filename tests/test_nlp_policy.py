@@ -27,7 +27,7 @@ OPTIONS = NLPOptions(stability="criterion", omega0=900.0)
 
 @pytest.fixture(scope="module")
 def whole_arm():
-    model, problem, comb = whole_arm_ellipse()
+    _, problem, comb = whole_arm_ellipse()
     return problem, comb, build_nlp(problem, OPTIONS)
 
 
