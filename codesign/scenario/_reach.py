@@ -69,6 +69,16 @@ class ReachTask:
     extra_starts: tuple = ()
 
 
+@dataclass(frozen=True, eq=False)
+class _MappedBuffers:
+    """A mapped CasADi function bound to numpy arrays (CasADi's ``Function.buffer``)."""
+
+    buffers: object
+    evaluate: object
+    inputs: tuple
+    outputs: tuple
+
+
 class ReachSolver:
     """Projected Levenberg–Marquardt search for pad placements, batched over starts and tasks.
 
@@ -105,7 +115,8 @@ class ReachSolver:
         pts = ca.vec(ca.horzcat(*pts)) if pts else ca.SX(0, 1)
         self.n_points = pts.shape[0] // 2
         self._f = ca.Function(
-            "reach_residual", [z, p, nu], [res, ca.vec(ca.jacobian(res, z)), pts],
+            "reach_residual", [z, p, nu],
+            [ca.densify(res), ca.densify(ca.vec(ca.jacobian(res, z))), ca.densify(pts)],
             ["z", "points", "normals"], ["residual", "jacobian", "link_points"],
         )  # fmt: skip
         lo, hi = np.maximum(topo.joint_lower, -math.pi), np.minimum(topo.joint_upper, math.pi)
@@ -115,16 +126,33 @@ class ReachSolver:
         grid = np.array(combos, dtype=float).reshape(len(combos), ng)
         starts = np.vstack([np.asarray(topo.q_nominal, float).reshape(1, ng), grid])
         self._starts = starts if ng else starts[:1]
-        self._maps: dict[int, ca.Function] = {}
+        self._maps: dict[int, _MappedBuffers] = {}
+
+    def _evaluator(self, size: int) -> _MappedBuffers:
+        """The residual function mapped over ``size`` starts, evaluated in place (cached)."""
+        if size not in self._maps:
+            f = self._f.map(size)
+            buffers, evaluate = f.buffer()
+            # a C-ordered (size, n) array is CasADi's column-major (n, size) matrix
+            inputs = tuple(np.zeros((size, f.size1_in(i))) for i in range(f.n_in()))
+            outputs = tuple(np.zeros((size, f.size1_out(i))) for i in range(f.n_out()))
+            for i, a in enumerate(inputs):
+                buffers.set_arg(i, memoryview(a))
+            for i, a in enumerate(outputs):
+                if a.size:
+                    buffers.set_res(i, memoryview(a))
+            self._maps[size] = _MappedBuffers(buffers, evaluate, inputs, outputs)
+        return self._maps[size]
 
     def _eval(self, z, p, nu):
         """Residuals (S, 2k), Jacobians (S, 2k, n_z) and link points (S, P, 2)."""
         s = z.shape[0]
         size = 1 << max(0, (s - 1).bit_length())  # mapped sizes are powers of two
-        if size not in self._maps:
-            self._maps[size] = self._f.map(size)
-        pad = lambda a: np.vstack([a, np.repeat(a[:1], size - s, axis=0)]).T  # noqa: E731
-        r, J, pts = (np.array(v).T[:s] for v in self._maps[size](pad(z), pad(p), pad(nu)))
+        ev = self._evaluator(size)
+        for a, v in zip(ev.inputs, (z, p, nu), strict=True):
+            a[:s], a[s:] = v, v[:1]  # unused columns repeat the first start
+        ev.evaluate()
+        r, J, pts = (a[:s].copy() for a in ev.outputs)
         return r, J.reshape(s, self.n_z, -1).transpose(0, 2, 1), pts.reshape(s, -1, 2)
 
     def search(self, task: ReachTask) -> Placements:
