@@ -14,7 +14,9 @@ The NLP is built **once** per (model, options). Everything that changes between
 combinations — contact geometry, object pose and mass, loads, the object outline
 for the clearance test — is a parameter; dimension cells, fixed dimensions
 (Algorithm 6.2), fixed gains and the staged mode (penetrations fixed by the force
-stage) are variable bounds given at solve time. Every success is re-verified
+stage) are variable bounds given at solve time. A changed pose or load of the
+same combination is re-solved warm from the previous primal–dual solution
+(:class:`WarmSolver`, IPOPT's warm-start options). Every success is re-verified
 numerically from the model (equilibrium residual, eigenvalues of A, the numeric
 criterion), never from the NLP's own expressions.
 
@@ -54,12 +56,14 @@ from codesign.nlp._problem import (
     estimate_omega0,
     verify,
 )
+from codesign.nlp._warm import WARM_START_IPOPT, PrimalDual, WarmSolve, WarmSolver, warm_solver
 
 __all__ = [
     "DEFAULT_OMEGA0",
     "MARGIN_FLOOR",
     "OBJECTIVES",
     "STABILITY_MODES",
+    "WARM_START_IPOPT",
     "CodesignNLP",
     "CodesignResult",
     "Combination",
@@ -71,11 +75,15 @@ __all__ = [
     "GainsResult",
     "GraspProblem",
     "NLPOptions",
+    "PrimalDual",
     "SolverInputs",
     "VariableLayout",
     "Verification",
+    "WarmSolve",
+    "WarmSolver",
     "build_nlp",
     "estimate_omega0",
     "hermite_curve",
     "verify",
+    "warm_solver",
 ]

@@ -259,6 +259,9 @@ class CodesignNLP:
             "codesign", "ipopt", {"x": x, "p": p, "f": J, "g": g_all}, solver_options
         )
         self.n_x, self.n_p = x.numel(), p.numel()
+        # kept for the warm-start solver of the same NLP (codesign.nlp._warm), built on need
+        self._expressions = {"x": x, "p": p, "f": J, "g": g_all}
+        self._solver_options = solver_options
 
     def _ipopt_defaults(self) -> dict:
         """IPOPT options before the study's own (L-BFGS: the Hessian of the stability

@@ -78,6 +78,7 @@ from codesign.planning._planner import (
     plan_grasp,
 )
 from codesign.planning._regions import GraspRegionMap, RegionTimings, grasp_region_map
+from codesign.planning._replan import PlanState, Replanner, ReplanResult
 
 __all__ = [
     "PLAN_MODES",
@@ -87,9 +88,12 @@ __all__ = [
     "PlanGrasp",
     "PlanOptions",
     "PlanResult",
+    "PlanState",
     "PlanTimings",
     "Planner",
     "RegionTimings",
+    "ReplanResult",
+    "Replanner",
     "grasp_region_map",
     "plan_grasp",
 ]
