@@ -23,6 +23,7 @@ from codesign._util import frozen, vector
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry
 from codesign.nlp import CodesignNLP, CodesignResult, ContactPatch, ContactSearchNLP
+from codesign.planning._workspace import pad_workspaces
 from codesign.scenario import (
     STATUS_COLLISION,
     STATUS_FORCE,
@@ -374,6 +375,15 @@ class Planner:
             self._ranges.popitem(last=False)
         return out
 
+    def _pad_workspaces(self, lo, hi):
+        """Sampled reachable set of each pad (:func:`pad_workspaces`), cached per bounds."""
+        key = ("pads", lo.tobytes(), hi.tobytes())
+        if key not in self._ranges:
+            self._ranges[key] = pad_workspaces(self.model, self._centres, lo, hi)
+            if len(self._ranges) > 16:
+                self._ranges.popitem(last=False)
+        return self._ranges[key]
+
     def _boundary(self, scenario: ObjectScenario, n: int):
         key = (id(scenario), n)
         if key not in self._samples:
@@ -512,6 +522,15 @@ class Planner:
                     f"the gripper cannot place pads {a} and {c} at that distance (its range:"
                     f" [{d_min[p]:.4g}, {d_max[p]:.4g}] m)"
                 )
+        work = self._pad_workspaces(lo, hi)
+        if work is not None:  # each pad on its own must reach its contact
+            points, normals = scenario.to_world(b.points[idx], b.normals[idx])
+            mid = 0.5 * (dn_lo + dn_hi)
+            miss = work.unreachable(points + (radii - mid)[..., None] * normals,
+                                    0.5 * (dn_hi - dn_lo))  # fmt: skip
+            bad = kept & np.any(miss, axis=1)
+            kept &= ~bad
+            reasons[bad] = "a pad cannot reach its contact (sampled pad workspace)"
         rows = np.flatnonzero(kept)
         if rows.size:
             sel = forces.preselect(b.points[idx[rows]], b.normals[idx[rows]],
