@@ -1,8 +1,20 @@
-"""Benchmark of Algorithm 6.2's continuous mode against denser discrete sampling.
+"""Benchmark of Algorithm 6.2 online (cold plans, warm re-plans) and of its continuous mode.
 
-Run with ``python -m benchmarks planning``. On seed 000's whole-arm grasp
-(whole_arm_2r, n = 5; the 120 × 80 mm rubber-like ellipse under gravity, base
-position free, criterion stability) it measures, side by side in one run:
+Run with ``python -m benchmarks planning``. Part 1, online planning, for two
+given grippers at N = 36 samples, k = 2, with pre-selection — seed 000's
+whole-arm ellipse (base position free) and ``studies/plan_parallel_jaw.toml``'s
+apple (every dimension fixed):
+
+a. the cold plan (median wall time of repeats, its stages, NLP solves and the
+   best combination's IPOPT iterations; target 0.1 s);
+b. the warm re-plan of :class:`~codesign.planning.Replanner` after small changes
+   of the pose or the load (median wall time, verification included, its CPU
+   time — the wall time of an idle machine — and IPOPT iterations; target
+   10 ms), side by side with the cold plan of the same changed scenario (same
+   grasp? difference of ``Σ|F_i|²``), and with the ranking guard on; and where a
+   warm re-plan's time goes (IPOPT, function evaluations, verification).
+
+Part 2, on the whole-arm grasp, criterion stability, measures side by side:
 
 1. the build time of the contact-search NLP (contacts as variables along the
    boundary) next to the ordinary co-design NLP's;
@@ -23,17 +35,23 @@ Import convention::
 from __future__ import annotations
 
 import math
+import os
 import time
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
+import codesign as cds
 import gripper_topologies
+from codesign.app.compose import synthesis_spec
 from codesign.contact import rubber_like
 from codesign.model import GraspModel
 from codesign.nlp import ContactSearchNLP, GraspProblem, NLPOptions, build_nlp
 from codesign.objects import Ellipse
-from codesign.planning import Planner, PlanOptions
+from codesign.planning import Planner, PlanOptions, Replanner
 from codesign.scenario import ObjectScenario
+from codesign.synthesis import solvers_for
 
 FREE = ("base_x", "base_y")
 OMEGA0 = 900.0  # [rad/s], the whole-arm grasp's time scale
@@ -64,8 +82,112 @@ def _row(label, nlp, scenario, dims, **options):
     return t, force
 
 
+STUDY = Path(__file__).resolve().parents[1] / "studies" / "plan_parallel_jaw.toml"
+ONLINE_SAMPLES = 36
+REPEATS = 5
+CHANGES = (  # (label, pose step [m, m, rad], wrench step [N, N, N·m]) per re-plan
+    ("pose x +0.1 mm", (1e-4, 0.0, 0.0), (0.0, 0.0, 0.0)),
+    ("pose x +1 mm", (1e-3, 0.0, 0.0), (0.0, 0.0, 0.0)),
+    ("pose theta +0.01 rad", (0.0, 0.0, 0.01), (0.0, 0.0, 0.0)),
+    ("load y -0.1 N", (0.0, 0.0, 0.0), (0.0, -0.1, 0.0)),
+    ("load y -1 N", (0.0, 0.0, 0.0), (0.0, -1.0, 0.0)),
+)
+
+
+def _online_cases():
+    """(label, nlp, scenario, dims, free) of the two given grippers."""
+    problem = _problem()
+    nlp = build_nlp(problem, NLPOptions(stability="criterion", omega0=OMEGA0,
+                                        ipopt=(("max_iter", 100),)))  # fmt: skip
+    yield (
+        "whole-arm ellipse, base free",
+        nlp,
+        _scenario(),
+        problem.model.topology.dimension_nominal,
+        FREE,
+    )
+    study = cds.study.load(STUDY)
+    spec = synthesis_spec(study)
+    dims = np.array([d.nominal for d in study.gripper.dimensions])
+    yield "parallel-jaw apple, all fixed", solvers_for(spec).nlp, spec.scenarios[0], dims, ()
+
+
+def _eval_share(replanner) -> float:
+    """Wall time [s] the last warm IPOPT call spent in the NLP's function evaluations."""
+    stats = replanner.warm.solver.stats()
+    names = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_grad")
+    return float(sum(stats.get(f"t_wall_{n}", 0.0) for n in names))
+
+
+def _online() -> None:
+    print(f"Part 1: online planning, N = {ONLINE_SAMPLES}, k = 2, pre-selection"
+          f" (load average {os.getloadavg()[0]:.2f})")  # fmt: skip
+    for label, nlp, scenario, dims, free in _online_cases():
+        options = PlanOptions(samples=ONLINE_SAMPLES)
+        cold = Planner(nlp, options)
+        cold.plan(scenario, dims, free)  # warm-up (mapped functions, caches)
+        runs = [cold.plan(scenario, dims, free) for _ in range(REPEATS)]
+        plan, t = runs[-1], float(np.median([r.timings.total for r in runs]))
+        tm = plan.timings
+        print(f"\n{label}: cold plan {t * 1e3:.1f} ms (median of {REPEATS}; sampling"
+              f" {tm.sampling * 1e3:.1f}, pre-selection {tm.preselect * 1e3:.1f}, force stage"
+              f" {tm.force_stage * 1e3:.1f}, reach {tm.reach * 1e3:.1f}, NLP {tm.nlp * 1e3:.1f}"
+              f" ms), {plan.n_solves} NLP solves, best combination {plan.best.combination}"
+              f" ({plan.best.result.iterations} IPOPT iterations)")  # fmt: skip
+        print(f"  {'change':22s} {'cold plan':>10s} {'iter':>5s}  {'warm':>9s} {'cpu':>8s}"
+              f" {'iter':>5s} {'IPOPT':>8s} {'guarded':>9s}  same (re-plan/guarded)"
+              f" dF [N^2]")  # fmt: skip
+        replanners, profile = {}, {}
+        for guard in (False, True):
+            replanner = Replanner(Planner(nlp, options), guard=guard)
+            replanner.plan(scenario, dims, free)
+            replanners[guard] = (replanner, replanner.state)
+        for name, dpose, dwrench in CHANGES:
+            moved = replace(scenario, pose=scenario.pose + np.array(dpose),
+                            wrench=scenario.wrench + np.array(dwrench))  # fmt: skip
+            ref = [cold.plan(moved, dims, free) for _ in range(3)]
+            t_cold = float(np.median([r.timings.total for r in ref]))
+            rows = {}
+            for guard, (replanner, first) in replanners.items():
+                outs, times, cpu = [], [], []
+                for _ in range(REPEATS if not guard else 3):
+                    replanner.state = first  # every repeat re-plans from the same plan
+                    start, start_cpu = time.perf_counter(), time.process_time()
+                    outs.append(replanner.replan(moved))
+                    times.append(time.perf_counter() - start)
+                    cpu.append(time.process_time() - start_cpu)
+                rows[guard] = (outs[-1], float(np.median(times)), _eval_share(replanner),
+                               float(np.median(cpu)))  # fmt: skip
+            out, t_warm, _, t_cpu = rows[False]
+            best, ref_best = out.plan.best, ref[-1].best
+            cold_iter = ref_best.result.iterations if ref_best is not None else -1
+            line = (f"  {name:22s} {t_cold * 1e3:8.1f}ms {cold_iter:5d}  {t_warm * 1e3:7.1f}ms"
+                    f" {t_cpu * 1e3:6.1f}ms")  # fmt: skip
+            if best is None or ref_best is None:
+                print(f"{line}  no grasp ({out.reason or 'cold plan'})")
+                continue
+            same = best.combination == ref_best.combination
+            how = (
+                ("warm" if out.warm else "cold") + "/" + ("warm" if rows[True][0].warm else "cold")
+            )
+            ipopt = best.result.solve_time if out.warm else math.nan
+            guarded, gap = rows[True][1], best.total_force - ref_best.total_force
+            print(f"{line} {out.warm_iterations:5d} {ipopt * 1e3:6.1f}ms {guarded * 1e3:7.1f}ms"
+                  f"  {same!s:5s} ({how})  {gap:+.2e}")  # fmt: skip
+            if out.warm:
+                profile[name] = (out.warm_time, best.result.solve_time, rows[False][2])
+        for name, (total, ipopt, evals) in profile.items():
+            print(f"  where a warm re-plan's time goes ({name}): IPOPT {ipopt * 1e3:.1f} ms"
+                  f" (function evaluations {evals * 1e3:.1f} ms of it), verification and"
+                  f" set-up {(total - ipopt) * 1e3:.1f} ms")  # fmt: skip
+            break
+    print(f"\n(load average {os.getloadavg()[0]:.2f} after part 1)")
+
+
 def main() -> None:
     """Print the measurements."""
+    _online()
+    print("\nPart 2: continuous mode against denser discrete sampling")
     problem, scenario = _problem(), _scenario()
     dims = problem.model.topology.dimension_nominal
     weight = scenario.mass * 9.81

@@ -9,11 +9,14 @@ dimensions (lower = upper bounds); the stable grasp with the least total force
 
 Search options (seed 003):
 
-- ``preselect``: two cheap necessary tests before the force stage — the pad-pair
+- ``preselect``: cheap necessary tests before the force stage — the pad-pair
   distances a combination needs must lie within the gripper's range (sampled over
   the joints and free dimensions, widened by the sampling error and the
-  penetration range), and the load must be balanceable inside the friction cones
-  (:func:`codesign.forces.preselect`);
+  penetration range), each pad on its own must reach the centre its contact
+  needs (its sampled reachable set, widened the same way; with every dimension
+  fixed this rejects what the reach search would find unreachable, in a
+  fraction of its time), and the load must be balanceable inside the friction
+  cones (:func:`codesign.forces.preselect`);
 - ``first_feasible``: evaluate in ascending force-stage order and stop at the
   first grasp that meets every limit (verified by :func:`codesign.nlp.verify`
   inside :meth:`CodesignNLP.solve`);
@@ -48,6 +51,23 @@ on the contacts; a combination it cannot reach is ``Unreachable``, and when the
 placements are isolated (free joints and dimensions ≤ 2k) and all of them put a
 link inside the object it is a ``Collision`` — neither costs an NLP solve.
 
+Warm re-planning (the online loop): :class:`Replanner` plans cold once, then
+:meth:`Replanner.replan` answers a small change of the object's pose or loads
+(what the planner sees between control cycles) by re-solving the previous best
+grasp's combination first, its NLP started from the previous primal–dual
+solution (:class:`~codesign.nlp.WarmSolver`: IPOPT's warm start, the pose and
+loads being NLP parameters, nothing rebuilt, no reach search). It keeps the
+grasp when that solve converges and verifies, and falls back to a full cold
+plan when it does not (or the object changed). The re-plan is local: it is the
+cold plan's answer while the change does not reorder the ranking; with
+``guard=True`` it recomputes the force stage and plans cold when another
+combination's lower bound drops below the kept grasp's force (unless the last
+plan found it unreachable or colliding). On seed 000's whole-arm grasp at
+N = 36, a 0.1 mm step is re-planned in 5 IPOPT iterations (cold: one NLP of 60
+and 12 more solves); at 1 mm or 0.1 N the cold plan's choice already moves to
+a neighbouring combination (dense samples have near-equal forces), which only
+the guard (or a cold plan) finds (``python -m benchmarks planning``).
+
 The steps it shares with Algorithm 6.1 live in :mod:`codesign.scenario`
 (:class:`~codesign.scenario.ObjectScenario`, the combinations, the force stage
 and the batched reach search :class:`~codesign.scenario.ReachSolver`).
@@ -62,6 +82,9 @@ Import convention::
     nlp = cds.nlp.build_nlp(problem, options)             # once
     planner = cds.planning.Planner(nlp, cds.planning.PlanOptions(samples=36))
     plan = planner.plan(scenario, dims, free=("base_x", "base_y"))
+    replanner = cds.planning.Replanner(planner)           # online: cold once, then warm
+    first = replanner.plan(scenario, dims, free=("base_x", "base_y"))
+    moved = replanner.replan(dataclasses.replace(scenario, pose=new_pose))
 """
 
 from __future__ import annotations

@@ -37,10 +37,9 @@ from codesign.errors import ModelError
 from codesign.nlp import WarmSolve, warm_solver
 from codesign.planning._planner import PlanGrasp, Planner, PlanResult, PlanTimings
 from codesign.scenario import (
-    STATUS_FORCE,
-    STATUS_PRESELECT,
-    STATUS_PRUNED,
+    STATUS_COLLISION,
     STATUS_SKIPPED,
+    STATUS_UNREACHABLE,
     ObjectScenario,
     total_force,
 )
@@ -124,9 +123,10 @@ class Replanner:
         After a warm solve, run the planner's sampling, pre-selection and force
         stage for the new scenario (:meth:`Planner.candidates`, some ms) and plan
         cold if a combination's force lower bound is now below the kept grasp's
-        ``Σ|F_i|²`` — unless the last cold plan tried it and found no grasp
-        (unreachable, colliding or no NLP solution, assumed to stay so). Off by
-        default: the warm re-plan then never looks beyond its grasp.
+        ``Σ|F_i|²`` — unless the last cold plan's reach search found it
+        unreachable or colliding (assumed to stay so; an NLP that did not converge
+        is not). Off by default: the warm re-plan then never looks beyond its
+        grasp.
 
     Raises
     ------
@@ -176,7 +176,9 @@ class Replanner:
         if self._request is None:
             raise ModelError("Replanner.replan: nothing planned yet; call plan() first")
         if st is None:
-            return self._cold(scenario, *self._request, "the last plan found no grasp")
+            return self._cold(scenario, *self._request,
+                              "no warm start: the last plan found no grasp (or its grasp did"
+                              " not re-solve)")  # fmt: skip
         if not _same_object(st.scenario, scenario):
             return self._cold(scenario, *self._request,
                               "the object changed (shape, mass, inertia or centroid)")  # fmt: skip
@@ -207,9 +209,7 @@ class Replanner:
         """Why another combination may now beat ``grasp`` (empty: none can)."""
         st, planner = self.state, self.planner
         c = planner.candidates(scenario, *self._request)
-        last = st.plan.status
-        tried = ~np.isin(last, [STATUS_PRESELECT, STATUS_FORCE, STATUS_PRUNED, STATUS_SKIPPED])
-        failed = tried & ~np.isfinite(st.plan.total_force)
+        failed = np.isin(st.plan.status, [STATUS_UNREACHABLE, STATUS_COLLISION])
         bound = np.where(np.isfinite(c.forces.objective), c.forces.objective, np.inf)
         below = bound < grasp.total_force * (1 - planner.options.bound_tol)
         below[failed] = False
