@@ -14,7 +14,11 @@ best grasp becomes the new start.
 The warm re-plan is local: it does not revisit the other combinations, so it is
 the cold plan's answer as long as the change does not reorder the ranking (a
 small change keeps the least-force grasp's combination the least-force one).
-Call :meth:`Replanner.plan` again for the global choice after a large change.
+With ``guard=True`` it checks that: the new scenario's force stage (a lower
+bound of every combination's ``Σ|F_i|²``) runs, and a combination whose bound is
+now below the kept grasp's force sends the re-plan to a cold plan, unless the
+last plan's reach search found it unreachable or colliding. Call
+:meth:`Replanner.plan` again for the global choice after a large change.
 
 Import convention::
 
