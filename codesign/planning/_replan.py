@@ -122,7 +122,11 @@ class Replanner:
     ----------
     planner : Planner
         Its NLP and options plan cold; ``staged`` options are not supported (the
-        warm solve re-optimises penetrations and slopes).
+        warm solve re-optimises penetrations and slopes). A continuous-mode grasp
+        is re-solved at its contacts (they do not slide); if the ordinary NLP
+        does not re-converge at them after the cold plan (as on seed 000's
+        ellipse with 12 samples), there is no warm start and every re-plan is
+        cold.
     guard : bool
         After a warm solve, run the planner's sampling, pre-selection and force
         stage for the new scenario (:meth:`Planner.candidates`, some ms) and plan
