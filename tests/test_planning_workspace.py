@@ -51,6 +51,11 @@ def test_the_pad_workspace_rejects_exactly_the_unreachable_centres_up_to_its_err
         assert np.all(miss[dist > work.error[pad] + 1e-6, pad])  # rejects beyond the error
         assert np.any(miss[:, pad]) and not np.all(miss[:, pad])
     assert np.all(work.error < 2e-3)  # 41 levels over 0.1 m: 1.25 mm
+    # a free tip radius moves the centre a contact needs: no test then
+    lo, hi = dims.copy(), dims.copy()
+    i = topo.dimension_index("tip_radius")
+    lo[i], hi[i] = 0.008, 0.016
+    assert pad_workspaces(model, centres, lo, hi) is None
 
 
 def test_the_workspace_preselection_does_not_change_the_parallel_jaw_plan():

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from codesign.scenario import pad_radii
+
 __all__ = ["PadWorkspaces", "pad_workspaces"]
 
 
@@ -79,11 +81,14 @@ def pad_workspaces(model, centres_fn, lo, hi) -> PadWorkspaces | None:
     -------
     PadWorkspaces or None
         None when the grid would be too large to be cheap (more than 3 joints or
-        4 free dimensions), or the topology has no joints.
+        4 free dimensions), the topology has no joints, or a free dimension
+        changes a pad's radius (the needed centre then depends on it).
     """
     topo, ng, k = model.topology, model.n_g, model.k
     free = np.flatnonzero(hi > lo)
     if ng == 0 or ng > 3 or free.size > 4:
+        return None
+    if not np.allclose(pad_radii(model, lo), pad_radii(model, hi)):
         return None
     levels = (41, 41, 15)[ng - 1]
     axes = [np.linspace(max(a, -math.pi), min(b, math.pi), levels)
