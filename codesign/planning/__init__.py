@@ -64,9 +64,11 @@ cold plan's answer while the change does not reorder the ranking; with
 combination's lower bound drops below the kept grasp's force (unless the last
 plan found it unreachable or colliding). On seed 000's whole-arm grasp at
 N = 36, a 0.1 mm step is re-planned in 5 IPOPT iterations (cold: one NLP of 60
-and 12 more solves); at 1 mm or 0.1 N the cold plan's choice already moves to
-a neighbouring combination (dense samples have near-equal forces), which only
-the guard (or a cold plan) finds (``python -m benchmarks planning``).
+and 12 more solves). After a 1 mm or 0.1 N step the cold plan picks another
+combination, 1–4 N² lighter: one whose NLP stopped at ``max_iter`` (100) in
+the first plan and converges at the moved pose. The warm re-plan keeps the
+first plan's grasp; the guard re-checks such combinations and so plans cold
+(``python -m benchmarks planning``).
 
 The steps it shares with Algorithm 6.1 live in :mod:`codesign.scenario`
 (:class:`~codesign.scenario.ObjectScenario`, the combinations, the force stage
