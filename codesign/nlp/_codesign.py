@@ -271,6 +271,9 @@ class CodesignNLP:
             "codesign", "ipopt", {"x": x, "p": p, "f": J, "g": g_all}, solver_options
         )
         self.n_x, self.n_p = x.numel(), p.numel()
+        # kept for the warm-start solver of the same NLP (codesign.nlp._warm), built on need
+        self._expressions = {"x": x, "p": p, "f": J, "g": g_all}
+        self._solver_options = solver_options
 
     def _ipopt_defaults(self) -> dict:
         """IPOPT options before the study's own (L-BFGS: the Hessian of the stability
@@ -511,15 +514,25 @@ class CodesignNLP:
         stats = self.solver.stats()
         status = str(stats.get("return_status", "unknown"))
         iterations = int(stats.get("iter_count", -1))
-        if status == "User_Requested_Stop" or _interrupt.requested():
-            if self.guard.reason == "interrupted" or _interrupt.requested():
-                signum = _interrupt.signal_number() or signal.SIGINT
-                raise RunInterrupted(f"solve stopped on {signal.Signals(signum).name}", signum)
-            status = {"iteration_limit": STATUS_ITERATION_LIMIT,
-                      "stalled": STATUS_STALLED}.get(self.guard.reason, status)  # fmt: skip
+        status = self.guarded_status(status)
         x = np.asarray(sol["x"]).ravel()
         converged = bool(stats.get("success", False))
         return x, converged, status, iterations, elapsed, float(sol["f"])
+
+    def guarded_status(self, status: str) -> str:
+        """IPOPT's status after a call with :attr:`guard` armed: why it stopped, or raise.
+
+        ``User_Requested_Stop`` becomes ``Maximum_Iterations_Exceeded`` or
+        ``Stalled`` as the guard decided; a stop request raises
+        :class:`~codesign.errors.RunInterrupted` (a truncated solve is no result).
+        """
+        if self.guard.reason == "interrupted" or _interrupt.requested():
+            signum = _interrupt.signal_number() or signal.SIGINT
+            raise RunInterrupted(f"solve stopped on {signal.Signals(signum).name}", signum)
+        if status == "User_Requested_Stop":
+            return {"iteration_limit": STATUS_ITERATION_LIMIT,
+                    "stalled": STATUS_STALLED}.get(self.guard.reason, status)  # fmt: skip
+        return status
 
     def _staged_exact(self, comb, lo, hi, dims0, q_g0, gains0, fixed_gains, staged, x, joint):
         """Exact-mode fallback when the joint solve fails: geometry, then certified gains.
