@@ -37,11 +37,18 @@ Conventions
   dimensions in the cell and penetrations between the ``f_min`` and ``f_max``
   ones, from a grid of joint starts; the reach search itself starts at the cell
   centre). A (combination, cell) it cannot reach within ``reach_tol`` is recorded
-  as ``Unreachable`` without an NLP solve; the others try up to ``attempts``
-  distinct placements in turn.
-- Statuses in the matrix: IPOPT's return status, ``Verification_Failed``,
-  ``Unreachable``, or for combinations that never reached the NLP
-  ``Preselect_Rejected`` / ``Force_Infeasible`` (the reason is in ``message``).
+  as ``Unreachable`` without an NLP solve; the others follow the spec's
+  :class:`codesign.nlp.SolvePolicy`: per attempt (the next-best placement) the
+  geometry screen (the NLP without its stability constraints, a relaxation that
+  gives up on infeasible pairs in ~25 iterations), then the full NLP within the
+  attempt's iterations, stopped early when its constraint violation stalls; only
+  the statuses the policy names (out of iterations, stalled) earn another attempt.
+  On the demo study this finds the same feasible pairs and design as one attempt
+  of 3000 iterations, with ~20x fewer iterations.
+- Statuses in the matrix: IPOPT's return status, ``Stalled``,
+  ``Screen_Infeasible``, ``Verification_Failed``, ``Unreachable``, or for
+  combinations that never reached the NLP ``Preselect_Rejected`` /
+  ``Force_Infeasible`` (the reason is in ``message``).
 
 Import convention::
 
