@@ -97,7 +97,7 @@ from dataclasses import dataclass
 from typing import Any
 from urllib.parse import urlsplit
 
-from codesign.errors import ArgumentError
+from codesign.errors import ArgumentError, RunInterrupted
 
 __all__ = [
     "DaskExecutor",
@@ -414,6 +414,8 @@ class SerialExecutor(Executor):
             self._check_stop()
             try:
                 result = _run_unit(fn, unit, key, payload)
+            except RunInterrupted:
+                raise  # a stop request reached the unit's solver: not a failure of the unit
             except Exception as exc:
                 raise _unit_error(index, len(units), unit, exc) from exc
             results.append(result)

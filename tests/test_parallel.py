@@ -23,6 +23,7 @@ import textwrap
 import numpy as np
 import pytest
 
+from codesign.errors import RunInterrupted
 from codesign.parallel import (
     DaskExecutor,
     Executor,
@@ -295,3 +296,14 @@ def test_dask_by_address_names_the_failed_unit_and_leaves_a_given_client_open(cl
         with make_executor(scheduler=client) as executor:
             assert _solve_all(executor, [0.5])[0].p == 0.5
         assert client.submit(sum, [1, 2]).result() == 3
+
+
+def _interrupted_unit(state, unit):
+    raise RunInterrupted("solve stopped on SIGINT", 2)
+
+
+def test_serial_executor_lets_a_stop_request_through_unwrapped():
+    # a stop request that reached a unit's solver is the run's, not a failure of the unit
+    with SerialExecutor() as executor, pytest.raises(RunInterrupted) as info:
+        executor.map_units(_interrupted_unit, [1, 2])
+    assert info.value.signum == 2 and not isinstance(info.value, UnitError)
