@@ -1,0 +1,61 @@
+"""Algorithm 6.1's attempt policy loses nothing: the default policy against a long reference.
+
+The demo study (``studies/whole_arm_ellipse.toml``) at reduced samples is run twice
+with the same NLP: once with the default :class:`codesign.nlp.SolvePolicy` (geometry
+screen, attempts of 200 and 100 iterations, retries only after running out of
+iterations or stalling, the stall rule) and once with the reference — one attempt of
+3000 IPOPT iterations, no screen, no stall rule. The reference is the independent
+check: every pair it finds feasible the default must find, and the design must be
+the same.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from codesign import study
+from codesign.app.compose import synthesis_spec
+from codesign.nlp import SolvePolicy
+from codesign.synthesis import run_synthesis
+
+DEMO = Path(__file__).resolve().parents[1] / "studies" / "whole_arm_ellipse.toml"
+SAMPLES = 6  # boundary samples: the reference's 3000-iteration failures stay affordable
+
+
+@pytest.fixture(scope="module")
+def runs():
+    spec = synthesis_spec(study.load(DEMO, {"search.samples": SAMPLES}))
+    ipopt = {**dict(spec.options.ipopt), "max_iter": 3000}
+    reference = replace(spec, policy=SolvePolicy.single(3000),
+                        options=replace(spec.options, ipopt=tuple(ipopt.items())))  # fmt: skip
+    return run_synthesis(spec), run_synthesis(reference)
+
+
+@pytest.mark.slow
+def test_default_policy_finds_the_feasible_pairs_and_design_of_one_attempt_of_3000(runs):
+    default, reference = runs
+    got, want = default.studies[0], reference.studies[0]
+    assert want.feasible.any()  # the comparison has something to lose
+    np.testing.assert_array_equal(got.feasible, want.feasible)
+    assert default.best_cell == reference.best_cell >= 0
+    np.testing.assert_allclose(default.refined.dims, reference.refined.dims, rtol=1e-6,
+                               atol=1e-9)  # fmt: skip
+    # and it spends far fewer iterations doing so
+    reached = want.iterations > 0
+    assert got.iterations[reached].sum() < 0.5 * want.iterations[reached].sum()
+
+
+def test_default_policy_records_why_a_pair_failed(runs):
+    default, _ = runs
+    st = default.studies[0]
+    failed = (st.iterations > 0) & ~st.feasible
+    statuses = set(np.asarray(st.status)[failed].tolist())
+    assert statuses <= {"Screen_Infeasible", "Stalled", "Maximum_Iterations_Exceeded",
+                        "Infeasible_Problem_Detected", "Verification_Failed",
+                        "Restoration_Failed"}  # fmt: skip
+    for j, c in zip(*np.nonzero(failed), strict=True):
+        assert st.message[j, c]  # every failure says why
