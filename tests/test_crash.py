@@ -40,7 +40,7 @@ from codesign.cli import main
 from codesign.errors import ResultsError, RunInterrupted
 from codesign.parallel import ProcessExecutor, SerialExecutor, _selftest_sleep
 from codesign.results import ResultsWriter
-from codesign.results import _layout as L
+from codesign.results import _storage as S
 
 ROOT = Path(__file__).resolve().parents[1]
 TESTS = ROOT / "tests"
@@ -192,7 +192,7 @@ def test_a_torn_or_missing_journal_only_costs_the_units_it_held(reference, tmp_p
     proc = subprocess.run([sys.executable, "-c", child, str(path), "rare"], env=_env(),
                           capture_output=True, text=True, cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 137, proc.stderr[-3000:]
-    journal = L.journal_path(path)
+    journal = S.journal_path(path)
     with h5py.File(path, "r") as f:  # the file on disk: the tables, no unit
         assert f.attrs["status"] == "running" and not f["feasibility/ellipse/done"][()].any()
     with results.open(path, warn=False) as res:  # the reader folds the journal in
@@ -216,7 +216,7 @@ def test_a_journal_of_another_run_is_ignored(reference, tmp_path):
     # a journal with units of run "a" beside file "b" (e.g. files copied around)
     with ResultsWriter.resume(first) as writer:
         writer.append_feasibility(T._chunks()[0])
-        L.journal_path(second).write_bytes(L.journal_path(first).read_bytes())
+        S.journal_path(second).write_bytes(S.journal_path(first).read_bytes())
     with results.open(second, warn=False) as res:
         assert res.feasibility["ellipse"].done.sum() == 0
     T._resume_and_finish(second)
@@ -418,7 +418,7 @@ def _wait_for_units(path: Path, n: int, proc, timeout: float = 180.0) -> None:
         try:
             with h5py.File(path, "r") as f:
                 run_id = f.attrs["run_id"]
-            records = L.read_journal(path, run_id)
+            records = S.read_journal(path, run_id)
             if sum(r["op"] == "units" for r in records) >= n:
                 return
         except (OSError, KeyError):

@@ -66,7 +66,8 @@ from codesign.results._reader import (
     map_dataset,
     open,
 )
-from codesign.results._writer import RESERVED_NAMES, FeasibilityRow, ResultsWriter
+from codesign.results._units import RESERVED_NAMES, FeasibilityRow
+from codesign.results._writer import ResultsWriter
 
 __all__ = [
     "FORMAT_VERSION",

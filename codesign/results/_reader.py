@@ -28,6 +28,8 @@ import numpy as np
 
 from codesign.errors import ResultsError
 from codesign.results import _layout as L
+from codesign.results import _storage as S
+from codesign.results._units import replay
 
 __all__ = [
     "CombinationsView",
@@ -698,14 +700,12 @@ class ResultsFile:
         run_id = L.read_attr(self._f, "run_id")
         if not run_id or L.read_attr(self._f, "status") == L.STATUS_COMPLETE:
             return
-        records = L.read_journal(self.path, str(run_id))
+        records = S.read_journal(self.path, str(run_id))
         after = int(L.read_attr(self._f, "journal_seq", 0))
         if not any(int(r["seq"]) > after for r in records):
             return
-        from codesign.results._writer import replay
-
         self._f.close()
-        self._f = L.memory_file(self.path.read_bytes())
+        self._f = S.memory_file(self.path.read_bytes())
         if L.read_attr(self._f, "run_id") == run_id:  # still the same run's file
             replay(self._f, records, int(L.read_attr(self._f, "journal_seq", 0)))
 
