@@ -31,9 +31,11 @@ import uuid
 from pathlib import Path
 
 import h5py
+import numpy as np
 import pytest
 import test_results as T
 from test_app_run import TINY, _assert_same, _tables
+from test_results_explore import _RegionStub
 
 from codesign import results
 from codesign.cli import main
@@ -271,6 +273,10 @@ def test_a_second_writer_of_a_file_fails_with_one_line_naming_the_first(tmp_path
             ResultsWriter.resume(path)
         with pytest.raises(ResultsError, match="being written"):
             ResultsWriter(tmp_path / "busy.h5", T.STUDY_TOML, "unit", overwrite=True)
+        before = path.read_bytes()
+        with pytest.raises(ResultsError, match="being written by another codesign run"):
+            results.append_region_map(path, "regions", _RegionStub())  # codesign map
+        assert path.read_bytes() == before
         # the command line: one line, exit 2
         argv = ["run", str(TINY), "--force-resume", "--quiet", "--output", str(path)]
         assert main(argv) == 2
@@ -284,6 +290,75 @@ def test_a_second_writer_of_a_file_fails_with_one_line_naming_the_first(tmp_path
         proc.stdout.close()
     with ResultsWriter.resume(path) as writer:  # the lock went with the process
         assert writer.status == "running"
+
+
+# ---------------------------------------------------------------------------
+# a map appended to a finished file, killed at injected points
+# ---------------------------------------------------------------------------
+
+# append the region map of argv[2] (a .npz, its units and axes in argv[3]) to argv[1],
+# as plain namespaces: the child does not import codesign.maps
+APPEND_CHILD = (
+    H.HOOKS
+    + r"""
+from types import SimpleNamespace as NS
+import numpy as np
+from codesign import results
+data, spec = np.load(sys.argv[2]), json.loads(sys.argv[3])
+bundle = NS(arrays=tuple(NS(name=n, data=data[n], units=u, dims=tuple(d)) for n, u, d in spec),
+            attrs={"axes": ("s1", "s2")})
+results.append_region_map(sys.argv[1], "appended", NS(to_arrays=lambda: bundle))
+"""
+)
+
+
+def _append_child(tmp: Path) -> list[str]:
+    """The child's command line for :data:`APPEND_CHILD` (with the stub's map in ``tmp``)."""
+    bundle = _RegionStub().to_arrays()
+    np.savez(tmp / "map.npz", **{a.name: np.asarray(a.data) for a in bundle.arrays})
+    spec = json.dumps([(a.name, a.units, list(a.dims)) for a in bundle.arrays])
+    return [sys.executable, "-c", APPEND_CHILD, "", str(tmp / "map.npz"), spec]
+
+
+def test_a_map_append_killed_at_any_write_leaves_the_old_file_or_the_whole_new_map(
+    reference, tmp_path
+):
+    base = tmp_path / "base.h5"
+    base.write_bytes(reference.read_bytes())
+    log = tmp_path / "count.json"
+    cmd = _append_child(tmp_path)
+    cmd[3] = str(base)
+    proc = subprocess.run(cmd, env=_env(CODESIGN_KILL_LOG=str(log)), capture_output=True,
+                          text=True, cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    labels = json.loads(log.read_text())["labels"]
+    appended = tmp_path / "appended.h5"
+    base.rename(appended)  # the uninterrupted append
+    assert _sidecars(appended) == [], "the lock's journal is removed again"
+    with results.open(appended) as res:
+        assert res.complete and "appended" in res.regions
+    points = {  # a dataset in memory, the image half written, renamed, the lock removed
+        "create_dataset": _nth(labels, "create_dataset@append_region_map", 2),
+        "write (torn)": _nth(labels, "write@append_region_map", 0),
+        "replace": _nth(labels, "replace@append_region_map", 0),
+        "unlink": _nth(labels, "unlink@append_region_map", -1),
+    }
+    old = reference.read_bytes()
+    for what, at in points.items():
+        path = tmp_path / f"killed-{at}.h5"
+        path.write_bytes(old)
+        cmd[3] = str(path)
+        proc = subprocess.run(cmd, env=_env(CODESIGN_KILL_AT=str(at)), capture_output=True,
+                              cwd=tmp_path)  # fmt: skip
+        assert proc.returncode == 137, (what, proc.stderr[-3000:])
+        if what in ("replace", "unlink"):  # renamed: the whole new map
+            T._assert_same_files(appended, path)
+        else:
+            assert path.read_bytes() == old, f"killed at {what}: the file changed"
+        with results.open(path) as res:
+            assert res.complete
+        results.append_region_map(path, "appended", _RegionStub(), overwrite=True)  # tidies up
+        assert _sidecars(path) == [], what
 
 
 # ---------------------------------------------------------------------------

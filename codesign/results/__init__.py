@@ -22,13 +22,23 @@ dtype and unit — is documented in ``results/README.md``. In short:
 - designs store the classical quality of their contacts beside the stability
   margin: ``force_closure`` and the Ferrari–Canny ``epsilon``.
 
-:class:`ResultsWriter` writes chunk by chunk and flushes after each; the status
-says ``complete`` only after :meth:`ResultsWriter.complete`, so a killed run never
-looks finished, and :meth:`ResultsWriter.resume` continues it. Work units are
-stored at their (combination, cell) in preallocated tables, so a resumed file
-equals an uninterrupted one (up to timings and timestamps).
+:class:`ResultsWriter` writes crash-safely: the file on disk is never modified in
+place. The writer holds it in memory and *commits* it — a complete image written
+beside it, synced, and renamed over it — at creation, on resume, once the
+feasibility tables exist, periodically (at least 10 s apart, and taking at most
+5 % of the run's time) and when it closes; between commits every chunk of work units and every
+batch of solver log lines is first appended to the journal ``<file>.journal``
+(checksummed records, synced one by one), which is also the writer's lock. A
+killed writer thus leaves its last commit intact plus a journal whose valid
+records :meth:`ResultsWriter.resume` (and :func:`open`, in memory) fold back in.
+The status says ``complete`` only after :meth:`ResultsWriter.complete`, so a
+killed run never looks finished. Work units are stored at their (combination,
+cell) in preallocated tables, so a resumed file equals an uninterrupted one (up
+to timings and timestamps).
 :func:`open` returns a :class:`ResultsFile` with typed, frozen views;
-:func:`append_map` and :func:`append_region_map` add a map to a finished file;
+:func:`append_map` and :func:`append_region_map` add a map to a finished file by
+the same lock and atomic commit; :func:`remove_stale_journal` deletes the journal a
+writer killed after its last commit left beside a complete file;
 :func:`export_csv` writes the feasibility tables and the designs as CSV.
 This package is the only code of codesign that touches h5py.
 
@@ -66,6 +76,7 @@ from codesign.results._reader import (
     map_dataset,
     open,
 )
+from codesign.results._storage import remove_stale_journal
 from codesign.results._units import RESERVED_NAMES, FeasibilityRow
 from codesign.results._writer import ResultsWriter
 
@@ -95,4 +106,5 @@ __all__ = [
     "export_csv",
     "map_dataset",
     "open",
+    "remove_stale_journal",
 ]

@@ -2,12 +2,17 @@
 
 ``codesign map`` adds a gain section or a grasp-region map to a file that a run
 has already finished (a complete file is closed to :class:`ResultsWriter`). The
-map is computed first by the caller; only then is the file opened for writing,
-the group written in exactly the layout of :meth:`ResultsWriter.write_map` (axes
-as HDF5 dimension scales, a ``units`` attribute on every dataset, NeXus
-``NXdata`` attributes) and flushed.
-A failure while writing removes the half-written group. The file's ``status`` is
-left as it is.
+map is computed first by the caller; only then is the file taken, by the same
+crash-safe path as the writer's (:mod:`codesign.results._storage`): the
+writer's lock (the journal ``<file>.journal``) is acquired, so a run writing the
+file meanwhile makes it fail at once with one line; the file is read into
+memory, the group written there in exactly the layout of
+:meth:`ResultsWriter.write_map` (axes as HDF5 dimension scales, a ``units``
+attribute on every dataset, NeXus ``NXdata`` attributes), and the whole image
+committed by an atomic rename. A process killed at any point leaves the file
+exactly as it was or with the complete new map, never half of it. The file's
+``status`` and an unfinished run's journal are left as they are (the journal's
+units still fold in on resume); a journal created just for the lock is removed.
 
 Import convention::
 
@@ -17,12 +22,12 @@ Import convention::
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
-
-import h5py
 
 from codesign.errors import ResultsError
 from codesign.results import _layout as L
+from codesign.results import _storage as S
 from codesign.results._design import check_bundle, fill_bundle
 
 __all__ = ["MAPS", "REGIONS", "append_map", "append_region_map"]
@@ -37,27 +42,31 @@ def _append(path, parent: str, name: str, bundle, overwrite: bool, owner: str, *
     path = Path(path)
     name = L.check_name(owner, "name", name)
     check_bundle(bundle, owner)
+    if not os.access(path, os.R_OK | os.W_OK):  # the commit's rename would not ask
+        why = "permission denied" if path.exists() else "no such file"
+        raise ResultsError(f"{owner}: cannot open {path} for writing: {why}")
+    journal = S.Journal.acquire(path)  # ResultsError: a run is writing the file
+    ours = journal.empty  # created for the lock: removed again
     try:
-        f = h5py.File(path, "r+")
-    except OSError as exc:
-        raise ResultsError(f"{owner}: cannot open {path} for writing: {exc}") from exc
-    with f:
-        group = f.require_group(parent)
-        if name in group:
-            if not overwrite:
-                raise ResultsError(
-                    f"{owner}: {path} already has /{parent}/{name}; pass overwrite=True to "
-                    "replace it"
-                )
-            del group[name]
-        g = group.create_group(name)
+        S.remove_temporaries(path)
         try:
-            fill_bundle(g, bundle, **attrs)
+            f = S.memory_file(path.read_bytes())
+        except OSError as exc:
+            raise ResultsError(f"{owner}: cannot open {path} for writing: {exc}") from exc
+        with f:
+            group = f.require_group(parent)
+            if name in group:
+                if not overwrite:
+                    raise ResultsError(
+                        f"{owner}: {path} already has /{parent}/{name}; pass overwrite=True to "
+                        "replace it"
+                    )
+                del group[name]
+            fill_bundle(group.create_group(name), bundle, **attrs)
             L.mark_nexus_parent(f, group, name)
-        except BaseException:
-            del group[name]
-            raise
-        f.flush()
+            S.commit_image(f, path)  # the old file or the new one, whatever happens
+    finally:
+        journal.release(remove=ours)
     return name
 
 
@@ -67,7 +76,7 @@ def append_map(path, name: str, gain_map, *, design: str = "", overwrite: bool =
     Parameters
     ----------
     path : str or Path
-        The results file (complete or not; no other process may be writing it).
+        The results file (complete or not; a run writing it makes this fail).
     name : str
         Group name under ``/maps``.
     gain_map : codesign.maps.GainMap
@@ -85,8 +94,8 @@ def append_map(path, name: str, gain_map, *, design: str = "", overwrite: bool =
     Raises
     ------
     codesign.errors.ResultsError
-        The name exists (without ``overwrite``), the bundle is malformed, or the
-        file cannot be opened for writing.
+        The name exists (without ``overwrite``), the bundle is malformed, the
+        file cannot be opened for writing, or a run is writing it.
     """
     design = L.check_name("append_map", "design", design) if design else ""
     return _append(path, MAPS, name, gain_map.to_arrays(), overwrite, "append_map",
@@ -99,7 +108,7 @@ def append_region_map(path, name: str, region_map, *, overwrite: bool = False) -
     Parameters
     ----------
     path : str or Path
-        The results file (or any HDF5 file; no other process may be writing it).
+        The results file (or any HDF5 file; a run writing it makes this fail).
     name : str
         Group name under ``/regions``.
     region_map : codesign.planning.GraspRegionMap

@@ -30,6 +30,7 @@ except ImportError:  # pragma: no cover - Windows
 import h5py
 
 from codesign.errors import ResultsError
+from codesign.results import _layout as L
 from codesign.results._layout import FORMAT_VERSION, utc_now
 
 __all__ = [
@@ -39,6 +40,7 @@ __all__ = [
     "journal_path",
     "memory_file",
     "read_journal",
+    "remove_stale_journal",
     "remove_temporaries",
 ]
 
@@ -314,6 +316,46 @@ class Journal:
         self._fd = -1
 
     @property
+    def empty(self) -> bool:
+        """The journal holds nothing (e.g. it was created by :meth:`acquire`)."""
+        return os.fstat(self._fd).st_size == 0
+
+    @property
     def closed(self) -> bool:
         """The journal was released."""
         return self._fd < 0
+
+
+def remove_stale_journal(path) -> bool:
+    """Delete the journal (and temporary files) left beside a complete results file.
+
+    A writer killed between its final commit and deleting its journal leaves a
+    complete file with a journal beside it; readers ignore it, and this removes
+    it, holding the lock as a writer would. Returns True if a journal was removed.
+
+    Raises
+    ------
+    codesign.errors.ResultsError
+        ``path`` is not a complete results file, or a run is writing it.
+    """
+    path = Path(path)
+    journal = journal_path(path)
+    if not journal.exists():
+        return False
+    lock = Journal.acquire(path)  # ResultsError: being written
+    try:
+        try:
+            with h5py.File(path, "r") as f:
+                status = L.read_attr(f, "status")
+        except OSError as exc:
+            raise ResultsError(f"{path}: cannot read its status ({exc})") from None
+        if status != L.STATUS_COMPLETE:
+            raise ResultsError(
+                f"{path}: status {status!r}; only a complete file's journal is stale"
+            )
+        remove_temporaries(path)
+    except BaseException:
+        lock.release()
+        raise
+    lock.release(remove=True)
+    return True
