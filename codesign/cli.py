@@ -45,9 +45,14 @@ import sys
 import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from codesign import __version__, study
+from codesign import __version__
+from codesign._signals import StopOnSignals
 from codesign.errors import CodesignError, RunInterrupted
+
+if TYPE_CHECKING:  # imported when a verb needs it: signals are handled from main's start
+    from codesign import study
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK",
            "VERBS", "build_parser", "main"]  # fmt: skip
@@ -160,6 +165,13 @@ def _overrides(args: argparse.Namespace) -> dict:
     return dict(getattr(args, "overrides", None) or [])
 
 
+def _load_study(path, overrides) -> study.Study:
+    """:func:`codesign.study.load` (imported here: the library loads after the signal handlers)."""
+    from codesign import study
+
+    return study.load(path, overrides)
+
+
 # ---- check ----
 
 
@@ -182,7 +194,7 @@ def _check(args: argparse.Namespace) -> int:
     status = EXIT_OK
     for path in args.studies:
         try:
-            s = study.load(path, _overrides(args))
+            s = _load_study(path, _overrides(args))
         except (CodesignError, OSError) as exc:
             _error("check", exc, args.stderr)
             status = EXIT_BAD_INPUT
@@ -220,7 +232,7 @@ def _run(args: argparse.Namespace) -> int:
     from codesign.app import run_study
     from codesign.app.progress import StageBars
 
-    s = study.load(args.study, _overrides(args))
+    s = _load_study(args.study, _overrides(args))
     _study_warnings(args, s, "run runs")
     with StageBars(s.name, file=args.stderr) as bars:
         outcome = run_study(s, workers=args.workers, scheduler=args.scheduler,
@@ -292,7 +304,7 @@ def _add_show(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 def _plan(args: argparse.Namespace) -> int:
     from codesign.app import plan_study
 
-    s = study.load(args.study, _overrides(args))
+    s = _load_study(args.study, _overrides(args))
     _study_warnings(args, s, "plan runs")
     outcome = plan_study(s, output=args.output)
     if not args.quiet:
@@ -481,7 +493,7 @@ def _add_export(subparsers: argparse._SubParsersAction, common: argparse.Argumen
 def _thresholds(args: argparse.Namespace) -> int:
     from codesign.app.thresholds import study_threshold_curves, write_threshold_outputs
 
-    s = study.load(args.study, _overrides(args))
+    s = _load_study(args.study, _overrides(args))
     _study_warnings(args, s, "thresholds runs")
     out = args.out if args.out is not None else Path("results") / f"{s.name}_thresholds"
     curves = study_threshold_curves(s)
@@ -566,6 +578,11 @@ def _silenced(quiet: bool) -> Iterator[None]:
         yield
 
 
+WRITING_VERBS = ("run", "plan", "map")
+"""Verbs that write results files: SIGINT and SIGTERM stop them at a safe point
+(:mod:`codesign._signals`), from :func:`main`'s start on; the other verbs keep the
+default handlers (Ctrl-C interrupts them at once)."""
+
 _REBUILDING_VERBS = ("simulate", "map", "plot", "report")
 """Read verbs that rebuild designs from the stored study: untrusted code is refused first."""
 
@@ -597,16 +614,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         :data:`EXIT_INTERNAL`, :data:`EXIT_INTERRUPTED` or 128 + a signal's number
         (``--help`` and ``--version`` return 0).
     """
-    parser = build_parser()
-    try:
-        args = parser.parse_args(None if argv is None else list(argv))
-    except SystemExit as exc:  # --help, --version (0) or a usage error (2, already printed)
-        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    with StopOnSignals() as stop:  # first thing: a signal from here on is a clean stop
+        parser = build_parser()
+        try:
+            args = parser.parse_args(None if argv is None else list(argv))
+        except SystemExit as exc:  # --help, --version (0) or a usage error (2, already printed)
+            return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+        stop.verb = args.verb
+        if args.verb not in WRITING_VERBS:  # nothing to keep safe: Ctrl-C interrupts at once
+            stop.uninstall()
+        return _dispatch(args, stop)
+
+
+def _dispatch(args: argparse.Namespace, stop: StopOnSignals) -> int:
+    """Run the verb and map what it raised to an exit code and one line on stderr."""
     err = sys.stderr
     args.stderr = err
     try:
+        stop.hint = "nothing was written"
+        stop.check()  # a signal while starting up
+        stop.hint = ""
         with _silenced(args.quiet):
-            return _verb(args)
+            code = _verb(args)
+        if stop.signum is not None:  # after the verb's last safe point: its work is done
+            stop.hint = "it came after the work was done; what was written is complete"
+            stop.check()
+        return code
     except RunInterrupted as exc:
         _error(args.verb, exc, err)
         return 128 + exc.signum

@@ -361,6 +361,22 @@ def test_a_map_append_killed_at_any_write_leaves_the_old_file_or_the_whole_new_m
         assert _sidecars(path) == [], what
 
 
+def test_resuming_a_complete_run_removes_a_stale_journal_and_says_nothing_of_it(tmp_path, capsys):
+    path = tmp_path / "done.h5"
+    with ResultsWriter(path, TINY.read_text(), "tiny_fixture") as writer:
+        writer.complete()
+    stale = S.Journal.acquire(path)  # what a kill after the final commit leaves
+    stale.reset("0" * 32)
+    stale.append({"op": "log", "lines": ["a line of the finished run"]})
+    stale.release()
+    before = path.read_bytes()
+    # complete already: exit 1 only because this synthetic file has no design
+    assert main(["run", str(TINY), "--resume", "--workers", "1", "--output", str(path)]) == 1
+    out, err = capsys.readouterr()
+    assert _sidecars(path) == [] and path.read_bytes() == before
+    assert "already complete" in out and "journal" not in out + err and "error" not in err
+
+
 # ---------------------------------------------------------------------------
 # executors: stopping, and workers that die with their parent
 # ---------------------------------------------------------------------------
@@ -539,3 +555,49 @@ def test_a_signalled_run_stops_cleanly_leaves_no_process_and_resumes_identical(
             assert res.status == "interrupted"
         assert _sidecars(path) == [], "a clean stop commits everything"
     _assert_same(tiny_reference, _resume_tiny(path))
+
+
+def _catches(pid: int, signum: int) -> bool:
+    """The process has a handler for ``signum`` (Linux: ``SigCgt`` of its ``/proc`` status)."""
+    status = Path("/proc") / str(pid) / "status"
+    for line in status.read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return bool(int(line.split()[1], 16) >> (signum - 1) & 1)
+    return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux /proc")
+@pytest.mark.parametrize(("signame", "delay"), [("SIGTERM", 0.0), ("SIGINT", 0.3)])
+def test_a_run_signalled_while_it_starts_up_stops_with_one_line_and_writes_nothing(
+    signame, delay, tmp_path
+):
+    path, tag = tmp_path / "early.h5", uuid.uuid4().hex
+    cmd = [sys.executable, "-m", "codesign", "run", str(TINY), "--workers", "1", "--quiet",
+           "--output", str(path)]  # fmt: skip
+    proc = subprocess.Popen(cmd, env=_env(**{H.TAG: tag}), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+    signum = getattr(signal, signame)
+    try:
+        deadline = time.monotonic() + 60
+        while not _catches(proc.pid, signal.SIGTERM):  # Python catches SIGINT from its start
+            assert proc.poll() is None and time.monotonic() < deadline, "no handler installed"
+            time.sleep(0.002)
+        time.sleep(delay)  # the handlers come first: the imports and the load still run
+        if signame == "SIGINT":
+            os.killpg(proc.pid, signum)  # Ctrl-C: the whole process group
+        else:
+            proc.send_signal(signum)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    text = err.decode()
+    lines = text.strip().splitlines()
+    assert proc.returncode == 128 + signum, lines
+    assert len(lines) == 1 and signame in lines[0] and "Traceback" not in text, lines
+    assert H.processes_tagged(tag) == []
+    # the handlers came before the imports and the study's load: the run stopped before
+    # its file was created (handlers installed only by run_study would let it create it)
+    assert "nothing was written" in lines[0], lines
+    assert list(tmp_path.iterdir()) == [], "no results file, journal or temporary file"

@@ -15,12 +15,13 @@ Import convention::
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from codesign import results as cres
+from codesign._signals import stopping
 from codesign.app.compose import gain_bounds, synthesis_spec
 from codesign.app.stored import design_point, load_study
 from codesign.errors import ModelError, ResultsError
@@ -174,7 +175,7 @@ def compute_map(
     else:
         gmap = section_through(model, point, study, axes, frame=frame, resolution=resolution,
                                span=span)  # fmt: skip
-    return cres.append_map(path, name, gmap, design=design, overwrite=True)
+    return _store(path, lambda: cres.append_map(path, name, gmap, design=design, overwrite=True))
 
 
 def compute_region_map(path, design_id, samples: int | None = None, name=None, *,
@@ -204,4 +205,16 @@ def compute_region_map(path, design_id, samples: int | None = None, name=None, *
     samples = study.search.samples if samples is None else samples
     region = grasp_region_map(nlp, scenario, np.asarray(design.dims, dtype=float), samples=samples)
     name = f"{design_id}_regions" if name is None else str(name)
-    return cres.append_region_map(path, name, region, overwrite=overwrite)
+    return _store(path, lambda: cres.append_region_map(path, name, region, overwrite=overwrite))
+
+
+def _store(path, append: Callable[[], str]) -> str:
+    """Append a computed map unless a stop was requested meanwhile (the file is then unchanged).
+
+    The map's computation is no safe point to stop at (IPOPT's solves end early
+    on a request, so their outcome is not the map's); the append itself is atomic
+    (:func:`codesign.results.append_map`).
+    """
+    with stopping("map", f"{path} is unchanged") as stop:
+        stop.check()
+        return append()

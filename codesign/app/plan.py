@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from codesign import results as results_io
+from codesign._signals import stopping
 from codesign.app.compose import plan_options, synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, section_through
 from codesign.errors import StudyError
@@ -74,9 +75,20 @@ def plan_study(study, *, output: Path | None = None) -> PlanOutcome:
     ------
     StudyError
         If the results file exists.
+    codesign.errors.RunInterrupted
+        SIGINT or SIGTERM stopped it (:mod:`codesign._signals`): before the file
+        was created, or between objects, plans and maps (the file's status is
+        then ``interrupted``).
     """
-    start = time.perf_counter()
     path = Path(output if output is not None else study.output.path)
+    untouched = f"{path} is unchanged" if path.exists() else "nothing was written"
+    with stopping("plan", untouched) as stop:
+        stop.check()  # a signal since the command line started: nothing is touched
+        return _plan(study, path, stop)
+
+
+def _plan(study, path: Path, stop) -> PlanOutcome:
+    start = time.perf_counter()
     if path.exists():
         raise StudyError(f"{path}: results file exists; remove it to plan again")
     spec = synthesis_spec(study)
@@ -90,12 +102,16 @@ def plan_study(study, *, output: Path | None = None) -> PlanOutcome:
     simulator = Simulator(model)
     lines, designs, ok_all = [], [], True
     path.parent.mkdir(parents=True, exist_ok=True)
+    stop.check()
     with results_io.ResultsWriter(path, study.source_text, study.name) as writer:
+        stop.hint = f"{path} is incomplete (status interrupted): remove it to plan again"
         for scen in spec.scenarios:
+            stop.check()  # the safe points: between objects, plans and maps
             writer.write_object(scen.name, body_boundary(scen, options.samples), mass=scen.mass,
                                 inertia=scen.inertia, pose=scen.pose, centroid=scen.centroid,
                                 wrench=scen.wrench, gravity=scen.gravity)  # fmt: skip
             plan = planner.plan(scen, np.asarray(dims, dtype=float), free, bounds)
+            stop.check()  # a plan a stop request cut short is not stored
             ok_all &= bool(plan.success)
             design = ""
             if plan.success:
@@ -109,6 +125,7 @@ def plan_study(study, *, output: Path | None = None) -> PlanOutcome:
                                     combination=plan.best.combination)  # fmt: skip
                 designs.append(design)
                 for axes, frame in itertools.product(study.maps.sections, study.maps.frames):
+                    stop.check()
                     gmap = section_through(model, res.point, study, axes, frame=frame,
                                            resolution=study.maps.resolution,
                                            span=study.maps.span)  # fmt: skip

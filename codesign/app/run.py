@@ -18,14 +18,16 @@ Progress is reported in stages, each counted once: ``solve`` ((combination,
 cell) pairs), ``refine``, ``simulate`` and ``maps`` (designs and maps done).
 
 **Signals.** While a run is in progress (in the main thread), SIGINT and SIGTERM
-do not kill it: the first one asks it to stop at the next safe point — after
-the work unit being solved (the solver is never interrupted: a unit stored is
-always one that ran to its end), or, on a process pool, at once, dropping the
+do not kill it (:mod:`codesign._signals`; the ``codesign`` command line installs
+the handlers at its start, so a signal while the study loads stops it too,
+before the file is touched; called from Python, :func:`run_study` installs them
+for the run): the first one asks it to stop at the next safe point — after the
+work unit being solved (IPOPT's iteration callback polls the request, and a
+unit so stopped is not stored), or, on a process pool, at once, dropping the
 units in flight (their workers are killed) — then the file is committed with
-status ``interrupted`` (resumable) and
-:class:`~codesign.errors.RunInterrupted` is raised (the CLI exits 128 + signal
-with one line). A second signal stops the process at once; the file is then
-resumable as after a kill.
+status ``interrupted`` (resumable) and :class:`~codesign.errors.RunInterrupted`
+is raised (the CLI exits 128 + signal with one line). A second signal stops the
+process at once; the file is then resumable as after a kill.
 
 Import convention::
 
@@ -38,9 +40,6 @@ from __future__ import annotations
 import contextlib
 import io
 import itertools
-import os
-import signal
-import threading
 import time
 import tomllib
 from collections.abc import Callable
@@ -50,9 +49,10 @@ from pathlib import Path
 import numpy as np
 
 from codesign import results as results_io
+from codesign._signals import stopping
 from codesign.app.compose import synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, section_through
-from codesign.errors import RunInterrupted, StudyError
+from codesign.errors import StudyError
 from codesign.nlp import CodesignResult
 from codesign.parallel import make_executor
 from codesign.results import FeasibilityRow
@@ -136,7 +136,9 @@ def run_study(
         Another run is writing the same results file.
     """
     path = Path(output if output is not None else study.output.path)
-    with _StopOnSignals(path) as stop:
+    untouched = f"{path} is unchanged" if path.exists() else "nothing was written"
+    with stopping("run", untouched) as stop:
+        stop.check()  # a signal since the command line started: nothing is touched
         return _run(study, path, workers, scheduler, resume, progress, force_resume, stop)
 
 
@@ -162,15 +164,17 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
                     " --resume would mix two studies: remove the file to start again, or pass "
                     "--force-resume to continue it anyway (recorded in the file)"
                 )
-            if done_file.complete:
-                designs = tuple(done_file.designs)
-                return RunOutcome(path, bool(designs), "already complete", designs, 0, 0, 0.0)
+            complete, designs = done_file.complete, tuple(done_file.designs)
+        if complete:  # a journal a kill left after the last commit is stale: tidied away
+            results_io.remove_stale_journal(path)
+            return RunOutcome(path, bool(designs), "already complete", designs, 0, 0, 0.0)
         writer = results_io.ResultsWriter.resume(path)
         if changed:
             writer.note("forced_resume", f"resumed with a changed study: {', '.join(changed)}")
     else:
         path.parent.mkdir(parents=True, exist_ok=True)
         writer = results_io.ResultsWriter(path, study.source_text, study.name)
+    stop.hint = f"{path} is resumable with --resume"
     spec = synthesis_spec(study)
     counts = {"units": 0, "resumed": 0}
 
@@ -199,51 +203,6 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
         writer.complete()
     return RunOutcome(path, bool(result.success and designs), result.message, designs,
                       counts["units"], counts["resumed"], time.perf_counter() - start)  # fmt: skip
-
-
-class _StopOnSignals:
-    """Turn SIGINT and SIGTERM into a stop at the next safe point (see the module notes).
-
-    :meth:`check` raises :class:`~codesign.errors.RunInterrupted` once a signal
-    came. Installed only in the main thread (where Python runs signal handlers);
-    the previous handlers are restored on exit.
-    """
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __init__(self, path: Path):
-        self.path = path
-        self.signum: int | None = None
-        self._previous: dict = {}
-
-    def __enter__(self) -> _StopOnSignals:
-        if threading.current_thread() is threading.main_thread():
-            for signum in self.SIGNALS:
-                self._previous[signum] = signal.signal(signum, self._handle)
-        return self
-
-    def __exit__(self, *exc_info) -> None:
-        for signum, handler in self._previous.items():
-            signal.signal(signum, handler)
-
-    def _handle(self, signum: int, _frame) -> None:
-        # never raise here: a handler runs inside CasADi's interrupt check too, and
-        # an exception there would end the solve early (and be stored as its result)
-        if self.signum is None:
-            self.signum = signum
-            return
-        os.write(2, f"codesign run: {signal.Signals(signum).name} again, stopping at once; "
-                    f"{self.path} is resumable with --resume\n".encode())  # fmt: skip
-        os._exit(128 + signum)
-
-    def check(self) -> None:
-        """Raise :class:`~codesign.errors.RunInterrupted` if a signal came."""
-        if self.signum is not None:
-            raise RunInterrupted(
-                f"stopped on {signal.Signals(self.signum).name}; {self.path} is resumable "
-                "with --resume",
-                self.signum,
-            )
 
 
 @contextlib.contextmanager
