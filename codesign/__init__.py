@@ -7,13 +7,6 @@ Import convention::
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("codesign")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
-
 SUBPACKAGES = (
     "app",
     "cli",
@@ -39,8 +32,24 @@ SUBPACKAGES = (
 __all__ = ["SUBPACKAGES", "__version__"]
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("codesign")
+    except PackageNotFoundError:  # running from a source tree that is not installed
+        return "0.0.0+unknown"
+
+
 def __getattr__(name: str):
-    """Import a subpackage on first use (PEP 562): ``cds.results.open``, ``cds.nlp.build_nlp``."""
+    """Import a subpackage on first use (PEP 562): ``cds.results.open``, ``cds.nlp.build_nlp``.
+
+    ``__version__`` is looked up on first use too (importlib.metadata takes a
+    tenth of a second, which the command line spends before its signal handlers).
+    """
+    if name == "__version__":
+        globals()[name] = _version()
+        return globals()[name]
     if name in SUBPACKAGES:
         import importlib
 

@@ -47,8 +47,8 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from codesign import __version__
-from codesign._signals import StopOnSignals
+import codesign
+from codesign._signals import StopOnSignals, stopping
 from codesign.errors import CodesignError, RunInterrupted
 
 if TYPE_CHECKING:  # imported when a verb needs it: signals are handled from main's start
@@ -558,7 +558,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Exit codes: 0 success, 1 no feasible design, 2 bad input, 3 internal error "
         "(a bug), 130 interrupted (128 + signal).",
     )
-    parser.add_argument("--version", action="version", version=f"codesign {__version__}")
+    parser.add_argument("--version", action="version", version=f"codesign {codesign.__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="on an internal error, print the traceback (any verb)")  # fmt: skip
     subparsers = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
@@ -614,7 +614,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         :data:`EXIT_INTERNAL`, :data:`EXIT_INTERRUPTED` or 128 + a signal's number
         (``--help`` and ``--version`` return 0).
     """
-    with StopOnSignals() as stop:  # first thing: a signal from here on is a clean stop
+    with stopping("codesign") as stop:  # first thing: a signal from here on is a clean stop
         parser = build_parser()
         try:
             args = parser.parse_args(None if argv is None else list(argv))
