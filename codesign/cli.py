@@ -41,6 +41,7 @@ import argparse
 import contextlib
 import io
 import math
+import signal
 import sys
 import tomllib
 from collections.abc import Callable, Iterator, Sequence
@@ -48,7 +49,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import codesign
-from codesign._signals import StopOnSignals, stopping
+from codesign._signals import StopOnSignals, active, stopping
 from codesign.errors import CodesignError, RunInterrupted
 
 if TYPE_CHECKING:  # imported when a verb needs it: signals are handled from main's start
@@ -614,16 +615,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         :data:`EXIT_INTERNAL`, :data:`EXIT_INTERRUPTED` or 128 + a signal's number
         (``--help`` and ``--version`` return 0).
     """
+    process = argv is None  # the process's own command line (the console script, -m codesign)
+    if process and active() is None:
+        StopOnSignals().__enter__()  # kept until the process exits
     with stopping("codesign") as stop:  # first thing: a signal from here on is a clean stop
-        parser = build_parser()
-        try:
-            args = parser.parse_args(None if argv is None else list(argv))
-        except SystemExit as exc:  # --help, --version (0) or a usage error (2, already printed)
-            return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
-        stop.verb = args.verb
-        if args.verb not in WRITING_VERBS:  # nothing to keep safe: Ctrl-C interrupts at once
-            stop.uninstall()
-        return _dispatch(args, stop)
+        code = _parse_and_dispatch(argv, stop)
+    if process:  # done and reported: the interpreter's finalization resets handlers to the
+        for signum in StopOnSignals.SIGNALS:  # default, but leaves "ignore", so a late
+            signal.signal(signum, signal.SIG_IGN)  # signal cannot kill the exit
+    return code
+
+
+def _parse_and_dispatch(argv: Sequence[str] | None, stop: StopOnSignals) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(None if argv is None else list(argv))
+    except SystemExit as exc:  # --help, --version (0) or a usage error (2, already printed)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    stop.verb = args.verb
+    if args.verb not in WRITING_VERBS:  # nothing to keep safe: Ctrl-C interrupts at once
+        stop.uninstall()
+    return _dispatch(args, stop)
 
 
 def _dispatch(args: argparse.Namespace, stop: StopOnSignals) -> int:
