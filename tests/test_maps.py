@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import replace
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -121,6 +122,54 @@ def test_vectorised_section_equals_per_point_linearisation_and_eigenvalues(name,
         np.testing.assert_allclose(gmap.margin[i, j], ref.margin, rtol=1e-9, atol=1e-9)
         assert gmap.certified[i, j] == ref.certified
         np.testing.assert_allclose(gmap.decay_rate[i, j], sigma, rtol=1e-9, atol=1e-10 * radius)
+
+
+def _exact_margin(Kp: np.ndarray, Kd: np.ndarray) -> Fraction:
+    """The criterion margin of ``D = I``, ``Kp = [[p, s - a], [s + a, p]]``, ``Kd = b I``, exactly.
+
+    Rational arithmetic on the float entries: α = p − |s|, γ = |a| (a 2 × 2 skew
+    matrix's norm), β = b, δ = 0, so m = 1 − γ²/(α β²).
+    """
+    assert Kp[0, 0] == Kp[1, 1] and Kd[0, 1] == Kd[1, 0] == 0 and Kd[0, 0] == Kd[1, 1]
+    p, s = Fraction(Kp[0, 0]), (Fraction(Kp[0, 1]) + Fraction(Kp[1, 0])) / 2
+    a, b = (Fraction(Kp[1, 0]) - Fraction(Kp[0, 1])) / 2, Fraction(Kd[0, 0])
+    return 1 - a * a / ((p - abs(s)) * b * b)
+
+
+def test_certified_cells_are_certified_after_rounding_and_indeterminate_ones_are_not():
+    # a stiff direction (eigenvalue 2e8 beside 1) makes α's rounding bound ~1e-7,
+    # while the design's margin is ~1e-9: float64 cannot tell there
+    big, gamma = 1e8, np.sqrt(1.0 - 1e-9)
+    aff = AffineGains(
+        D=np.eye(2), Kp0=big * np.ones((2, 2)) + gamma * J, Kd0=np.zeros((2, 2)),
+        Kp_basis=np.array([np.eye(2), np.zeros((2, 2))]),
+        Kd_basis=np.array([np.zeros((2, 2)), np.eye(2)]),
+        gain_names=("kp", "kd"), gains=np.array([1.0, 1.0]),
+    )  # fmt: skip
+    box = (1 - 1e-6, 1 + 1e-6)
+    gmap = gain_section(aff, None, ("kp", "kd"), ranges=(box, box), resolution=5,
+                        robust_resolution=5)  # fmt: skip
+    exact = np.empty(gmap.shape, dtype=object)
+    for i, kp in enumerate(gmap.values[0]):
+        for j, kd in enumerate(gmap.values[1]):
+            Kp, Kd = aff.Kp0 + kp * np.eye(2), aff.Kd0 + kd * np.eye(2)
+            exact[i, j] = _exact_margin(Kp, Kd)
+            verdict = criterion(aff.D, Kp, Kd).verdict  # the per-point sound verdict
+            assert gmap.certified[i, j] == (verdict == "certified"), (i, j)
+            assert gmap.indeterminate[i, j] == (verdict == "indeterminate"), (i, j)
+    assert all(exact[gmap.certified] > 0), "a certified cell must be stable after rounding"
+    assert gmap.certified.any() and gmap.indeterminate.any()
+    assert not np.any(gmap.certified & gmap.indeterminate)
+    # the former 2-DoF stand-in (D = I, αI + γĴ, βI + δĴ of the float quantities) ignores
+    # their rounding: it certifies cells whose exact margin is within it of 0
+    eye = np.eye(2)
+    q = {f: getattr(gmap, f)[..., None, None] for f in ("alpha", "beta", "gamma", "delta")}
+    stand_in = criterion(eye, q["alpha"] * eye + q["gamma"] * J,
+                         q["beta"] * eye + q["delta"] * J).certified  # fmt: skip
+    dropped = stand_in & gmap.indeterminate
+    assert dropped.any()
+    assert all(abs(float(m)) < 1e-6 for m in exact[dropped])
+    assert gmap.to_arrays().attrs["indeterminate_points"] == int(gmap.indeterminate.sum())
 
 
 @pytest.mark.parametrize(
@@ -562,7 +611,10 @@ def test_to_arrays_names_every_array_with_units_and_axes():
     with pytest.raises(ValueError, match="nope"):
         bundle.array("nope")
     # the layout stored before framing existed is all still there; framing only adds
-    old = {"axes", "gain_names", "gain_units", "gains", "sigma_tol", "label"} | {
+    # (and the sound verdict its count of indeterminate points)
+    assert bundle.attrs["indeterminate_points"] == 0
+    old = {"axes", "gain_names", "gain_units", "gains", "sigma_tol", "label",
+           "indeterminate_points"} | {
         f"robustness_{g}_{r}_{k}"
         for g in ("kpas", "kdas")
         for r in ("certified", "stable")

@@ -279,6 +279,16 @@ def _evaluate(
     :func:`criterion` on the 2-DoF system ``D = I``, ``Kp = αI + γĴ``,
     ``Kd = βI + δĴ``, whose criterion quantities are exactly α, β, γ, δ, so the
     margin has one definition (in :mod:`codesign.stability`).
+
+    ``certified`` is the sound verdict of :func:`codesign.stability.criterion` on
+    the point's own system ``(D, Kp, Kd)`` (the stacks the decay rate uses): the
+    criterion holds for the exact quantities of those matrices despite the
+    rounding of their evaluation (and the margin above is positive). A point
+    whose verdict is ``"indeterminate"`` (float64 cannot tell, e.g. for an
+    ill-conditioned ``D`` or a margin within the rounding bounds of 0) is *not*
+    certified; ``out["indeterminate"]`` marks those points. The 2-DoF stand-in
+    alone would certify any margin above the rounding of the stand-in itself,
+    ignoring the rounding errors of α, β, γ, δ.
     """
     k = len(axes)
     shape = tuple(len(v) for v in values)
@@ -288,6 +298,7 @@ def _evaluate(
     splits = (("Kp_basis", _sym), ("Kp_basis", _skew), ("Kd_basis", _sym), ("Kd_basis", _skew))
     parts0 = [_sym(Kp_fixed), _skew(Kp_fixed), _sym(Kd_fixed), _skew(Kd_fixed)]
     out = {f: np.empty(shape, dtype=bool if f == "certified" else float) for f in _FIELDS}
+    out["indeterminate"] = np.empty(shape, dtype=bool)
     rows = max(1, _CHUNK_POINTS // max(1, math.prod(shape[1:])))
     for start in range(0, shape[0], rows):
         stop = min(start + rows, shape[0])
@@ -308,11 +319,14 @@ def _evaluate(
         q = {f: np.broadcast_to(res[f], chunk)[..., None, None] for f in res}
         eye = np.eye(2)
         kp2, kd2 = q["alpha"] * eye + q["gamma"] * _J, q["beta"] * eye + q["delta"] * _J
-        margin = criterion(eye, kp2, kd2, workers=workers)
-        res["margin"], res["certified"] = margin.margin, margin.certified
+        res["margin"] = criterion(eye, kp2, kd2, workers=workers).margin
+        sound = criterion(aff.D, Kp, Kd, workers=workers)  # the verdict, rounding included
+        res["certified"] = sound.certified & (res["margin"] > 0)
         res["decay_rate"] = decay_rate(aff.D, Kp, Kd, workers=workers)
         for f in _FIELDS:
             out[f][start:stop] = np.broadcast_to(res[f], chunk)
+        out["indeterminate"][start:stop] = np.broadcast_to(sound.verdict == "indeterminate",
+                                                           chunk)  # fmt: skip
     return out
 
 

@@ -94,7 +94,9 @@ class GainMap:
     margin : ndarray, grid shape
         Criterion margin ``m`` [-] (``-inf`` where α ≤ 0 or β ≤ 0).
     certified : ndarray of bool, grid shape
-        The criterion certifies stability (``m > 0``).
+        The criterion certifies stability soundly: its float64 verdict
+        (:attr:`codesign.stability.Criterion.verdict`) on the point's system is
+        ``"certified"`` — ``m > 0`` for the exact quantities despite rounding.
     decay_rate : ndarray, grid shape
         Exact ``σ = −max Re λ(A)`` [1/s].
     alpha, beta, gamma, delta : ndarray, grid shape
@@ -111,6 +113,11 @@ class GainMap:
         empty for a map rebuilt from a file that does not record it.
     framing : FramedRanges or None
         The framing behind the ranges, if any.
+    indeterminate : ndarray of bool (grid shape) or None
+        Points whose verdict is ``"indeterminate"``: float64 cannot tell whether
+        the criterion holds (rounding bounds straddle 0). They are not
+        ``certified``; a results file records their count as the map's attribute
+        ``indeterminate_points``. None for a map rebuilt from a file.
     """
 
     axes: tuple[str, ...]
@@ -131,10 +138,13 @@ class GainMap:
     label: str = ""
     range_sources: tuple[str, ...] = ()
     framing: FramedRanges | None = None
+    indeterminate: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name in ("gains", *_FIELDS):
             getattr(self, name).flags.writeable = False
+        if self.indeterminate is not None:
+            self.indeterminate.flags.writeable = False
         for v in self.values:
             v.flags.writeable = False
 
@@ -178,6 +188,8 @@ class GainMap:
             "sigma_tol": self.sigma_tol,
             "label": self.label,
         }
+        if self.indeterminate is not None:
+            attrs["indeterminate_points"] = int(np.count_nonzero(self.indeterminate))
         for r in self.robustness:
             for region in ("certified", "stable"):
                 e = getattr(r, region)
@@ -371,7 +383,7 @@ class GainSweep:
         Gain values [unit].
     design_value : float
         The design's value of the gain [unit].
-    margin, certified, decay_rate, alpha, beta, gamma, delta : ndarray (N,)
+    margin, certified, decay_rate, alpha, beta, gamma, delta, indeterminate : ndarray (N,)
         As in :class:`GainMap`.
     """
 
@@ -386,9 +398,10 @@ class GainSweep:
     beta: np.ndarray
     gamma: np.ndarray
     delta: np.ndarray
+    indeterminate: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("values", *_FIELDS):
+        for name in ("values", *_FIELDS, "indeterminate"):
             getattr(self, name).flags.writeable = False
 
     def sign_changes(self, quantity: str = "margin") -> np.ndarray:
