@@ -623,6 +623,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if process:  # done and reported: the interpreter's finalization resets handlers to the
         for signum in StopOnSignals.SIGNALS:  # default, but leaves "ignore", so a late
             signal.signal(signum, signal.SIG_IGN)  # signal cannot kill the exit
+        late = stop.signum
+        if late is not None and code != 128 + late:  # after the verb's last check
+            print(f"codesign: {signal.Signals(late).name} came as the command ended; its work "
+                  "is done and what it wrote is complete", file=sys.stderr)  # fmt: skip
+            code = 128 + late
     return code
 
 
