@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import itertools
+import os
+import signal
+import time
 import warnings
 from pathlib import Path
 
@@ -16,10 +19,11 @@ import pytest
 from matplotlib.image import imread
 from test_seed000 import CELL_HI, CELL_LO, _whole_arm
 
-from codesign import results
+from codesign import _interrupt, results
+from codesign._signals import StopOnSignals
 from codesign.app import figures, stored
 from codesign.app import maps as app_maps
-from codesign.errors import ModelError
+from codesign.errors import ModelError, RunInterrupted
 from codesign.maps import gain_section
 from codesign.nlp import NLPOptions, build_nlp
 from codesign.objects import Ellipse
@@ -183,6 +187,19 @@ def test_compute_map_refuses_to_replace_a_map_unless_told(tmp_path, results_file
     name = app_maps.compute_map(path, "best", ("kps", "kds"), resolution=5, overwrite=True)
     with results.open(path) as res:
         assert res.maps[name].margin.shape == (5, 5)
+
+
+def test_a_map_whose_command_was_signalled_meanwhile_is_not_stored(tmp_path, results_file):
+    path = tmp_path / "signalled.h5"
+    path.write_bytes(results_file.read_bytes())
+    with StopOnSignals("map"):  # as codesign map has them, from its start
+        os.kill(os.getpid(), signal.SIGTERM)  # e.g. while the map was being computed
+        time.sleep(0.01)
+        with pytest.raises(RunInterrupted, match=r"stopped on SIGTERM; .* is unchanged"):
+            app_maps.compute_map(path, "best", ("kps", "kds"), resolution=5, name="late")
+    _interrupt.clear()
+    assert path.read_bytes() == results_file.read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["signalled.h5"]
 
 
 def test_a_stored_map_reads_back_as_the_gain_map_that_was_written(results_file, designed):
