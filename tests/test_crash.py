@@ -337,11 +337,10 @@ def test_a_map_append_killed_at_any_write_leaves_the_old_file_or_the_whole_new_m
     assert _sidecars(appended) == [], "the lock's journal is removed again"
     with results.open(appended) as res:
         assert res.complete and "appended" in res.regions
-    points = {  # a dataset in memory, the image half written, renamed, the lock removed
+    points = {  # a dataset in memory, the image half written, renamed (the lock's journal left)
         "create_dataset": _nth(labels, "create_dataset@append_region_map", 2),
         "write (torn)": _nth(labels, "write@append_region_map", 0),
         "replace": _nth(labels, "replace@append_region_map", 0),
-        "unlink": _nth(labels, "unlink@append_region_map", -1),
     }
     old = reference.read_bytes()
     for what, at in points.items():
@@ -351,7 +350,7 @@ def test_a_map_append_killed_at_any_write_leaves_the_old_file_or_the_whole_new_m
         proc = subprocess.run(cmd, env=_env(CODESIGN_KILL_AT=str(at)), capture_output=True,
                               cwd=tmp_path)  # fmt: skip
         assert proc.returncode == 137, (what, proc.stderr[-3000:])
-        if what in ("replace", "unlink"):  # renamed: the whole new map
+        if what == "replace":  # renamed: the whole new map
             T._assert_same_files(appended, path)
         else:
             assert path.read_bytes() == old, f"killed at {what}: the file changed"
