@@ -614,6 +614,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit code: :data:`EXIT_OK`, :data:`EXIT_INFEASIBLE`, :data:`EXIT_BAD_INPUT`,
         :data:`EXIT_INTERNAL`, :data:`EXIT_INTERRUPTED` or 128 + a signal's number
         (``--help`` and ``--version`` return 0).
+
+    Notes
+    -----
+    SIGINT and SIGTERM are handled from the first line on (:mod:`codesign._signals`):
+    for :data:`WRITING_VERBS` a signal is a stop at the verb's next safe point (one
+    line, 128 + signal, the file untouched or resumable); the other verbs get the
+    default handlers back once the arguments are parsed. With ``argv`` None (the
+    process's own command line) the handlers stay until it returns, and then the
+    signals are ignored while the interpreter exits.
     """
     process = argv is None  # the process's own command line (the console script, -m codesign)
     if process and active() is None:
