@@ -41,13 +41,19 @@ import argparse
 import contextlib
 import io
 import math
+import signal
 import sys
 import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from codesign import __version__, study
+import codesign
+from codesign._signals import StopOnSignals, active, stopping
 from codesign.errors import CodesignError, RunInterrupted
+
+if TYPE_CHECKING:  # imported when a verb needs it: signals are handled from main's start
+    from codesign import study
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK",
            "VERBS", "build_parser", "main"]  # fmt: skip
@@ -160,6 +166,13 @@ def _overrides(args: argparse.Namespace) -> dict:
     return dict(getattr(args, "overrides", None) or [])
 
 
+def _load_study(path, overrides) -> study.Study:
+    """:func:`codesign.study.load` (imported here: the library loads after the signal handlers)."""
+    from codesign import study
+
+    return study.load(path, overrides)
+
+
 # ---- check ----
 
 
@@ -182,7 +195,7 @@ def _check(args: argparse.Namespace) -> int:
     status = EXIT_OK
     for path in args.studies:
         try:
-            s = study.load(path, _overrides(args))
+            s = _load_study(path, _overrides(args))
         except (CodesignError, OSError) as exc:
             _error("check", exc, args.stderr)
             status = EXIT_BAD_INPUT
@@ -220,7 +233,7 @@ def _run(args: argparse.Namespace) -> int:
     from codesign.app import run_study
     from codesign.app.progress import StageBars
 
-    s = study.load(args.study, _overrides(args))
+    s = _load_study(args.study, _overrides(args))
     _study_warnings(args, s, "run runs")
     with StageBars(s.name, file=args.stderr) as bars:
         outcome = run_study(s, workers=args.workers, scheduler=args.scheduler,
@@ -292,7 +305,7 @@ def _add_show(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 def _plan(args: argparse.Namespace) -> int:
     from codesign.app import plan_study
 
-    s = study.load(args.study, _overrides(args))
+    s = _load_study(args.study, _overrides(args))
     _study_warnings(args, s, "plan runs")
     outcome = plan_study(s, output=args.output)
     if not args.quiet:
@@ -481,7 +494,7 @@ def _add_export(subparsers: argparse._SubParsersAction, common: argparse.Argumen
 def _thresholds(args: argparse.Namespace) -> int:
     from codesign.app.thresholds import study_threshold_curves, write_threshold_outputs
 
-    s = study.load(args.study, _overrides(args))
+    s = _load_study(args.study, _overrides(args))
     _study_warnings(args, s, "thresholds runs")
     out = args.out if args.out is not None else Path("results") / f"{s.name}_thresholds"
     curves = study_threshold_curves(s)
@@ -546,7 +559,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Exit codes: 0 success, 1 no feasible design, 2 bad input, 3 internal error "
         "(a bug), 130 interrupted (128 + signal).",
     )
-    parser.add_argument("--version", action="version", version=f"codesign {__version__}")
+    parser.add_argument("--version", action="version", version=f"codesign {codesign.__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="on an internal error, print the traceback (any verb)")  # fmt: skip
     subparsers = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
@@ -565,6 +578,11 @@ def _silenced(quiet: bool) -> Iterator[None]:
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
         yield
 
+
+WRITING_VERBS = ("run", "plan", "map")
+"""Verbs that write results files: SIGINT and SIGTERM stop them at a safe point
+(:mod:`codesign._signals`), from :func:`main`'s start on; the other verbs keep the
+default handlers (Ctrl-C interrupts them at once)."""
 
 _REBUILDING_VERBS = ("simulate", "map", "plot", "report")
 """Read verbs that rebuild designs from the stored study: untrusted code is refused first."""
@@ -596,17 +614,58 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit code: :data:`EXIT_OK`, :data:`EXIT_INFEASIBLE`, :data:`EXIT_BAD_INPUT`,
         :data:`EXIT_INTERNAL`, :data:`EXIT_INTERRUPTED` or 128 + a signal's number
         (``--help`` and ``--version`` return 0).
+
+    Notes
+    -----
+    SIGINT and SIGTERM are handled from the first line on (:mod:`codesign._signals`):
+    for :data:`WRITING_VERBS` a signal is a stop at the verb's next safe point (one
+    line, 128 + signal, the file untouched or resumable); the other verbs get the
+    default handlers back once the arguments are parsed. With ``argv`` None (the
+    process's own command line) the handlers stay until it returns, and then the
+    signals are ignored while the interpreter exits.
     """
+    process = argv is None  # the process's own command line (the console script, -m codesign)
+    if process and active() is None:
+        StopOnSignals().__enter__()  # kept until the process exits
+    with stopping("codesign") as stop:  # first thing: a signal from here on is a clean stop
+        code = _parse_and_dispatch(argv, stop)
+    if process:  # done and reported: the interpreter's finalization resets handlers to the
+        for signum in StopOnSignals.SIGNALS:  # default, but leaves "ignore", so a late
+            signal.signal(signum, signal.SIG_IGN)  # signal cannot kill the exit
+        late = stop.signum
+        if late is not None and code != 128 + late:  # after the verb's last check
+            print(f"codesign: {signal.Signals(late).name} came as the command ended; its work "
+                  "is done and what it wrote is complete", file=sys.stderr)  # fmt: skip
+            code = 128 + late
+    return code
+
+
+def _parse_and_dispatch(argv: Sequence[str] | None, stop: StopOnSignals) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(None if argv is None else list(argv))
     except SystemExit as exc:  # --help, --version (0) or a usage error (2, already printed)
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    stop.verb = args.verb
+    if args.verb not in WRITING_VERBS:  # nothing to keep safe: Ctrl-C interrupts at once
+        stop.uninstall()
+    return _dispatch(args, stop)
+
+
+def _dispatch(args: argparse.Namespace, stop: StopOnSignals) -> int:
+    """Run the verb and map what it raised to an exit code and one line on stderr."""
     err = sys.stderr
     args.stderr = err
     try:
+        stop.hint = "nothing was written"
+        stop.check()  # a signal while starting up
+        stop.hint = ""
         with _silenced(args.quiet):
-            return _verb(args)
+            code = _verb(args)
+        if stop.signum is not None:  # after the verb's last safe point: its work is done
+            stop.hint = "it came after the work was done; what was written is complete"
+            stop.check()
+        return code
     except RunInterrupted as exc:
         _error(args.verb, exc, err)
         return 128 + exc.signum

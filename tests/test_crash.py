@@ -31,16 +31,18 @@ import uuid
 from pathlib import Path
 
 import h5py
+import numpy as np
 import pytest
 import test_results as T
 from test_app_run import TINY, _assert_same, _tables
+from test_results_explore import _RegionStub
 
 from codesign import results
 from codesign.cli import main
 from codesign.errors import ResultsError, RunInterrupted
 from codesign.parallel import ProcessExecutor, SerialExecutor, _selftest_sleep
 from codesign.results import ResultsWriter
-from codesign.results import _layout as L
+from codesign.results import _storage as S
 
 ROOT = Path(__file__).resolve().parents[1]
 TESTS = ROOT / "tests"
@@ -192,7 +194,7 @@ def test_a_torn_or_missing_journal_only_costs_the_units_it_held(reference, tmp_p
     proc = subprocess.run([sys.executable, "-c", child, str(path), "rare"], env=_env(),
                           capture_output=True, text=True, cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 137, proc.stderr[-3000:]
-    journal = L.journal_path(path)
+    journal = S.journal_path(path)
     with h5py.File(path, "r") as f:  # the file on disk: the tables, no unit
         assert f.attrs["status"] == "running" and not f["feasibility/ellipse/done"][()].any()
     with results.open(path, warn=False) as res:  # the reader folds the journal in
@@ -216,7 +218,7 @@ def test_a_journal_of_another_run_is_ignored(reference, tmp_path):
     # a journal with units of run "a" beside file "b" (e.g. files copied around)
     with ResultsWriter.resume(first) as writer:
         writer.append_feasibility(T._chunks()[0])
-        L.journal_path(second).write_bytes(L.journal_path(first).read_bytes())
+        S.journal_path(second).write_bytes(S.journal_path(first).read_bytes())
     with results.open(second, warn=False) as res:
         assert res.feasibility["ellipse"].done.sum() == 0
     T._resume_and_finish(second)
@@ -271,6 +273,10 @@ def test_a_second_writer_of_a_file_fails_with_one_line_naming_the_first(tmp_path
             ResultsWriter.resume(path)
         with pytest.raises(ResultsError, match="being written"):
             ResultsWriter(tmp_path / "busy.h5", T.STUDY_TOML, "unit", overwrite=True)
+        before = path.read_bytes()
+        with pytest.raises(ResultsError, match="being written by another codesign run"):
+            results.append_region_map(path, "regions", _RegionStub())  # codesign map
+        assert path.read_bytes() == before
         # the command line: one line, exit 2
         argv = ["run", str(TINY), "--force-resume", "--quiet", "--output", str(path)]
         assert main(argv) == 2
@@ -284,6 +290,90 @@ def test_a_second_writer_of_a_file_fails_with_one_line_naming_the_first(tmp_path
         proc.stdout.close()
     with ResultsWriter.resume(path) as writer:  # the lock went with the process
         assert writer.status == "running"
+
+
+# ---------------------------------------------------------------------------
+# a map appended to a finished file, killed at injected points
+# ---------------------------------------------------------------------------
+
+# append the region map of argv[2] (a .npz, its units and axes in argv[3]) to argv[1],
+# as plain namespaces: the child does not import codesign.maps
+APPEND_CHILD = (
+    H.HOOKS
+    + r"""
+from types import SimpleNamespace as NS
+import numpy as np
+from codesign import results
+data, spec = np.load(sys.argv[2]), json.loads(sys.argv[3])
+bundle = NS(arrays=tuple(NS(name=n, data=data[n], units=u, dims=tuple(d)) for n, u, d in spec),
+            attrs={"axes": ("s1", "s2")})
+results.append_region_map(sys.argv[1], "appended", NS(to_arrays=lambda: bundle))
+"""
+)
+
+
+def _append_child(tmp: Path) -> list[str]:
+    """The child's command line for :data:`APPEND_CHILD` (with the stub's map in ``tmp``)."""
+    bundle = _RegionStub().to_arrays()
+    np.savez(tmp / "map.npz", **{a.name: np.asarray(a.data) for a in bundle.arrays})
+    spec = json.dumps([(a.name, a.units, list(a.dims)) for a in bundle.arrays])
+    return [sys.executable, "-c", APPEND_CHILD, "", str(tmp / "map.npz"), spec]
+
+
+def test_a_map_append_killed_at_any_write_leaves_the_old_file_or_the_whole_new_map(
+    reference, tmp_path
+):
+    base = tmp_path / "base.h5"
+    base.write_bytes(reference.read_bytes())
+    log = tmp_path / "count.json"
+    cmd = _append_child(tmp_path)
+    cmd[3] = str(base)
+    proc = subprocess.run(cmd, env=_env(CODESIGN_KILL_LOG=str(log)), capture_output=True,
+                          text=True, cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    labels = json.loads(log.read_text())["labels"]
+    appended = tmp_path / "appended.h5"
+    base.rename(appended)  # the uninterrupted append
+    assert _sidecars(appended) == [], "the lock's journal is removed again"
+    with results.open(appended) as res:
+        assert res.complete and "appended" in res.regions
+    points = {  # a dataset in memory, the image half written, renamed (the lock's journal left)
+        "create_dataset": _nth(labels, "create_dataset@append_region_map", 2),
+        "write (torn)": _nth(labels, "write@append_region_map", 0),
+        "replace": _nth(labels, "replace@append_region_map", 0),
+    }
+    old = reference.read_bytes()
+    for what, at in points.items():
+        path = tmp_path / f"killed-{at}.h5"
+        path.write_bytes(old)
+        cmd[3] = str(path)
+        proc = subprocess.run(cmd, env=_env(CODESIGN_KILL_AT=str(at)), capture_output=True,
+                              cwd=tmp_path)  # fmt: skip
+        assert proc.returncode == 137, (what, proc.stderr[-3000:])
+        if what == "replace":  # renamed: the whole new map
+            T._assert_same_files(appended, path)
+        else:
+            assert path.read_bytes() == old, f"killed at {what}: the file changed"
+        with results.open(path) as res:
+            assert res.complete
+        results.append_region_map(path, "appended", _RegionStub(), overwrite=True)  # tidies up
+        assert _sidecars(path) == [], what
+
+
+def test_resuming_a_complete_run_removes_a_stale_journal_and_says_nothing_of_it(tmp_path, capsys):
+    path = tmp_path / "done.h5"
+    with ResultsWriter(path, TINY.read_text(), "tiny_fixture") as writer:
+        writer.complete()
+    stale = S.Journal.acquire(path)  # what a kill after the final commit leaves
+    stale.reset("0" * 32)
+    stale.append({"op": "log", "lines": ["a line of the finished run"]})
+    stale.release()
+    before = path.read_bytes()
+    # complete already: exit 1 only because this synthetic file has no design
+    assert main(["run", str(TINY), "--resume", "--workers", "1", "--output", str(path)]) == 1
+    out, err = capsys.readouterr()
+    assert _sidecars(path) == [] and path.read_bytes() == before
+    assert "already complete" in out and "journal" not in out + err and "error" not in err
 
 
 # ---------------------------------------------------------------------------
@@ -418,7 +508,7 @@ def _wait_for_units(path: Path, n: int, proc, timeout: float = 180.0) -> None:
         try:
             with h5py.File(path, "r") as f:
                 run_id = f.attrs["run_id"]
-            records = L.read_journal(path, run_id)
+            records = S.read_journal(path, run_id)
             if sum(r["op"] == "units" for r in records) >= n:
                 return
         except (OSError, KeyError):
@@ -464,3 +554,49 @@ def test_a_signalled_run_stops_cleanly_leaves_no_process_and_resumes_identical(
             assert res.status == "interrupted"
         assert _sidecars(path) == [], "a clean stop commits everything"
     _assert_same(tiny_reference, _resume_tiny(path))
+
+
+def _catches(pid: int, signum: int) -> bool:
+    """The process has a handler for ``signum`` (Linux: ``SigCgt`` of its ``/proc`` status)."""
+    status = Path("/proc") / str(pid) / "status"
+    for line in status.read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return bool(int(line.split()[1], 16) >> (signum - 1) & 1)
+    return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux /proc")
+@pytest.mark.parametrize(("signame", "delay"), [("SIGTERM", 0.0), ("SIGINT", 0.3)])
+def test_a_run_signalled_while_it_starts_up_stops_with_one_line_and_writes_nothing(
+    signame, delay, tmp_path
+):
+    path, tag = tmp_path / "early.h5", uuid.uuid4().hex
+    cmd = [sys.executable, "-m", "codesign", "run", str(TINY), "--workers", "1", "--quiet",
+           "--output", str(path)]  # fmt: skip
+    proc = subprocess.Popen(cmd, env=_env(**{H.TAG: tag}), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+    signum = getattr(signal, signame)
+    try:
+        deadline = time.monotonic() + 60
+        while not _catches(proc.pid, signal.SIGTERM):  # Python catches SIGINT from its start
+            assert proc.poll() is None and time.monotonic() < deadline, "no handler installed"
+            time.sleep(0.002)
+        time.sleep(delay)  # the handlers come first: the imports and the load still run
+        if signame == "SIGINT":
+            os.killpg(proc.pid, signum)  # Ctrl-C: the whole process group
+        else:
+            proc.send_signal(signum)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    text = err.decode()
+    lines = text.strip().splitlines()
+    assert proc.returncode == 128 + signum, lines
+    assert len(lines) == 1 and signame in lines[0] and "Traceback" not in text, lines
+    assert H.processes_tagged(tag) == []
+    # the handlers came before the imports and the study's load: the run stopped before
+    # its file was created (handlers installed only by run_study would let it create it)
+    assert "nothing was written" in lines[0], lines
+    assert list(tmp_path.iterdir()) == [], "no results file, journal or temporary file"
