@@ -600,3 +600,40 @@ def test_a_run_signalled_while_it_starts_up_stops_with_one_line_and_writes_nothi
     # its file was created (handlers installed only by run_study would let it create it)
     assert "nothing was written" in lines[0], lines
     assert list(tmp_path.iterdir()) == [], "no results file, journal or temporary file"
+
+
+def test_a_stop_request_inside_ipopts_loop_drops_the_unit_and_resumes_identical(
+    tiny_reference, tmp_path, monkeypatch
+):
+    # the request arrives at IPOPT's second iteration of the run's first solve, as a
+    # signal handler would make it (codesign._signals): the solve must stop there, not
+    # finish its unit, so the file holds no unit at all
+    from codesign import _interrupt
+    from codesign.app import run_study
+    from codesign.nlp import IterationGuard
+    from codesign.study import load
+
+    calls, original = [], IterationGuard.eval
+
+    def eval_and_request(self, arg):
+        calls.append(self.iteration)
+        if len(calls) == 2:
+            _interrupt.request(signal.SIGTERM)
+        return original(self, arg)
+
+    monkeypatch.setattr(IterationGuard, "eval", eval_and_request)
+    path = tmp_path / "stopped.h5"
+    try:
+        with pytest.raises(RunInterrupted) as info:
+            run_study(load(TINY), workers=1, output=path)
+    finally:
+        _interrupt.clear()
+    assert info.value.signum == signal.SIGTERM and len(calls) == 2
+    with results.open(path, warn=False) as res:
+        assert res.status == "interrupted"
+        view = res.feasibility
+        tables = [] if view is None else list(view.tables.values())
+        # rows are laid out up front; a stored unit would have filled its rows' statuses
+        assert tables and all(np.all(np.asarray(t.status) == "") for t in tables)
+    monkeypatch.undo()
+    _assert_same(tiny_reference, _resume_tiny(path))
