@@ -21,10 +21,11 @@ cell) pairs), ``refine``, ``simulate`` and ``maps`` (designs and maps done).
 do not kill it (:mod:`codesign._signals`; the ``codesign`` command line installs
 the handlers at its start, so a signal while the study loads stops it too,
 before the file is touched; called from Python, :func:`run_study` installs them
-for the run): the first one asks it to stop at the next safe point — after the
-work unit being solved (IPOPT's iteration callback polls the request, and a
-unit so stopped is not stored), or, on a process pool, at once, dropping the
-units in flight (their workers are killed) — then the file is committed with
+for the run): the first one asks it to stop at once — serially inside the
+IPOPT solve in progress (the co-design NLPs' iteration callback polls the
+request and ends the solve; the unit so stopped is not stored and is redone on
+resume), on a process pool by dropping the units in flight (their workers are
+killed) — then the file is committed with
 status ``interrupted`` (resumable) and :class:`~codesign.errors.RunInterrupted`
 is raised (the CLI exits 128 + signal with one line). A second signal stops the
 process at once; the file is then resumable as after a kill.
