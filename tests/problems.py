@@ -27,6 +27,19 @@ def nominal_joints(topology, rng=None, spread=0.0):
     return q_g
 
 
+def pad_jacobians_by_central_differences(kin, q, d, h=1e-6) -> np.ndarray:
+    """(k, 2, n_g) Jacobians of the pad centres of ``kin`` at (q, d), by central differences."""
+    t = kin.topology
+    J = np.zeros((t.n_pads, 2, t.n_joints))
+    for j in range(t.n_joints):
+        e = np.zeros(t.n_joints)
+        e[j] = h
+        plus = np.array(kin.forward(q_g=q + e, dims=d)["pad_centres"], dtype=float)
+        minus = np.array(kin.forward(q_g=q - e, dims=d)["pad_centres"], dtype=float)
+        J[:, :, j] = ((plus - minus) / (2 * h)).T
+    return J
+
+
 def random_grasp(model: GraspModel, rng, slopes=None, gravity=(0.0, -9.81), balanced=True):
     """A random grasp in contact at every pad, balanced by an external wrench.
 

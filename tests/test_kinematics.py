@@ -21,6 +21,7 @@ from codesign.kinematics import (
     build_kinematics,
     default_skew,
 )
+from problems import pad_jacobians_by_central_differences
 
 TOPOLOGIES = gripper_topologies.available()
 RNG_SEED = 20240601
@@ -285,19 +286,6 @@ def test_gravity_force_of_2r_chain_matches_textbook_closed_form():
 # ---- joint torques ----
 
 
-def _pad_jacobians_by_central_differences(kin, q, d, h=1e-6) -> np.ndarray:
-    """(k, 2, n_g) Jacobians of the pad centres."""
-    t = kin.topology
-    J = np.zeros((t.n_pads, 2, t.n_joints))
-    for j in range(t.n_joints):
-        e = np.zeros(t.n_joints)
-        e[j] = h
-        plus = _num(kin.forward(q_g=q + e, dims=d)["pad_centres"])
-        minus = _num(kin.forward(q_g=q - e, dims=d)["pad_centres"])
-        J[:, :, j] = ((plus - minus) / (2 * h)).T
-    return J
-
-
 @pytest.mark.parametrize("name", [*TOPOLOGIES, "mixed"])
 def test_joint_torque_equals_jacobian_transpose_force_by_central_differences(name):
     kin = Kinematics(_mixed_chain()) if name == "mixed" else _kin(name)
@@ -306,7 +294,7 @@ def test_joint_torque_equals_jacobian_transpose_force_by_central_differences(nam
     for _ in range(3):
         q, d = _random_state(t, rng)
         F = rng.normal(size=(2, t.n_pads)) * 10.0
-        J = _pad_jacobians_by_central_differences(kin, q, d)
+        J = pad_jacobians_by_central_differences(kin, q, d)
         ref = sum(J[i].T @ F[:, i] for i in range(t.n_pads))
         tau = _num(kin.joint_torque(q_g=q, dims=d, forces=F)["tau"]).reshape(-1)
         np.testing.assert_allclose(tau, ref, rtol=1e-7, atol=1e-8)

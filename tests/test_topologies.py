@@ -11,10 +11,12 @@ import pytest
 import gripper_topologies
 from codesign.errors import TopologyError
 from codesign.kinematics import J_HAT, Kinematics, Topology
+from problems import pad_jacobians_by_central_differences
 
 EXPECTED = {  # name: (n_g, k)
     "fixture": (0, 2),
     "parallel_jaw": (2, 2),
+    "three_finger": (6, 3),
     "two_finger_2r": (4, 2),
     "whole_arm_2r": (2, 2),
     "whole_arm_3r": (3, 3),
@@ -114,6 +116,54 @@ def test_parallel_jaw_closing_both_fingers_narrows_the_gap_by_twice_the_travel()
     wide, narrow = kin.pose([0.05, 0.05]), kin.pose([0.03, 0.03])
     gap = [np.diff(p.pad_centres[0])[0] for p in (wide, narrow)]
     np.testing.assert_allclose(gap[0] - gap[1], 2 * 0.02, rtol=1e-12)
+
+
+def _three_finger_closed_form(topology, q, d):
+    """Fingertip centres (3, 2) and their Jacobians (3, 2, 2) of three planar 2R fingers."""
+    dim = dict(zip(topology.dimension_names, d, strict=True))
+    l1, l2 = dim["link1_length"], dim["link2_length"]
+    tips, jacs = np.zeros((3, 2)), np.zeros((3, 2, 2))
+    for i, angle in enumerate(np.radians([270.0, 30.0, 150.0])):
+        a1 = angle + np.pi + q[2 * i]  # each base points at the centre
+        a2 = a1 + q[2 * i + 1]
+        u1, u2 = np.array([np.cos(a1), np.sin(a1)]), np.array([np.cos(a2), np.sin(a2)])
+        base = np.array([dim[f"base{i + 1}_x"], dim[f"base{i + 1}_y"]])
+        tips[i] = base + l1 * u1 + l2 * u2
+        perp1, perp2 = np.array([-u1[1], u1[0]]), np.array([-u2[1], u2[0]])
+        jacs[i] = np.column_stack([l1 * perp1 + l2 * perp2, l2 * perp2])
+    return tips, jacs
+
+
+def test_three_finger_pads_follow_the_2r_closed_form_and_their_jacobians_central_differences():
+    topology = gripper_topologies.load("three_finger")
+    kin = Kinematics(topology)
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        q = rng.uniform(topology.joint_lower, topology.joint_upper)
+        d = rng.uniform(topology.dimension_lower, topology.dimension_upper)
+        tips, jacs = _three_finger_closed_form(topology, q, d)
+        pose = kin.pose(q, d)
+        np.testing.assert_allclose(pose.pad_centres.T, tips, atol=1e-15)
+        np.testing.assert_allclose(pose.pad_radii, [d[2]] * 3, atol=0)
+        J = pad_jacobians_by_central_differences(kin, q, d)  # (pad, xy, joint)
+        for i in range(3):  # a fingertip moves with its own finger's joints only
+            own = slice(2 * i, 2 * i + 2)
+            np.testing.assert_allclose(J[i][:, own], jacs[i], atol=1e-9)
+            np.testing.assert_allclose(np.delete(J[i], [2 * i, 2 * i + 1], axis=1), 0.0, atol=0)
+
+
+def test_three_finger_nominal_bases_sit_120_degrees_apart_and_the_pads_84_mm_from_the_centre():
+    topology = gripper_topologies.load("three_finger")
+    pose = Kinematics(topology).pose()
+    bases = pose.joint_origins[:, ::2]  # proximal joints
+    np.testing.assert_allclose(np.linalg.norm(bases, axis=0), 0.2, rtol=1e-14)
+    np.testing.assert_allclose(np.degrees(np.arctan2(bases[1], bases[0])) % 360, [270, 30, 150])
+    reach = 2 * 0.09 * math.cos(math.radians(50))  # tip on each finger's centre line
+    np.testing.assert_allclose(pose.pad_centres, bases * (1 - reach / 0.2), atol=1e-15)
+    np.testing.assert_array_equal(topology.S, np.kron(np.eye(3), J_HAT))
+    np.testing.assert_array_equal(topology.torque_limits, [15.0] * 6)
+    with pytest.raises(TopologyError, match="base_radius must be > 0"):
+        gripper_topologies.load("three_finger", base_radius=-0.1)
 
 
 def test_fixture_pads_sit_at_their_dimensions():
