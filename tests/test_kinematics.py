@@ -7,6 +7,7 @@ import pickle
 
 import numpy as np
 import pytest
+from problems import pad_jacobians_by_central_differences
 
 import gripper_topologies
 from codesign.errors import TopologyError
@@ -21,7 +22,6 @@ from codesign.kinematics import (
     build_kinematics,
     default_skew,
 )
-from problems import pad_jacobians_by_central_differences
 
 TOPOLOGIES = gripper_topologies.available()
 RNG_SEED = 20240601

@@ -36,10 +36,11 @@ REDUCED = {
     "fixture_coin_snapping": ["search.samples=16"],
     "two_finger_trapezoid": ["search.samples=24"],
     "plan_parallel_jaw": ["search.samples=12"],
+    "table1_three_finger": ["search.samples=12"],
 }
 """The ``--set`` overrides of each study's test run (same study, fewer samples)."""
 
-PLANNED = ("plan_parallel_jaw",)
+PLANNED = ("plan_parallel_jaw", "table1_three_finger")
 """Studies of a given gripper: ``codesign plan`` (Algorithm 6.2), not ``run``."""
 
 
@@ -155,6 +156,10 @@ def test_map_verb_adds_a_gain_map_and_a_region_map_that_holds_the_designs_grasp(
             a, b = d.gain_names[0], d.gain_names[1]
             assert main(["map", str(path), "--design", design_id, "--axes", f"{a},{b}",
                          "--res", "11"]) == 0  # fmt: skip
+        if len(d.contacts.pad_names) != 2:  # a grasp-region map is over (s1, s2): k = 2 only
+            assert main(["map", str(path), "--design", design_id, "--axes", "s1,s2"]) == 2
+            assert "k = 2 pads" in capsys.readouterr().err
+            continue
         assert main(["map", str(path), "--design", design_id, "--axes", "s1,s2"]) == 0
         with results.open(path, warn=False) as f:
             region = f.regions[f"{design_id}_regions"]
@@ -180,3 +185,19 @@ def test_plot_writes_figures_that_show_something(run, tmp_path, capsys):
         img = imread(png)
         assert img.std() > 0.02, f"{png.name} is blank"
     capsys.readouterr()
+
+
+@pytest.mark.slow
+def test_table1_grasp_holds_the_1_kg_cube_with_one_fingertip_on_each_of_three_sides(run):
+    name, path, _ = run
+    if name != "table1_three_finger":
+        pytest.skip("the three-finger study's own check")
+    with results.open(path, warn=False) as f:
+        plan, (design,) = f.plans["cube"], list(f.designs.values())
+    assert len(plan.best_s) == 3
+    # the square starts at the middle of its bottom side; side i spans s in ((2i-1)/8, (2i+1)/8)
+    sides = {int(np.floor(4 * s + 0.5)) % 4 for s in plan.best_s}
+    assert len(sides) == 3, plan.best_s
+    contacts = design.contacts
+    np.testing.assert_allclose(np.sum(contacts.force, axis=0), [0.0, 9.81], atol=1e-6)
+    assert np.all(np.linalg.norm(contacts.force, axis=1) <= 30.0 * (1 + 1e-6))  # f_max

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from problems import pad_jacobians_by_central_differences
 
 import gripper_topologies
 from codesign.errors import TopologyError
 from codesign.kinematics import J_HAT, Kinematics, Topology
-from problems import pad_jacobians_by_central_differences
 
 EXPECTED = {  # name: (n_g, k)
     "fixture": (0, 2),

@@ -48,6 +48,16 @@ on the contacts; a combination it cannot reach is ``Unreachable``, and when the
 placements are isolated (free joints and dimensions ≤ 2k) and all of them put a
 link inside the object it is a ``Collision`` — neither costs an NLP solve.
 
+A gripper whose pads sit on independent chains (one pad per chain, no free
+dimension shared by two chains: ``three_finger``, a fixed ``parallel_jaw`` or
+``two_finger_2r``) is placed chain by chain (:class:`ChainReach`): a table of
+reach verdicts over (sample, pad) screens every combination at once, vectorised
+(:func:`reach_screen`), before the force stage when pre-selecting (the reach
+table is then part of the pre-selection) and after it otherwise.
+:func:`exhaustive_plan` is seed 003's case E: every combination through the
+force stage, the reach screen and the NLP, none pruned — the reference the
+pruned search must reproduce.
+
 The steps it shares with Algorithm 6.1 live in :mod:`codesign.scenario`
 (:class:`~codesign.scenario.ObjectScenario`, the combinations, the force stage
 and the batched reach search :class:`~codesign.scenario.ReachSolver`).
@@ -66,6 +76,8 @@ Import convention::
 
 from __future__ import annotations
 
+from codesign.planning._chains import ChainReach, ReachScreen, chain_reach, reach_screen
+from codesign.planning._exhaustive import RowOutcome, exhaustive_plan
 from codesign.planning._planner import (
     PLAN_MODES,
     Candidates,
@@ -82,6 +94,7 @@ from codesign.planning._regions import GraspRegionMap, RegionTimings, grasp_regi
 __all__ = [
     "PLAN_MODES",
     "Candidates",
+    "ChainReach",
     "Evaluation",
     "GraspRegionMap",
     "PlanGrasp",
@@ -89,7 +102,12 @@ __all__ = [
     "PlanResult",
     "PlanTimings",
     "Planner",
+    "ReachScreen",
     "RegionTimings",
+    "RowOutcome",
+    "chain_reach",
+    "exhaustive_plan",
     "grasp_region_map",
     "plan_grasp",
+    "reach_screen",
 ]

@@ -23,6 +23,7 @@ from codesign._util import frozen, vector
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry
 from codesign.nlp import CodesignNLP, CodesignResult, ContactPatch, ContactSearchNLP
+from codesign.planning._chains import chain_reach, reach_screen
 from codesign.scenario import (
     STATUS_COLLISION,
     STATUS_FORCE,
@@ -168,7 +169,12 @@ class PlanGrasp:
 
 @dataclass(frozen=True)
 class PlanTimings:
-    """Wall times of the stages of one plan [s]."""
+    """Wall times of the stages of one plan [s].
+
+    ``preselect`` includes the reach table of a gripper with its pads on
+    independent chains (:class:`~codesign.planning.ChainReach`), which screens
+    every combination with or without pre-selection.
+    """
 
     sampling: float
     preselect: float
@@ -307,7 +313,8 @@ class Planner:
     def __init__(self, nlp: CodesignNLP, options: PlanOptions | None = None):
         self.nlp, self.options = nlp, PlanOptions() if options is None else options
         self.problem, self.model = nlp.problem, nlp.problem.model
-        self.reach = reach_solver(nlp)
+        self.chains = chain_reach(nlp, self.options.reach_tol)  # pads on independent chains
+        self.reach = self.chains or reach_solver(nlp)
         self._ranges: OrderedDict = OrderedDict()  # small LRU caches (online use)
         self._samples: OrderedDict = OrderedDict()
         q, d = ca.SX.sym("q_g", self.model.n_g), ca.SX.sym("dims", self.model.topology.n_dims)
@@ -593,22 +600,42 @@ class Planner:
         status = np.full(m, STATUS_SKIPPED, dtype=object)
         message = np.full(m, "", dtype=object)
         kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
-        t_pre = 0.0
+        start = time.perf_counter()
+        screen = self._screen(scenario, b, outline, idx, lo, hi, dn_lo, dn_hi)  # chains' reach
+        t_pre = time.perf_counter() - start
+        if screen is not None and opt.preselect:  # the reach table pre-selects too
+            kept = screen.passed.copy()
         if opt.preselect and m and problem.f_min <= problem.f_max:  # else: say f_min > f_max
             start = time.perf_counter()
-            kept, reasons = self._preselect(b, idx, lo, hi, radii, dn_lo, dn_hi, scenario)
-            t_pre = time.perf_counter() - start
+            rows = np.flatnonzero(kept)
+            kept[rows], reasons[rows] = self._preselect(b, idx[rows], lo, hi, radii, dn_lo[rows],
+                                                        dn_hi[rows], scenario)  # fmt: skip
+            t_pre += time.perf_counter() - start
         status[~kept], message[~kept] = STATUS_PRESELECT, reasons[~kept]
         start = time.perf_counter()
         fs = force_stage(b, CombinationSet(idx, kept, tuple(reasons)), scenario, problem, radii)
         t_force = time.perf_counter() - start
         bad = kept & ~fs.feasible
         status[bad], message[bad] = STATUS_FORCE, fs.reason[bad]
-        order = np.flatnonzero(fs.feasible)
+        passed = np.ones(m, dtype=bool) if screen is None else screen.passed
+        if screen is not None:  # unreachable or colliding (pre-selected: not force-staged)
+            out = ~passed & (fs.feasible | (status == STATUS_PRESELECT) & opt.preselect)
+            status[out], message[out] = screen.status[out], screen.message[out]
+        order = np.flatnonzero(fs.feasible & passed)
         order = order[np.argsort(fs.objective[order], kind="stable")]
         return Candidates(b, outline, idx, frozen(lo), frozen(hi), frozen(dn_lo),
                           frozen(dn_hi), frozen(status, str), frozen(message, str), fs,
                           frozen(order, int), (t_sampling, t_pre, t_force))  # fmt: skip
+
+    def _screen(self, scenario, b, outline, idx, lo, hi, dn_lo, dn_hi):
+        """Reach and collision verdicts of every row (pads on independent chains), or None."""
+        if self.chains is None or not self.chains.separable(lo, hi) or not len(idx):
+            return None
+        opt = self.options
+        return reach_screen(self.chains, scenario, b, outline, idx, lo, hi, dn_lo, dn_hi,
+                            tol=opt.reach_tol, clearance=self.problem.clearance,
+                            slack=opt.clearance_slack, staged=opt.staged,
+                            n_free=int(np.sum(hi > lo)) + self.model.n_g)  # fmt: skip
 
     def _slide(self, scenario, seed, lo, hi, outline, count, clock) -> list[PlanGrasp]:
         """Continuous mode: the contacts slide along the boundary from ``seed`` (one start).
