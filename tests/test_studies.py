@@ -188,16 +188,21 @@ def test_plot_writes_figures_that_show_something(run, tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_table1_grasp_holds_the_1_kg_cube_with_one_fingertip_on_each_of_three_sides(run):
+def test_every_stored_grasp_holds_its_object_and_table1_touches_three_sides_of_the_cube(run):
     name, path, _ = run
-    if name != "table1_three_finger":
-        pytest.skip("the three-finger study's own check")
     with results.open(path, warn=False) as f:
-        plan, (design,) = f.plans["cube"], list(f.designs.values())
-    assert len(plan.best_s) == 3
-    # the square starts at the middle of its bottom side; side i spans s in ((2i-1)/8, (2i+1)/8)
-    sides = {int(np.floor(4 * s + 0.5)) % 4 for s in plan.best_s}
-    assert len(sides) == 3, plan.best_s
-    contacts = design.contacts
-    np.testing.assert_allclose(np.sum(contacts.force, axis=0), [0.0, 9.81], atol=1e-6)
-    assert np.all(np.linalg.norm(contacts.force, axis=1) <= 30.0 * (1 + 1e-6))  # f_max
+        designs, objects, plans = dict(f.designs), dict(f.objects), dict(f.plans)
+    for design_id, d in designs.items():  # the contact forces balance weight and load
+        obj = objects[d.scenario]
+        load = obj.mass * np.asarray(obj.gravity) + np.asarray(obj.wrench)[:2]
+        total = np.sum(d.contacts.force, axis=0)
+        np.testing.assert_allclose(total, -load, atol=1e-6 * max(1.0, np.linalg.norm(load)),
+                                   err_msg=design_id)  # fmt: skip
+    if name == "table1_three_finger":
+        best_s = plans["cube"].best_s
+        assert len(best_s) == 3 and len(designs) == 1
+        # the square starts at the middle of its bottom side; side i: s in ((2i-1)/8, (2i+1)/8)
+        assert len({int(np.floor(4 * s + 0.5)) % 4 for s in best_s}) == 3, best_s
+        (d,) = designs.values()
+        assert objects["cube"].mass == 1.0  # [kg] seed 003
+        assert np.all(np.linalg.norm(d.contacts.force, axis=1) <= 30.0 * (1 + 1e-6))  # f_max
