@@ -77,7 +77,7 @@ Import convention::
 from __future__ import annotations
 
 from codesign.planning._chains import ChainReach, ReachScreen, chain_reach, reach_screen
-from codesign.planning._exhaustive import RowOutcome, exhaustive_plan
+from codesign.planning._exhaustive import exhaustive_plan
 from codesign.planning._planner import (
     PLAN_MODES,
     Candidates,
@@ -104,7 +104,6 @@ __all__ = [
     "Planner",
     "ReachScreen",
     "RegionTimings",
-    "RowOutcome",
     "chain_reach",
     "exhaustive_plan",
     "grasp_region_map",
