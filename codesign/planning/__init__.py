@@ -70,6 +70,16 @@ the first plan and converges at the moved pose. The warm re-plan keeps the
 first plan's grasp; the guard re-checks such combinations and so plans cold
 (``python -m benchmarks planning``).
 
+A gripper whose pads sit on independent chains (one pad per chain, no free
+dimension shared by two chains: ``three_finger``, a fixed ``parallel_jaw`` or
+``two_finger_2r``) is placed chain by chain (:class:`ChainReach`): a table of
+reach verdicts over (sample, pad) screens every combination at once, vectorised
+(:func:`reach_screen`), before the force stage when pre-selecting (the reach
+table is then part of the pre-selection) and after it otherwise.
+:func:`exhaustive_plan` is seed 003's case E: every combination through the
+force stage, the reach screen and the NLP, none pruned — the reference the
+pruned search must reproduce.
+
 The steps it shares with Algorithm 6.1 live in :mod:`codesign.scenario`
 (:class:`~codesign.scenario.ObjectScenario`, the combinations, the force stage
 and the batched reach search :class:`~codesign.scenario.ReachSolver`).
@@ -91,6 +101,8 @@ Import convention::
 
 from __future__ import annotations
 
+from codesign.planning._chains import ChainReach, ReachScreen, chain_reach, reach_screen
+from codesign.planning._exhaustive import exhaustive_plan
 from codesign.planning._planner import (
     PLAN_MODES,
     Candidates,
@@ -108,6 +120,7 @@ from codesign.planning._replan import PlanState, Replanner, ReplanResult
 __all__ = [
     "PLAN_MODES",
     "Candidates",
+    "ChainReach",
     "Evaluation",
     "GraspRegionMap",
     "PlanGrasp",
@@ -116,9 +129,13 @@ __all__ = [
     "PlanState",
     "PlanTimings",
     "Planner",
+    "ReachScreen",
     "RegionTimings",
     "ReplanResult",
     "Replanner",
+    "chain_reach",
+    "exhaustive_plan",
     "grasp_region_map",
     "plan_grasp",
+    "reach_screen",
 ]
