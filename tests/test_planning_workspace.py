@@ -21,6 +21,7 @@ from codesign.contact import rubber_like
 from codesign.model import GraspModel
 from codesign.planning import Planner
 from codesign.planning._workspace import pad_workspaces
+from codesign.scenario import reach_solver
 from codesign.synthesis import solvers_for
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "plan_parallel_jaw.toml"
@@ -65,8 +66,12 @@ def test_the_workspace_preselection_does_not_change_the_parallel_jaw_plan():
     dims = np.array([d.nominal for d in study.gripper.dimensions])
     scenario = spec.scenarios[0]
     options = replace(plan_options(study), samples=8)
-    with_pre = Planner(nlp, options).plan(scenario, dims)
-    plain = Planner(nlp, replace(options, preselect=False))
+    # the generic reach search, not the chain-by-chain screen (which would reject the
+    # same rows first): the workspace test alone, checked by the batched reach search
+    with_planner, plain = Planner(nlp, options), Planner(nlp, replace(options, preselect=False))
+    for planner in (with_planner, plain):
+        planner.chains, planner.reach = None, reach_solver(nlp)
+    with_pre = with_planner.plan(scenario, dims)
     without = plain.plan(scenario, dims)
     assert with_pre.success and without.success
     assert with_pre.best.combination == without.best.combination
