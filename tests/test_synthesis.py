@@ -181,3 +181,46 @@ def test_dimension_bounds_that_cannot_reach_the_object_are_reported_not_raised()
     assert "Unreachable" in result.message
     st = result.studies[0]
     assert np.all(st.iterations == 0)  # no NLP was solved
+
+
+def test_refinement_margin_rows_have_finite_derivatives_where_the_quotient_has_none():
+    # the demo's log had "refine:nlp_jac_g failed: NaN detected" at a scenario's margin
+    # row and its α̂: a start outside the certified region clips α̂ to its bound 0, where
+    # m = 1 − e/α̂ is 0/0. The polynomial row α̂(1 − t) − e must be finite there and match
+    # central differences.
+    import casadi as ca
+
+    from codesign.model import ContactGeometry
+    from codesign.synthesis import prepare, solvers_for
+    from codesign.synthesis._refine import _margin_problem
+
+    spec = _spec()
+    solvers, mnlp = solvers_for(spec), solvers_for(spec).margin_nlp
+    (_, boundary, outline, combos, fs), scen = prepare(spec)[0], spec.scenarios[0]
+    combs = [scen.combination(ContactGeometry.from_boundary(boundary, combos.indices[j]),
+                              outline, fs.dn[j], fs.slopes[j])
+             for j in np.flatnonzero(fs.feasible)[:2]]  # fmt: skip
+    lower, upper = spec.cell_bounds()
+    prob = _margin_problem(spec, solvers, combs, [{}, {}], lower[0], upper[0], True)
+    n, n_g = mnlp.n_x, len(mnlp.g_names)
+    col = n + mnlp.layout.block.start  # α̂ of scenario 1 (it leads the criterion block)
+    rows = [n_g, 2 * n_g + 1]  # the margin rows: after each scenario's own constraints
+    assert prob.lbx[col] == 0.0
+    x = prob.x0.copy()
+    x[col], x[-1] = 0.0, -1.0  # where such a start puts α̂, and its t0 (margin −inf, clipped)
+    # the quotient (the margin NLP's objective −m) has no finite derivative there
+    f_1 = mnlp.solver.oracle()(prob.x[n : 2 * n], ca.DM(mnlp.parameters(combs[1])))[0]
+    old = ca.Function("quotient_grad", [prob.x], [ca.jacobian(f_1, prob.x)])(x).full()
+    assert not np.all(np.isfinite(old))
+    jac = ca.Function("refine_jac_g", [prob.x], [ca.jacobian(prob.g, prob.x)])(x).full()
+    assert np.all(np.isfinite(jac))
+    g = ca.Function("refine_g", [prob.x], [prob.g])
+    h = 1e-6
+    fd = np.empty((prob.g.numel(), x.size))
+    for i in range(x.size):
+        step = np.zeros(x.size)
+        step[i] = h
+        fd[:, i] = (g(x + step).full() - g(x - step).full()).ravel() / (2 * h)
+    np.testing.assert_allclose(jac[rows], fd[rows], rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(jac[:, col], fd[:, col], rtol=1e-5, atol=1e-6)
+    assert np.any(jac[rows[1]] != 0.0) and jac[rows[1], col] == 1.0 - x[-1]  # ∂/∂α̂ = 1 − t

@@ -93,6 +93,25 @@ class CriterionBlock(ConstraintBlock):
         """
         return _criterion_guess(D, Kp, Kd, self.omega0, self.eps, self.beta_min)
 
+    def margin_terms(self) -> Any:
+        """The margin as ``m = 1 − e/α̂``: a named Function ``x ↦ (α̂, e)``.
+
+        ``e = ĝ² + ĝδ̂`` [-]. A bound ``m ≥ t`` is best imposed as the polynomial
+        ``α̂ (1 − t) − e ≥ 0``, equivalent wherever ``α̂ > 0`` (every feasible
+        point: the criterion row gives ``α̂ ≥ ε/(1 − m_min)``) and smooth at the
+        bound ``α̂ = 0``, where :attr:`margin` and its derivatives are not finite
+        (0/0). A start below the certified region clips ``α̂`` to that bound.
+
+        Returns
+        -------
+        casadi.Function
+            ``criterion_margin_terms(x) -> (alpha_hat, excess)``, ``x`` the block's
+            variables (:attr:`~ConstraintBlock.x`).
+        """
+        excess = self.g_hat**2 + self.g_hat * self.delta_hat
+        return ca.Function("criterion_margin_terms", [self.x], [self.alpha_hat, excess],
+                           ["x"], ["alpha_hat", "excess"])  # fmt: skip
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class LyapunovBlock(ConstraintBlock):

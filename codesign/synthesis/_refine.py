@@ -25,6 +25,7 @@ from codesign.scenario import (
     reach_solver,
     world_contacts,
 )
+from codesign.stability import CriterionBlock
 from codesign.synthesis._cells import solvers_for
 from codesign.synthesis._spec import SynthesisSpec
 
@@ -113,10 +114,36 @@ def _with_placement(spec, dims, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     return np.where(placed, lo, dims), np.where(placed, hi, dims)
 
 
-def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
-    """Max worst-case margin over scenarios with shared dims (and gains): x per scenario."""
+@dataclass(frozen=True, eq=False)
+class _MarginProblem:
+    """The multi-scenario NLP of one refinement attempt (internal).
+
+    ``x`` stacks every scenario's variables (``n_x`` each, the margin NLP's
+    layout) and then ``t``, the worst-case margin [-]; ``x0`` and the bounds are
+    IPOPT's inputs.
+    """
+
+    x: ca.MX
+    g: ca.MX
+    x0: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+
+
+def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains) -> _MarginProblem:
+    """Max worst-case margin over scenarios with shared dims (and gains): x per scenario.
+
+    In criterion mode each scenario's ``margin_r >= t`` is the polynomial row
+    ``α̂_r (1 − t) − e_r >= 0`` (:meth:`~codesign.stability.CriterionBlock.margin_terms`),
+    not ``1 − e_r/α̂_r >= t``: a start outside the certified region has ``α̂_r``
+    at its bound 0, where the quotient's derivatives are NaN.
+    """
     mnlp = solvers.margin_nlp
     sl, oracle = mnlp.layout, mnlp.solver.oracle()
+    block = mnlp.stability_block
+    terms = block.margin_terms() if isinstance(block, CriterionBlock) else None
     data = [mnlp.solver_inputs(c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
     xs = [ca.MX.sym(f"x_{r}", mnlp.n_x) for r in range(len(combs))]
     t = ca.MX.sym("t")  # worst-case margin [-] (exact mode: certified σ/ω0)
@@ -130,32 +157,47 @@ def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
     margins = []
     for r, (x, d) in enumerate(zip(xs, data, strict=True)):
         f_r, g_r = oracle(x, ca.DM(d.p))
-        g += [g_r, f_r + t]  # scenario constraints; margin_r >= t
-        lbg += [d.lbg, [-np.inf]]
-        ubg += [d.ubg, [0.0]]
+        if terms is None:
+            g += [g_r, f_r + t]  # scenario constraints; margin_r >= t
+            lbg += [d.lbg, [-np.inf]]
+            ubg += [d.ubg, [0.0]]
+        else:
+            alpha_r, excess_r = terms(x[sl.block.start : sl.block.stop])
+            g += [g_r, alpha_r * (1 - t) - excess_r]  # scenario constraints; margin_r >= t
+            lbg += [d.lbg, [0.0]]
+            ubg += [d.ubg, [np.inf]]
         margins.append(-float(oracle(ca.DM(np.clip(x0[r], d.lbx, d.ubx)), d.p)[0]))
         for part in shared if r else ():
             g.append(x[part.tolist()] - xs[0][part.tolist()])  # shared dimensions (and gains)
             n = part.size
             lbg.append(np.zeros(n))
             ubg.append(np.zeros(n))
+    t0 = float(np.clip(min(margins), -1.0, 1.0)) if margins else 0.0
+    return _MarginProblem(
+        ca.vertcat(*xs, t), ca.vertcat(*g),
+        np.concatenate([*[np.clip(x, d.lbx, d.ubx) for x, d in zip(x0, data, strict=True)],
+                        [t0]]),
+        np.concatenate([*[d.lbx for d in data], [-10.0]]),
+        np.concatenate([*[d.ubx for d in data], [T_MAX]]),
+        np.concatenate(lbg), np.concatenate(ubg),
+    )  # fmt: skip
+
+
+def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
+    """Solve :func:`_margin_problem`: (success, status, iterations, time, x per scenario, t)."""
+    mnlp = solvers.margin_nlp
+    prob = _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains)
     ipopt = {"print_level": 0, "sb": "yes", "tol": 1e-8,
              "hessian_approximation": "limited-memory"}  # fmt: skip
     ipopt.update(dict(mnlp.options.ipopt))
     # the criterion margin's supremum 1 is approached, not attained: cap the worst case
     # at T_MAX (a proper KKT point when reachable) and stop on a plateau
     ipopt.update(max_iter=300, acceptable_tol=1e-4, acceptable_iter=10)
-    solver = ca.nlpsol("refine", "ipopt", {"x": ca.vertcat(*xs, t), "f": -t, "g": ca.vertcat(*g)},
+    t = prob.x[-1]
+    solver = ca.nlpsol("refine", "ipopt", {"x": prob.x, "f": -t, "g": prob.g},
                        {"ipopt": ipopt, "print_time": False, "error_on_fail": False})  # fmt: skip
-    t0 = float(np.clip(min(margins), -1.0, 1.0)) if margins else 0.0
     start = time.perf_counter()
-    sol = solver(
-        x0=np.concatenate([*[np.clip(x, d.lbx, d.ubx) for x, d in zip(x0, data, strict=True)],
-                           [t0]]),
-        lbx=np.concatenate([*[d.lbx for d in data], [-10.0]]),
-        ubx=np.concatenate([*[d.ubx for d in data], [T_MAX]]),
-        lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
-    )  # fmt: skip
+    sol = solver(x0=prob.x0, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg, ubg=prob.ubg)
     stats, x = solver.stats(), np.asarray(sol["x"]).ravel()
     n = mnlp.n_x
     return (bool(stats.get("success", False)), str(stats.get("return_status", "unknown")),
