@@ -10,7 +10,14 @@ parallel run is timed cold (first call: worker start, imports and solver build)
 and warm (second call, solvers cached). A batch of 1000 no-op units measures the
 per-task overhead of each executor. Prints wall times, speed-up, parallel
 efficiency T₁ / (2 T₂) and the Dask overhead over the pool; checks that every
-executor returns bit-identical optima. Measures and checks; asserts nothing.
+executor returns bit-identical optima.
+
+Then the demo study (``studies/whole_arm_ellipse.toml``): its NLP stage — the work
+units of Algorithm 6.1 — on the 2-process pool and on the 2-worker LocalCluster,
+side by side in one run (each executor started fresh, its start-up timed apart),
+with the Dask overhead as a fraction of the pool's time; the two feasibility
+matrices must be identical. ``BENCH_PARALLEL_DEMO=0`` skips this part (minutes).
+Measures and checks; asserts nothing.
 
 Import convention::
 
@@ -102,6 +109,53 @@ def _run(executor, params):
     return cold, warm, noop / NOOP_UNITS, results, again
 
 
+DEMO_STUDY = "studies/whole_arm_ellipse.toml"
+
+
+def _demo_stage(executor, spec):
+    """Wall time [s] of the demo's NLP stage on ``executor`` and its feasibility matrices."""
+    from codesign.synthesis import run_synthesis
+
+    start = time.perf_counter()
+    result = run_synthesis(spec, executor=executor, on_log=lambda _text: None)
+    return time.perf_counter() - start, result
+
+
+def _demo(cluster_factory) -> None:
+    """The demo study's NLP stage on the pool and on Dask, side by side (see the module doc)."""
+    from dataclasses import replace
+
+    import codesign as cds
+    from codesign.app.compose import synthesis_spec
+
+    spec = replace(synthesis_spec(cds.study.load(DEMO_STUDY)), refine=False)
+    print(f"demo study {DEMO_STUDY}: NLP stage only (no refinement), "
+          f"{spec.chunk_size} combinations per unit; load {os.getloadavg()[0]:.2f}")  # fmt: skip
+    start = time.perf_counter()
+    with make_executor(workers=2) as executor:
+        started = time.perf_counter() - start
+        pool_time, pool = _demo_stage(executor, spec)
+    rows = [("pool (workers=2)", started, pool_time, pool)]
+    if cluster_factory is not None:
+        start = time.perf_counter()
+        with cluster_factory() as cluster, make_executor(scheduler=cluster) as executor:
+            started = time.perf_counter() - start
+            dask_time, dask = _demo_stage(executor, spec)
+        rows.append(("dask LocalCluster (2)", started, dask_time, dask))
+    print(f"{'executor':<23}{'start [s]':>10}{'NLP stage [s]':>14}{'units':>7}{'identical':>10}")
+    for name, started, wall, result in rows:
+        identical = all(np.array_equal(a.feasible, b.feasible) and
+                        np.array_equal(a.margin, b.margin, equal_nan=True)
+                        for a, b in zip(result.studies, pool.studies, strict=True))  # fmt: skip
+        print(f"{name:<23}{started:>10.2f}{wall:>14.2f}{result.n_solves:>7}{identical!s:>10}")
+    if len(rows) == 2:
+        extra = rows[1][2] - rows[0][2]
+        print(f"Dask overhead on the demo's NLP stage: {extra:+.2f} s = "
+              f"{extra / rows[0][2]:+.1%} of the pool's time (cluster start-up apart: "
+              f"{rows[1][1]:.2f} s vs the pool's {rows[0][1]:.2f} s)")  # fmt: skip
+    print(f"load average {os.getloadavg()[0]:.2f} after the demo runs")
+
+
 def main() -> None:
     """Time the chain batch on every executor and print the comparison."""
     params = list(np.linspace(0.5, 1.5, UNITS))
@@ -169,6 +223,18 @@ def main() -> None:
             f"no-op task {1e3 * dask[3]:.2f} ms vs {1e3 * pool[3]:.2f} ms (pool)"
         )
     print(f"load average {os.getloadavg()[0]:.2f} after the run")
+    if os.environ.get("BENCH_PARALLEL_DEMO", "1") != "0":
+        try:
+            from distributed import LocalCluster
+        except ImportError:
+            factory = None
+        else:
+
+            def factory():
+                return LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                    dashboard_address=None)  # fmt: skip
+
+        _demo(factory)
 
 
 if __name__ == "__main__":

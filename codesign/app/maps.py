@@ -28,7 +28,14 @@ from codesign.maps import framed_ranges, gain_section
 from codesign.planning import grasp_region_map
 from codesign.synthesis import solvers_for
 
-__all__ = ["MAP_SUFFIX", "compute_map", "compute_region_map", "section_through"]
+__all__ = [
+    "MAP_SUFFIX",
+    "compute_map",
+    "compute_region_map",
+    "framed_section",
+    "search_bounds",
+    "section_through",
+]
 
 MAP_SUFFIX = {"certified": "", "stable": "_stable", "auto": "_auto"}
 """Suffix of a map's name ``<design>_<a>_<b><suffix>`` by its framing."""
@@ -58,12 +65,35 @@ def section_through(model, point, study, axes, *, frame: str = "certified",
     -------
     codesign.maps.GainMap
     """
-    if frame == "auto":
-        return gain_section(model, point, axes, resolution=resolution, span=span, frame="auto")
+    return framed_section(model, point, axes, frame=frame, resolution=resolution, span=span,
+                          search=search_bounds(model, study, axes))  # fmt: skip
+
+
+def search_bounds(model, study, axes) -> tuple:
+    """The study's ``[control]`` gain bounds of two axes: ``((lo, hi), (lo, hi))`` [gain units]."""
     lower, upper = gain_bounds(study)
     names = model.controller.gain_names
-    search = [(float(lower[names.index(a)]), float(upper[names.index(a)])) for a in axes]
-    ranges = framed_ranges(model, point, axes, which=frame, span=span, search=search)
+    return tuple((float(lower[names.index(a)]), float(upper[names.index(a)])) for a in axes)
+
+
+def framed_section(model, point, axes, *, frame: str = "certified", resolution: int = 61,
+                   span=2.0, search=None):  # fmt: skip
+    """:func:`section_through` with the edge searches' bounds given (no study needed).
+
+    Parameters
+    ----------
+    search : ((float, float), (float, float)), optional
+        Per axis, where the framing searches the region's edges [gain units]
+        (:func:`search_bounds`); unused by ``frame="auto"``.
+
+    Returns
+    -------
+    codesign.maps.GainMap
+    """
+    if frame == "auto":
+        return gain_section(model, point, axes, resolution=resolution, span=span, frame="auto")
+    ranges = framed_ranges(model, point, axes, which=frame, span=span,
+                           search=None if search is None else list(search))  # fmt: skip
     return gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span,
                         frame=frame)  # fmt: skip
 

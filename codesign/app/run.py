@@ -51,13 +51,13 @@ import numpy as np
 
 from codesign import results as results_io
 from codesign.app.compose import synthesis_spec
-from codesign.app.maps import MAP_SUFFIX, section_through
+from codesign.app.designs import DesignOutput, MapUnit, SimulationUnit, design_unit
+from codesign.app.maps import MAP_SUFFIX, search_bounds
 from codesign.errors import RunInterrupted, StudyError
 from codesign.nlp import CodesignResult
 from codesign.parallel import make_executor
 from codesign.results import FeasibilityRow
-from codesign.stability import Simulator
-from codesign.synthesis import CellRecord, prepare, run_synthesis, solvers_for
+from codesign.synthesis import CellRecord, build_solvers, prepare, run_synthesis, solvers_for
 
 __all__ = ["RunOutcome", "run_study"]
 
@@ -190,7 +190,8 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
                                    on_unit=writer.append_feasibility,
                                    on_log=writer.append_log)  # fmt: skip
             _write_rejected(writer, result)
-            designs, t_sim, t_maps = _write_designs(writer, spec, study, result, report)
+            designs, t_sim, t_maps = _write_designs(writer, spec, study, result, report,
+                                                    executor)  # fmt: skip
         writer.write_timings(
             build=result.timings.build, force_stage=result.timings.force_stage,
             nlp=result.timings.nlp, refine=result.timings.refine, simulate=t_sim, maps=t_maps,
@@ -318,63 +319,82 @@ def _write_rejected(writer, result) -> None:
             writer.append_feasibility(rows)
 
 
-def _write_designs(writer, spec, study, result, progress) -> tuple[tuple[str, ...], float, float]:
+def _write_designs(writer, spec, study, result, progress,
+                   executor) -> tuple[tuple[str, ...], float, float]:  # fmt: skip
     """Store the refined design per scenario, its simulation and its gain maps.
 
-    Returns the design ids and the wall times of the simulations and the maps [s].
+    The simulations and the maps are work units on ``executor``
+    (:mod:`codesign.app.designs`), all submitted at once — simulations first —
+    so that they run in parallel on a pool; their outputs are stored in
+    canonical order (every design, then ``/refinement``, then the maps design
+    by design, section by section, frame by frame) as soon as all before them
+    are, so the file is the same whatever the executor.
+
+    Returns the design ids and the wall times [s] until the last design was
+    stored (the simulations) and from then until the last map was.
     """
     refined = result.refined
     if refined is None or not refined.scenarios:
         return (), 0.0, 0.0
-    solvers = solvers_for(spec)
-    model = solvers.model
-    simulator = Simulator(model)
+    model = solvers_for(spec).model
     # only verified scenarios become designs; /refinement records every one and why
     cases = [(i, case) for i, case in enumerate(refined.scenarios) if case.success]
-    sections = study.maps.sections  # resolved by the study (its documented default)
-    frames = study.maps.frames
-    n_maps = len(cases) * len(sections) * len(frames)
-    ids, stored, start = [], {}, time.perf_counter()
-    for n, (i, case) in enumerate(cases):
-        if progress is not None:
-            progress("simulate", n, len(cases))
-        record = case.verification
-        message = record.message
-        try:
-            sim = simulator.run(record.point)
-        except (RuntimeError, ValueError) as exc:  # recorded, not fatal
-            sim, message = None, f"{message} simulation failed: {exc}".strip()
-        design = CodesignResult(
-            success=record.ok, status="Refined", message=message,
-            iterations=refined.iterations, solve_time=refined.solve_time,
-            objective=record.total_force, verification=record,
-        )  # fmt: skip
-        ids.append(f"design{n}")
-        stored[i] = ids[-1]
-        writer.write_design(
-            ids[-1],
-            design,
-            model,
-            sim,
-            scenario=case.scenario,
-            combination=case.combination,
-            cell=refined.cell,
-            objective_units="N^2",
-        )  # objective: the total force Σ|F_i|²
-    writer.write_refinement(refined, stored)
-    t_sim = time.perf_counter() - start
-    if progress is not None:
-        progress("simulate", len(cases), len(cases))
-    start, maps_done = time.perf_counter(), 0
-    for design_id, (_, case) in zip(ids, cases, strict=True):
-        for axes, frame in itertools.product(sections, frames):
-            gmap = section_through(model, case.point, study, axes, frame=frame,
-                                   resolution=study.maps.resolution,
-                                   span=study.maps.span)  # fmt: skip
+    ids = [f"design{n}" for n in range(len(cases))]
+    grid = list(itertools.product(study.maps.sections, study.maps.frames))
+    maps = [(design_id, axes, frame, MapUnit(case.point, tuple(axes), frame,
+                                             study.maps.resolution, study.maps.span,
+                                             search_bounds(model, study, axes)))
+            for design_id, (_, case) in zip(ids, cases, strict=True)
+            for axes, frame in grid]  # fmt: skip
+    units = [SimulationUnit(case.verification.point) for _, case in cases]
+    units += [m[-1] for m in maps]
+    outputs: list = [None] * len(units)
+    start, marks = time.perf_counter(), [0]
+
+    def store(n: int, out: DesignOutput) -> None:
+        if out.log:
+            writer.append_log(out.log)
+        if n < len(cases):
+            case = cases[n][1]
+            record = case.verification
+            message = record.message
+            if out.error:  # recorded, not fatal
+                message = f"{message} simulation failed: {out.error}".strip()
+            design = CodesignResult(  # objective: the total force Σ|F_i|² [N²]
+                success=record.ok, status="Refined", message=message,
+                iterations=refined.iterations, solve_time=refined.solve_time,
+                objective=record.total_force, verification=record,
+            )  # fmt: skip
+            writer.write_design(ids[n], design, model, out.value, scenario=case.scenario,
+                                combination=case.combination, cell=refined.cell,
+                                objective_units="N^2")  # fmt: skip
+        else:
+            design_id, axes, frame, _ = maps[n - len(cases)]
             name = f"{design_id}_{axes[0]}_{axes[1]}{MAP_SUFFIX[frame]}"
-            writer.write_map(name, gmap, design=design_id)
-            maps_done += 1
-            if progress is not None:
-                progress("maps", maps_done, n_maps)
-    t_maps = time.perf_counter() - start
-    return tuple(ids), t_sim, t_maps
+            writer.write_map(name, out.value, design=design_id)
+        if n == len(cases) - 1:
+            writer.write_refinement(refined, {i: ids[k] for k, (i, _) in enumerate(cases)})
+            marks.append(time.perf_counter() - start)
+        if progress is not None:
+            if n < len(cases):
+                progress("simulate", n + 1, len(cases))
+            else:
+                progress("maps", n + 1 - len(cases), len(maps))
+
+    done = [0]
+
+    def finished(index: int, out: DesignOutput) -> None:
+        outputs[index] = out
+        while done[0] < len(units) and outputs[done[0]] is not None:
+            store(done[0], outputs[done[0]])
+            outputs[done[0]] = True  # stored; drop the output
+            done[0] += 1
+
+    if not cases:
+        writer.write_refinement(refined, {})
+    if progress is not None:
+        progress("simulate", 0, len(cases))
+    executor.map_units(design_unit, units, setup=build_solvers, setup_args=(spec,),
+                       on_result=finished)  # fmt: skip
+    t_sim = marks[-1]
+    return tuple(ids), t_sim, time.perf_counter() - start - t_sim
