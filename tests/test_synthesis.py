@@ -184,10 +184,10 @@ def test_dimension_bounds_that_cannot_reach_the_object_are_reported_not_raised()
 
 
 def test_refinement_margin_rows_have_finite_derivatives_where_the_quotient_has_none():
-    # the demo's log had "refine:nlp_jac_g failed: NaN detected" at a scenario's margin
-    # row and its α̂: a start outside the certified region clips α̂ to its bound 0, where
-    # m = 1 − e/α̂ is 0/0. The polynomial row α̂(1 − t) − e must be finite there and match
-    # central differences.
+    # the demo's log had "refine:nlp_jac_g failed: NaN detected" at (row 133, col 66):
+    # scenario 1's margin row and its α̂. A start outside the certified region clips α̂
+    # to its bound 0, where m = 1 − e/α̂ is 0/0; the guarded margin 1 − e/max(α̂, ε)
+    # must be finite there, its derivatives agree with central differences.
     import casadi as ca
 
     from codesign.model import ContactGeometry
@@ -203,24 +203,50 @@ def test_refinement_margin_rows_have_finite_derivatives_where_the_quotient_has_n
     lower, upper = spec.cell_bounds()
     prob = _margin_problem(spec, solvers, combs, [{}, {}], lower[0], upper[0], True)
     n, n_g = mnlp.n_x, len(mnlp.g_names)
-    col = n + mnlp.layout.block.start  # α̂ of scenario 1 (it leads the criterion block)
+    col = n + mnlp.layout.block.start  # α̂ of scenario 1 (α̂, β̂, ĝ, d̂ lead the block)
     rows = [n_g, 2 * n_g + 1]  # the margin rows: after each scenario's own constraints
-    assert prob.lbx[col] == 0.0
+    assert prob.lbx[col] == 0.0 and prob.g.numel() > rows[1]
     x = prob.x0.copy()
     x[col], x[-1] = 0.0, -1.0  # where such a start puts α̂, and its t0 (margin −inf, clipped)
-    # the quotient (the margin NLP's objective −m) has no finite derivative there
-    f_1 = mnlp.solver.oracle()(prob.x[n : 2 * n], ca.DM(mnlp.parameters(combs[1])))[0]
-    old = ca.Function("quotient_grad", [prob.x], [ca.jacobian(f_1, prob.x)])(x).full()
+    x[col + 2] = max(x[col + 2], 0.1)  # ĝ > 0: e > 0
+    # the unguarded quotient, written here from the variables, has no finite derivative
+    a, b, gh, dh = (prob.x[col + i] for i in range(4))
+    quotient = 1 - (gh**2 + gh * b * dh) / a
+    old = ca.Function("quotient_grad", [prob.x], [ca.jacobian(quotient, prob.x)])(x).full()
     assert not np.all(np.isfinite(old))
     jac = ca.Function("refine_jac_g", [prob.x], [ca.jacobian(prob.g, prob.x)])(x).full()
     assert np.all(np.isfinite(jac))
     g = ca.Function("refine_g", [prob.x], [prob.g])
-    h = 1e-6
+    h = 1e-9  # below ε = 1e-8: the central differences in α̂ stay on one side of the guard
     fd = np.empty((prob.g.numel(), x.size))
     for i in range(x.size):
         step = np.zeros(x.size)
         step[i] = h
         fd[:, i] = (g(x + step).full() - g(x - step).full()).ravel() / (2 * h)
-    np.testing.assert_allclose(jac[rows], fd[rows], rtol=1e-6, atol=1e-8)
-    np.testing.assert_allclose(jac[:, col], fd[:, col], rtol=1e-5, atol=1e-6)
-    assert np.any(jac[rows[1]] != 0.0) and jac[rows[1], col] == 1.0 - x[-1]  # ∂/∂α̂ = 1 − t
+    for r in rows:
+        np.testing.assert_allclose(jac[r], fd[r], rtol=1e-5, atol=1e-6 * np.abs(jac[r]).max())
+    np.testing.assert_allclose(jac[:, col], fd[:, col], rtol=1e-5, atol=1e-5)
+    assert np.any(jac[rows[1], n : 2 * n] != 0.0) and jac[rows[1], -1] == 1.0  # ∂/∂t = 1
+
+
+@pytest.mark.slow
+def test_refinement_on_a_pool_tries_combinations_in_parallel_with_the_serial_outcome(study):
+    from codesign.parallel import make_executor
+    from codesign.synthesis import refine
+
+    result, _ = study
+    spec = replace(result.spec, refine_per_object=4)  # 3 further combinations to try
+    serial = refine(spec, result.studies, result.best_cell, on_log=lambda _text: None)
+    with make_executor(workers=2) as pool:
+        parallel = refine(spec, result.studies, result.best_cell, executor=pool,
+                          on_log=lambda _text: None)  # fmt: skip
+    assert len(serial.scenarios) + serial.message.count("(") >= 2  # something to try
+    for name in ("method", "status", "message", "success", "iterations", "worst_margin"):
+        assert getattr(parallel, name) == getattr(serial, name), name
+    np.testing.assert_array_equal(parallel.dims, serial.dims)
+    assert [(c.scenario, c.combination) for c in parallel.scenarios] == [
+        (c.scenario, c.combination) for c in serial.scenarios]  # fmt: skip
+    for a, b in zip(parallel.scenarios, serial.scenarios, strict=True):
+        np.testing.assert_array_equal(a.point.q, b.point.q)
+        np.testing.assert_array_equal(a.gains, b.gains)
+        assert a.margin == b.margin

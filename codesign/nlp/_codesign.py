@@ -532,17 +532,6 @@ class CodesignNLP:
             iterations=iterations, solve_time=elapsed, objective=objective, verification=record,
         )  # fmt: skip
 
-    @property
-    def stability_block(self):
-        """The stability encoding's variables and constraints (``x[layout.block]``).
-
-        A :class:`~codesign.stability.CriterionBlock` in criterion mode, a
-        :class:`~codesign.stability.LyapunovBlock` in exact mode (no variables
-        without stability); larger NLPs assembled from this one read the margin
-        from it.
-        """
-        return self._block
-
 
 class _EmptyBlock:
     """No stability constraint (reachability and force feasibility only)."""

@@ -56,7 +56,9 @@ class CriterionBlock(ConstraintBlock):
     margin : casadi.SX or casadi.MX
         ``1 − (γ̂² + β̂γ̂δ̂)/(α̂β̂²) = 1 − (ĝ² + β̂ĝd̂)/α̂`` [-], a lower bound of
         the true margin at a feasible point, usable as an objective (the
-        constraints imply ``α̂ > 0``).
+        constraints imply ``α̂ ≥ ε``). Its ``α̂`` is guarded, ``max(α̂, ε)``: the
+        same at every feasible point, finite (with its derivatives) at the
+        bound ``α̂ = 0`` outside them.
     omega0 : float
         Time scale of the non-dimensionalisation [rad/s].
     eps : float
@@ -92,25 +94,6 @@ class CriterionBlock(ConstraintBlock):
             Frobenius bounds, and the Cholesky factors of the slack matrices.
         """
         return _criterion_guess(D, Kp, Kd, self.omega0, self.eps, self.beta_min)
-
-    def margin_terms(self) -> Any:
-        """The margin as ``m = 1 − e/α̂``: a named Function ``x ↦ (α̂, e)``.
-
-        ``e = ĝ² + ĝδ̂`` [-]. A bound ``m ≥ t`` is best imposed as the polynomial
-        ``α̂ (1 − t) − e ≥ 0``, equivalent wherever ``α̂ > 0`` (every feasible
-        point: the criterion row gives ``α̂ ≥ ε/(1 − m_min)``) and smooth at the
-        bound ``α̂ = 0``, where :attr:`margin` and its derivatives are not finite
-        (0/0). A start below the certified region clips ``α̂`` to that bound.
-
-        Returns
-        -------
-        casadi.Function
-            ``criterion_margin_terms(x) -> (alpha_hat, excess)``, ``x`` the block's
-            variables (:attr:`~ConstraintBlock.x`).
-        """
-        excess = self.g_hat**2 + self.g_hat * self.delta_hat
-        return ca.Function("criterion_margin_terms", [self.x], [self.alpha_hat, excess],
-                           ["x"], ["alpha_hat", "excess"])  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -338,7 +321,10 @@ def criterion_constraints(
         d_hat=d_hat,
         gamma_hat=g_hat * beta_hat,
         delta_hat=delta_hat,
-        margin=1 - (g_hat**2 + g_hat * delta_hat) / alpha_hat,
+        # α̂ ≥ ε/(1 − m_min) ≥ ε at every feasible point (the criterion row), so the guard
+        # changes nothing there; at α̂ = 0 (a start below the certified region, clipped to
+        # the bound) it keeps the margin and its derivatives finite instead of 0/0
+        margin=1 - (g_hat**2 + g_hat * delta_hat) / ca.fmax(alpha_hat, eps),
         omega0=omega0,
         eps=eps,
         beta_min=beta_min,

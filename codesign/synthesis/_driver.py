@@ -227,7 +227,8 @@ def run_synthesis(
         then 1/1.
     executor : codesign.parallel.Executor, optional
         Where the work units run (a process pool, Dask); default this process.
-        Workers build the solvers once each (:func:`solvers_for`).
+        Workers build the solvers once each (:func:`solvers_for`). The
+        refinement tries its further combinations on it too (:func:`refine`).
     stored : callable, optional
         ``stored(unit) -> records or None``: records of a unit already done (a
         resumed run); such units are not solved again.
@@ -294,7 +295,7 @@ def run_synthesis(
     if spec.refine and inter.best_cell >= 0:
         if progress is not None:
             progress("refine", 0, 1)
-        refined = refine(spec, studies, inter.best_cell)
+        refined = refine(spec, studies, inter.best_cell, executor=executor, on_log=on_log)
         if progress is not None:
             progress("refine", 1, 1)
     t_refine = time.perf_counter() - start

@@ -9,7 +9,10 @@ Import convention::
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
+import sys
 import time
 from dataclasses import dataclass, replace
 
@@ -25,8 +28,7 @@ from codesign.scenario import (
     reach_solver,
     world_contacts,
 )
-from codesign.stability import CriterionBlock
-from codesign.synthesis._cells import solvers_for
+from codesign.synthesis._cells import build_solvers, solvers_for
 from codesign.synthesis._spec import SynthesisSpec
 
 # ---------------------------------------------------------------------------
@@ -135,15 +137,11 @@ class _MarginProblem:
 def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains) -> _MarginProblem:
     """Max worst-case margin over scenarios with shared dims (and gains): x per scenario.
 
-    In criterion mode each scenario's ``margin_r >= t`` is the polynomial row
-    ``α̂_r (1 − t) − e_r >= 0`` (:meth:`~codesign.stability.CriterionBlock.margin_terms`),
-    not ``1 − e_r/α̂_r >= t``: a start outside the certified region has ``α̂_r``
-    at its bound 0, where the quotient's derivatives are NaN.
+    A scenario's start outside the certified region has its ``α̂`` at the bound
+    0, where the margin is guarded (:attr:`codesign.stability.CriterionBlock.margin`).
     """
     mnlp = solvers.margin_nlp
     sl, oracle = mnlp.layout, mnlp.solver.oracle()
-    block = mnlp.stability_block
-    terms = block.margin_terms() if isinstance(block, CriterionBlock) else None
     data = [mnlp.solver_inputs(c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
     xs = [ca.MX.sym(f"x_{r}", mnlp.n_x) for r in range(len(combs))]
     t = ca.MX.sym("t")  # worst-case margin [-] (exact mode: certified σ/ω0)
@@ -157,15 +155,9 @@ def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains) -> _Margi
     margins = []
     for r, (x, d) in enumerate(zip(xs, data, strict=True)):
         f_r, g_r = oracle(x, ca.DM(d.p))
-        if terms is None:
-            g += [g_r, f_r + t]  # scenario constraints; margin_r >= t
-            lbg += [d.lbg, [-np.inf]]
-            ubg += [d.ubg, [0.0]]
-        else:
-            alpha_r, excess_r = terms(x[sl.block.start : sl.block.stop])
-            g += [g_r, alpha_r * (1 - t) - excess_r]  # scenario constraints; margin_r >= t
-            lbg += [d.lbg, [0.0]]
-            ubg += [d.ubg, [np.inf]]
+        g += [g_r, f_r + t]  # scenario constraints; margin_r >= t
+        lbg += [d.lbg, [-np.inf]]
+        ubg += [d.ubg, [0.0]]
         margins.append(-float(oracle(ca.DM(np.clip(x0[r], d.lbx, d.ubx)), d.p)[0]))
         for part in shared if r else ():
             g.append(x[part.tolist()] - xs[0][part.tolist()])  # shared dimensions (and gains)
@@ -249,7 +241,61 @@ def _attempt(spec, solvers, picks, combs, starts, lo, hi, modes=None):
     return None, status, iters, elapsed, None, None
 
 
-def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = None):
+@dataclass(frozen=True, eq=False)
+class _Trial:
+    """One further combination tried with the kept ones of a refinement (a work unit).
+
+    ``candidate`` and ``kept`` are ``(rank, (scenario, combination, indices),
+    combination, start)``; ``kept`` restarts at the refined solutions, ``dims``
+    are the current shared dimensions [m], ``lo``/``hi`` the cell [m].
+    """
+
+    spec: SynthesisSpec
+    candidate: tuple
+    kept: tuple
+    dims: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    share: bool
+
+
+@dataclass(frozen=True, eq=False)
+class _TrialOutput:
+    """What :func:`trial_unit` returns: the candidate as started and :func:`_attempt`'s
+    outcome (None: no pad placement reaches it), and what the solvers printed."""
+
+    new: tuple | None
+    result: tuple | None
+    log: str
+
+
+def trial_unit(solvers, trial: _Trial) -> _TrialOutput:
+    """Executor entry point: try one further combination with the kept ones.
+
+    The candidate starts where the pads reach it with the current shared
+    dimensions; then the enlarged multi-scenario NLP is solved and verified
+    (:func:`_attempt`, the kept sharing mode only).
+    """
+    spec, cand, dims, lo, hi = trial.spec, trial.candidate, trial.dims, trial.lo, trial.hi
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+        pts, nrm, outline = world_contacts(cand[2])
+        dn_lo, dn_hi = penetration_bounds(solvers.problem, 1 / np.maximum(
+            cand[2].geometry.curvature, 1e-12), pad_radii(solvers.model, dims))  # fmt: skip
+        d_lo, d_hi = _with_placement(spec, dims, lo, hi)
+        place = reach_solver(solvers.nlp).search(ReachTask(pts, nrm, d_lo, d_hi, dims, cand[2].dn,
+                                                           dn_lo, dn_hi, outline))  # fmt: skip
+        new = result = None
+        if place.residual.size and place.residual[0] <= 0.05:
+            new = (cand[0], cand[1], replace(cand[2], dn=place.dn[0]),
+                   dict(cand[3], dims0=place.dims[0], q_g0=place.q_g[0]))  # fmt: skip
+            columns = zip(*[c[1:] for c in [*trial.kept, new]], strict=True)
+            result = _attempt(spec, solvers, *columns, lo, hi, modes=[trial.share])
+    return _TrialOutput(new, result, buffer.getvalue())
+
+
+def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = None,
+           executor=None, on_log=None):  # fmt: skip
     """Refine a cell: multi-scenario NLPs, then verification of every scenario.
 
     The scenarios are the cell's feasible combinations, best margins first, up to
@@ -269,6 +315,13 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
         The cell to refine (its bounds bound the shared dimensions).
     simulate : bool, optional
         Override ``spec.simulate``.
+    executor : codesign.parallel.Executor, optional
+        With several workers, the further combinations are tried a few at a
+        time in parallel (:func:`trial_unit`), with the outcome of the serial
+        order; default in this process.
+    on_log : callable, optional
+        ``on_log(text)`` with what the solvers printed while trying them (default
+        stderr).
     """
     solvers = solvers_for(spec)
     simulate = spec.simulate if simulate is None else simulate
@@ -292,32 +345,36 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
         spec, solvers, *zip(*[c[1:] for c in base], strict=True), lo, hi
     )  # fmt: skip
     if share is not None:
-        kept, dropped = list(base), []
-        reach = reach_solver(solvers.nlp)
-        for cand in extra:
-            # start the candidate where the pads reach it with the current shared dimensions
-            pts, nrm, outline = world_contacts(cand[2])
-            dn_lo, dn_hi = penetration_bounds(solvers.problem, 1 / np.maximum(
-                cand[2].geometry.curvature, 1e-12), pad_radii(solvers.model, dims))  # fmt: skip
-            d_lo, d_hi = _with_placement(spec, dims, lo, hi)
-            place = reach.search(ReachTask(pts, nrm, d_lo, d_hi, dims, cand[2].dn, dn_lo, dn_hi,
-                                           outline))  # fmt: skip
-            if not place.residual.size or place.residual[0] > 0.05:
-                dropped.append(cand[1][:2])
-                continue
-            new = (cand[0], cand[1], replace(cand[2], dn=place.dn[0]),
-                   dict(cand[3], dims0=place.dims[0], q_g0=place.q_g[0]))  # fmt: skip
-            now = [(c[0], c[1], replace(c[2], dn=r.dn, slopes=r.slopes),
-                    {"dims0": r.point.dims, "q_g0": r.q_g, "gains0": r.gains})
-                   for c, r in zip(kept, checked, strict=True)]  # fmt: skip
-            trial = [*now, new]
-            res = _attempt(spec, solvers, *zip(*[c[1:] for c in trial], strict=True), lo, hi,
-                           modes=[share])  # fmt: skip
-            iters, elapsed = iters + res[2], elapsed + res[3]
-            if res[0] is None:
-                dropped.append(cand[1][:2])
+        kept, dropped, pending = list(base), [], list(extra)
+        batch = executor.n_workers if executor is not None else 1
+        emit = on_log or (lambda text: print(text, end="", file=sys.stderr))
+        while pending:
+            # each further combination is tried with the kept ones; on a pool the next
+            # few are tried at once, as if none before them were kept: the outcomes up
+            # to the first kept one are exactly the serial ones, the rest are re-tried
+            now = tuple((c[0], c[1], replace(c[2], dn=r.dn, slopes=r.slopes),
+                         {"dims0": r.point.dims, "q_g0": r.q_g, "gains0": r.gains})
+                        for c, r in zip(kept, checked, strict=True))  # fmt: skip
+            trials = [_Trial(spec, cand, now, dims, lo, hi, share) for cand in pending[:batch]]
+            if batch > 1:
+                outs = executor.map_units(trial_unit, trials, setup=build_solvers,
+                                          setup_args=(spec,))  # fmt: skip
             else:
-                kept, (share, status, _, _, dims, checked) = trial, res
+                outs = (trial_unit(solvers, trial) for trial in trials)
+            tried = 0
+            for cand, out in zip(pending[:batch], outs, strict=False):
+                tried += 1
+                if out.log:
+                    emit(out.log)
+                res = out.result
+                if res is not None:
+                    iters, elapsed = iters + res[2], elapsed + res[3]
+                if res is None or res[0] is None:
+                    dropped.append(cand[1][:2])
+                    continue
+                kept, (share, status, _, _, dims, checked) = [*now, out.new], res
+                break
+            pending = pending[tried:]
         checked = tuple(_simulated(solvers, r, simulate) for r in checked)
         method = f"multi-scenario NLP, {'shared' if share else 'per-scenario'} gains"
         message = f"not served (object, combination): {dropped}" if dropped else ""
