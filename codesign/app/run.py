@@ -12,7 +12,11 @@ This is what ``codesign run`` does (DESIGN.md "Study files", "Results", "Scale")
    uninterrupted run (units are deterministic and stored in canonical order);
 3. store the refined designs (each with its solution record from the refinement
    and its nonlinear simulation), the study's gain-space maps through each
-   design, and the timings, then mark the file complete — only then.
+   design, and the timings, then mark the file complete — only then. The
+   simulations and the maps are work units on the same executor
+   (:mod:`codesign.app.designs`), stored in canonical order, and the refinement
+   tries its further combinations on it too, so a pool stays busy after the NLP
+   stage and the file is the same whatever the executor.
 
 Progress is reported in stages, each counted once: ``solve`` ((combination,
 cell) pairs), ``refine``, ``simulate`` and ``maps`` (designs and maps done).
