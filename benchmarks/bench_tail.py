@@ -2,7 +2,7 @@
 
 Run with ``python -m benchmarks tail``. The demo study's NLP stage runs once (on
 a 2-process pool, minutes); then its tail — :func:`codesign.synthesis.refine` of
-the best cell and the designs stage (:mod:`codesign.app.designs`: each design's
+the best cell and the designs stage (:func:`codesign.synthesis.design_unit`: each design's
 simulation and gain maps) — runs ``REPEATS`` times on ``workers=1`` and on a
 warm ``workers=2`` pool (its workers hold the study's solvers, as after the NLP
 stage), alternating, side by side. Prints the wall times, the best of each and
@@ -23,10 +23,17 @@ from dataclasses import replace
 
 import codesign as cds
 from codesign.app.compose import synthesis_spec
-from codesign.app.designs import MapUnit, SimulationUnit, design_unit
 from codesign.app.maps import search_bounds
 from codesign.parallel import _selftest_sleep, make_executor
-from codesign.synthesis import build_solvers, refine, run_synthesis, solvers_for
+from codesign.synthesis import (
+    MapUnit,
+    SimulationUnit,
+    build_solvers,
+    design_unit,
+    refine,
+    run_synthesis,
+    solvers_for,
+)
 
 __all__ = ["main"]
 

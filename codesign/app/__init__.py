@@ -8,8 +8,6 @@ dispatches. One module per job:
   bounds, NLP and planning options, the synthesis spec) — composed once;
 - :mod:`~codesign.app.run`: ``codesign run`` — Algorithm 6.1 on an executor,
   every work unit written as it finishes, resumable (:func:`run_study`);
-- :mod:`~codesign.app.designs`: the run's designs stage — each design's
-  simulation and gain maps as work units on the same executor;
 - :mod:`~codesign.app.stored`: a stored design rebuilt from its file and checked
   against the stored matrices (:func:`design_point`), and simulated;
 - :mod:`~codesign.app.show`: the text reports of ``show`` and ``simulate``;

@@ -24,7 +24,7 @@ from codesign import results as cres
 from codesign.app.compose import gain_bounds, synthesis_spec
 from codesign.app.stored import design_point, load_study
 from codesign.errors import ModelError, ResultsError
-from codesign.maps import framed_ranges, gain_section
+from codesign.maps import framed_section, gain_section
 from codesign.planning import grasp_region_map
 from codesign.synthesis import solvers_for
 
@@ -32,7 +32,6 @@ __all__ = [
     "MAP_SUFFIX",
     "compute_map",
     "compute_region_map",
-    "framed_section",
     "search_bounds",
     "section_through",
 ]
@@ -74,28 +73,6 @@ def search_bounds(model, study, axes) -> tuple:
     lower, upper = gain_bounds(study)
     names = model.controller.gain_names
     return tuple((float(lower[names.index(a)]), float(upper[names.index(a)])) for a in axes)
-
-
-def framed_section(model, point, axes, *, frame: str = "certified", resolution: int = 61,
-                   span=2.0, search=None):  # fmt: skip
-    """:func:`section_through` with the edge searches' bounds given (no study needed).
-
-    Parameters
-    ----------
-    search : ((float, float), (float, float)), optional
-        Per axis, where the framing searches the region's edges [gain units]
-        (:func:`search_bounds`); unused by ``frame="auto"``.
-
-    Returns
-    -------
-    codesign.maps.GainMap
-    """
-    if frame == "auto":
-        return gain_section(model, point, axes, resolution=resolution, span=span, frame="auto")
-    ranges = framed_ranges(model, point, axes, which=frame, span=span,
-                           search=None if search is None else list(search))  # fmt: skip
-    return gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span,
-                        frame=frame)  # fmt: skip
 
 
 def _check_name(what: str, name) -> str:

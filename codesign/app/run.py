@@ -14,7 +14,7 @@ This is what ``codesign run`` does (DESIGN.md "Study files", "Results", "Scale")
    and its nonlinear simulation), the study's gain-space maps through each
    design, and the timings, then mark the file complete — only then. The
    simulations and the maps are work units on the same executor
-   (:mod:`codesign.app.designs`), stored in canonical order, and the refinement
+   (:func:`codesign.synthesis.design_unit`), stored in canonical order, and the refinement
    tries its further combinations on it too, so a pool stays busy after the NLP
    stage and the file is the same whatever the executor.
 
@@ -55,13 +55,22 @@ import numpy as np
 
 from codesign import results as results_io
 from codesign.app.compose import synthesis_spec
-from codesign.app.designs import DesignOutput, MapUnit, SimulationUnit, design_unit
 from codesign.app.maps import MAP_SUFFIX, search_bounds
 from codesign.errors import RunInterrupted, StudyError
 from codesign.nlp import CodesignResult
 from codesign.parallel import make_executor
 from codesign.results import FeasibilityRow
-from codesign.synthesis import CellRecord, build_solvers, prepare, run_synthesis, solvers_for
+from codesign.synthesis import (
+    CellRecord,
+    DesignOutput,
+    MapUnit,
+    SimulationUnit,
+    build_solvers,
+    design_unit,
+    prepare,
+    run_synthesis,
+    solvers_for,
+)
 
 __all__ = ["RunOutcome", "run_study"]
 
@@ -328,7 +337,7 @@ def _write_designs(writer, spec, study, result, progress,
     """Store the refined design per scenario, its simulation and its gain maps.
 
     The simulations and the maps are work units on ``executor``
-    (:mod:`codesign.app.designs`), all submitted at once — simulations first —
+    (:func:`codesign.synthesis.design_unit`), all submitted at once — simulations first —
     so that they run in parallel on a pool; their outputs are stored in
     canonical order (every design, then ``/refinement``, then the maps design
     by design, section by section, frame by frame) as soon as all before them

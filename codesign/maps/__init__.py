@@ -46,6 +46,7 @@ Import convention::
     wide = gain_section(model, point, ranges=framed_ranges(model, point, which="stable"))
 """
 
+from codesign.maps._framed import framed_section
 from codesign.maps._framing import FramedRanges, framed_ranges
 from codesign.maps._gains import (
     AffineGains,
@@ -87,6 +88,7 @@ __all__ = [
     "affine_gains",
     "auto_range",
     "framed_ranges",
+    "framed_section",
     "gain_grid",
     "gain_section",
     "gain_units",

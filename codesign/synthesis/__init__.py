@@ -62,6 +62,7 @@ from codesign.synthesis._cells import (
     solvers_for,
     unit_task,
 )
+from codesign.synthesis._designs import DesignOutput, MapUnit, SimulationUnit, design_unit
 from codesign.synthesis._driver import (
     ScenarioStudy,
     SynthesisResult,
@@ -75,16 +76,20 @@ from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
 
 __all__ = [
     "CellRecord",
+    "DesignOutput",
     "Intersection",
+    "MapUnit",
     "RefinedDesign",
     "RefinedScenario",
     "ScenarioStudy",
+    "SimulationUnit",
     "SynthesisResult",
     "SynthesisSpec",
     "SynthesisTimings",
     "SynthesisUnit",
     "UnitOutput",
     "build_solvers",
+    "design_unit",
     "intersect",
     "prepare",
     "refine",

@@ -1,8 +1,9 @@
-"""The designs stage of ``codesign run``: each design's simulation and gain maps as work units.
+"""The designs stage of a run: each design's simulation and gain maps as work units
+(private; re-exported by :mod:`codesign.synthesis`).
 
 After the refinement, every stored design is simulated (the nonlinear simulation
 of :class:`codesign.stability.Simulator`) and the study's gain-space maps are
-computed through it (:func:`codesign.app.maps.framed_section`, one per section
+computed through it (:func:`codesign.maps.framed_section`, one per section
 and frame). These are independent of each other, so they run as work units on
 the run's executor (:mod:`codesign.parallel`) — in parallel on a pool or a Dask
 cluster — with the solvers each worker already holds from the NLP stage
@@ -14,7 +15,7 @@ file does not depend on where or in which order the units ran.
 Import convention::
 
     import codesign as cds
-    from codesign.app.designs import MapUnit, SimulationUnit, design_unit
+    from codesign.synthesis import MapUnit, SimulationUnit, design_unit
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import io
 from dataclasses import dataclass
 from typing import Any
 
-from codesign.app.maps import framed_section
+from codesign.maps import framed_section
 from codesign.model import GraspPoint
 
 __all__ = ["DesignOutput", "MapUnit", "SimulationUnit", "design_unit"]
@@ -54,7 +55,7 @@ class MapUnit:
     axes : (str, str)
         The two gains of the section.
     frame : {"certified", "stable", "auto"}
-        How its axes are framed (:func:`codesign.app.maps.framed_section`).
+        How its axes are framed (:func:`codesign.maps.framed_section`).
     resolution : int
         Grid points per axis.
     span : float or (float, float)
