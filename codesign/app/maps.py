@@ -25,11 +25,17 @@ from codesign._signals import stopping
 from codesign.app.compose import gain_bounds, synthesis_spec
 from codesign.app.stored import design_point, load_study
 from codesign.errors import ModelError, ResultsError
-from codesign.maps import framed_ranges, gain_section
+from codesign.maps import framed_section, gain_section
 from codesign.planning import grasp_region_map
 from codesign.synthesis import solvers_for
 
-__all__ = ["MAP_SUFFIX", "compute_map", "compute_region_map", "section_through"]
+__all__ = [
+    "MAP_SUFFIX",
+    "compute_map",
+    "compute_region_map",
+    "search_bounds",
+    "section_through",
+]
 
 MAP_SUFFIX = {"certified": "", "stable": "_stable", "auto": "_auto"}
 """Suffix of a map's name ``<design>_<a>_<b><suffix>`` by its framing."""
@@ -59,14 +65,15 @@ def section_through(model, point, study, axes, *, frame: str = "certified",
     -------
     codesign.maps.GainMap
     """
-    if frame == "auto":
-        return gain_section(model, point, axes, resolution=resolution, span=span, frame="auto")
+    return framed_section(model, point, axes, frame=frame, resolution=resolution, span=span,
+                          search=search_bounds(model, study, axes))  # fmt: skip
+
+
+def search_bounds(model, study, axes) -> tuple:
+    """The study's ``[control]`` gain bounds of two axes: ``((lo, hi), (lo, hi))`` [gain units]."""
     lower, upper = gain_bounds(study)
     names = model.controller.gain_names
-    search = [(float(lower[names.index(a)]), float(upper[names.index(a)])) for a in axes]
-    ranges = framed_ranges(model, point, axes, which=frame, span=span, search=search)
-    return gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span,
-                        frame=frame)  # fmt: skip
+    return tuple((float(lower[names.index(a)]), float(upper[names.index(a)])) for a in axes)
 
 
 def _check_name(what: str, name) -> str:
