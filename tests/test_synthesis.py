@@ -251,3 +251,28 @@ def test_refinement_on_a_pool_tries_combinations_in_parallel_with_the_serial_out
         np.testing.assert_array_equal(a.point.q, b.point.q)
         np.testing.assert_array_equal(a.gains, b.gains)
         assert a.margin == b.margin
+
+
+def test_a_stop_request_ends_the_refinement_inside_its_ipopt_solve(study, monkeypatch):
+    from codesign import _interrupt
+    from codesign.errors import RunInterrupted
+    from codesign.nlp import IterationGuard
+    from codesign.synthesis import refine
+
+    result, _ = study
+    calls, original = [], IterationGuard.eval
+
+    def eval_and_request(self, arg):  # as a signal handler would, at IPOPT's 3rd iteration
+        calls.append(self.iteration)
+        if len(calls) == 3:
+            _interrupt.request(15)
+        return original(self, arg)
+
+    monkeypatch.setattr(IterationGuard, "eval", eval_and_request)
+    try:
+        with pytest.raises(RunInterrupted) as info:
+            refine(result.spec, result.studies, result.best_cell, on_log=lambda _text: None)
+    finally:
+        _interrupt.clear()
+    assert info.value.signum == 15 and len(calls) == 3  # IPOPT stopped where it was asked
+    assert result.refined.iterations > 3  # the uninterrupted refinement ran longer

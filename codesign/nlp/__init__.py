@@ -49,6 +49,7 @@ from codesign.nlp._policy import (
     STATUS_STALLED,
     IterationGuard,
     SolvePolicy,
+    raise_on_stop_request,
 )
 from codesign.nlp._problem import (
     DEFAULT_OMEGA0,
@@ -96,6 +97,7 @@ __all__ = [
     "build_nlp",
     "estimate_omega0",
     "hermite_curve",
+    "raise_on_stop_request",
     "verify",
     "warm_solver",
 ]

@@ -9,22 +9,21 @@ from __future__ import annotations
 
 import itertools
 import math
-import signal
 import time
 from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
-from codesign import _interrupt
 from codesign._util import frozen
-from codesign.errors import ModelError, RunInterrupted
+from codesign.errors import ModelError
 from codesign.model import GraspPoint
 from codesign.nlp._policy import (
     STATUS_ITERATION_LIMIT,
     STATUS_STALLED,
     IterationGuard,
     SolvePolicy,
+    raise_on_stop_request,
 )
 from codesign.nlp._problem import (
     CodesignResult,
@@ -526,9 +525,7 @@ class CodesignNLP:
         ``Stalled`` as the guard decided; a stop request raises
         :class:`~codesign.errors.RunInterrupted` (a truncated solve is no result).
         """
-        if self.guard.reason == "interrupted" or _interrupt.requested():
-            signum = _interrupt.signal_number() or signal.SIGINT
-            raise RunInterrupted(f"solve stopped on {signal.Signals(signum).name}", signum)
+        raise_on_stop_request()
         if status == "User_Requested_Stop":
             return {"iteration_limit": STATUS_ITERATION_LIMIT,
                     "stalled": STATUS_STALLED}.get(self.guard.reason, status)  # fmt: skip

@@ -18,13 +18,14 @@ Import convention::
 from __future__ import annotations
 
 import math
+import signal
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from codesign import _interrupt
-from codesign.errors import ModelError
+from codesign.errors import ModelError, RunInterrupted
 
 __all__ = [
     "STATUS_ITERATION_LIMIT",
@@ -32,6 +33,7 @@ __all__ = [
     "STATUS_STALLED",
     "IterationGuard",
     "SolvePolicy",
+    "raise_on_stop_request",
 ]
 
 STATUS_ITERATION_LIMIT = "Maximum_Iterations_Exceeded"
@@ -191,3 +193,14 @@ class IterationGuard(ca.Callback):
         if best <= self.tol or n < self.window:
             return False
         return best > self.factor * self.best[n - self.window]
+
+
+def raise_on_stop_request() -> None:
+    """Raise :class:`~codesign.errors.RunInterrupted` if a stop was requested.
+
+    Called after an IPOPT solve whose :class:`IterationGuard` may have ended it on
+    a request (:mod:`codesign._interrupt`): a truncated solve is never a result.
+    """
+    if _interrupt.requested():
+        signum = _interrupt.signal_number() or signal.SIGINT
+        raise RunInterrupted(f"solve stopped on {signal.Signals(signum).name}", signum)

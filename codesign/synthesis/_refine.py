@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from codesign._util import frozen
-from codesign.nlp import Verification, verify
+from codesign.nlp import IterationGuard, Verification, raise_on_stop_request, verify
 from codesign.scenario import (
     ReachTask,
     pad_radii,
@@ -186,10 +186,13 @@ def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
     # at T_MAX (a proper KKT point when reachable) and stop on a plateau
     ipopt.update(max_iter=300, acceptable_tol=1e-4, acceptable_iter=10)
     t = prob.x[-1]
+    guard = IterationGuard("refine_guard", prob.x.numel(), prob.g.numel(), 0)  # stop requests
     solver = ca.nlpsol("refine", "ipopt", {"x": prob.x, "f": -t, "g": prob.g},
-                       {"ipopt": ipopt, "print_time": False, "error_on_fail": False})  # fmt: skip
+                       {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
+                        "iteration_callback": guard})  # fmt: skip
     start = time.perf_counter()
     sol = solver(x0=prob.x0, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg, ubg=prob.ubg)
+    raise_on_stop_request()
     stats, x = solver.stats(), np.asarray(sol["x"]).ravel()
     n = mnlp.n_x
     return (bool(stats.get("success", False)), str(stats.get("return_status", "unknown")),
