@@ -222,8 +222,8 @@ def test_exact_mode_fallback_after_a_failed_joint_solve_is_verified_by_eigenvalu
     nlp = build_nlp(problem, NLPOptions(stability="exact", omega0=900.0, sigma_min=sigma_min))
     joint_run = nlp._run
 
-    def failing_run(inputs):
-        x, _, _, iterations, elapsed, objective = joint_run(inputs)
+    def failing_run(inputs, *limits):
+        x, _, _, iterations, elapsed, objective = joint_run(inputs, *limits)
         return x, False, "Maximum_Iterations_Exceeded", iterations, elapsed, objective
 
     nlp._run = failing_run  # only this NLP's joint solve; the fallback NLPs are separate

@@ -48,6 +48,7 @@ def test_the_first_signal_only_records_a_stop_that_check_raises_with_its_number(
 
 
 def test_a_nested_stopping_keeps_a_request_made_before_it_and_a_new_handler_clears_it():
+    before = signal.getsignal(signal.SIGINT)  # (a test runner's worker may ignore SIGINT)
     with StopOnSignals("codesign") as outer:
         _signal_self(signal.SIGINT)  # e.g. while the study was loading
         with stopping("run", "nothing was written") as inner:
@@ -58,7 +59,7 @@ def test_a_nested_stopping_keeps_a_request_made_before_it_and_a_new_handler_clea
     with stopping("run") as fresh:  # from Python: its own handlers, a clean start
         assert fresh is not outer and not _interrupt.requested()
         fresh.check()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
 def test_a_second_signal_ends_the_process_at_once_with_one_line():

@@ -57,7 +57,7 @@ from codesign import results as results_io
 from codesign._signals import stopping
 from codesign.app.compose import synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, search_bounds
-from codesign.errors import StudyError
+from codesign.errors import RunInterrupted, StudyError
 from codesign.nlp import CodesignResult
 from codesign.parallel import make_executor
 from codesign.results import FeasibilityRow
@@ -204,12 +204,16 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
         executor.stop_check = stop.check
         with _captured(writer):
             _declare(writer, spec)
-            result = run_synthesis(spec, progress=report, executor=executor, stored=stored,
-                                   on_unit=writer.append_feasibility,
-                                   on_log=writer.append_log)  # fmt: skip
-            _write_rejected(writer, result)
-            designs, t_sim, t_maps = _write_designs(writer, spec, study, result, report,
-                                                    executor)  # fmt: skip
+            try:
+                result = run_synthesis(spec, progress=report, executor=executor, stored=stored,
+                                       on_unit=writer.append_feasibility,
+                                       on_log=writer.append_log)  # fmt: skip
+                _write_rejected(writer, result)
+                designs, t_sim, t_maps = _write_designs(writer, spec, study, result, report,
+                                                        executor)  # fmt: skip
+            except RunInterrupted:  # a solver stopped on the request: say how to resume
+                stop.check()
+                raise
         writer.write_timings(
             build=result.timings.build, force_stage=result.timings.force_stage,
             nlp=result.timings.nlp, refine=result.timings.refine, simulate=t_sim, maps=t_maps,
