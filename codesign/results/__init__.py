@@ -59,25 +59,23 @@ from __future__ import annotations
 from codesign.results._append import MAPS, REGIONS, append_map, append_region_map
 from codesign.results._export import NOT_COMPUTED, export_csv
 from codesign.results._layout import FORMAT_VERSION
-from codesign.results._reader import (
+from codesign.results._reader import IncompleteResultsWarning, ResultsFile, open
+from codesign.results._storage import remove_stale_journal
+from codesign.results._units import RESERVED_NAMES, FeasibilityRow
+from codesign.results._views import (
     CombinationsView,
     ContactsView,
     DesignView,
     FeasibilityTable,
     FeasibilityView,
-    IncompleteResultsWarning,
     MapView,
     ObjectView,
     PlanView,
     RefinementView,
     RegionView,
-    ResultsFile,
     SimulationView,
     map_dataset,
-    open,
 )
-from codesign.results._storage import remove_stale_journal
-from codesign.results._units import RESERVED_NAMES, FeasibilityRow
 from codesign.results._writer import ResultsWriter
 
 __all__ = [
