@@ -103,10 +103,10 @@ MUTATIONS = (
          "kappa, r = -curvature[i], radii[i]", 1),
     )),
     Mutation("criterion without its gamma^2 term", (
-        ("codesign/stability/_numeric.py",
+        ("codesign/stability/_criterion.py",
          "ratio = np.where(q == 0, 0.0, q * (q + delta) / alpha)",
          "ratio = np.where(q == 0, 0.0, q * delta / alpha)", 1),
-        ("codesign/stability/_numeric.py",
+        ("codesign/stability/_criterion.py",
          "ratio = (gamma**2 + beta * gamma * delta) / (alpha * beta**2)",
          "ratio = (beta * gamma * delta) / (alpha * beta**2)", 1),
     )),

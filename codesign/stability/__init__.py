@@ -44,22 +44,15 @@ Import convention::
 """
 
 from codesign.stability._blocks import ConstraintBlock, psd_cholesky
+from codesign.stability._criterion import Criterion, criterion
+from codesign.stability._eigen import StabilityVerdict, decay_rate, stability_verdict, state_matrix
 from codesign.stability._lyapeq import LyapunovEquationBlock, lyapunov_equation_constraints
+from codesign.stability._lyapunov import LyapunovCertificate, lyapunov_certificate
 from codesign.stability._nlp import (
     CriterionBlock,
     LyapunovBlock,
     criterion_constraints,
     lyapunov_constraints,
-)
-from codesign.stability._numeric import (
-    Criterion,
-    LyapunovCertificate,
-    StabilityVerdict,
-    criterion,
-    decay_rate,
-    lyapunov_certificate,
-    stability_verdict,
-    state_matrix,
 )
 from codesign.stability._simulate import (
     VERDICTS,
