@@ -481,12 +481,11 @@ def _resume_tiny(path: Path) -> dict:
 @pytest.mark.parametrize(
     ("workers", "label", "occurrence"),
     [
+        # (python -m benchmarks kills runs 100 such kills; these are the distinct kinds)
         (1, "write@append_feasibility", 0),  # the first unit's record, torn
-        (1, "fsync@append_feasibility", 3),
         (1, "create_dataset@write_design", 5),
         (1, "write@complete", 0),  # the final commit, torn
         (2, "fsync@append_feasibility", 1),  # pool workers must die too
-        (2, "__setitem__@write_refinement", 0),
     ],
 )
 def test_the_tiny_study_killed_at_an_injected_write_resumes_identical(

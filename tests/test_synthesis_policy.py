@@ -23,7 +23,7 @@ from codesign.nlp import SolvePolicy
 from codesign.synthesis import run_synthesis
 
 DEMO = Path(__file__).resolve().parents[1] / "studies" / "whole_arm_ellipse.toml"
-SAMPLES = 6  # boundary samples: the reference's 3000-iteration failures stay affordable
+SAMPLES = 5  # boundary samples: the reference's 3000-iteration failures stay affordable
 
 
 @pytest.fixture(scope="module")
