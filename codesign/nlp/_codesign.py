@@ -480,13 +480,14 @@ class CodesignNLP:
                 prob.slope_max,
             )  # friction and slope bounds
         lbx[lay.block], ubx[lay.block] = self._block.lbx, self._block.ubx
-        # warm start of the stability slacks from the numeric linearisation at x0
-        point0 = self.point(comb, x0)
-        try:
-            lin0 = model.linearize(point0)
-            x0[lay.block] = self._block.initial_guess(lin0.D, lin0.Kp, lin0.Kd)
-        except (RuntimeError, ValueError, np.linalg.LinAlgError):
-            x0[lay.block] = self._block.x0
+        # warm start of the stability slacks from the numeric linearisation at x0 (none
+        # without a stability block: the geometry screen would linearise for nothing)
+        if self._block.x.numel():
+            try:
+                lin0 = model.linearize(self.point(comb, x0))
+                x0[lay.block] = self._block.initial_guess(lin0.D, lin0.Kp, lin0.Kd)
+            except (RuntimeError, ValueError, np.linalg.LinAlgError):
+                x0[lay.block] = self._block.x0
         x0 = np.clip(x0, lbx, ubx)
         p = self.parameters(comb, contact_parameters)
         if p.size != self.n_p:

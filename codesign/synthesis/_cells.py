@@ -36,7 +36,7 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
     placement), the geometry screen, then the full NLP within the attempt's
     iterations; a retry only after a status the policy names.
     """
-    reach, model = reach_solver(nlp), nlp.problem.model
+    reach, model, policy = reach_solver(nlp), nlp.problem.model, unit.policy
     lower, upper = unit.cells_lower, unit.cells_upper
     records = []
     for row, (j, comb) in enumerate(zip(unit.combination_ids, unit.combinations, strict=True)):
@@ -65,7 +65,6 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
                     message=f"closest pad placement misses by {best * 1e3:.3g} mm",
                 ))  # fmt: skip
                 continue
-            policy = unit.policy
             n_try = min(policy.attempts, int(np.sum(found.residual <= unit.reach_tol)))
             iterations, elapsed = 0, 0.0
             for a in range(n_try):
