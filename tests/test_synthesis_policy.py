@@ -32,12 +32,13 @@ def runs():
     ipopt = {**dict(spec.options.ipopt), "max_iter": 3000}
     reference = replace(spec, policy=SolvePolicy.single(3000),
                         options=replace(spec.options, ipopt=tuple(ipopt.items())))  # fmt: skip
-    return run_synthesis(spec), run_synthesis(reference)
+    union = replace(spec, policy=replace(spec.policy, screen_union=True))
+    return run_synthesis(spec), run_synthesis(reference), run_synthesis(union)
 
 
 @pytest.mark.slow
 def test_default_policy_finds_the_feasible_pairs_and_design_of_one_attempt_of_3000(runs):
-    default, reference = runs
+    default, reference, _ = runs
     got, want = default.studies[0], reference.studies[0]
     assert want.feasible.any()  # the comparison has something to lose
     np.testing.assert_array_equal(got.feasible, want.feasible)
@@ -50,7 +51,7 @@ def test_default_policy_finds_the_feasible_pairs_and_design_of_one_attempt_of_30
 
 
 def test_default_policy_records_why_a_pair_failed(runs):
-    default, _ = runs
+    default, _, _ = runs
     st = default.studies[0]
     failed = (st.iterations > 0) & ~st.feasible
     statuses = set(np.asarray(st.status)[failed].tolist())
@@ -59,3 +60,16 @@ def test_default_policy_records_why_a_pair_failed(runs):
                         "Restoration_Failed"}  # fmt: skip
     for j, c in zip(*np.nonzero(failed), strict=True):
         assert st.message[j, c]  # every failure says why
+
+
+def test_union_screen_rejects_only_pairs_no_cell_of_the_reference_solves(runs):
+    per_cell, reference, union_run = runs
+    st = union_run.studies[0]
+    union = np.char.find(np.asarray(st.message, dtype=str), "union of the reached cells") >= 0
+    assert union.any()  # the union screen rejected combinations here
+    assert np.all(np.asarray(st.status)[union] == "Screen_Infeasible")
+    assert not reference.studies[0].feasible[union].any()
+    # the same feasible pairs and design as screening cell by cell, for fewer iterations
+    np.testing.assert_array_equal(st.feasible, per_cell.studies[0].feasible)
+    np.testing.assert_array_equal(union_run.refined.dims, per_cell.refined.dims)
+    assert st.iterations.sum() < per_cell.studies[0].iterations.sum()

@@ -28,15 +28,26 @@ Import convention::
 
 from __future__ import annotations
 
-from codesign.app.compose import synthesis_spec
-from codesign.app.export import export_tables
-from codesign.app.figures import write_figures
-from codesign.app.maps import compute_map, compute_region_map
-from codesign.app.plan import plan_study
-from codesign.app.report import write_report
-from codesign.app.run import RunOutcome, run_study
-from codesign.app.show import design_summary, simulation_report, summary
-from codesign.app.stored import design_point, simulate_design
+import importlib
+
+_HOME = {
+    "RunOutcome": "run",
+    "compute_map": "maps",
+    "compute_region_map": "maps",
+    "design_point": "stored",
+    "design_summary": "show",
+    "export_tables": "export",
+    "plan_study": "plan",
+    "run_study": "run",
+    "simulate_design": "stored",
+    "simulation_report": "show",
+    "summary": "show",
+    "synthesis_spec": "compose",
+    "write_figures": "figures",
+    "write_report": "report",
+}
+"""The module of :mod:`codesign.app` each public name lives in (imported on first use:
+``codesign run`` never loads matplotlib, ``codesign plot`` never loads the runner)."""
 
 __all__ = [
     "RunOutcome",
@@ -54,3 +65,16 @@ __all__ = [
     "write_figures",
     "write_report",
 ]
+
+
+def __getattr__(name: str):
+    """Import the module of a public name on first use (PEP 562)."""
+    if name in _HOME:
+        value = getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_HOME])

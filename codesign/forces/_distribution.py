@@ -15,7 +15,6 @@ from functools import cache
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import linprog
 
 from codesign._util import cross, frozen
 from codesign.contact import ContactLaw
@@ -381,6 +380,8 @@ def _cone_lp(p, n, t, length, scale, w, mu, lb, fmax=None) -> np.ndarray:
     ub = np.concatenate(
         [np.concatenate(ub, axis=1), np.zeros((m, sum(u.shape[1] for u in ub), 6))], 2
     )
+    from scipy.optimize import linprog  # here: a worker that solves no LP never loads it
+
     res = linprog(
         np.tile(np.r_[np.zeros(2 * k), np.ones(6)], m),
         A_ub=sp.block_diag(list(ub), format="csr"),

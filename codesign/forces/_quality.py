@@ -12,8 +12,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import linprog
-from scipy.spatial import ConvexHull, QhullError
 
 from codesign._util import cross, frozen
 from codesign.contact import ContactLaw, effective_radius
@@ -166,6 +164,8 @@ def force_closure(points, normals, mu) -> bool:
         return False
     nw = w.shape[0]
     a_eq = np.vstack([np.column_stack([w.T, np.zeros(3)]), np.r_[np.ones(nw), 0.0]])
+    from scipy.optimize import linprog  # here: a worker that solves no LP never loads it
+
     res = linprog(
         np.r_[np.zeros(nw), -1.0],
         A_ub=np.column_stack([-np.eye(nw), np.ones(nw)]),
@@ -237,6 +237,8 @@ def ferrari_canny(points, normals, mu, torque_scale: float | None = None) -> flo
 def _epsilon(w: np.ndarray) -> float:
     if w.shape[0] < 4 or np.linalg.matrix_rank(w[1:] - w[0], tol=1e-10) < 3:
         return 0.0
+    from scipy.spatial import ConvexHull, QhullError  # here: only ε needs it
+
     try:
         offsets = ConvexHull(w).equations[:, -1]  # n·x + b ≤ 0 inside, |n| = 1
     except QhullError:

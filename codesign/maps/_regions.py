@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.ndimage
 
 from codesign.errors import ModelError
 
@@ -202,6 +201,8 @@ def stable_regions(
     if connectivity not in (1, 2):
         raise ModelError(f"stable_regions: connectivity must be 1 or 2, got {connectivity!r}")
     periodic = (bool(periodic[0]), bool(periodic[1]))
+    import scipy.ndimage  # imported here: only a region map needs it
+
     structure = scipy.ndimage.generate_binary_structure(2, connectivity)
     raw, count = scipy.ndimage.label(mask, structure=structure)
     parent = {i: i for i in range(1, count + 1)}

@@ -69,6 +69,13 @@ class SolvePolicy:
     screen_iter : int
         Iterations of the screen; one that runs out is inconclusive (the full solve
         follows), so this limit loses nothing.
+    screen_union : bool
+        Screen a combination once over the box of all the cells its pads reach
+        (a relaxation of every cell's screen) before the cells' own: when it is
+        infeasible no cell is screened again, and a cell its solution lies in
+        skips its own screen. Off by default: it is a local verdict from the first
+        reached cell's start, and on the demo study at 48 samples it lost 1 of
+        242 feasible pairs (for 20 % fewer iterations, the same design).
     stall_window : int
         Iterations over which the least constraint violation must fall to
         ``stall_factor`` of what it was; a solve that does not is stopped as
@@ -87,6 +94,7 @@ class SolvePolicy:
     retry_on: tuple = RETRY_STATUSES
     screen: bool = True
     screen_iter: int = 100
+    screen_union: bool = False
     stall_window: int = 60
     stall_factor: float = 0.9
     stall_tol: float = 1e-6
@@ -102,6 +110,7 @@ class SolvePolicy:
         if int(self.screen_iter) < 1:
             raise ModelError(f"SolvePolicy: screen_iter must be >= 1, got {self.screen_iter!r}")
         object.__setattr__(self, "screen_iter", int(self.screen_iter))
+        object.__setattr__(self, "screen_union", bool(self.screen_union))
         if int(self.stall_window) < 0:
             raise ModelError(f"SolvePolicy: stall_window must be >= 0, got {self.stall_window!r}")
         object.__setattr__(self, "stall_window", int(self.stall_window))

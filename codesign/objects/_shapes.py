@@ -18,7 +18,6 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from codesign._util import positive
 from codesign.errors import ModelError
@@ -640,9 +639,11 @@ class SplineShape(Shape):
         return f"spline({len(self.points)} points)"
 
     @cached_property
-    def _spline(self) -> CubicSpline:
+    def _spline(self):
         closed = np.concatenate([self.points, self.points[:1]])
         tau = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
+        from scipy.interpolate import CubicSpline  # here: only a spline outline needs it
+
         return CubicSpline(tau, closed, bc_type="periodic", axis=0)
 
     @cached_property

@@ -44,7 +44,6 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 import scipy.linalg
-from scipy.integrate import solve_ivp
 
 from codesign._util import cross, perp
 from codesign.errors import ModelError
@@ -450,6 +449,8 @@ class Simulator:
         z0 = np.concatenate([q0, dqd, s0])
         t_eval = np.linspace(0.0, t_end, samples)
         start = time.perf_counter()
+        from scipy.integrate import solve_ivp  # imported here: only a simulation needs it
+
         sol = solve_ivp(f, (0.0, t_end), z0, method="LSODA", t_eval=t_eval, jac=jac,
                         rtol=rtol, atol=atol)  # fmt: skip
         wall = time.perf_counter() - start

@@ -408,9 +408,9 @@ class SolverSpec:
     ``casadi.nlpsol(..., "ipopt", options)``.
 
     The bare keys ``attempts``, ``retry_on``, ``screen``, ``screen_iter``,
-    ``stall_window`` and ``stall_factor`` set how each (combination, cell) pair is
-    solved (:class:`codesign.nlp.SolvePolicy`; the fields below). Every other key
-    is an ``nlpsol`` option.
+    ``screen_union``, ``stall_window`` and ``stall_factor`` set how each
+    (combination, cell) pair is solved (:class:`codesign.nlp.SolvePolicy`; the
+    fields below). Every other key is an ``nlpsol`` option.
 
     Keys are CasADi ``nlpsol`` option names, so IPOPT's own options take the
     ``ipopt.`` prefix as a *quoted* key: ``"ipopt.max_iter" = 200``,
@@ -441,6 +441,11 @@ class SolverSpec:
     pair it finds infeasible as ``Screen_Infeasible``."""
     screen_iter: int = 100
     """IPOPT iterations of the screen, in [1, 100000] (one that runs out is inconclusive)."""
+    screen_union: bool = False
+    """Screen each combination once over the box of all the cells its pads reach before
+    screening cell by cell: infeasible there, it is ``Screen_Infeasible`` in every cell.
+    Opt-in: on the demo study at 48 samples, 20 % fewer iterations and the same design,
+    but 1 of 242 feasible pairs lost (a local verdict from the first cell's start)."""
     stall_window: int = 60
     """Iterations in [0, 100000] over which the least constraint violation must fall to
     ``stall_factor`` of itself, else the attempt stops as ``Stalled``; 0 = never."""
@@ -487,13 +492,15 @@ class SolverSpec:
         put("retry_on", tuple(retry))
         put("screen", _boolean("solver.screen", self.screen))
         put("screen_iter", _integer("solver.screen_iter", self.screen_iter, 1, maximum=100_000))
+        put("screen_union", _boolean("solver.screen_union", self.screen_union))
         put("stall_window", _integer("solver.stall_window", self.stall_window, 0,
                                      maximum=100_000))  # fmt: skip
         put("stall_factor", _real("solver.stall_factor", self.stall_factor, "-",
                                   lambda x: 0 < x <= 1, "must be in (0, 1]"))  # fmt: skip
 
 
-POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "stall_window", "stall_factor")
+POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "screen_union", "stall_window",
+               "stall_factor")  # fmt: skip
 """``[solver]`` keys of the attempt policy (:class:`codesign.nlp.SolvePolicy`), not IPOPT's."""
 
 RETRY_STATUSES = (

@@ -55,22 +55,34 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
             )
             for lo, hi in zip(lower, upper, strict=True)
         ]
+        placements = reach.search_batch(tasks)
+        best = [float(f.residual[0]) if f.residual.size else math.inf for f in placements]
+        reached = [c for c, b in enumerate(best) if b <= unit.reach_tol]
+        union = _union_screen(nlp, policy, comb, placements, reached, lower, upper)
         prev = None
-        for c, found in enumerate(reach.search_batch(tasks)):
+        for c, found in enumerate(placements):
             head = {"scenario": unit.scenario, "combination": int(j), "cell": c}
-            best = float(found.residual[0]) if found.residual.size else math.inf
-            if not best <= unit.reach_tol:
+            if c not in reached:
                 records.append(CellRecord.unsolved(
-                    model, head, status=STATUS_UNREACHABLE, reach_residual=best,
-                    message=f"closest pad placement misses by {best * 1e3:.3g} mm",
+                    model, head, status=STATUS_UNREACHABLE, reach_residual=best[c],
+                    message=f"closest pad placement misses by {best[c] * 1e3:.3g} mm",
                 ))  # fmt: skip
                 continue
+            # the union screen's cost is the first reached cell's
+            iterations = union.iterations if union is not None and c == reached[0] else 0
+            elapsed = union.solve_time if union is not None and c == reached[0] else 0.0
+            if union is not None and union.infeasible:
+                records.append(CellRecord.solved(head, union.result, iterations=iterations,
+                                                 attempts=1, solve_time=elapsed,
+                                                 reach_residual=best[c]))  # fmt: skip
+                continue
             n_try = min(policy.attempts, int(np.sum(found.residual <= unit.reach_tol)))
-            iterations, elapsed = 0, 0.0
             for a in range(n_try):
                 start = replace(comb, dn=found.dn[a], slopes=comb.slopes if prev is None
                                 else prev.slopes)  # fmt: skip
-                if policy.screen:
+                # a cell the union screen's solution lies in passes its own screen
+                screened = union is not None and a == 0 and c in union.cells
+                if policy.screen and not screened:
                     screen = nlp.screen(start, lower[c], upper[c], dims0=found.dims[a],
                                         q_g0=found.q_g[a], max_iter=policy.screen_iter)  # fmt: skip
                     iterations += screen.iterations
@@ -88,11 +100,61 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
                 iterations, elapsed = iterations + result.iterations, elapsed + result.solve_time
                 if result.success or not policy.retries(result.status):
                     break
-            records.append(CellRecord.solved(head, result, iterations=iterations, attempts=a + 1,
-                                             solve_time=elapsed, reach_residual=best))  # fmt: skip
+            records.append(CellRecord.solved(head, result, iterations=iterations,
+                                             attempts=a + 1, solve_time=elapsed,
+                                             reach_residual=best[c]))  # fmt: skip
             if result.success:
                 prev = result
     return records
+
+
+@dataclass(frozen=True, eq=False)
+class _UnionScreen:
+    """The geometry screen of one combination over the union of its reached cells.
+
+    ``infeasible``: IPOPT found the union's geometry NLP locally infeasible, so
+    every reached cell is recorded with ``result`` (``Screen_Infeasible``);
+    otherwise ``cells`` are the cells its solution's dimensions lie in (their own
+    screen would pass: it is skipped). ``iterations`` and ``solve_time`` [s] are
+    the screen's.
+    """
+
+    infeasible: bool
+    result: object
+    cells: tuple
+    iterations: int
+    solve_time: float
+
+
+def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _UnionScreen | None:
+    """Screen a combination once over the box of all its reached cells (a relaxation of each).
+
+    Each cell's geometry NLP is a restriction of this one (its dimension bounds
+    lie inside the box), so a local infeasibility here is what every cell's own
+    screen would have to find, at the cost of one solve instead of one per cell.
+    None when the policy has no screen or union screen, or fewer than two cells
+    are reached.
+    """
+    if not (policy.screen and policy.screen_union and len(reached) >= 2):
+        return None
+    found = placements[reached[0]]  # start from the first reached cell's best placement
+    lo, hi = lower[reached].min(axis=0), upper[reached].max(axis=0)
+    screen = nlp.screen(replace(comb, dn=found.dn[0]), lo, hi, dims0=found.dims[0],
+                        q_g0=found.q_g[0], max_iter=policy.screen_iter)  # fmt: skip
+    if screen.status == "Infeasible_Problem_Detected":
+        result = replace(screen, success=False, status=STATUS_SCREENED, message=(
+            "infeasible without the stability constraints over the union of the reached "
+            "cells (geometry NLP: IPOPT Infeasible_Problem_Detected)"))  # fmt: skip
+        return _UnionScreen(True, result, (), screen.iterations, screen.solve_time)
+    cells = ()
+    if screen.status in _CONVERGED:
+        dims = np.asarray(screen.verification.dims, dtype=float)
+        cells = tuple(c for c in reached
+                      if np.all(dims >= lower[c]) and np.all(dims <= upper[c]))  # fmt: skip
+    return _UnionScreen(False, screen, cells, screen.iterations, screen.solve_time)
+
+
+_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 @dataclass(eq=False)
