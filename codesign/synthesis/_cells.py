@@ -29,8 +29,8 @@ from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
 def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
     """Solve every (combination, cell) of a unit; pure (no state kept between calls).
 
-    The pad placements of all cells of a combination are searched in one batch;
-    the cells are then solved in order, and a success passes its gains and slopes
+    The pad placements of every (combination, cell) of the unit are searched in
+    one batch; each combination's cells are then solved in order, and a success passes its gains and slopes
     on to the next cell of the same combination (warm start). Each pair follows
     the unit's :class:`~codesign.nlp.SolvePolicy`: per attempt (the next-best pad
     placement), the geometry screen, then the full NLP within the attempt's
@@ -38,24 +38,18 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
     """
     reach, model, policy = reach_solver(nlp), nlp.problem.model, unit.policy
     lower, upper = unit.cells_lower, unit.cells_upper
+    n_cells, tasks = len(lower), []
+    for row, comb in enumerate(unit.combinations):
+        points, normals, outline = world_contacts(comb)
+        tasks += [ReachTask(points, normals, lo, hi, 0.5 * (lo + hi), comb.dn,
+                            unit.dn_lower[row], unit.dn_upper[row], outline)
+                  for lo, hi in zip(lower, upper, strict=True)]  # fmt: skip
+    # one batched search for the whole unit (each start's search is its own: batching
+    # only shares the Python loop)
+    searched = reach.search_batch(tasks)
     records = []
     for row, (j, comb) in enumerate(zip(unit.combination_ids, unit.combinations, strict=True)):
-        points, normals, outline = world_contacts(comb)
-        tasks = [
-            ReachTask(
-                points,
-                normals,
-                lo,
-                hi,
-                0.5 * (lo + hi),
-                comb.dn,
-                unit.dn_lower[row],
-                unit.dn_upper[row],
-                outline,
-            )
-            for lo, hi in zip(lower, upper, strict=True)
-        ]
-        placements = reach.search_batch(tasks)
+        placements = searched[row * n_cells : (row + 1) * n_cells]
         best = [float(f.residual[0]) if f.residual.size else math.inf for f in placements]
         reached = [c for c, b in enumerate(best) if b <= unit.reach_tol]
         union = _union_screen(nlp, policy, comb, placements, reached, lower, upper)
