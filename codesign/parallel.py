@@ -57,7 +57,10 @@ task needs; it is portable (the only method on Windows, the default on macOS) an
 hands each child the parent's *current* ``sys.path`` and main module, whereas
 ``"forkserver"`` freezes them when its server first starts, for every later pool
 of the process. Its cost — one interpreter start and imports per worker, once
-per executor (about 0.5 s) — is negligible next to a study.
+per executor (about 0.5 s), then the state's build — is not negligible next to a
+small study: :meth:`Executor.warm_up` starts the workers and builds their state
+without waiting, so that it overlaps what this process does before the first
+:meth:`Executor.map_units` (the runner calls it as soon as the pool exists).
 
 **Workers die with their parent.** Pool workers ignore SIGINT (a terminal's
 Ctrl-C reaches the whole process group; the parent decides what it means) and
