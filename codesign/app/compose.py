@@ -89,7 +89,8 @@ def nlp_options(study) -> NLPOptions:
     ipopt = tuple(ipopt.items())
     extra = {} if control.omega0 is None else {"omega0": control.omega0}
     return NLPOptions(stability=control.stability, margin_min=control.margin_min,
-                      sigma_min=control.sigma_min, ipopt=ipopt, **extra)  # fmt: skip
+                      sigma_min=control.sigma_min, ipopt=ipopt, jit=study.solver.jit,
+                      **extra)  # fmt: skip
 
 
 def synthesis_spec(study) -> SynthesisSpec:

@@ -18,6 +18,7 @@ import numpy as np
 from codesign._util import frozen
 from codesign.errors import ModelError
 from codesign.model import GraspPoint
+from codesign.nlp._compiled import compiled_oracle
 from codesign.nlp._policy import (
     STATUS_ITERATION_LIMIT,
     STATUS_STALLED,
@@ -266,13 +267,23 @@ class CodesignNLP:
         self.guard = IterationGuard("codesign_guard", x.numel(), g_all.numel(), p.numel())
         solver_options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
                           "iteration_callback": self.guard}  # fmt: skip
-        self.solver = ca.nlpsol(
-            "codesign", "ipopt", {"x": x, "p": p, "f": J, "g": g_all}, solver_options
-        )
+        nlp = {"x": x, "p": p, "f": J, "g": g_all}
+        if opt.jit:  # the same functions, compiled once per machine (codesign.nlp._compiled)
+            nlp = compiled_oracle(nlp, f"co-design ({opt.stability})")
+        self.solver = ca.nlpsol("codesign", "ipopt", nlp, solver_options)
         self.n_x, self.n_p = x.numel(), p.numel()
         # kept for the warm-start solver of the same NLP (codesign.nlp._warm), built on need
         self._expressions = {"x": x, "p": p, "f": J, "g": g_all}
         self._solver_options = solver_options
+
+    @property
+    def oracle(self) -> ca.Function:
+        """The NLP as an SX Function ``nlp: (x, p) -> (f, g)`` (symbolic, even with ``jit``).
+
+        For assembling larger NLPs from this one (the multi-scenario refinement).
+        """
+        e = self._expressions
+        return ca.Function("nlp", [e["x"], e["p"]], [e["f"], e["g"]], ["x", "p"], ["f", "g"])
 
     def _ipopt_defaults(self) -> dict:
         """IPOPT options before the study's own (L-BFGS: the Hessian of the stability

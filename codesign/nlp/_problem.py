@@ -152,6 +152,11 @@ class NLPOptions:
         IPOPT options passed verbatim (without the ``ipopt.`` prefix).
     verify_tol : float
         Relative tolerance of the numeric re-verification.
+    jit : bool
+        Evaluate the NLP's functions as compiled C, compiled once per machine and
+        NLP structure and cached on disk (:mod:`codesign.nlp._compiled`): the same
+        iterates, 1.2–1.4× faster solves, about 30 s of compilation per NLP the
+        first time. Default False.
 
     Notes
     -----
@@ -172,6 +177,7 @@ class NLPOptions:
     smoothing: float = 2000.0
     ipopt: tuple = field(default_factory=tuple)
     verify_tol: float = 1e-6
+    jit: bool = False
 
     def __post_init__(self):
         if self.stability not in STABILITY_MODES:
@@ -190,6 +196,7 @@ class NLPOptions:
         if not self.omega0 > 0:
             raise ModelError(f"NLPOptions: omega0 must be > 0 [rad/s], got {self.omega0}")
         object.__setattr__(self, "ipopt", tuple((str(k), v) for k, v in dict(self.ipopt).items()))
+        object.__setattr__(self, "jit", bool(self.jit))
 
 
 @dataclass(frozen=True)

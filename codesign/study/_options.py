@@ -410,7 +410,8 @@ class SolverSpec:
     The bare keys ``attempts``, ``retry_on``, ``screen``, ``screen_iter``,
     ``screen_union``, ``stall_window`` and ``stall_factor`` set how each
     (combination, cell) pair is solved (:class:`codesign.nlp.SolvePolicy`; the
-    fields below). Every other key is an ``nlpsol`` option.
+    fields below); ``jit`` compiles the NLPs (below). Every other key is an
+    ``nlpsol`` option.
 
     Keys are CasADi ``nlpsol`` option names, so IPOPT's own options take the
     ``ipopt.`` prefix as a *quoted* key: ``"ipopt.max_iter" = 200``,
@@ -451,6 +452,12 @@ class SolverSpec:
     ``stall_factor`` of itself, else the attempt stops as ``Stalled``; 0 = never."""
     stall_factor: float = 0.9
     """The stall rule's required reduction, in (0, 1] [-]."""
+    jit: bool = False
+    """Evaluate the co-design NLPs as compiled C, compiled once per machine and NLP
+    structure and cached on disk (``$CODESIGN_CACHE_DIR``, else ``~/.cache/codesign``;
+    the compiler is ``$CC``, else ``cc``): the same iterates, 1.2–1.4x faster solves,
+    about 30 s of compilation per NLP (the co-design NLP and its geometry screen) the
+    first time on a machine."""
 
     def __post_init__(self) -> None:
         options = _pairs("solver", self.options)
@@ -497,10 +504,19 @@ class SolverSpec:
                                      maximum=100_000))  # fmt: skip
         put("stall_factor", _real("solver.stall_factor", self.stall_factor, "-",
                                   lambda x: 0 < x <= 1, "must be in (0, 1]"))  # fmt: skip
+        put("jit", _boolean("solver.jit", self.jit))
+        if self.jit:  # a missing compiler is an error of the study, not of the run
+            from codesign.errors import ModelError
+            from codesign.nlp._compiled import compiler
+
+            try:
+                compiler()
+            except ModelError as exc:
+                raise InvalidStudyKey("solver.jit", True, str(exc)) from None
 
 
 POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "screen_union", "stall_window",
-               "stall_factor")  # fmt: skip
+               "stall_factor", "jit")  # fmt: skip
 """``[solver]`` keys of the attempt policy (:class:`codesign.nlp.SolvePolicy`), not IPOPT's."""
 
 RETRY_STATUSES = (

@@ -30,11 +30,11 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
     """Solve every (combination, cell) of a unit; pure (no state kept between calls).
 
     The pad placements of every (combination, cell) of the unit are searched in
-    one batch; each combination's cells are then solved in order, and a success passes its gains and slopes
-    on to the next cell of the same combination (warm start). Each pair follows
-    the unit's :class:`~codesign.nlp.SolvePolicy`: per attempt (the next-best pad
-    placement), the geometry screen, then the full NLP within the attempt's
-    iterations; a retry only after a status the policy names.
+    one batch; each combination's cells are then solved in order, and a success
+    passes its gains and slopes on to the next cell of the same combination (warm
+    start). Each pair follows the unit's :class:`~codesign.nlp.SolvePolicy`: per
+    attempt (the next-best pad placement), the geometry screen, then the full NLP
+    within the attempt's iterations; a retry only after a status the policy names.
     """
     reach, model, policy = reach_solver(nlp), nlp.problem.model, unit.policy
     lower, upper = unit.cells_lower, unit.cells_upper
@@ -174,9 +174,9 @@ class _Solvers:
     def margin_nlp(self) -> CodesignNLP:
         """The same NLP maximising the stability margin (refinement), built on first use."""
         if self._margin_nlp is None:
-            self._margin_nlp = build_nlp(
-                self.problem, replace(self.nlp.options, objective="max_margin")
-            )
+            # only its expressions and layout are used: never compiled
+            options = replace(self.nlp.options, objective="max_margin", jit=False)
+            self._margin_nlp = build_nlp(self.problem, options)
         return self._margin_nlp
 
 

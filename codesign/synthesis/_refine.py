@@ -143,7 +143,7 @@ def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains) -> _Margi
     0, where the margin is guarded (:attr:`codesign.stability.CriterionBlock.margin`).
     """
     mnlp = solvers.margin_nlp
-    sl, oracle = mnlp.layout, mnlp.solver.oracle()
+    sl, oracle = mnlp.layout, mnlp.oracle
     data = [mnlp.solver_inputs(c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
     xs = [ca.SX.sym(f"x_{r}", mnlp.n_x) for r in range(len(combs))]
     t = ca.SX.sym("t")  # worst-case margin [-] (exact mode: certified σ/ω0)
