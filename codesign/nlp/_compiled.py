@@ -4,9 +4,9 @@
 IPOPT spends about a third of a co-design solve in CasADi's evaluation of the
 NLP's functions (objective, constraints, their gradient and Jacobian). Compiled C
 evaluates them 1.2–1.4× faster per solve, with the same iterates, but compiling
-one NLP takes half a minute (its C source is about 2 MB). So the source is
-generated, hashed and compiled **once per machine**: the shared library is kept
-in the cache directory under the SHA-256 of its source, the compiler command and
+one NLP takes half a minute (its C source is about 2 MB). So it is compiled
+**once per machine**: the shared library is kept in the cache directory under
+the SHA-256 of the NLP's serialised expression graph, the compiler command and
 CasADi's version, and every later build of the same NLP structure — in any
 worker, run or study — loads it (:func:`compiled_oracle`). Two processes that
 need the same library at once compile it once (the second waits on a file lock).
@@ -83,10 +83,13 @@ def compiler() -> list[str]:
     return command
 
 
-def _source(expressions: dict) -> str:
+def _oracle(expressions: dict) -> ca.Function:
+    return ca.Function("nlp", [expressions["x"], expressions["p"]],
+                       [expressions["f"], expressions["g"]], ["x", "p"], ["f", "g"])  # fmt: skip
+
+
+def _source(oracle: ca.Function) -> str:
     """The C source of the oracle and its derived functions."""
-    oracle = ca.Function("nlp", [expressions["x"], expressions["p"]],
-                         [expressions["f"], expressions["g"]], ["x", "p"], ["f", "g"])  # fmt: skip
     gen = ca.CodeGenerator("codesign_nlp.c", {"with_header": False})
     gen.add(oracle)
     for name, inputs, outputs, aux in _DERIVED:
@@ -128,9 +131,11 @@ def compiled_oracle(expressions: dict, name: str) -> ca.Function:
         message holds the compiler's output).
     """
     command = compiler()
-    source = _source(expressions)
-    digest = hashlib.sha256("\0".join([source, *command, *COMPILE_FLAGS, ca.__version__])
-                            .encode()).hexdigest()[:32]  # fmt: skip
+    oracle = _oracle(expressions)
+    # the key: the serialised expression graph (cheap; the C source is generated only
+    # to compile), what is derived from it, the compiler and CasADi's version
+    key = [oracle.serialize(), repr(_DERIVED), *command, *COMPILE_FLAGS, ca.__version__]
+    digest = hashlib.sha256("\0".join(key).encode()).hexdigest()[:32]
     folder = cache_dir()
     library = folder / f"nlp_{digest}.so"
     try:
@@ -139,7 +144,7 @@ def compiled_oracle(expressions: dict, name: str) -> ca.Function:
             if not library.exists():  # compile into a temporary file, then rename: atomic
                 with tempfile.TemporaryDirectory(dir=folder) as tmp:
                     src, out = Path(tmp) / "codesign_nlp.c", Path(tmp) / "codesign_nlp.so"
-                    src.write_text(source)
+                    src.write_text(_source(oracle))
                     run = subprocess.run([*command, *COMPILE_FLAGS, str(src), "-o", str(out)],
                                          capture_output=True, text=True)  # fmt: skip
                     if run.returncode != 0:
