@@ -58,9 +58,11 @@ _REL_TOL = 1e-8
 _TRUST: contextvars.ContextVar[bool] = contextvars.ContextVar("codesign_trust", default=False)
 
 _UNTRUSTED_SOLVER_KEYS = ("ipopt.hsllib", "ipopt.pardisolib", "ipopt.option_file_name",
-                          "ipopt.output_file", "jit", "compiler")  # fmt: skip
+                          "ipopt.output_file", "compiler")  # fmt: skip
 """``[solver]`` keys of a stored study that name a library to load, a file to read or write,
-or a compiler to run: honoured only for a trusted file."""
+or a compiler to run: honoured only for a trusted file. (``jit`` is not one: it is a
+boolean that compiles this package's own NLPs with the user's ``$CC`` into the user's
+cache, nothing the file names.)"""
 
 
 @contextlib.contextmanager
