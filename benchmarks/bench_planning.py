@@ -12,7 +12,10 @@ b. the warm re-plan of :class:`~codesign.planning.Replanner` after small changes
    time — the wall time of an idle machine — and IPOPT iterations; target
    10 ms), side by side with the cold plan of the same changed scenario (same
    grasp? difference of ``Σ|F_i|²``), and with the ranking guard on; and where a
-   warm re-plan's time goes (IPOPT, function evaluations, verification).
+   warm re-plan's time goes (IPOPT, its function evaluations, the verification
+   from the model, the rest), CPU time, side by side for the warm solver as it
+   is and as it was before issue 14 item 3 (the NLP's iteration callback, no
+   common-subexpression elimination, MUMPS's default scaling).
 
 Part 2, on the whole-arm grasp, criterion stability, measures side by side:
 
@@ -47,7 +50,7 @@ import gripper_topologies
 from codesign.app.compose import synthesis_spec
 from codesign.contact import rubber_like
 from codesign.model import GraspModel
-from codesign.nlp import ContactSearchNLP, GraspProblem, NLPOptions, build_nlp
+from codesign.nlp import ContactSearchNLP, GraspProblem, NLPOptions, WarmSolver, build_nlp, verify
 from codesign.objects import Ellipse
 from codesign.planning import Planner, PlanOptions, Replanner
 from codesign.scenario import ObjectScenario
@@ -113,10 +116,55 @@ def _online_cases():
 
 
 def _eval_share(replanner) -> float:
-    """Wall time [s] the last warm IPOPT call spent in the NLP's function evaluations."""
+    """CPU time [s] the last warm IPOPT call spent in the NLP's function evaluations."""
     stats = replanner.warm.solver.stats()
     names = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_grad")
-    return float(sum(stats.get(f"t_wall_{n}", 0.0) for n in names))
+    return float(sum(stats.get(f"t_proc_{n}", 0.0) for n in names))
+
+
+def _previous_warm(nlp) -> WarmSolver:
+    """The warm solver as it was before issue 14 item 3, for the side-by-side breakdown."""
+    return WarmSolver(nlp, ipopt=(("mumps_scaling", 77), ("mumps_permuting_scaling", 7)),
+                      casadi=(("iteration_callback", nlp.guard), ("calc_lam_p", True)),
+                      cse=False)  # fmt: skip
+
+
+def _median_cpu(fn, repeats: int) -> tuple:
+    """(last value, median CPU time [s]) of ``repeats`` calls of ``fn``."""
+    times = []
+    for _ in range(repeats):
+        start = time.process_time()
+        out = fn()
+        times.append(time.process_time() - start)
+    return out, float(np.median(times))
+
+
+def _breakdown(replanner, first, moved, repeats: int) -> tuple:
+    """CPU times [s] of a warm re-plan: (total, IPOPT call, function evaluations,
+    verification, iterations); medians of ``repeats``."""
+    nlp = replanner.planner.nlp
+
+    def once():
+        replanner.state = first
+        return replanner.replan(moved)
+
+    out, total = _median_cpu(once, repeats)
+    _, ipopt = _median_cpu(lambda: replanner.warm.solver(**_solver_args(first, moved, nlp)),
+                           repeats)  # fmt: skip
+    evals = _eval_share(replanner)
+    point = out.plan.best.result.verification.point
+    _, check = _median_cpu(lambda: verify(nlp.problem, nlp.options, point), repeats)
+    return total, ipopt, evals, check, out.warm_iterations, out.warm
+
+
+def _solver_args(first, moved, nlp) -> dict:
+    """The warm IPOPT call of :meth:`Replanner.replan` for ``moved`` from ``first``."""
+    res, start = first.grasp.result, first.solve.solution
+    comb = moved.combination(first.grasp.geometry, first.outline, res.dn, res.slopes)
+    inputs = first.solve.inputs
+    return dict(x0=np.clip(start.x, inputs.lbx, inputs.ubx), p=nlp.parameters(comb),
+                lbx=inputs.lbx, ubx=inputs.ubx, lbg=inputs.lbg, ubg=inputs.ubg,
+                lam_x0=start.lam_x, lam_g0=start.lam_g)  # fmt: skip
 
 
 def _online() -> None:
@@ -174,13 +222,26 @@ def _online() -> None:
             guarded, gap = rows[True][1], best.total_force - ref_best.total_force
             print(f"{line} {out.warm_iterations:5d} {ipopt * 1e3:6.1f}ms {guarded * 1e3:7.1f}ms"
                   f"  {same!s:5s} ({how})  {gap:+.2e}")  # fmt: skip
-            if out.warm:
-                profile[name] = (out.warm_time, best.result.solve_time, rows[False][2])
-        for name, (total, ipopt, evals) in profile.items():
-            print(f"  where a warm re-plan's time goes ({name}): IPOPT {ipopt * 1e3:.1f} ms"
-                  f" (function evaluations {evals * 1e3:.1f} ms of it), verification and"
-                  f" set-up {(total - ipopt) * 1e3:.1f} ms")  # fmt: skip
-            break
+            if out.warm and (name.endswith("0.1 mm") or name.endswith("0.1 N")):
+                profile[name] = out.warm_time
+        print(f"  where a warm re-plan's CPU time goes [ms] (median of {3 * REPEATS}; load"
+              f" average {os.getloadavg()[0]:.2f}): now | before item 3")  # fmt: skip
+        print(f"  {'change':22s} {'total':>13s} {'IPOPT':>13s} {'evaluations':>13s}"
+              f" {'verification':>13s} {'rest':>13s} {'iter':>7s}")  # fmt: skip
+        previous = Replanner(Planner(nlp, options))
+        previous.plan(scenario, dims, free)
+        previous.warm = _previous_warm(nlp)
+        previous_first = previous.state  # every change re-plans from this plan
+        for name in profile:
+            dpose, dwrench = next((p, w) for n, p, w in CHANGES if n == name)
+            moved = replace(scenario, pose=scenario.pose + np.array(dpose),
+                            wrench=scenario.wrench + np.array(dwrench))  # fmt: skip
+            now = _breakdown(replanners[False][0], replanners[False][1], moved, 3 * REPEATS)
+            was = _breakdown(previous, previous_first, moved, 3 * REPEATS)
+            cells = [(a, b) for a, b in zip(now[:4], was[:4], strict=True)]
+            cells.append((now[0] - now[1] - now[3], was[0] - was[1] - was[3]))
+            text = " ".join(f"{a * 1e3:6.2f}|{b * 1e3:6.2f}" for a, b in cells)
+            print(f"  {name:22s} {text} {now[4]:3d}|{was[4]:3d}")
     print(f"\n(load average {os.getloadavg()[0]:.2f} after part 1)")
 
 

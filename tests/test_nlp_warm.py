@@ -6,14 +6,23 @@ combination: a warm solve must land on the same optimum, in fewer iterations.
 
 from __future__ import annotations
 
+import signal
 from dataclasses import replace
 
 import numpy as np
 import pytest
 from problems import assert_within_limits, whole_arm_ellipse
 
-from codesign.errors import ModelError
-from codesign.nlp import NLPOptions, PrimalDual, WarmSolve, build_nlp, warm_solver
+from codesign import _interrupt
+from codesign.errors import ModelError, RunInterrupted
+from codesign.nlp import (
+    NLPOptions,
+    PrimalDual,
+    WarmSolve,
+    WarmSolver,
+    build_nlp,
+    warm_solver,
+)
 
 
 @pytest.fixture(scope="module")
@@ -66,3 +75,59 @@ def test_a_start_from_another_nlp_is_refused(setup):
     wrong = PrimalDual(np.zeros(3), np.zeros(3), np.zeros(2))
     with pytest.raises(ModelError, match="not one of this NLP"):
         warm_solver(nlp).resolve(comb, WarmSolve(first.result, wrong, first.inputs, False))
+
+
+class _RequestDuringSolve:
+    """A solver stand-in: the real solve, with a stop request arriving while it runs."""
+
+    def __init__(self, solver):
+        self.solver, self.calls = solver, 0
+
+    def __call__(self, **kwargs):
+        self.calls += 1
+        sol = self.solver(**kwargs)
+        _interrupt.request(signal.SIGINT)  # as a signal handler would, mid-solve
+        return sol
+
+    def stats(self):
+        return self.solver.stats()
+
+
+def test_a_stop_request_ends_a_warm_solve_without_a_result(setup, monkeypatch):
+    _problem, nlp, comb, _lo, _hi, first = setup
+    warm = warm_solver(nlp)
+    moved = replace(comb, pose=comb.pose + np.array([1e-4, 0.0, 0.0]))
+    spy = _RequestDuringSolve(warm.solver)
+    monkeypatch.setattr(warm, "solver", spy)
+    try:
+        _interrupt.request(signal.SIGINT)  # pending before the solve: no solve starts
+        with pytest.raises(RunInterrupted, match="SIGINT"):
+            warm.resolve(moved, first)
+        assert spy.calls == 0
+        _interrupt.clear()
+        with pytest.raises(RunInterrupted, match="SIGINT"):  # arriving during the solve
+            warm.resolve(moved, first)
+        assert spy.calls == 1
+    finally:
+        _interrupt.clear()
+    monkeypatch.undo()
+    again = warm.resolve(moved, first)  # the request cleared: the same solve succeeds
+    assert again.result.success
+
+
+def test_the_warm_solver_solves_the_same_nlp_with_the_callback_or_without(setup):
+    _problem, nlp, comb, _lo, _hi, first = setup
+    moved = replace(comb, wrench=comb.wrench + np.array([0.0, -0.1, 0.0]))
+    fast = warm_solver(nlp).resolve(moved, first)  # no callback, CSE, MUMPS unscaled
+    guarded = WarmSolver(nlp, casadi=(("iteration_callback", nlp.guard),), ipopt=(
+        ("mumps_scaling", 77), ("mumps_permuting_scaling", 7)))  # fmt: skip
+    plain = guarded.resolve(moved, first)
+    assert fast.result.success and plain.result.success and fast.result.verification.certified
+    np.testing.assert_allclose(fast.solution.x, plain.solution.x, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(fast.result.objective, plain.result.objective, rtol=1e-9)
+
+
+def test_warm_solver_options_must_be_name_value_pairs(setup):
+    _problem, nlp, *_ = setup
+    with pytest.raises(ValueError, match="name, value"):
+        WarmSolver(nlp, ipopt=("mu_init",))

@@ -9,6 +9,7 @@ the model (:func:`problems.assert_within_limits`).
 
 from __future__ import annotations
 
+import signal
 from dataclasses import replace
 
 import numpy as np
@@ -16,8 +17,9 @@ import pytest
 from problems import assert_within_limits
 
 import gripper_topologies
+from codesign import _interrupt
 from codesign.contact import rubber_like
-from codesign.errors import ModelError
+from codesign.errors import ModelError, RunInterrupted
 from codesign.model import GraspModel
 from codesign.nlp import GraspProblem, NLPOptions, build_nlp
 from codesign.objects import Ellipse
@@ -142,3 +144,39 @@ def test_replan_before_any_plan_and_staged_planning_are_refused(setup):
         Replanner(Planner(nlp, PlanOptions(samples=SAMPLES))).replan(scenario)
     with pytest.raises(ModelError, match="staged"):
         Replanner(Planner(nlp, PlanOptions(samples=SAMPLES, staged=True)))
+
+
+@pytest.mark.parametrize(
+    ("dpose", "dwrench"),
+    [((1e-4, 0.0, 0.0), (0.0, 0.0, 0.0)), ((0.0, 0.0, 0.0), (0.0, -0.1, 0.0))],
+    ids=["pose x +0.1 mm", "load y -0.1 N"],
+)
+def test_the_benchmarks_small_steps_keep_the_cold_plans_grasp_certified(setup, dpose, dwrench):
+    problem, _, scenario, _ = setup
+    replanner, _ = _replanner(setup)
+    moved = replace(scenario, pose=scenario.pose + np.array(dpose),
+                    wrench=scenario.wrench + np.array(dwrench))  # fmt: skip
+    out = replanner.replan(moved)
+    assert out.warm, out.reason
+    _assert_same_grasp(out.plan, _cold(setup, moved))
+    record = out.plan.best.result.verification  # re-verified from the model
+    assert record.ok and record.certified and record.margin >= 0
+    assert_within_limits(problem, record.point)
+    again = replanner.replan(moved)  # the constant arrays of the warm plan are shared
+    assert again.warm and again.plan.status is out.plan.status
+    assert out.plan.status[out.plan.best.combination] == out.plan.best.result.status
+
+
+def test_a_stop_request_ends_a_replan_and_keeps_its_state(setup):
+    _, _, scenario, _ = setup
+    replanner, _ = _replanner(setup)
+    state = replanner.state
+    moved = replace(scenario, pose=scenario.pose + np.array([1e-4, 0.0, 0.0]))
+    try:
+        _interrupt.request(signal.SIGINT)
+        with pytest.raises(RunInterrupted):
+            replanner.replan(moved)
+    finally:
+        _interrupt.clear()
+    assert replanner.state is state  # nothing truncated was kept
+    assert replanner.replan(moved).warm

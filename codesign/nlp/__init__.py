@@ -64,7 +64,14 @@ from codesign.nlp._problem import (
     estimate_omega0,
     verify,
 )
-from codesign.nlp._warm import WARM_START_IPOPT, PrimalDual, WarmSolve, WarmSolver, warm_solver
+from codesign.nlp._warm import (
+    WARM_START_CASADI,
+    WARM_START_IPOPT,
+    PrimalDual,
+    WarmSolve,
+    WarmSolver,
+    warm_solver,
+)
 
 __all__ = [
     "DEFAULT_OMEGA0",
@@ -74,6 +81,7 @@ __all__ = [
     "STATUS_ITERATION_LIMIT",
     "STATUS_SCREENED",
     "STATUS_STALLED",
+    "WARM_START_CASADI",
     "WARM_START_IPOPT",
     "CodesignNLP",
     "CodesignResult",

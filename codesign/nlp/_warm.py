@@ -11,6 +11,19 @@ barrier parameter instead of IPOPT's default start, which re-centres the point.
 Every solve returns its primal–dual solution (:class:`PrimalDual`) for the next
 one; the result is verified like any other (:func:`~codesign.nlp.verify`).
 
+A warm solve takes a few iterations of a few milliseconds, so its fixed costs
+count (issue 14: a re-plan ≤ 10 ms). The warm instance therefore differs from
+the NLP's own solver in how it evaluates, never in what it solves: its
+expressions go through CasADi's common-subexpression elimination (the same
+values, ~13 % fewer instructions in the constraint Jacobian), MUMPS does not
+rescale the small KKT system, CasADi does not compute the parameter
+multipliers, and there is no Python iteration callback (about 0.1 ms per
+iteration). Without the callback a stop request (:mod:`codesign._interrupt`)
+cannot end a warm solve inside IPOPT's loop; it is checked before and right
+after the solve instead, which raises :class:`~codesign.errors.RunInterrupted`
+(a solve that saw a request is never a result). The cold :meth:`WarmSolver.solve`
+is the NLP's own solver, callback included.
+
 Import convention::
 
     import codesign as cds
@@ -32,9 +45,17 @@ import numpy as np
 from codesign._util import frozen
 from codesign.errors import ModelError
 from codesign.nlp._codesign import CodesignNLP, SolverInputs
+from codesign.nlp._policy import raise_on_stop_request
 from codesign.nlp._problem import CodesignResult, Combination
 
-__all__ = ["WARM_START_IPOPT", "PrimalDual", "WarmSolve", "WarmSolver", "warm_solver"]
+__all__ = [
+    "WARM_START_CASADI",
+    "WARM_START_IPOPT",
+    "PrimalDual",
+    "WarmSolve",
+    "WarmSolver",
+    "warm_solver",
+]
 
 WARM_START_IPOPT = (
     ("warm_start_init_point", "yes"),  # start from x0 and the given multipliers
@@ -44,8 +65,16 @@ WARM_START_IPOPT = (
     ("warm_start_slack_bound_frac", 1e-9),  # [-]
     ("warm_start_mult_bound_push", 1e-9),  # [-] and the bound multipliers
     ("mu_init", 1e-6),  # [-] barrier parameter near the previous solution's
+    ("mumps_scaling", 0),  # no rescaling of the small KKT system (-0.3 ms a solve)
+    ("mumps_permuting_scaling", 0),  # [-] (the same iterates on the benchmark's changes)
 )
 """IPOPT options of :class:`WarmSolver` (on top of the NLP's own)."""
+
+WARM_START_CASADI = (
+    ("iteration_callback", None),  # no Python call per iteration: stop requests after the solve
+    ("calc_lam_p", False),  # the parameter multipliers are not used
+)
+"""CasADi ``nlpsol`` options of :class:`WarmSolver` (on top of the NLP's own; None removes)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,14 +128,38 @@ class WarmSolver:
     nlp : CodesignNLP
     ipopt : sequence of (str, value), optional
         IPOPT options on top of the NLP's and :data:`WARM_START_IPOPT`.
+    casadi : sequence of (str, value), optional
+        ``nlpsol`` options on top of the NLP's and :data:`WARM_START_CASADI` (a
+        value None removes the option; ``("iteration_callback", nlp.guard)`` puts
+        the NLP's guard back, see the module notes).
+    cse : bool
+        Evaluate the expressions after common-subexpression elimination (the
+        same values; False: the NLP's own expressions, as its cold solver).
+
+    Raises
+    ------
+    ValueError
+        If ``ipopt`` or ``casadi`` are not (name, value) pairs.
     """
 
-    def __init__(self, nlp: CodesignNLP, ipopt=()):
+    def __init__(self, nlp: CodesignNLP, ipopt=(), casadi=(), cse: bool = True):
         self.nlp = nlp
+        try:
+            ipopt, casadi = dict(ipopt), dict(casadi)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"WarmSolver: options must be (name, value) pairs ({exc})") from exc
         options = dict(nlp._solver_options)
-        options["ipopt"] = {**nlp._solver_options["ipopt"], **dict(WARM_START_IPOPT),
-                            **dict(ipopt)}  # fmt: skip
-        self.solver = ca.nlpsol("codesign_warm", "ipopt", nlp._expressions, options)
+        for name, value in {**dict(WARM_START_CASADI), **casadi}.items():
+            if value is None:
+                options.pop(name, None)
+            else:
+                options[name] = value
+        options["ipopt"] = {**nlp._solver_options["ipopt"], **dict(WARM_START_IPOPT), **ipopt}
+        e = nlp._expressions  # the same NLP; CSE changes how it is evaluated, not its values
+        expressions = dict(e)
+        if cse:
+            expressions.update(f=ca.cse(e["f"]), g=ca.cse(e["g"]))
+        self.solver = ca.nlpsol("codesign_warm", "ipopt", expressions, options)
 
     def solve(self, comb: Combination, dims_lower=None, dims_upper=None, *, dims0=None,
               q_g0=None, gains0=None) -> WarmSolve:  # fmt: skip
@@ -135,16 +188,24 @@ class WarmSolver:
         ------
         ModelError
             If ``previous`` is not a solve of this NLP.
+        codesign.errors.RunInterrupted
+            A stop was requested before or during the solve (checked before and
+            right after it: the warm solver has no iteration callback).
         """
         nlp, start = self.nlp, previous.solution
         if start.x.shape != (nlp.n_x,) or start.lam_g.shape != previous.inputs.lbg.shape:
             raise ModelError("WarmSolver.resolve: the previous solve is not one of this NLP")
+        raise_on_stop_request()  # a pending request: no solve to start
         inputs = replace(previous.inputs, p=nlp.parameters(comb))
         x0 = np.clip(start.x, inputs.lbx, inputs.ubx)
         return self._call(self.solver, comb, inputs, x0, start)
 
     def _call(self, solver, comb, inputs: SolverInputs, x0, start) -> WarmSolve:
-        """One IPOPT call, multipliers in and out; verified like :meth:`CodesignNLP.solve`."""
+        """One IPOPT call, multipliers in and out; verified like :meth:`CodesignNLP.solve`.
+
+        :meth:`CodesignNLP.guarded_status` raises on a stop request right after
+        the call, whichever solver ran (with or without the callback).
+        """
         extra = {} if start is None else {"lam_x0": start.lam_x, "lam_g0": start.lam_g}
         self.nlp.guard.arm(math.inf)  # both solvers share the NLP's guard: no limit, no stall rule
         begin = time.perf_counter()

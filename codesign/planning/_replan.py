@@ -7,7 +7,8 @@ cycle to the next. :meth:`Replanner.replan` re-solves the previous best grasp's
 combination first, its NLP started from the previous primal–dual solution
 (:class:`~codesign.nlp.WarmSolver`; pose, mass and loads are NLP parameters, so
 nothing is rebuilt and no reach search runs). If that solve converges and the
-grasp passes the numeric verification, the grasp is kept; if it fails, or the
+grasp passes the numeric verification (the same :func:`~codesign.nlp.verify`
+from the model as every solve), the grasp is kept; if it fails, or the
 object itself changed, a full cold :meth:`Planner.plan` runs instead and its
 best grasp becomes the new start.
 
@@ -150,6 +151,7 @@ class Replanner:
         self.warm = warm_solver(planner.nlp)
         self.state: PlanState | None = None
         self._request = None  # (dims, free, free_bounds) of the last cold plan
+        self._arrays = None  # the warm plan's constant per-combination arrays (see _warm_plan)
 
     def plan(self, scenario: ObjectScenario, dims, free=(), free_bounds=None) -> ReplanResult:
         """A cold :meth:`Planner.plan`; its best grasp becomes the warm start.
@@ -179,6 +181,11 @@ class Replanner:
         ------
         ModelError
             If nothing was planned before (call :meth:`plan` first).
+        codesign.errors.RunInterrupted
+            A stop was requested (:mod:`codesign._interrupt`) before or during the
+            re-plan; :attr:`state` is left as it was. The warm solve has no
+            iteration callback (:class:`~codesign.nlp.WarmSolver`): a request
+            that arrives during it is seen right after it, a few ms later.
         """
         st = self.state
         if self._request is None:
@@ -251,23 +258,31 @@ class Replanner:
                                        outline, plan)  # fmt: skip
         return ReplanResult(plan, False, reason, -1, 0.0, self.state)
 
-    @staticmethod
-    def _warm_plan(last: PlanResult, grasp: PlanGrasp, elapsed: float) -> PlanResult:
-        """The kept grasp as a :class:`PlanResult` over the last cold plan's combinations."""
-        m = len(last.combinations)
-        status = np.full(m, STATUS_SKIPPED, dtype=object)
-        message = np.full(m, "not re-evaluated (warm re-plan of the previous grasp)",
-                          dtype=object)  # fmt: skip
-        forces_found = np.full(m, np.nan)
+    def _warm_plan(self, last: PlanResult, grasp: PlanGrasp, elapsed: float) -> PlanResult:
+        """The kept grasp as a :class:`PlanResult` over the last cold plan's combinations.
+
+        The per-combination arrays depend only on the last cold plan, the kept
+        combination and its status: built once and shared (they are read-only).
+        """
+        key = (grasp.combination, grasp.result.status)
+        if self._arrays is None or self._arrays[0] != key or self._arrays[1] is not last:
+            m = len(last.combinations)
+            status = np.full(m, STATUS_SKIPPED, dtype=object)
+            message = np.full(m, "not re-evaluated (warm re-plan of the previous grasp)",
+                              dtype=object)  # fmt: skip
+            if grasp.combination >= 0:
+                status[grasp.combination] = grasp.result.status
+                message[grasp.combination] = ""
+            self._arrays = (key, last, frozen(status, str), frozen(message, str),
+                            frozen(np.full(m, np.nan)))  # fmt: skip
+        _key, _last, status, message, nan = self._arrays
+        forces_found = np.full(len(last.combinations), np.nan)
         if grasp.combination >= 0:
-            status[grasp.combination] = grasp.result.status
-            message[grasp.combination] = ""
             forces_found[grasp.combination] = grasp.total_force
         nlp_time = grasp.result.solve_time
         return PlanResult(
             success=True, reason="", best=grasp, ranking=(grasp,),
-            combinations=last.combinations, status=frozen(status, str),
-            message=frozen(message, str), force_bound=frozen(np.full(m, np.nan)),
+            combinations=last.combinations, status=status, message=message, force_bound=nan,
             total_force=frozen(forces_found), n_solves=1, n_reach=0, mode=last.mode,
             timings=PlanTimings(0.0, 0.0, 0.0, 0.0, nlp_time, 0.0, elapsed),
         )  # fmt: skip
