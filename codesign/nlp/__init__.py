@@ -36,6 +36,7 @@ from codesign.nlp._codesign import (
     VariableLayout,
     build_nlp,
 )
+from codesign.nlp._compiled import compiler as jit_compiler
 from codesign.nlp._contact_search import (
     ContactPatch,
     ContactSearchNLP,
@@ -105,6 +106,7 @@ __all__ = [
     "build_nlp",
     "estimate_omega0",
     "hermite_curve",
+    "jit_compiler",
     "raise_on_stop_request",
     "verify",
     "warm_solver",

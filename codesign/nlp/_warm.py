@@ -22,7 +22,8 @@ iteration). Without the callback a stop request (:mod:`codesign._interrupt`)
 cannot end a warm solve inside IPOPT's loop; it is checked before and right
 after the solve instead, which raises :class:`~codesign.errors.RunInterrupted`
 (a solve that saw a request is never a result). The cold :meth:`WarmSolver.solve`
-is the NLP's own solver, callback included.
+is the NLP's own solver, callback included. With ``NLPOptions(jit=True)`` the warm
+instance's functions are compiled too (once per machine, :mod:`codesign.nlp._compiled`).
 
 Import convention::
 
@@ -45,6 +46,7 @@ import numpy as np
 from codesign._util import frozen
 from codesign.errors import ModelError
 from codesign.nlp._codesign import CodesignNLP, SolverInputs
+from codesign.nlp._compiled import compiled_oracle
 from codesign.nlp._policy import raise_on_stop_request
 from codesign.nlp._problem import CodesignResult, Combination
 
@@ -138,7 +140,7 @@ class WarmSolver:
 
     Raises
     ------
-    ValueError
+    ModelError
         If ``ipopt`` or ``casadi`` are not (name, value) pairs.
     """
 
@@ -147,7 +149,7 @@ class WarmSolver:
         try:
             ipopt, casadi = dict(ipopt), dict(casadi)
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"WarmSolver: options must be (name, value) pairs ({exc})") from exc
+            raise ModelError(f"WarmSolver: options must be (name, value) pairs ({exc})") from exc
         options = dict(nlp._solver_options)
         for name, value in {**dict(WARM_START_CASADI), **casadi}.items():
             if value is None:
@@ -159,6 +161,8 @@ class WarmSolver:
         expressions = dict(e)
         if cse:
             expressions.update(f=ca.cse(e["f"]), g=ca.cse(e["g"]))
+        if nlp.options.jit:  # compiled like the NLP's own solver (codesign.nlp._compiled)
+            expressions = compiled_oracle(expressions, "warm re-plan")
         self.solver = ca.nlpsol("codesign_warm", "ipopt", expressions, options)
 
     def solve(self, comb: Combination, dims_lower=None, dims_upper=None, *, dims0=None,

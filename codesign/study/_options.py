@@ -507,10 +507,10 @@ class SolverSpec:
         put("jit", _boolean("solver.jit", self.jit))
         if self.jit:  # a missing compiler is an error of the study, not of the run
             from codesign.errors import ModelError
-            from codesign.nlp._compiled import compiler
+            from codesign.nlp import jit_compiler
 
             try:
-                compiler()
+                jit_compiler()
             except ModelError as exc:
                 raise InvalidStudyKey("solver.jit", True, str(exc)) from None
 
