@@ -6,7 +6,9 @@ at 16 and 48 boundary samples, with ``jit = false`` and ``jit = true``, alternat
 (``CODESIGN_BENCH_REPEATS`` rounds, default 2) so that the machine's load drifts
 over both alike. The compiled libraries go to a cache directory of the benchmark,
 filled first (the one-time compile, timed). It prints wall times and their ratio,
-and checks that both files have the same feasibility tables and design. It asserts
+and checks that both files have the same feasibility tables and design. Then the
+warm re-plan of the whole-arm gripper (``benchmarks/bench_planning.py``'s case,
+0.1 mm and 0.1 N steps) with and without jit: median CPU time [ms]. It asserts
 nothing about time (CI never runs it).
 """
 
@@ -53,6 +55,43 @@ def _tables(path: Path):
                 None if design is None else np.asarray(design.dims))  # fmt: skip
 
 
+def _replans(env: dict) -> None:
+    """Warm re-plan CPU time [ms] of the whole-arm case, jit off and on."""
+    from dataclasses import replace
+
+    from benchmarks.bench_planning import FREE, OMEGA0, ONLINE_SAMPLES, _problem, _scenario
+    from codesign.nlp import NLPOptions, build_nlp
+    from codesign.planning import Planner, PlanOptions, Replanner
+
+    os.environ["CODESIGN_CACHE_DIR"] = env["CODESIGN_CACHE_DIR"]
+    problem, scenario = _problem(), _scenario()
+    dims = problem.model.topology.dimension_nominal
+    steps = {"pose x +0.1 mm": ((1e-4, 0.0, 0.0), (0.0, 0.0, 0.0)),
+             "load y -0.1 N": ((0.0, 0.0, 0.0), (0.0, -0.1, 0.0))}  # fmt: skip
+    for jit in (False, True):
+        nlp = build_nlp(problem, NLPOptions(stability="criterion", omega0=OMEGA0, jit=jit,
+                                            ipopt=(("max_iter", 100),)))  # fmt: skip
+        replanner = Replanner(Planner(nlp, PlanOptions(samples=ONLINE_SAMPLES)))
+        start = time.perf_counter()
+        replanner.plan(scenario, dims, FREE)
+        first, built = replanner.state, time.perf_counter() - start
+        cells = []
+        for name, (dpose, dwrench) in steps.items():
+            moved = replace(scenario, pose=scenario.pose + np.array(dpose),
+                            wrench=scenario.wrench + np.array(dwrench))  # fmt: skip
+            times, out = [], None
+            for _ in range(25):
+                replanner.state = first
+                t = time.process_time()
+                out = replanner.replan(moved)
+                times.append(time.process_time() - t)
+            how = "warm" if out.warm else "cold"
+            cells.append(f"{name} {1e3 * float(np.median(times)):5.2f} ms"
+                         f" ({how}, {out.warm_iterations} it)")  # fmt: skip
+        print(f"whole-arm warm re-plan, jit {'on ' if jit else 'off'}: {'; '.join(cells)}"
+              f" (first plan incl. the warm solver's build {built:.1f} s)")  # fmt: skip
+
+
 def main() -> None:
     """Print the comparison."""
     repeats = int(os.environ.get("CODESIGN_BENCH_REPEATS", "2"))
@@ -77,6 +116,7 @@ def main() -> None:
             print(f"{samples} samples, 2 workers: jit off {t0:6.1f} s, on {t1:6.1f} s"
                   f" (best of {repeats}), x{t0 / t1:.2f}; same tables {same},"
                   f" same design {same_design}")  # fmt: skip
+        _replans(env)
         print(f"load average after: {os.getloadavg()}")
 
 
