@@ -99,3 +99,32 @@ def test_a_compile_error_names_the_nlp_and_gives_the_compilers_message(cache, mo
     monkeypatch.setattr(compiled, "COMPILE_FLAGS", ("-O1", "-fPIC", "-shared", "-no-such-flag"))
     with pytest.raises(ModelError, match="compiling the test NLP failed"):
         compiled.compiled_oracle(_rosenbrock(), "test")
+
+
+@pytest.mark.slow
+def test_the_co_design_nlp_and_its_warm_solver_compiled_solve_as_they_do_uncompiled(
+    cache, monkeypatch
+):
+    from dataclasses import replace
+
+    from problems import whole_arm_ellipse
+
+    from codesign.nlp import NLPOptions, WarmSolver, build_nlp
+
+    monkeypatch.setattr(compiled, "COMPILE_FLAGS", ("-O0", "-fPIC", "-shared"))  # fast to build
+    _, problem, comb = whole_arm_ellipse()
+    options = NLPOptions(stability="none", ipopt=(("max_iter", 200),))  # the geometry screen's
+    plain, fast = build_nlp(problem, options), build_nlp(problem, replace(options, jit=True))
+    a, b = plain.solve(comb), fast.solve(comb)
+    assert a.success and b.success and a.iterations == b.iterations
+    np.testing.assert_allclose(b.verification.dims, a.verification.dims, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(b.verification.f_n, a.verification.f_n, rtol=1e-9)
+    # the warm re-solve after a 0.1 mm move, compiled and not
+    moved = replace(comb, pose=comb.pose + np.array([1e-4, 0.0, 0.0]))
+    warm = [WarmSolver(nlp) for nlp in (plain, fast)]
+    first = [w.solve(comb) for w in warm]
+    again = [w.resolve(moved, f) for w, f in zip(warm, first, strict=True)]
+    assert all(r.result.success for r in again)
+    assert again[0].result.iterations == again[1].result.iterations
+    np.testing.assert_allclose(again[1].result.verification.q_g, again[0].result.verification.q_g,
+                               rtol=1e-9, atol=1e-12)  # fmt: skip
