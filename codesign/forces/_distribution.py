@@ -350,6 +350,19 @@ def _check_rows(x, a_bal, b_bal, mu, fmin, fmax) -> np.ndarray:
     return ok & np.all(np.isfinite(x), axis=1)
 
 
+def _block_diag(blocks: np.ndarray) -> sp.csr_matrix:
+    """``scipy.sparse.block_diag(list(blocks), format="csr")`` of ``(m, r, c)`` dense blocks.
+
+    The same matrix, every entry of every block stored (zeros too, as scipy
+    does), built without a Python loop over the blocks.
+    """
+    m, r, c = blocks.shape
+    indptr = np.arange(m * r + 1) * c
+    cols = np.broadcast_to((np.arange(m)[:, None] * c + np.arange(c))[:, None, :], blocks.shape)
+    return sp.csr_matrix((np.ascontiguousarray(blocks, dtype=float).ravel(), cols.ravel(),
+                          indptr), shape=(m * r, m * c))  # fmt: skip
+
+
 def _cone_lp(p, n, t, length, scale, w, mu, lb, fmax=None) -> np.ndarray:
     """Phase-1 LPs of all combinations in one sparse HiGHS solve; the least slack of each.
 
@@ -383,9 +396,9 @@ def _cone_lp(p, n, t, length, scale, w, mu, lb, fmax=None) -> np.ndarray:
     )
     res = linprog(
         np.tile(np.r_[np.zeros(2 * k), np.ones(6)], m),
-        A_ub=sp.block_diag(list(ub), format="csr"),
+        A_ub=_block_diag(ub),
         b_ub=np.concatenate(rhs, axis=1).ravel(),
-        A_eq=sp.block_diag(list(eq), format="csr"),
+        A_eq=_block_diag(eq),
         b_eq=(-np.column_stack([w[:, 0], w[:, 1], w[:, 2] / length]) / scale[:, None]).ravel(),
         method="highs",
     )
