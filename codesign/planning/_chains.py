@@ -305,9 +305,13 @@ def reach_screen(reach: ChainReach, scenario, boundary, outline, idx, lo, hi, dn
     status = np.full(m, "", dtype=object)
     message = np.full(m, "", dtype=object)
     status[unreachable] = STATUS_UNREACHABLE
-    for row in np.flatnonzero(unreachable):
-        message[row] = (f"pad {worst[row]} misses sample {idx[row, worst[row]]} by "
-                        f"{miss[row] * 1e3:.3g} mm (closest placement of its chain)")  # fmt: skip
+    # one message per (sample, pad) that misses: rows take theirs by index, no per-row format
+    words = np.full((n, k), "", dtype=object)
+    for j, i in zip(*np.nonzero(~(res_t <= tol)), strict=True):
+        words[j, i] = (f"pad {i} misses sample {j} by {res_t[j, i] * 1e3:.3g} mm (closest "
+                       "placement of its chain)")  # fmt: skip
+    rows = np.flatnonzero(unreachable)
+    message[rows] = words[idx[rows, worst[rows]], worst[rows]]
     deepest = np.min(clear, axis=1)
     extra = 0.0 if staged else 2.0 * np.max(dn_upper - dn_lower, axis=1)
     hit = ~unreachable & (n_free <= 2 * k) & (deepest < clearance - (slack + extra))

@@ -24,6 +24,7 @@ from codesign.errors import ModelError
 from codesign.model import ContactGeometry
 from codesign.nlp import CodesignNLP, CodesignResult, ContactPatch, ContactSearchNLP
 from codesign.planning._chains import chain_reach, reach_screen
+from codesign.planning._stages import chunked_force_stage, rank_grasps, solve_from
 from codesign.planning._workspace import pad_workspaces
 from codesign.scenario import (
     STATUS_COLLISION,
@@ -38,7 +39,6 @@ from codesign.scenario import (
     ReachTask,
     body_boundary,
     enumerate_combinations,
-    force_stage,
     pad_radii,
     penetration_bounds,
     reach_solver,
@@ -420,32 +420,47 @@ class Planner:
         count["reach"] += len(tasks)
         return found
 
-    def _solve(self, comb, found: Placements, lo, hi, dn_lo, dn_hi, count, clock):
-        """Reachability verdict, then the NLP from the best placements."""
+    def verdict(self, comb, found: Placements, lo, hi, dn_lo, dn_hi):
+        """Reach and collision verdict of one combination's placements, before the NLP.
+
+        Parameters
+        ----------
+        comb : Combination
+        found : Placements
+            The reach search's placements of ``comb`` (reachable ones first).
+        lo, hi : ndarray (n_dims,)
+            Dimension bounds [m].
+        dn_lo, dn_hi : ndarray (k,)
+            Penetration ranges [m].
+
+        Returns
+        -------
+        tuple of (str, str) or int
+            ``(Unreachable | Collision, message)``; otherwise the number of
+            placements the NLP starts from (``attempts`` at most, ≥ 1).
+        """
         opt = self.options
         best = float(found.residual[0]) if found.residual.size else math.inf
         if not best <= opt.reach_tol:
-            return None, STATUS_UNREACHABLE, f"closest pad placement misses by {best * 1e3:.3g} mm"
+            return STATUS_UNREACHABLE, f"closest pad placement misses by {best * 1e3:.3g} mm"
         ok = found.residual <= opt.reach_tol
         n_free = int(np.sum(hi > lo)) + self.model.n_g  # penetrations: in the slack
         slack = opt.clearance_slack + (0.0 if opt.staged else 2.0 * float(np.max(np.ptp(
             [dn_lo, dn_hi], axis=0))))  # fmt: skip
         deepest = float(np.max(found.clearance[ok]))
         if n_free <= 2 * self.model.k and deepest < self.problem.clearance - slack:
-            return (
-                None,
-                STATUS_COLLISION,
-                (f"every placement has a link {-deepest * 1e3:.3g} mm inside the object"),
+            return STATUS_COLLISION, (
+                f"every placement has a link {-deepest * 1e3:.3g} mm inside the object"
             )
-        result = None
-        for a in range(min(opt.attempts, int(np.sum(ok)))):
-            start = time.perf_counter()
-            result = self.nlp.solve(replace(comb, dn=found.dn[a]), lo, hi, dims0=found.dims[a],
-                                    q_g0=found.q_g[a], staged=opt.staged)  # fmt: skip
-            clock["nlp"] += time.perf_counter() - start
-            count["solves"] += 1
-            if result.success:
-                break
+        return min(opt.attempts, int(np.sum(ok)))
+
+    def _solve(self, comb, found: Placements, lo, hi, dn_lo, dn_hi, count, clock):
+        """Reachability verdict, then the NLP from the best placements."""
+        out = self.verdict(comb, found, lo, hi, dn_lo, dn_hi)
+        if isinstance(out, tuple):
+            return None, *out
+        starts = (found.dn[:out], found.dims[:out], found.q_g[:out])
+        result = solve_from(self.nlp, comb, starts, lo, hi, self.options.staged, count, clock)
         return result, result.status, result.message
 
     def evaluate(self, scenario: ObjectScenario, candidates: Candidates, rows, *,
@@ -512,7 +527,7 @@ class Planner:
         return lo.reshape(rho.shape), hi.reshape(rho.shape)
 
     def _preselect(self, b, idx, lo, hi, radii, dn_lo, dn_hi, scenario):
-        """Mask and reasons of the geometric and friction-cone pre-selection."""
+        """Mask and reasons of the geometric pre-selection (pad distances, pad workspaces)."""
         m = idx.shape[0]
         kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
         ranges = self._distance_ranges(lo, hi)
@@ -538,13 +553,6 @@ class Planner:
             bad = kept & np.any(miss, axis=1)
             kept &= ~bad
             reasons[bad] = "a pad cannot reach its contact (sampled pad workspace)"
-        rows = np.flatnonzero(kept)
-        if rows.size:
-            sel = forces.preselect(b.points[idx[rows]], b.normals[idx[rows]],
-                                   self.problem.friction_cone(), scenario.body_wrench(),
-                                   f_min=self.problem.f_min)  # fmt: skip
-            kept[rows] = sel.feasible
-            reasons[rows] = np.array(sel.reasons, dtype=object)
         return kept, reasons
 
     def plan(self, scenario: ObjectScenario, dims, free=(), free_bounds=None) -> PlanResult:
@@ -587,7 +595,7 @@ class Planner:
                 grasps += self._slide(scenario, seed, c.dims_lower, c.dims_upper, c.outline,
                                       count, clock)  # fmt: skip
         t_cont = time.perf_counter() - start
-        ranking = tuple(sorted(grasps, key=lambda g: g.total_force))
+        ranking = rank_grasps(grasps, c.order, opt.bound_tol)
         best = ranking[0] if ranking else None
         sampling, preselect, force_time = c.timings
         return PlanResult(
@@ -601,11 +609,26 @@ class Planner:
                                 t_cont, time.perf_counter() - t_all),
         )  # fmt: skip
 
-    def candidates(self, scenario: ObjectScenario, dims, free=(), free_bounds=None) -> Candidates:
+    def candidates(self, scenario: ObjectScenario, dims, free=(), free_bounds=None, *,
+                   stage=None) -> Candidates:  # fmt: skip
         """Sampling, pre-selection and force stage of Algorithm 6.2 (no NLP).
 
         Same arguments as :meth:`plan`; the samples and the pre-selection are the
-        planner's options.
+        planner's options. ``stage`` is ``run`` of :func:`chunked_force_stage`
+        (e.g. the force stage on a process pool); default in this process.
+
+        Notes
+        -----
+        The friction-cone pre-selection (:func:`codesign.forces.preselect`: can
+        forces in the cones with ``f_n ≥ f_min`` balance the load?) is the force
+        stage's own first certificate, the same test on the same data: the force
+        stage tries its QP first and proves the rows it cannot solve infeasible by
+        that test's LP (or closed form for two contacts). So a pre-selecting plan
+        force-stages the rows the geometric tests keep and records those the
+        cone certificate rejects as ``Preselect_Rejected`` (reason
+        :data:`codesign.forces.REASON_CONES`) — the verdicts of testing first,
+        without the LP for the rows the QP solves (most of them; the LP costs
+        about five times the QP per row).
         """
         opt, model, problem = self.options, self.model, self.problem
         lo, hi = self.bounds(dims, free, free_bounds)
@@ -614,26 +637,36 @@ class Planner:
         combos = enumerate_combinations(b, model.k, ordered=opt.ordered)
         idx, m = combos.indices, len(combos)
         radii = pad_radii(model, 0.5 * (lo + hi))
-        dn_lo, dn_hi = self._bounds_for(b.rho[idx], radii)
+        pads = np.arange(model.k)
+        n_b = len(b.rho)  # penetration ranges per (sample, pad), then per row
+        dn_lo, dn_hi = self._bounds_for(np.broadcast_to(np.asarray(b.rho)[:, None], (n_b, model.k)),
+                                        radii)  # fmt: skip
+        dn_lo, dn_hi = dn_lo[idx, pads], dn_hi[idx, pads]
         t_sampling = time.perf_counter() - start
         status = np.full(m, STATUS_SKIPPED, dtype=object)
         message = np.full(m, "", dtype=object)
         kept, reasons = np.ones(m, dtype=bool), np.full(m, "feasible", dtype=object)
         start = time.perf_counter()
         screen = self._screen(scenario, b, outline, idx, lo, hi, dn_lo, dn_hi)  # chains' reach
-        t_pre = time.perf_counter() - start
+        cones = opt.preselect and m and problem.f_min <= problem.f_max  # else: say f_min > f_max
         if screen is not None and opt.preselect:  # the reach table pre-selects too
             kept = screen.passed.copy()
-        if opt.preselect and m and problem.f_min <= problem.f_max:  # else: say f_min > f_max
-            start = time.perf_counter()
+        if cones:
             rows = np.flatnonzero(kept)
             kept[rows], reasons[rows] = self._preselect(b, idx[rows], lo, hi, radii, dn_lo[rows],
                                                         dn_hi[rows], scenario)  # fmt: skip
-            t_pre += time.perf_counter() - start
-        status[~kept], message[~kept] = STATUS_PRESELECT, reasons[~kept]
+        t_pre = time.perf_counter() - start
         start = time.perf_counter()
-        fs = force_stage(b, CombinationSet(idx, kept, tuple(reasons)), scenario, problem, radii)
+        fs = chunked_force_stage(b, CombinationSet(idx, kept, tuple(reasons)), scenario, problem,
+                                 radii, run=stage)  # fmt: skip
         t_force = time.perf_counter() - start
+        if cones:  # the friction-cone test: the force stage's own certificate (Notes)
+            out = np.flatnonzero(kept & (np.asarray(fs.reason) == forces.REASON_CONES))
+            kept[out], reasons[out] = False, forces.REASON_CONES
+            fs_status = np.array(fs.status, dtype=object)
+            fs_status[out] = STATUS_PRESELECT
+            fs = replace(fs, status=frozen(fs_status, str))
+        status[~kept], message[~kept] = STATUS_PRESELECT, reasons[~kept]
         bad = kept & ~fs.feasible
         status[bad], message[bad] = STATUS_FORCE, fs.reason[bad]
         passed = np.ones(m, dtype=bool) if screen is None else screen.passed

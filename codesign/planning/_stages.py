@@ -1,0 +1,156 @@
+"""Stages the planners share: the chunked force stage, the NLP from given reach
+placements and the ranking of grasps (private; used by
+:class:`~codesign.planning.Planner` and :func:`~codesign.planning.exhaustive_plan`).
+
+:func:`chunked_force_stage` cuts the force stage into pieces of
+:data:`FORCE_CHUNK` rows (its LP certificates cost more than linearly in the
+rows of one call) that can run on a process pool; :func:`solve_from` is the NLP
+of one combination from given starts, the same in this process and in a
+worker; :func:`rank_grasps` breaks near-ties of ``Σ|F|²`` by the search order,
+so that the exhaustive and the pruned search select the same grasp.
+
+Import convention::
+
+    import codesign as cds
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from codesign._util import frozen
+from codesign.nlp import CodesignNLP, CodesignResult
+from codesign.scenario import (
+    STATUS_PRESELECT,
+    CombinationSet,
+    ForceStage,
+    ObjectScenario,
+    force_stage,
+)
+
+__all__ = ["FORCE_CHUNK", "chunked_force_stage", "rank_grasps", "solve_from"]
+
+
+def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
+               clock=None) -> CodesignResult:  # fmt: skip
+    """The NLP of one combination from its reach placements, one start after the other.
+
+    Parameters
+    ----------
+    nlp : CodesignNLP
+    comb : Combination
+    starts : tuple of ndarray
+        ``(dn (a, k) [m], dims (a, n_dims) [m], q_g (a, n_g) [rad or m])``, the
+        placements in the order to try (``a`` ≥ 1).
+    lo, hi : ndarray (n_dims,)
+        Dimension bounds [m].
+    staged : bool
+        :attr:`PlanOptions.staged`.
+    count, clock : dict, optional
+        ``solves`` and ``nlp`` [s] accumulated.
+
+    Returns
+    -------
+    CodesignResult
+        The first successful attempt, or the last one.
+    """
+    dn, dims, q_g = (np.asarray(v, dtype=float) for v in starts)
+    if not len(dn):
+        raise ValueError("solve_from: needs at least one start")
+    result = None
+    for a in range(len(dn)):
+        start = time.perf_counter()
+        result = nlp.solve(replace(comb, dn=dn[a]), lo, hi, dims0=dims[a], q_g0=q_g[a],
+                           staged=staged)  # fmt: skip
+        if clock is not None:
+            clock["nlp"] += time.perf_counter() - start
+        if count is not None:
+            count["solves"] += 1
+        if result.success:
+            break
+    return result
+
+
+def rank_grasps(grasps, order, tol: float) -> tuple:
+    """The grasps by ascending ``Σ|F|²``, the best first; near-ties go to the search order.
+
+    The best grasp is, among those within ``tol`` (relative) of the least
+    ``Σ|F|²``, the one whose combination comes first in ``order`` (ascending
+    force bound): the pruned search stops at it, so an exhaustive search that
+    ranks this way selects the same grasp when several are equally light (the
+    three-finger cube has dozens within 1e-8 N² of each other). Continuous-mode
+    grasps (combination -1) come after the discrete ones in such a tie.
+
+    Parameters
+    ----------
+    grasps : iterable of PlanGrasp
+    order : ndarray of int
+        Rows in search order.
+    tol : float
+        Relative tolerance [-] (:attr:`PlanOptions.bound_tol`).
+    """
+    ranking = sorted(grasps, key=lambda g: g.total_force)
+    if len(ranking) < 2:
+        return tuple(ranking)
+    where = {int(j): i for i, j in enumerate(np.asarray(order, dtype=int))}
+    least = ranking[0].total_force
+    tied = [g for g in ranking if g.total_force <= least * (1 + tol) + 1e-300]
+    best = min(tied, key=lambda g: (where.get(g.combination, math.inf), g.total_force))
+    return (best, *[g for g in ranking if g is not best])
+
+
+FORCE_CHUNK = 2000
+"""Rows per force-stage call: the LP certificates of larger batches cost more than linearly."""
+
+
+def chunked_force_stage(boundary, combos: CombinationSet, scenario: ObjectScenario, problem,
+                        radii, chunk: int | None = None, run=None) -> ForceStage:  # fmt: skip
+    """:func:`~codesign.scenario.force_stage` of the kept rows, ``chunk`` rows per call.
+
+    Parameters
+    ----------
+    boundary, combos, scenario, problem, radii
+        As :func:`~codesign.scenario.force_stage`.
+    chunk : int, optional
+        Rows per call; default :data:`FORCE_CHUNK`.
+    run : callable, optional
+        ``run(pieces) -> list of ForceStage``: solves the pieces, each a
+        ``CombinationSet`` of kept rows, e.g. on a process pool; default one
+        after the other in this process.
+
+    Returns
+    -------
+    ForceStage
+        Over every row of ``combos``; the rows not kept are ``Preselect_Rejected``
+        with their reasons, as :func:`~codesign.scenario.force_stage` gives them.
+    """
+    chunk = FORCE_CHUNK if chunk is None else chunk
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise ValueError(f"chunked_force_stage: chunk must be an integer >= 1, got {chunk!r}")
+    idx = np.asarray(combos.indices)
+    m, k = idx.shape
+    todo = np.flatnonzero(combos.kept)
+    parts = [todo[i : i + chunk] for i in range(0, todo.size, chunk)]
+    pieces = [CombinationSet(idx[r], np.ones(r.size, dtype=bool), ("feasible",) * r.size)
+              for r in parts]  # fmt: skip
+    if run is None:
+        stages = [force_stage(boundary, piece, scenario, problem, radii) for piece in pieces]
+    else:
+        stages = list(run(pieces))
+    shapes = {"f_n": (k,), "f_t": (k,), "forces": (k, 2), "objective": (), "dn": (k,),
+              "slopes": (k,), "pad_centres": (k, 2), "approach": (k, 2)}  # fmt: skip
+    out = {name: np.full((m, *shape), np.nan) for name, shape in shapes.items()}
+    status = np.full(m, STATUS_PRESELECT, dtype=object)
+    reason = np.array(combos.reasons, dtype=object).reshape(m)
+    feasible = np.zeros(m, dtype=bool)
+    for r, st in zip(parts, stages, strict=True):
+        feasible[r], status[r], reason[r] = st.feasible, st.status, st.reason
+        for name in shapes:
+            out[name][r] = getattr(st, name)
+    return ForceStage(frozen(feasible, bool), frozen(status, str), frozen(reason, str),
+                      **{name: frozen(v) for name, v in out.items()},
+                      mu_eff=problem.friction_cone())  # fmt: skip
