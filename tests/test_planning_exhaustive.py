@@ -4,7 +4,8 @@ The reference is case E, :func:`codesign.planning.exhaustive_plan`: every ordere
 triple through the force stage, the reach search and the NLP, none pruned. The
 pruned searches of :class:`~codesign.planning.Planner` (case F: pre-selection and
 the force bound; case G: first feasible) must agree with it, at a reduced number
-of boundary samples so that E stays cheap.
+of boundary samples so that E stays cheap. Case E on a pool of two workers (the
+benchmark's) must give the in-process E's verdicts row by row.
 """
 
 from __future__ import annotations
@@ -16,11 +17,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from codesign import forces
 from codesign import study as study_io
 from codesign.app.compose import plan_options, synthesis_spec
 from codesign.objects import ExcludedSamplesWarning
-from codesign.planning import Planner, exhaustive_plan
-from codesign.synthesis import solvers_for
+from codesign.parallel import make_executor
+from codesign.planning import PlanGrasp, Planner, _exhaustive, _stages, exhaustive_plan
+from codesign.planning._stages import chunked_force_stage, rank_grasps
+from codesign.scenario import CombinationSet, force_stage
+from codesign.synthesis import build_solvers, solvers_for
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "table1_three_finger.toml"
 SAMPLES = 6  # 120 ordered triples; none on a corner of the square (corners: 2·4 | N)
@@ -36,11 +41,11 @@ def table1():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExcludedSamplesWarning)  # the outline's corners
         exhaustive = exhaustive_plan(solvers.nlp, spec.scenarios[0], dims, options=options)
-    return solvers.nlp, spec.scenarios[0], dims, options, exhaustive
+    return solvers.nlp, spec.scenarios[0], dims, options, exhaustive, spec
 
 
 def test_case_e_solves_every_force_feasible_reachable_triple_and_prunes_none(table1):
-    _, _, _, _, e = table1
+    _, _, _, _, e, _ = table1
     assert len(e.combinations) == SAMPLES * (SAMPLES - 1) * (SAMPLES - 2)
     assert e.success
     assert not np.any(np.isin(e.status, ["Pruned_By_Bound", "Not_Evaluated"]))
@@ -51,7 +56,7 @@ def test_case_e_solves_every_force_feasible_reachable_triple_and_prunes_none(tab
 
 
 def test_case_f_preselected_and_pruned_finds_the_exhaustive_best_grasp(table1):
-    nlp, scenario, dims, options, e = table1
+    nlp, scenario, dims, options, e, _ = table1
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExcludedSamplesWarning)
         f = Planner(nlp, replace(options, preselect=True)).plan(scenario, dims)
@@ -66,7 +71,7 @@ def test_case_f_preselected_and_pruned_finds_the_exhaustive_best_grasp(table1):
 
 
 def test_case_g_first_feasible_grasp_is_one_the_exhaustive_search_verified(table1):
-    nlp, scenario, dims, options, e = table1
+    nlp, scenario, dims, options, e, _ = table1
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExcludedSamplesWarning)
         g = Planner(nlp, replace(options, first_feasible=True)).plan(scenario, dims)
@@ -74,3 +79,77 @@ def test_case_g_first_feasible_grasp_is_one_the_exhaustive_search_verified(table
     row = g.best.combination
     assert np.isfinite(e.total_force[row])
     assert g.best.total_force >= e.best.total_force * (1 - 1e-6)
+
+
+def test_case_e_on_two_workers_gives_the_in_process_verdicts_and_best_grasp(table1, monkeypatch):
+    # the workers get each triple's reach placements with it: the same NLP starts.
+    # 5 samples (60 triples, 4 reach the NLP, 3 verify), one triple per NLP unit and
+    # 16 rows per force-stage unit so that both workers share both stages
+    nlp, scenario, dims, options, _, spec = table1
+    options = replace(options, samples=5)
+    monkeypatch.setattr(_exhaustive, "NLP_CHUNK", 1)
+    monkeypatch.setattr(_stages, "FORCE_CHUNK", 16)
+    with warnings.catch_warnings(), make_executor(2) as pool:
+        warnings.simplefilter("ignore", ExcludedSamplesWarning)
+        e = exhaustive_plan(nlp, scenario, dims, options=options)
+        p = exhaustive_plan(nlp, scenario, dims, options=options, executor=pool,
+                            setup=build_solvers, setup_args=(spec,))  # fmt: skip
+    assert len(e.ranking) > 1
+    np.testing.assert_array_equal(p.status, e.status)
+    np.testing.assert_array_equal(p.message, e.message)
+    np.testing.assert_array_equal(p.force_bound, e.force_bound)
+    np.testing.assert_allclose(p.total_force, e.total_force, rtol=1e-9)
+    assert p.n_solves == e.n_solves
+    assert p.best.combination == e.best.combination
+
+
+def test_exhaustive_plan_on_an_executor_needs_a_setup_that_builds_the_nlp(table1):
+    nlp, scenario, dims, options, _, _ = table1
+    with make_executor(1) as serial, pytest.raises(ValueError, match="setup"):
+        exhaustive_plan(nlp, scenario, dims, options=options, executor=serial)
+
+
+def test_cone_certificate_rejects_exactly_what_the_cone_preselection_rejects(table1):
+    # F tests the friction cones through the force stage's certificate: the same
+    # rows as codesign.forces.preselect on every row the reach table keeps
+    nlp, scenario, dims, options, _, _ = table1
+    planner = Planner(nlp, replace(options, samples=12, preselect=True))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExcludedSamplesWarning)
+        c = planner.candidates(scenario, dims)
+    reached = ~np.isin(c.status, ["Unreachable", "Collision"])
+    b, idx = c.boundary, c.indices[reached]
+    sel = forces.preselect(b.points[idx], b.normals[idx], nlp.problem.friction_cone(),
+                           scenario.body_wrench(), f_min=nlp.problem.f_min)  # fmt: skip
+    rejected = c.status[reached] == "Preselect_Rejected"
+    assert rejected.any() and not rejected.all()
+    np.testing.assert_array_equal(rejected, ~np.asarray(sel.feasible))
+
+
+def test_force_stage_in_chunks_equals_the_force_stage_in_one_call(table1):
+    nlp, scenario, _, _, e, _ = table1
+    planner = Planner(nlp)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExcludedSamplesWarning)
+        b, _ = planner._boundary(scenario, SAMPLES)
+    idx = np.asarray(e.combinations)
+    kept = np.arange(len(idx)) % 5 != 0  # some rows rejected beforehand
+    combos = CombinationSet(idx, kept, tuple("feasible" if k else "rejected" for k in kept))
+    radii = np.full(3, 0.01)
+    whole = force_stage(b, combos, scenario, nlp.problem, radii)
+    parts = chunked_force_stage(b, combos, scenario, nlp.problem, radii, chunk=7)
+    for name in ("feasible", "status", "reason", "objective", "f_n", "f_t", "dn", "slopes"):
+        np.testing.assert_array_equal(getattr(parts, name), getattr(whole, name), err_msg=name)
+
+
+def _grasp(row, force):
+    return PlanGrasp(row, np.zeros(3), None, force, force, None)
+
+
+def test_near_tied_grasps_go_to_the_first_in_search_order_and_clear_winners_stay_first():
+    order = np.array([4, 2, 9, 7])
+    tied = [_grasp(9, 60.0), _grasp(2, 60.0 + 1e-7), _grasp(7, 61.0)]
+    assert [g.combination for g in rank_grasps(tied, order, 1e-6)] == [2, 9, 7]
+    clear = [_grasp(9, 59.0), _grasp(2, 60.0), _grasp(7, 61.0)]
+    assert [g.combination for g in rank_grasps(clear, order, 1e-6)] == [9, 2, 7]
+    assert rank_grasps([], order, 1e-6) == ()

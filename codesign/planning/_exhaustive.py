@@ -7,23 +7,37 @@ does not stop early. It is the reference the pruned searches of
 :class:`~codesign.planning.Planner` must agree with (case F: pre-selection and
 the bound give the same best grasp), and it is as slow as the seed's 735 s
 suggests: its cost is the NLP solve time times the number of combinations that
-reach the NLP.
+reach the NLP, divided by the workers.
+
+On an executor (:func:`codesign.parallel.make_executor`) the force stage runs
+on the workers in pieces of :data:`~codesign.planning._stages.FORCE_CHUNK`
+rows, and so do the NLPs, :data:`NLP_CHUNK` combinations per unit. The reach
+search stays in this process (for pads on independent chains it is the
+(sample, pad) table the screen has already built): each NLP unit carries its
+combinations' reach placements, the NLP's starts, so a worker's verdict is the
+one this process would give — the NLP's verdict depends on its start, and a
+worker that searched the placements again from other starts (its own reach
+cache, other penetration starts) was seen to disagree with it.
 
 Import convention::
 
     import codesign as cds
-    plan_e = cds.planning.exhaustive_plan(nlp, scenario, dims)
+    plan_e = cds.planning.exhaustive_plan(nlp, scenario, dims)            # in this process
+    with cds.parallel.make_executor(2) as pool:                            # on 2 workers
+        plan_e = cds.planning.exhaustive_plan(
+            nlp, scenario, dims, executor=pool,
+            setup=cds.synthesis.build_solvers, setup_args=(spec,))
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from codesign._util import frozen
-from codesign.nlp import CodesignNLP
+from codesign.nlp import CodesignNLP, CodesignResult
 from codesign.planning._planner import (
     PlanGrasp,
     Planner,
@@ -32,13 +46,93 @@ from codesign.planning._planner import (
     PlanTimings,
     _why,
 )
-from codesign.scenario import ObjectScenario, total_force
+from codesign.planning._stages import rank_grasps, solve_from
+from codesign.scenario import ObjectScenario, force_stage, pad_radii, total_force
 
-__all__ = ["exhaustive_plan"]
+__all__ = ["NLP_CHUNK", "NLPTask", "exhaustive_plan"]
+
+NLP_CHUNK = 8
+"""Combinations per NLP work unit (about a second of IPOPT each)."""
+
+
+@dataclass(frozen=True, eq=False)
+class NLPTask:
+    """One combination's NLP, with the starts this process found for it.
+
+    Parameters
+    ----------
+    row : int
+        Row in the plan's combinations.
+    comb : Combination
+        Contacts, object and loads (force-stage penetrations and slopes).
+    dn : ndarray (a, k)
+        Penetration starts [m], one row per attempt.
+    dims : ndarray (a, n_dims)
+        Dimension starts [m].
+    q_g : ndarray (a, n_g)
+        Joint starts [rad or m].
+    lower, upper : ndarray (n_dims,)
+        Dimension bounds [m].
+    staged : bool
+        :attr:`PlanOptions.staged`.
+    """
+
+    row: int
+    comb: object
+    dn: np.ndarray
+    dims: np.ndarray
+    q_g: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    staged: bool
+
+
+@dataclass(frozen=True, eq=False)
+class NLPOutcome:
+    """What a worker returns for one :class:`NLPTask`.
+
+    Parameters
+    ----------
+    row : int
+    result : CodesignResult
+        The NLP's first successful or last attempt.
+    solves : int
+        NLP solves done.
+    seconds : float
+        Their wall time in the worker [s].
+    """
+
+    row: int
+    result: CodesignResult
+    solves: int
+    seconds: float
+
+
+def _nlp_of(state) -> CodesignNLP:
+    """The worker state's NLP (a ``build_solvers`` result or the NLP itself)."""
+    return state if isinstance(state, CodesignNLP) else state.nlp
+
+
+def nlp_unit(state, tasks) -> list[NLPOutcome]:
+    """Work unit: the NLPs of ``tasks`` (list of :class:`NLPTask`) from their starts."""
+    nlp, out = _nlp_of(state), []
+    for t in tasks:
+        count, clock = {"solves": 0}, {"nlp": 0.0}
+        result = solve_from(nlp, t.comb, (t.dn, t.dims, t.q_g), t.lower, t.upper, t.staged,
+                            count, clock)  # fmt: skip
+        out.append(NLPOutcome(t.row, result, count["solves"], clock["nlp"]))
+    return out
+
+
+def force_unit(state, unit):
+    """Work unit: the force stage of ``(boundary, combos, scenario, pad radii [m])``."""
+    boundary, combos, scenario, radii = unit
+    return force_stage(boundary, combos, scenario, _nlp_of(state).problem, radii)
 
 
 def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), free_bounds=None,
-                    options: PlanOptions | None = None) -> PlanResult:  # fmt: skip
+                    options: PlanOptions | None = None, *, executor=None, setup=None,
+                    setup_args: tuple = ()) -> PlanResult:  # fmt: skip
     """Case E: solve every combination that the force stage and the reach search let through.
 
     Parameters
@@ -50,39 +144,68 @@ def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), f
     options : PlanOptions, optional
         Samples, attempts and tolerances; ``preselect``, ``first_feasible`` and
         ``mode`` are overridden (False, False, ``"discrete"``).
+    executor : codesign.parallel.Executor, optional
+        Runs the force stage and the NLPs (module notes); default: everything in
+        this process, through :meth:`Planner.evaluate`.
+    setup : callable, optional
+        With ``executor``: module-level function; ``setup(*setup_args)`` builds,
+        once per worker, ``nlp`` again (e.g. :func:`codesign.synthesis.build_solvers`
+        of the spec ``nlp`` came from: its result's ``.nlp``, or a
+        :class:`~codesign.nlp.CodesignNLP`).
+    setup_args : tuple
+        Its picklable arguments.
 
     Returns
     -------
     PlanResult
         ``status`` never says ``Pruned_By_Bound`` or ``Not_Evaluated`` for a
         force-feasible reachable combination: each has its NLP verdict, and
-        ``ranking`` holds every verified grasp.
+        ``ranking`` holds every verified grasp, the best first (near-ties to the
+        earliest in ascending force-bound order, as the pruned search selects;
+        :func:`~codesign.planning._stages.rank_grasps`). With an executor,
+        ``timings.nlp`` is the NLP time summed over the workers.
 
-    Notes
-    -----
-    It runs in this process: the NLP starts are the reach placements this
-    planner found (for pads on independent chains, its (sample, pad) table), and
-    the NLP's verdict depends on its start; a worker process that searched the
-    placements again from other starts was seen to disagree with it.
+    Raises
+    ------
+    ValueError
+        ``executor`` without ``setup``, or ``setup_args`` not a tuple.
     """
+    if executor is not None and setup is None:
+        raise ValueError("exhaustive_plan: an executor needs setup (and setup_args) that build "
+                         "the NLP in each worker")  # fmt: skip
+    if not isinstance(setup_args, tuple):
+        raise ValueError(f"exhaustive_plan: setup_args must be a tuple, got {setup_args!r}")
     opt = replace(options or PlanOptions(), preselect=False, first_feasible=False,
                   mode="discrete")  # fmt: skip
     t_all = time.perf_counter()
     planner = Planner(nlp, opt)
-    c = planner.candidates(scenario, dims, free, free_bounds)
+    stage = None
+    if executor is not None:
+        b, _ = planner._boundary(scenario, opt.samples)
+        lo, hi = planner.bounds(dims, free, free_bounds)
+        radii = pad_radii(planner.model, 0.5 * (lo + hi))
+
+        def stage(pieces):  # the force stage's pieces on the workers
+            units = [(b, piece, scenario, radii) for piece in pieces]
+            return executor.map_units(force_unit, units, setup=setup, setup_args=setup_args)
+
+    c = planner.candidates(scenario, dims, free, free_bounds, stage=stage)
     status, message = np.array(c.status, dtype=object), np.array(c.message, dtype=object)
     count, clock = {"reach": 0, "solves": 0}, {"reach": 0.0, "nlp": 0.0}
-    steps = list(planner.evaluate(scenario, c, c.order, count=count, clock=clock))
+    if executor is None:
+        steps = planner.evaluate(scenario, c, c.order, count=count, clock=clock)
+        done = [(s.row, s.result, s.status, s.message) for s in steps]
+    else:
+        done = _on_pool(planner, scenario, c, executor, setup, setup_args, count, clock)
     grasps, forces_found = [], np.full(len(c.indices), np.nan)
-    for s in steps:
-        status[s.row], message[s.row] = s.status, s.message
-        if s.result is not None and s.result.success:
-            g = PlanGrasp(s.row, frozen(c.boundary.s[c.indices[s.row]]),
-                          s.result.point.geometry, total_force(s.result),
-                          float(c.forces.objective[s.row]), s.result)  # fmt: skip
+    for row, result, st, msg in done:
+        status[row], message[row] = st, msg
+        if result is not None and result.success:
+            g = PlanGrasp(row, frozen(c.boundary.s[c.indices[row]]), result.point.geometry,
+                          total_force(result), float(c.forces.objective[row]), result)  # fmt: skip
             grasps.append(g)
-            forces_found[s.row] = g.total_force
-    ranking = tuple(sorted(grasps, key=lambda g: g.total_force))
+            forces_found[row] = g.total_force
+    ranking = rank_grasps(grasps, c.order, opt.bound_tol)
     best = ranking[0] if ranking else None
     sampling, pre, force_time = c.timings
     return PlanResult(
@@ -94,3 +217,28 @@ def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), f
         timings=PlanTimings(sampling, pre, force_time, clock["reach"], clock["nlp"], 0.0,
                             time.perf_counter() - t_all),
     )  # fmt: skip
+
+
+def _on_pool(planner, scenario, c, executor, setup, setup_args, count, clock) -> list:
+    """Reach verdicts here, the NLPs on ``executor``: ``(row, result, status, message)``."""
+    lo, hi, rows = c.dims_lower, c.dims_upper, np.asarray(c.order, dtype=int)
+    done, tasks = [], []
+    for first in range(0, rows.size, planner._block):
+        batch = rows[first : first + planner._block]
+        combs = [c.combination(scenario, int(j)) for j in batch]
+        places = planner._reach(combs, lo, hi, c.dn_lower[batch], c.dn_upper[batch], count,
+                                clock)  # fmt: skip
+        for j, comb, place in zip(batch, combs, places, strict=True):
+            out = planner.verdict(comb, place, lo, hi, c.dn_lower[j], c.dn_upper[j])
+            if isinstance(out, tuple):
+                done.append((int(j), None, *out))
+                continue
+            tasks.append(NLPTask(int(j), comb, place.dn[:out], place.dims[:out],
+                                 place.q_g[:out], lo, hi, planner.options.staged))  # fmt: skip
+    units = [tasks[i : i + NLP_CHUNK] for i in range(0, len(tasks), NLP_CHUNK)]
+    for outcomes in executor.map_units(nlp_unit, units, setup=setup, setup_args=setup_args):
+        for o in outcomes:
+            count["solves"] += o.solves
+            clock["nlp"] += o.seconds
+            done.append((o.row, o.result, o.result.status, o.result.message))
+    return done
