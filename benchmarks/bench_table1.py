@@ -2,25 +2,28 @@
 
 Run with ``python -m benchmarks table1``. On ``studies/table1_three_finger.toml``
 (three 2R fingers, a 150 mm square of 1 kg, 54 boundary samples, so
-54·53·52 = 148,824 ordered triples) it runs, one after the other in one process:
+54·53·52 = 148,824 ordered triples) it runs, one after the other:
 
-- E: no pre-selection — every triple through the force stage and the reach
-  screen, the NLP in ascending force-bound order until the bound reaches the best
-  verified grasp (the exhaustive search's answer: the bound is a lower bound of
-  the NLP's objective). The truly exhaustive search
-  (:func:`codesign.planning.exhaustive_plan`, every triple that passes the force
-  stage and the reach screen solved) is not run at 54 samples: the benchmark
-  prints how many triples would reach the NLP and the time that bounds it
-  (per-NLP time × count / workers);
-- F: pre-selection (the chains' reach table, then the friction cones) and the bound;
+- E: the truly exhaustive search (:func:`codesign.planning.exhaustive_plan`) on
+  :data:`WORKERS` worker processes: every triple through the force stage (on
+  the workers) and the reach screen, every triple that passes both through the
+  stability NLP (on the workers, each from the reach placements this process
+  found), none pruned;
+- F: pre-selection (the chains' reach table, then the friction cones) and the
+  force bound, in this process;
 - G: F stopped at the first feasible grasp;
 - H, I: continuous contact positions started from the discrete search without /
   with pre-selection.
 
-For each case it prints the wall time, the triples at each stage (enumerated,
-after the force stage, after the reach screen, reaching the NLP, feasible), the
-best grasp and its ``Σ|F_i|²``, and the ratios F/E and G/F beside the seed's
-0.068 % and 19.6 %. It asserts nothing about time (CI never runs it).
+Each case but E starts from a new :class:`~codesign.planning.Planner` (cold
+reach tables; the NLP is built once, as online). For each case it prints the
+wall time, the triples at each stage (enumerated, after the force stage, after
+the reach screen, reaching the NLP, feasible), the NLP solves, the best grasp
+and its ``Σ|F_i|²``, the time of each stage, then the ratios F/E and G/F beside
+the seed's 0.068 % and 19.6 %, whether E and F select the same triple, what
+bounds E's time (NLP triples × time per solve / workers) and the load average
+before and after (the machine may be shared). It asserts nothing about time
+(CI never runs it).
 
 Import convention::
 
@@ -40,8 +43,9 @@ import numpy as np
 from codesign import study as study_io
 from codesign.app.compose import plan_options, synthesis_spec
 from codesign.objects import ExcludedSamplesWarning
-from codesign.planning import Planner
-from codesign.synthesis import solvers_for
+from codesign.parallel import make_executor
+from codesign.planning import Planner, exhaustive_plan
+from codesign.synthesis import build_solvers, solvers_for
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "table1_three_finger.toml"
 SEED = {"E": 734.59, "F": 0.51, "G": 0.10, "H": 4757.0, "I": 84.50}  # [s], Table 1
@@ -64,62 +68,73 @@ def _stages(plan) -> dict[str, int]:
     }
 
 
+def _row(name: str, seconds: float, plan) -> None:
+    """Print one case."""
+    st = _stages(plan)
+    force = plan.best.total_force if plan.best else float("nan")
+    where = plan.combinations[plan.best.combination].tolist() if plan.best else "-"
+    if plan.best is not None and plan.best.combination < 0:
+        where = f"s = {np.round(plan.best.s, 4).tolist()}"
+    print(f"{name:4s} {seconds:9.2f} {SEED[name]:9.2f} {st['enumerated']:10d}"
+          f" {st['force stage']:7d} {st['reach']:6d} {st['NLP']:5d} {st['feasible']:5d}"
+          f" {plan.n_solves:6d} {force:12.8f}  {where}", flush=True)  # fmt: skip
+    t = plan.timings
+    print(f"     stages [s]: sampling {t.sampling:.2f}, pre-selection + reach table"
+          f" {t.preselect:.2f}, force stage {t.force_stage:.2f}, reach {t.reach:.2f},"
+          f" NLP {t.nlp:.2f}{' (summed over the workers)' if name == 'E' else ''},"
+          f" continuous {t.continuous:.2f}", flush=True)  # fmt: skip
+
+
 def main() -> None:
     """Print the measurements."""
     warnings.simplefilter("ignore", ExcludedSamplesWarning)  # the outline's corners
+    load_before = os.getloadavg()
     study = study_io.load(STUDY)
     spec = synthesis_spec(study)
     start = time.perf_counter()
     solvers = solvers_for(spec)
-    print(f"build NLP {time.perf_counter() - start:.2f} s; load average {os.getloadavg()}")
+    print(f"build NLP {time.perf_counter() - start:.2f} s; load average {load_before}")
     scenario = spec.scenarios[0]
     dims = np.array([d.nominal for d in study.gripper.dimensions])
     base = replace(plan_options(study), first_feasible=False, mode="discrete")
     cases = {
-        "E": replace(base, preselect=False),
         "F": replace(base, preselect=True),
         "G": replace(base, preselect=True, first_feasible=True),
         "H": replace(base, preselect=False, mode="continuous", multistart=2),
         "I": replace(base, preselect=True, mode="continuous", multistart=2),
     }
     Planner(solvers.nlp, replace(base, samples=6)).plan(scenario, dims)  # warm-up
-    head = (
-        f"{'case':4s} {'time [s]':>9s} {'seed [s]':>9s} {'enumerated':>10s} {'force':>7s}"
-        f" {'reach':>6s} {'NLP':>4s} {'feas.':>5s} {'solves':>6s} {'sum|F|^2':>9s}  best s"
-    )
-    print(head)
+    print(f"{'case':4s} {'time [s]':>9s} {'seed [s]':>9s} {'enumerated':>10s} {'force':>7s}"
+          f" {'reach':>6s} {'NLP':>5s} {'feas.':>5s} {'solves':>6s} {'sum|F|^2':>12s}"
+          "  best triple")  # fmt: skip
     plans, times = {}, {}
+    with make_executor(WORKERS) as pool:
+        start = time.perf_counter()  # includes starting the workers and their NLPs
+        plans["E"] = exhaustive_plan(solvers.nlp, scenario, dims, options=base, executor=pool,
+                                     setup=build_solvers, setup_args=(spec,))  # fmt: skip
+        times["E"] = time.perf_counter() - start
+    _row("E", times["E"], plans["E"])
     for name, options in cases.items():
         start = time.perf_counter()
-        plan = Planner(solvers.nlp, options).plan(scenario, dims)
-        times[name], plans[name] = time.perf_counter() - start, plan
-        st = _stages(plan)
-        force = plan.best.total_force if plan.best else float("nan")
-        where = np.round(plan.best.s, 4).tolist() if plan.best else "-"
-        print(f"{name:4s} {times[name]:9.2f} {SEED[name]:9.2f} {st['enumerated']:10d}"
-              f" {st['force stage']:7d} {st['reach']:6d} {st['NLP']:4d} {st['feasible']:5d}"
-              f" {plan.n_solves:6d} {force:9.4f}  {where}", flush=True)  # fmt: skip
-        t = plan.timings
-        print(f"     stages [s]: sampling {t.sampling:.2f}, pre-selection + reach table"
-              f" {t.preselect:.2f}, force stage {t.force_stage:.2f}, reach {t.reach:.2f},"
-              f" NLP {t.nlp:.2f}, continuous {t.continuous:.2f}", flush=True)  # fmt: skip
+        plans[name] = Planner(solvers.nlp, options).plan(scenario, dims)
+        times[name] = time.perf_counter() - start
+        _row(name, times[name], plans[name])
     e, f = plans["E"], plans["F"]
     same = (e.best is not None and f.best is not None
             and np.array_equal(e.combinations[e.best.combination],
                                f.combinations[f.best.combination]))  # fmt: skip
-    print(f"F / E = {100 * times['F'] / times['E']:.3f} % (seed 0.068 %), same best grasp: {same}")
+    gap = abs(e.best.total_force - f.best.total_force) if same else float("nan")
+    print(f"F / E = {100 * times['F'] / times['E']:.3f} % (seed 0.068 %); E and F select the"
+          f" same triple: {same} (|Δ Σ|F|²| = {gap:.2e} N²)")  # fmt: skip
     print(f"G / F = {100 * times['G'] / times['F']:.1f} % (seed 19.6 %)")
-    n_exhaustive = _stages(e)["reach"]
-    solves = sum(p.n_solves for p in plans.values() if p.mode == "discrete")
-    per_nlp = sum(p.timings.nlp for p in plans.values() if p.mode == "discrete") / max(solves, 1)
-    bound = n_exhaustive * per_nlp / WORKERS
-    print(f"truly exhaustive E: {n_exhaustive} triples pass the force stage and the reach screen"
-          f" and would each need an NLP solve; at {per_nlp:.2f} s per solve (mean of the"
-          f" discrete cases) on {WORKERS} workers that is >= {bound:.0f} s, on top of E's"
-          f" cheap stages ({e.timings.sampling + e.timings.preselect + e.timings.force_stage:.1f}"
-          f" s, the force stage of all {len(e.combinations)} triples"
-          f" {e.timings.force_stage:.1f} s)")  # fmt: skip
-    print(f"load average after: {os.getloadavg()}")
+    n_nlp = _stages(e)["NLP"]
+    per = e.timings.nlp / max(e.n_solves, 1)
+    ties = int(np.sum(np.asarray(e.total_force) <= e.best.total_force * (1 + base.bound_tol)))
+    print(f"E: {n_nlp} triples reach the NLP ({e.n_solves} solves, {per:.3f} s each in the"
+          f" workers); the NLP alone takes >= {n_nlp} x {e.timings.nlp / max(n_nlp, 1):.3f} s"
+          f" / {WORKERS} workers = {e.timings.nlp / WORKERS:.0f} s of E's {times['E']:.0f} s;"
+          f" {ties} verified triples lie within bound_tol of the best")  # fmt: skip
+    print(f"load average before {load_before}, after {os.getloadavg()}")
 
 
 if __name__ == "__main__":
