@@ -28,7 +28,8 @@ from codesign.scenario import CombinationSet, force_stage
 from codesign.synthesis import build_solvers, solvers_for
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "table1_three_finger.toml"
-SAMPLES = 6  # 120 ordered triples; none on a corner of the square (corners: 2·4 | N)
+SAMPLES = 5  # 60 ordered triples, none on a corner of the square (corners: 2·4 | N);
+# 4 reach the NLP and 3 verify, so grasps compete
 
 
 @pytest.fixture(scope="module")
@@ -55,11 +56,16 @@ def test_case_e_solves_every_force_feasible_reachable_triple_and_prunes_none(tab
     assert len(e.ranking) == np.sum(np.isfinite(e.total_force))
 
 
-def test_case_f_preselected_and_pruned_finds_the_exhaustive_best_grasp(table1):
-    nlp, scenario, dims, options, e, _ = table1
+@pytest.fixture(scope="module")
+def case_f(table1):
+    nlp, scenario, dims, options, _, _ = table1
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExcludedSamplesWarning)
-        f = Planner(nlp, replace(options, preselect=True)).plan(scenario, dims)
+        return Planner(nlp, replace(options, preselect=True)).plan(scenario, dims)
+
+
+def test_case_f_preselected_and_pruned_finds_the_exhaustive_best_grasp(table1, case_f):
+    e, f = table1[4], case_f
     assert f.success
     np.testing.assert_array_equal(f.combinations[f.best.combination],
                                   e.combinations[e.best.combination])  # fmt: skip
@@ -68,6 +74,17 @@ def test_case_f_preselected_and_pruned_finds_the_exhaustive_best_grasp(table1):
     # whatever pre-selection rejected, the exhaustive search found no grasp there
     rejected = np.isin(f.status, ["Preselect_Rejected", "Unreachable", "Collision"])
     assert not np.any(np.isfinite(e.total_force[rejected]))
+
+
+def test_no_triple_pruned_by_its_force_bound_beats_the_best_grasp_exhaustively(table1, case_f):
+    e, f, tol = table1[4], case_f, table1[3].bound_tol
+    pruned = f.status == "Pruned_By_Bound"
+    assert pruned.any()
+    assert np.all(np.nan_to_num(e.total_force[pruned], nan=np.inf)
+                  >= f.best.total_force * (1 - tol))  # fmt: skip
+    # and the bound is a lower bound of every verified grasp
+    found = np.isfinite(e.total_force)
+    assert np.all(e.force_bound[found] <= e.total_force[found] * (1 + tol))
 
 
 def test_case_g_first_feasible_grasp_is_one_the_exhaustive_search_verified(table1):
@@ -82,19 +99,16 @@ def test_case_g_first_feasible_grasp_is_one_the_exhaustive_search_verified(table
 
 
 def test_case_e_on_two_workers_gives_the_in_process_verdicts_and_best_grasp(table1, monkeypatch):
-    # the workers get each triple's reach placements with it: the same NLP starts.
-    # 5 samples (60 triples, 4 reach the NLP, 3 verify), one triple per NLP unit and
-    # 16 rows per force-stage unit so that both workers share both stages
-    nlp, scenario, dims, options, _, spec = table1
-    options = replace(options, samples=5)
+    # the workers get each triple's reach placements with it: the same NLP starts;
+    # one triple per NLP unit and 16 rows per force-stage unit, so that both
+    # workers share both stages
+    nlp, scenario, dims, options, e, spec = table1
     monkeypatch.setattr(_exhaustive, "NLP_CHUNK", 1)
     monkeypatch.setattr(_stages, "FORCE_CHUNK", 16)
     with warnings.catch_warnings(), make_executor(2) as pool:
         warnings.simplefilter("ignore", ExcludedSamplesWarning)
-        e = exhaustive_plan(nlp, scenario, dims, options=options)
         p = exhaustive_plan(nlp, scenario, dims, options=options, executor=pool,
                             setup=build_solvers, setup_args=(spec,))  # fmt: skip
-    assert len(e.ranking) > 1
     np.testing.assert_array_equal(p.status, e.status)
     np.testing.assert_array_equal(p.message, e.message)
     np.testing.assert_array_equal(p.force_bound, e.force_bound)

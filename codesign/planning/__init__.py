@@ -16,7 +16,10 @@ Search options (seed 003):
   needs (its sampled reachable set, widened the same way; with every dimension
   fixed this rejects what the reach search would find unreachable, in a
   fraction of its time), and the load must be balanceable inside the friction
-  cones (:func:`codesign.forces.preselect`);
+  cones (:func:`codesign.forces.preselect`'s test; it is the force stage's own
+  first certificate, so it is read from the force stage, which proves it by LP
+  only for the rows its QP cannot solve: ``Preselect_Rejected`` rows are the
+  same, without an LP for every row);
 - ``first_feasible``: evaluate in ascending force-stage order and stop at the
   first grasp that meets every limit (verified by :func:`codesign.nlp.verify`
   inside :meth:`CodesignNLP.solve`);
@@ -78,7 +81,11 @@ reach verdicts over (sample, pad) screens every combination at once, vectorised
 table is then part of the pre-selection) and after it otherwise.
 :func:`exhaustive_plan` is seed 003's case E: every combination through the
 force stage, the reach screen and the NLP, none pruned — the reference the
-pruned search must reproduce.
+pruned search must reproduce. On an executor (:mod:`codesign.parallel`) its
+force stage and NLPs run on the workers, each NLP from the reach placements
+this process found, so the verdicts are the in-process ones. Near-ties of the
+best ``Σ|F|²`` (within ``bound_tol``) go to the combination first in ascending
+force-bound order in both searches, so they select the same grasp.
 
 The steps it shares with Algorithm 6.1 live in :mod:`codesign.scenario`
 (:class:`~codesign.scenario.ObjectScenario`, the combinations, the force stage
