@@ -14,8 +14,13 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 DEMO    := whole_arm_ellipse
+# Byte-compile the package before running it: where PYTHONDONTWRITEBYTECODE is set,
+# every process (the CLI, each pool worker, each test's subprocess) would otherwise
+# compile the sources again (0.6 s of a run's 1.4 s start-up); up-to-date files are skipped.
+PYC     := $(BIN)/python -m compileall -q codesign
 
 demo: $(STAMP)
+	$(PYC)
 	$(BIN)/python -m codesign.app.demo
 	rm -f results/$(DEMO).h5
 	$(BIN)/codesign run studies/$(DEMO).toml
@@ -27,9 +32,11 @@ demo: $(STAMP)
 	@echo "report: results/$(DEMO)_report.html"
 
 test: $(STAMP)
+	$(PYC)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 bench: $(STAMP)
+	$(PYC)
 	$(BIN)/python -m benchmarks
 
 lint: $(STAMP)

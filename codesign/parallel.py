@@ -57,10 +57,10 @@ task needs; it is portable (the only method on Windows, the default on macOS) an
 hands each child the parent's *current* ``sys.path`` and main module, whereas
 ``"forkserver"`` freezes them when its server first starts, for every later pool
 of the process. Its cost — one interpreter start and imports per worker, once
-per executor (about 0.5 s), then the state's build — is not negligible next to a
-small study: :meth:`Executor.warm_up` starts the workers and builds their state
-without waiting, so that it overlaps what this process does before the first
-:meth:`Executor.map_units` (the runner calls it as soon as the pool exists).
+per executor (about 0.5 s with the package byte-compiled), then the state's
+build — is small next to a study. (Starting the workers and building their
+state ahead of the first :meth:`Executor.map_units` was measured on the demo
+study: no gain on 2 cores, where the parent's own preparation then competes.)
 
 **Workers die with their parent.** Pool workers ignore SIGINT (a terminal's
 Ctrl-C reaches the whole process group; the parent decides what it means) and
@@ -215,10 +215,6 @@ def _run_unit(fn: Callable[[Any, Any], Any], unit: Any, key: str | None, payload
     with _PROCESS_LOCK:
         state = None if key is None else _worker_state(key, payload)
         return fn(state, unit)
-
-
-def _built(_state: Any, _unit: Any) -> None:
-    """The unit function of :meth:`Executor.warm_up`: the state is built, nothing else."""
 
 
 def _parent_death_signal(signum: int) -> bool:
@@ -377,30 +373,6 @@ class Executor(abc.ABC):
             return []
         return self._map(fn, units, key, payload, on_result)
 
-    def warm_up(self, setup: Callable[..., Any], setup_args: tuple = ()) -> None:
-        """Start the workers and build their ``setup(*setup_args)`` state now; do not wait.
-
-        A head start: while this process prepares the units, the workers import
-        and build the state a later :meth:`map_units` with the same ``setup`` and
-        ``setup_args`` finds in their cache. The result is the same with or without
-        it. An error in ``setup`` is not raised here: the units' own setup raises
-        it again. The default (this process, Dask) does nothing.
-
-        Raises
-        ------
-        ValueError
-            ``setup`` is not callable or ``(setup, setup_args)`` cannot be pickled.
-        """
-        if not callable(setup):
-            raise ArgumentError(f"warm_up: setup must be callable, got {setup!r}")
-        payload = _check_picklable("(setup, setup_args)", (setup, setup_args))
-        if not self._closed:
-            self._warm(hashlib.sha256(payload).hexdigest(), payload)
-
-    def _warm(self, key: str, payload: bytes) -> None:
-        """Build the state of ``key`` in every worker, without waiting (default: nothing)."""
-        del key, payload  # this process builds its state when a unit needs it
-
     @abc.abstractmethod
     def _map(
         self,
@@ -484,11 +456,6 @@ class ProcessExecutor(Executor):
     def n_workers(self) -> int:
         """Number of worker processes."""
         return self._workers
-
-    def _warm(self, key, payload):
-        with _sigint_blocked():  # workers are spawned here (see the module Notes)
-            for _ in range(self._workers):  # one each, unless one is done before another starts
-                self._pool.submit(_run_unit, _built, None, key, payload)
 
     def _map(self, fn, units, key, payload, on_result):
         index_of: dict[cf.Future, int] = {}

@@ -151,25 +151,6 @@ def test_pool_builds_state_at_most_once_per_worker_process(pool):
     assert {r.builds for r in results} == {1}
 
 
-def test_warm_up_builds_the_state_the_units_then_find_and_changes_no_result(pool):
-    units = list(np.linspace(-1.0, 1.0, 6))
-    pool.warm_up(_selftest_setup, (3e-10,))  # not waited for: the units queue behind it
-    results = _solve_all(pool, units, tol=3e-10)
-    assert {r.builds for r in results} == {1}  # built by the warm-up or the first unit, once
-    serial = _solve_all(SerialExecutor(), units, tol=3e-10)
-    assert [r.x for r in results] == [r.x for r in serial]
-
-
-@pytest.mark.parametrize("kind", ["serial", "pool"])
-def test_a_failing_warm_up_is_silent_and_the_units_report_the_setup_error(kind, pool):
-    executor = SerialExecutor() if kind == "serial" else pool
-    executor.warm_up(_selftest_setup, (-2.0,))
-    with pytest.raises(UnitError, match=r"SetupError.*tol must be > 0"):
-        _solve_all(executor, [0.0, 1.0], tol=-2.0)
-    with pytest.raises(ValueError, match="setup must be callable"):
-        executor.warm_up(None)
-
-
 def test_pool_returns_results_in_unit_order_and_calls_on_result_once_per_unit(pool):
     units = [0.5, 0.0, 0.0, 0.0, 0.0]  # unit 0 sleeps; the other worker finishes 1-4 first
     seen = []

@@ -202,7 +202,6 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
 
     with writer, make_executor(workers, scheduler) as executor:
         executor.stop_check = stop.check
-        executor.warm_up(build_solvers, (spec,))  # workers start while the units are prepared
         with _captured(writer):
             _declare(writer, spec)
             try:
