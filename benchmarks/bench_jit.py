@@ -89,7 +89,7 @@ def _replans(env: dict) -> None:
             cells.append(f"{name} {1e3 * float(np.median(times)):5.2f} ms"
                          f" ({how}, {out.warm_iterations} it)")  # fmt: skip
         print(f"whole-arm warm re-plan, jit {'on ' if jit else 'off'}: {'; '.join(cells)}"
-              f" (first plan incl. the warm solver's build {built:.1f} s)")  # fmt: skip
+              f" (first plan {built:.1f} s; the NLP built and compiled before)")  # fmt: skip
 
 
 def main() -> None:

@@ -455,9 +455,10 @@ class SolverSpec:
     jit: bool = False
     """Evaluate the co-design NLPs as compiled C, compiled once per machine and NLP
     structure and cached on disk (``$CODESIGN_CACHE_DIR``, else ``~/.cache/codesign``;
-    the compiler is ``$CC``, else ``cc``): the same iterates, 1.2–1.4x faster solves,
-    about 30 s of compilation per NLP (the co-design NLP and its geometry screen) the
-    first time on a machine."""
+    the compiler is ``$CC``, else ``cc``): the same iterates and results, 1.2–1.4x
+    faster solves. The first run on a machine compiles the co-design NLP and its
+    geometry screen (about a minute). Measured on the demo study, 2 workers: 48
+    samples 63.5 -> 48.6 s, 16 samples 10.0 -> 9.8 s (its NLP stage is short)."""
 
     def __post_init__(self) -> None:
         options = _pairs("solver", self.options)
