@@ -37,6 +37,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from codesign._util import frozen
+from codesign.errors import ArgumentError
 from codesign.nlp import CodesignNLP, CodesignResult
 from codesign.planning._planner import (
     PlanGrasp,
@@ -167,14 +168,14 @@ def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), f
 
     Raises
     ------
-    ValueError
+    codesign.errors.ArgumentError
         ``executor`` without ``setup``, or ``setup_args`` not a tuple.
     """
     if executor is not None and setup is None:
-        raise ValueError("exhaustive_plan: an executor needs setup (and setup_args) that build "
+        raise ArgumentError("exhaustive_plan: an executor needs setup (and setup_args) that build "
                          "the NLP in each worker")  # fmt: skip
     if not isinstance(setup_args, tuple):
-        raise ValueError(f"exhaustive_plan: setup_args must be a tuple, got {setup_args!r}")
+        raise ArgumentError(f"exhaustive_plan: setup_args must be a tuple, got {setup_args!r}")
     opt = replace(options or PlanOptions(), preselect=False, first_feasible=False,
                   mode="discrete")  # fmt: skip
     t_all = time.perf_counter()

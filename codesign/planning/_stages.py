@@ -23,6 +23,7 @@ from dataclasses import replace
 import numpy as np
 
 from codesign._util import frozen
+from codesign.errors import ArgumentError
 from codesign.nlp import CodesignNLP, CodesignResult
 from codesign.scenario import (
     STATUS_PRESELECT,
@@ -60,7 +61,7 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
     """
     dn, dims, q_g = (np.asarray(v, dtype=float) for v in starts)
     if not len(dn):
-        raise ValueError("solve_from: needs at least one start")
+        raise ArgumentError("solve_from: needs at least one start")
     result = None
     for a in range(len(dn)):
         start = time.perf_counter()
@@ -130,7 +131,7 @@ def chunked_force_stage(boundary, combos: CombinationSet, scenario: ObjectScenar
     """
     chunk = FORCE_CHUNK if chunk is None else chunk
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise ValueError(f"chunked_force_stage: chunk must be an integer >= 1, got {chunk!r}")
+        raise ArgumentError(f"chunked_force_stage: chunk must be an integer >= 1, got {chunk!r}")
     idx = np.asarray(combos.indices)
     m, k = idx.shape
     todo = np.flatnonzero(combos.kept)
