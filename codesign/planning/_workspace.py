@@ -22,7 +22,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from codesign.scenario import pad_radii
 
@@ -103,5 +102,7 @@ def pad_workspaces(model, centres_fn, lo, hi) -> PadWorkspaces | None:
     for ax in range(ng + free.size):  # half the largest neighbour step, summed over axes
         step = np.linalg.norm(np.diff(grid, axis=ax), axis=-1)
         error += 0.5 * np.max(step.reshape(-1, k), axis=0)
+    from scipy.spatial import cKDTree  # here: the runner, which imports planning, never needs it
+
     trees = tuple(cKDTree(c[:, :, i].reshape(-1, 2)) for i in range(k))
     return PadWorkspaces(trees, error)
