@@ -7,6 +7,7 @@ Import convention::
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import time
@@ -18,7 +19,7 @@ import numpy as np
 from codesign._util import frozen
 from codesign.errors import ModelError
 from codesign.model import GraspPoint
-from codesign.nlp._compiled import compiled_oracle
+from codesign.nlp._compiled import compiled_oracle, nlp_function
 from codesign.nlp._policy import (
     STATUS_ITERATION_LIMIT,
     STATUS_STALLED,
@@ -276,14 +277,13 @@ class CodesignNLP:
         self._expressions = {"x": x, "p": p, "f": J, "g": g_all}
         self._solver_options = solver_options
 
-    @property
+    @functools.cached_property
     def oracle(self) -> ca.Function:
         """The NLP as an SX Function ``nlp: (x, p) -> (f, g)`` (symbolic, even with ``jit``).
 
         For assembling larger NLPs from this one (the multi-scenario refinement).
         """
-        e = self._expressions
-        return ca.Function("nlp", [e["x"], e["p"]], [e["f"], e["g"]], ["x", "p"], ["f", "g"])
+        return nlp_function(self._expressions)
 
     def _ipopt_defaults(self) -> dict:
         """IPOPT options before the study's own (L-BFGS: the Hessian of the stability

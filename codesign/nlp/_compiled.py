@@ -42,7 +42,7 @@ import casadi as ca
 
 from codesign.errors import ModelError
 
-__all__ = ["COMPILE_FLAGS", "cache_dir", "compiled_oracle", "compiler"]
+__all__ = ["COMPILE_FLAGS", "cache_dir", "compiled_oracle", "compiler", "nlp_function"]
 
 COMPILE_FLAGS = ("-O1", "-fPIC", "-shared")
 """Flags of the compile: ``-O1`` measured best (higher levels compile far longer)."""
@@ -83,7 +83,8 @@ def compiler() -> list[str]:
     return command
 
 
-def _oracle(expressions: dict) -> ca.Function:
+def nlp_function(expressions: dict) -> ca.Function:
+    """The NLP ``{"x", "p", "f", "g"}`` as the Function ``nlp: (x, p) -> (f, g)``."""
     return ca.Function("nlp", [expressions["x"], expressions["p"]],
                        [expressions["f"], expressions["g"]], ["x", "p"], ["f", "g"])  # fmt: skip
 
@@ -131,7 +132,7 @@ def compiled_oracle(expressions: dict, name: str) -> ca.Function:
         message holds the compiler's output).
     """
     command = compiler()
-    oracle = _oracle(expressions)
+    oracle = nlp_function(expressions)
     # the key: the serialised expression graph (cheap; the C source is generated only
     # to compile), what is derived from it, the compiler and CasADi's version
     key = [oracle.serialize(), repr(_DERIVED), *command, *COMPILE_FLAGS, ca.__version__]

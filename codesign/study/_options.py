@@ -518,7 +518,8 @@ class SolverSpec:
 
 POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "screen_union", "stall_window",
                "stall_factor", "jit")  # fmt: skip
-"""``[solver]`` keys of the attempt policy (:class:`codesign.nlp.SolvePolicy`), not IPOPT's."""
+"""``[solver]`` keys of codesign's own — the attempt policy (:class:`codesign.nlp.SolvePolicy`)
+and ``jit`` — not ``nlpsol``'s."""
 
 RETRY_STATUSES = (
     "Maximum_Iterations_Exceeded", "Stalled", "Verification_Failed",

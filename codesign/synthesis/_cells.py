@@ -63,8 +63,9 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
                 ))  # fmt: skip
                 continue
             # the union screen's cost is the first reached cell's
-            iterations = union.iterations if union is not None and c == reached[0] else 0
-            elapsed = union.solve_time if union is not None and c == reached[0] else 0.0
+            first = union is not None and c == reached[0]
+            iterations = union.result.iterations if first else 0
+            elapsed = union.result.solve_time if first else 0.0
             if union is not None and union.infeasible:
                 records.append(CellRecord.solved(head, union.result, iterations=iterations,
                                                  attempts=1, solve_time=elapsed,
@@ -109,15 +110,13 @@ class _UnionScreen:
     ``infeasible``: IPOPT found the union's geometry NLP locally infeasible, so
     every reached cell is recorded with ``result`` (``Screen_Infeasible``);
     otherwise ``cells`` are the cells its solution's dimensions lie in (their own
-    screen would pass: it is skipped). ``iterations`` and ``solve_time`` [s] are
-    the screen's.
+    screen would pass: it is skipped). ``result`` holds the screen's iterations and
+    solve time.
     """
 
     infeasible: bool
     result: object
     cells: tuple
-    iterations: int
-    solve_time: float
 
 
 def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _UnionScreen | None:
@@ -139,13 +138,13 @@ def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _Unio
         result = replace(screen, success=False, status=STATUS_SCREENED, message=(
             "infeasible without the stability constraints over the union of the reached "
             "cells (geometry NLP: IPOPT Infeasible_Problem_Detected)"))  # fmt: skip
-        return _UnionScreen(True, result, (), screen.iterations, screen.solve_time)
+        return _UnionScreen(True, result, ())
     cells = ()
     if screen.status in _CONVERGED:
         dims = np.asarray(screen.verification.dims, dtype=float)
         cells = tuple(c for c in reached
                       if np.all(dims >= lower[c]) and np.all(dims <= upper[c]))  # fmt: skip
-    return _UnionScreen(False, screen, cells, screen.iterations, screen.solve_time)
+    return _UnionScreen(False, screen, cells)
 
 
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
