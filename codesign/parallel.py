@@ -32,7 +32,7 @@ works on a pool or a cluster. Functions must therefore be importable module-leve
 functions (no lambdas or closures), and ``setup_args`` and units should be
 *descriptions* (a study, a topology, indices of combinations, plain arrays), not
 CasADi objects: ``setup`` rebuilds the CasADi Functions in each worker. Workers
-import ``fn`` and ``setup`` by module name; spawned pool workers and Dask
+import ``fn`` and ``setup`` by module name; pool workers and Dask
 ``LocalCluster`` workers inherit the parent's :data:`sys.path`, remote Dask
 workers need the package installed.
 
@@ -49,18 +49,23 @@ on threads: the pool runs one unit per process at a time, and every unit (and it
 threads still runs one unit at a time (start workers with ``--nthreads 1``; a
 ``LocalCluster`` with ``threads_per_worker=1, processes=True``).
 
-**Start method.** The pool uses the ``"spawn"`` start method, never ``"fork"``:
-forking a parent that has loaded CasADi (its plugins, OpenMP/BLAS thread pools)
-or runs threads (tqdm, h5py, Dask's event loop) can deadlock or corrupt the
-child. ``"spawn"`` starts a fresh interpreter that imports only what the pickled
-task needs; it is portable (the only method on Windows, the default on macOS) and
-hands each child the parent's *current* ``sys.path`` and main module, whereas
-``"forkserver"`` freezes them when its server first starts, for every later pool
-of the process. Its cost — one interpreter start and imports per worker, once
-per executor (about 0.5 s with the package byte-compiled), then the state's
-build — is small next to a study. (Starting the workers and building their
-state ahead of the first :meth:`Executor.map_units` was measured on the demo
-study: no gain on 2 cores, where the parent's own preparation then competes.)
+**Start method.** On Linux the pool *forks* its workers when this process runs a
+single thread at that moment, and *spawns* them otherwise (and on every other
+system): :data:`START_METHOD` ``"auto"``. A forked worker starts at once with
+this process's modules and its state cache (:func:`process_state`), so a study
+whose solvers the parent built before :meth:`ProcessExecutor.start` pays no
+interpreter start, no imports and no build per worker (on the demo study 0.7 s of
+its NLP stage's 4.4 s on 2 workers). Forking is unsafe only where another thread
+may hold a lock the child needs (Python warns of it from 3.12), hence the
+single-thread rule; the native thread pools of OpenBLAS reset themselves at a
+fork, and CasADi and IPOPT run none of their own. ``"spawn"`` starts a fresh
+interpreter that imports only what the pickled task needs and then builds the
+state, about 0.7 s per worker. ``"forkserver"`` is not offered: it freezes
+:data:`sys.path` and the preloaded modules when its server first starts, for
+every later pool of the process. A forked worker restores the default handling
+of SIGTERM (the parent's stop handlers are not its own), forgets any stop
+request and closes the results journals it inherited, so the journal's lock
+stays the parent's alone (:mod:`codesign.results`).
 
 **Workers die with their parent.** Pool workers ignore SIGINT (a terminal's
 Ctrl-C reaches the whole process group; the parent decides what it means) and
@@ -114,8 +119,12 @@ __all__ = [
     "process_state",
 ]
 
-START_METHOD = "spawn"
-"""Start method of the local process pool (see the module Notes)."""
+START_METHOD = "auto"
+"""Default start method of the local process pool: ``"auto"`` (fork on Linux when
+single-threaded, else spawn), ``"fork"`` or ``"spawn"`` (see the module Notes)."""
+
+START_METHODS = ("auto", "fork", "spawn")
+"""Start methods :class:`ProcessExecutor` accepts."""
 
 STATE_CACHE_SIZE = 4
 """Number of distinct ``(setup, setup_args)`` states each worker process keeps."""
@@ -217,6 +226,10 @@ def _run_unit(fn: Callable[[Any, Any], Any], unit: Any, key: str | None, payload
         return fn(state, unit)
 
 
+def _no_op() -> None:
+    """The task :meth:`ProcessExecutor.start` submits to start each worker."""
+
+
 def _parent_death_signal(signum: int) -> bool:
     """Ask the kernel to send ``signum`` to this process when its parent dies (Linux)."""
     if not sys.platform.startswith("linux"):
@@ -236,10 +249,18 @@ def _watch_parent(parent: int) -> None:
 
 
 def _worker_init(parent: int) -> None:
-    """Initializer of every pool worker: ignore SIGINT, die with the parent ``parent``."""
+    """Initializer of every pool worker: ignore SIGINT, die with the parent ``parent``.
+
+    A forked worker also drops what it inherited of the parent's stop handling:
+    SIGTERM's handler (back to the default) and any stop request.
+    """
+    from codesign import _interrupt
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _interrupt.clear()
     if hasattr(signal, "pthread_sigmask"):
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked at the spawn
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked at the start
     if not _parent_death_signal(signal.SIGKILL):
         threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
     if os.getppid() != parent:  # the parent died before the request took effect
@@ -248,7 +269,7 @@ def _worker_init(parent: int) -> None:
 
 @contextlib.contextmanager
 def _sigint_blocked():
-    """Block SIGINT in this thread meanwhile (processes spawned now inherit the mask).
+    """Block SIGINT in this thread meanwhile (processes started now inherit the mask).
 
     A SIGINT that arrives meanwhile is delivered when it ends, not lost.
     """
@@ -384,6 +405,14 @@ class Executor(abc.ABC):
     ) -> list:
         """Run ``_run_unit(fn, unit, key, payload)`` for every unit (checked inputs)."""
 
+    def start(self) -> None:
+        """Start the workers now, if the executor has any to start (:class:`ProcessExecutor`).
+
+        A no-op here: this process (serial) or the cluster (Dask) is running already.
+        """
+        if self._closed:
+            raise RuntimeError(f"start: {self!r} is closed")
+
     def _check_stop(self) -> None:
         if self.stop_check is not None:
             self.stop_check()
@@ -428,40 +457,84 @@ class SerialExecutor(Executor):
 
 
 class ProcessExecutor(Executor):
-    """A local pool of ``workers`` spawned processes, one unit per process at a time.
+    """A local pool of ``workers`` processes, one unit per process at a time.
 
-    Processes start on the first :meth:`map_units` and live until :meth:`close`,
-    so the per-process state survives across calls. If a worker dies (e.g. a
-    crash inside a solver) the pool is broken: the unit is reported as a
-    :class:`UnitError` and a new executor is needed.
+    Processes start at :meth:`start` or on the first :meth:`map_units`, and live
+    until :meth:`close`, so the per-process state survives across calls. If a
+    worker dies (e.g. a crash inside a solver) the pool is broken: the unit is
+    reported as a :class:`UnitError` and a new executor is needed.
 
     Parameters
     ----------
     workers : int
         Number of worker processes (≥ 2).
+    start_method : {"auto", "fork", "spawn"}
+        How the workers start (see the module Notes): ``"auto"`` forks on Linux
+        when this process runs a single thread at :meth:`start`, else spawns.
     """
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, start_method: str = START_METHOD) -> None:
         if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 2:
             raise ArgumentError(
                 f"ProcessExecutor: workers must be an integer >= 2, got {workers!r}"
             )
+        if start_method not in START_METHODS:
+            raise ArgumentError(
+                f"ProcessExecutor: start_method must be one of {START_METHODS}, "
+                f"got {start_method!r}"
+            )
+        if start_method == "fork" and "fork" not in multiprocessing.get_all_start_methods():
+            raise ArgumentError("ProcessExecutor: start_method 'fork' is not available here")
         self._workers = int(workers)
-        self._pool = cf.ProcessPoolExecutor(
-            max_workers=self._workers, mp_context=multiprocessing.get_context(START_METHOD),
-            initializer=_worker_init, initargs=(os.getpid(),),
-        )  # fmt: skip
+        self._requested = start_method
+        self._method: str | None = None
+        self._pool: cf.ProcessPoolExecutor | None = None
 
     @property
     def n_workers(self) -> int:
         """Number of worker processes."""
         return self._workers
 
+    @property
+    def start_method(self) -> str | None:
+        """``"fork"`` or ``"spawn"``: how the workers started (None before :meth:`start`)."""
+        return self._method
+
+    def start(self) -> None:
+        """Start the worker processes now (idempotent; :meth:`map_units` calls it).
+
+        Forked workers inherit this process's state cache as it is now: build the
+        units' state first (``process_state(setup, *setup_args)``) and they never
+        build it themselves.
+
+        Raises
+        ------
+        RuntimeError
+            The executor is closed.
+        """
+        if self._closed:
+            raise RuntimeError(f"start: {self!r} is closed")
+        if self._pool is not None:
+            return
+        method = self._requested
+        if method == "auto":
+            single = threading.active_count() == 1
+            method = "fork" if sys.platform.startswith("linux") and single else "spawn"
+        self._method = method
+        self._pool = cf.ProcessPoolExecutor(
+            max_workers=self._workers, mp_context=multiprocessing.get_context(method),
+            initializer=_worker_init, initargs=(os.getpid(),),
+        )  # fmt: skip
+        with _sigint_blocked():  # workers start here (see the module Notes)
+            for _ in range(self._workers):  # one no-op each starts every process now
+                self._pool.submit(_no_op)
+
     def _map(self, fn, units, key, payload, on_result):
+        self.start()
         index_of: dict[cf.Future, int] = {}
         results: list = [None] * len(units)
         try:
-            with _sigint_blocked():  # workers are spawned here (see the module Notes)
+            with _sigint_blocked():  # a broken pool's replacement workers start here
                 for index, unit in enumerate(units):
                     index_of[self._pool.submit(_run_unit, fn, unit, key, payload)] = index
             pending = set(index_of)
@@ -487,7 +560,7 @@ class ProcessExecutor(Executor):
 
         Waits for the units in flight, or with ``terminate`` kills the workers first.
         """
-        if not self._closed:
+        if not self._closed and self._pool is not None:
             if terminate:
                 processes = getattr(self._pool, "_processes", None) or {}
                 for process in list(processes.values()):
@@ -621,7 +694,8 @@ def make_executor(workers: int | None = None, scheduler: Any = None) -> Executor
     ----------
     workers : int, optional
         Number of local processes: ``None`` → all available cores, ``1`` →
-        serial in this process (no pool), ``> 1`` → a spawned process pool.
+        serial in this process (no pool), ``> 1`` → a process pool (forked or spawned:
+        see the module Notes).
     scheduler : str or distributed.Client or distributed.LocalCluster, optional
         A Dask scheduler address ``"tcp://HOST:PORT"`` (a client is created and
         closed with the executor), an existing client (left open on close), or a
@@ -715,6 +789,7 @@ class _SelftestResult:
     success: bool
     pid: int
     builds: int  # setup runs for these args in this process when the unit ran
+    built_in: int  # pid of the process that built the state (the parent's, if forked after)
 
 
 def _selftest_setup(tol: float) -> _SelftestState:
@@ -749,6 +824,7 @@ def _selftest_unit(state: _SelftestState, p: float) -> _SelftestResult:
         success=bool(state.solver.stats()["success"]),
         pid=os.getpid(),
         builds=_SELFTEST_BUILDS[state.setup_args],
+        built_in=state.pid,
     )
 
 

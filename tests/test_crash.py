@@ -410,6 +410,32 @@ def test_a_stopped_pool_kills_its_units_in_flight_instead_of_waiting():
     assert time.monotonic() - start < 30
 
 
+def test_workers_forked_while_a_journal_is_open_leave_its_lock_to_the_writer(tmp_path):
+    # a forked worker that kept its copy of the journal's descriptor would hold the lock
+    # after the writer released it: a resume would be refused while the workers live
+    child = (
+        "import json, sys\n"
+        "from codesign.errors import ResultsError\n"
+        "from codesign.parallel import ProcessExecutor, _selftest_sleep\n"
+        "from codesign.results import _storage as S\n"
+        "path = sys.argv[1]\n"
+        "journal = S.Journal.acquire(path)\n"
+        "with ProcessExecutor(2, start_method='fork') as ex:\n"
+        "    ex.map_units(_selftest_sleep, [0.0, 0.0])\n"
+        "    journal.release()\n"
+        "    try:\n"
+        "        S.Journal.acquire(path).release()\n"
+        "        out = 'free'\n"
+        "    except ResultsError as exc:\n"
+        "        out = str(exc)\n"
+        "print(json.dumps(out))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", child, str(tmp_path / "x.h5")], env=_env(),
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert json.loads(proc.stdout) == "free"
+
+
 def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
     child = (
         "import json, os, signal, time\n"

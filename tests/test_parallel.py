@@ -15,8 +15,10 @@ Import convention::
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import subprocess
 import sys
 import textwrap
 
@@ -25,6 +27,7 @@ import pytest
 
 from codesign.errors import RunInterrupted
 from codesign.parallel import (
+    START_METHODS,
     DaskExecutor,
     Executor,
     ProcessExecutor,
@@ -35,6 +38,7 @@ from codesign.parallel import (
     _selftest_sleep,
     _selftest_unit,
     make_executor,
+    process_state,
 )
 
 UNITS = [-1.5, -0.3, 0.0, 0.2, 0.5, 1.0, 2.0, 3.5]
@@ -52,9 +56,12 @@ def _stationary_point(p: float) -> float:
     return float(roots[np.argmin(np.abs(roots.imag))].real)
 
 
-@pytest.fixture(scope="module")
-def pool(tmp_path_factory):
-    """A 2-process pool started after a probe module's folder was put on sys.path."""
+@pytest.fixture(scope="module", params=["auto", "spawn"])
+def pool(request, tmp_path_factory):
+    """A 2-process pool started after a probe module's folder was put on sys.path.
+
+    ``auto`` forks where this process runs one thread (as pytest's workers do), else spawns.
+    """
     folder = tmp_path_factory.mktemp("probe")
     (folder / f"{PROBE_MODULE}.py").write_text(
         textwrap.dedent(
@@ -68,7 +75,7 @@ def pool(tmp_path_factory):
     )
     sys.path.insert(0, str(folder))
     try:
-        with make_executor(workers=2) as executor:
+        with ProcessExecutor(2, start_method=request.param) as executor:
             yield executor
     finally:
         sys.path.remove(str(folder))
@@ -162,12 +169,75 @@ def test_pool_returns_results_in_unit_order_and_calls_on_result_once_per_unit(po
     assert all(result == results[i] for i, result in seen)
 
 
-def test_spawned_workers_inherit_parent_sys_path(pool):
+def test_pool_workers_see_the_parent_sys_path(pool):
     import _codesign_parallel_probe as probe
 
     results = pool.map_units(probe.probe, [1, 2, 3])
     assert [value for value, _ in results] == [2, 3, 4]
     assert os.getpid() not in {pid for _, pid in results}
+
+
+_START_PROBE = textwrap.dedent(
+    """
+    import json, os, signal, threading
+    from codesign import _interrupt
+    from codesign.parallel import ProcessExecutor, _selftest_setup, _selftest_unit, process_state
+
+    def probe(state, unit):
+        return [os.getpid(), state.pid, signal.getsignal(signal.SIGTERM) == signal.SIG_DFL,
+                _interrupt.requested()]
+
+    signal.signal(signal.SIGTERM, lambda *_: None)  # the parent's own stop handling
+    _interrupt.request(signal.SIGTERM)
+    process_state(_selftest_setup, 1e-9)  # the state, built before the workers start
+    out = {"parent": os.getpid()}
+    with ProcessExecutor(2) as ex:
+        ex.start()
+        out["method"] = ex.start_method
+        out["rows"] = ex.map_units(probe, [0, 1, 2, 3], setup=_selftest_setup, setup_args=(1e-9,))
+        solved = ex.map_units(_selftest_unit, [0.5], setup=_selftest_setup, setup_args=(1e-9,))
+        out["x"] = solved[0].x
+    done = threading.Event()
+    other = threading.Thread(target=done.wait)
+    other.start()
+    with ProcessExecutor(2) as ex:
+        ex.start()
+        out["beside_a_thread"] = ex.start_method
+    done.set()
+    other.join()
+    print(json.dumps(out))
+    """
+)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is used on Linux only")
+def test_a_single_threaded_parent_forks_workers_that_reuse_its_state_without_its_stop_handling():
+    proc = subprocess.run([sys.executable, "-c", _START_PROBE], capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = json.loads(proc.stdout)
+    assert out["method"] == "fork" and out["beside_a_thread"] == "spawn"
+    parent = out["parent"]
+    for pid, built_in, sigterm_default, stop_requested in out["rows"]:
+        assert pid != parent and built_in == parent  # inherited, not rebuilt
+        assert sigterm_default and not stop_requested
+    assert out["x"] == pytest.approx(_stationary_point(0.5), abs=1e-8)
+
+
+def test_spawned_workers_build_their_own_state():
+    process_state(_selftest_setup, 4e-10)
+    with ProcessExecutor(2, start_method="spawn") as executor:
+        executor.start()
+        assert executor.start_method == "spawn"
+        results = _solve_all(executor, tol=4e-10)
+    assert os.getpid() not in {r.built_in for r in results}
+    assert all(r.built_in == r.pid for r in results)
+
+
+def test_process_executor_rejects_an_unknown_start_method():
+    with pytest.raises(ValueError, match="start_method must be one of"):
+        ProcessExecutor(2, start_method="forkserver")
+    assert START_METHODS == ("auto", "fork", "spawn")
 
 
 @pytest.mark.parametrize("kind", ["serial", "pool"])

@@ -43,6 +43,7 @@ Import convention::
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import itertools
 import time
@@ -166,6 +167,7 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
 
     # an empty file is what a creation killed half-way leaves where hard links are missing
     started = path.exists() and path.stat().st_size > 0
+    note = ""
     if started and not resume:
         raise StudyError(f"{path}: results file exists; use --resume to continue it "
                          "or remove it to start again")  # fmt: skip
@@ -182,13 +184,13 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
         if complete:  # a journal a kill left after the last commit is stale: tidied away
             results_io.remove_stale_journal(path)
             return RunOutcome(path, bool(designs), "already complete", designs, 0, 0, 0.0)
-        writer = results_io.ResultsWriter.resume(path)
+        open_writer = functools.partial(results_io.ResultsWriter.resume, path)
         if changed:
-            writer.note("forced_resume", f"resumed with a changed study: {', '.join(changed)}")
+            note = f"resumed with a changed study: {', '.join(changed)}"
     else:
         path.parent.mkdir(parents=True, exist_ok=True)
-        writer = results_io.ResultsWriter(path, study.source_text, study.name)
-    stop.hint = f"{path} is resumable with --resume"
+        open_writer = functools.partial(results_io.ResultsWriter, path, study.source_text,
+                                        study.name)  # fmt: skip
     spec = synthesis_spec(study)
     counts = {"units": 0, "resumed": 0}
 
@@ -200,26 +202,34 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
         counts["resumed"] += 1
         return [CellRecord(**row) for row in table]
 
-    with writer, make_executor(workers, scheduler) as executor:
+    with make_executor(workers, scheduler) as executor:
         executor.stop_check = stop.check
-        with _captured(writer):
-            _declare(writer, spec)
-            try:
-                result = run_synthesis(spec, progress=report, executor=executor, stored=stored,
-                                       on_unit=writer.append_feasibility,
-                                       on_log=writer.append_log)  # fmt: skip
-                _write_rejected(writer, result)
-                designs, t_sim, t_maps = _write_designs(writer, spec, study, result, report,
-                                                        executor)  # fmt: skip
-            except RunInterrupted:  # a solver stopped on the request: say how to resume
-                stop.check()
-                raise
-        writer.write_timings(
-            build=result.timings.build, force_stage=result.timings.force_stage,
-            nlp=result.timings.nlp, refine=result.timings.refine, simulate=t_sim, maps=t_maps,
-            total=time.perf_counter() - start,
-        )  # fmt: skip
-        writer.complete()
+        # the solvers first, then the workers: forked workers inherit them (codesign.parallel)
+        solvers_for(spec)
+        executor.start()
+        writer = open_writer()  # after the workers started: they never hold its lock
+        stop.hint = f"{path} is resumable with --resume"
+        with writer:
+            if note:
+                writer.note("forced_resume", note)
+            with _captured(writer):
+                _declare(writer, spec)
+                try:
+                    result = run_synthesis(spec, progress=report, executor=executor,
+                                           stored=stored, on_unit=writer.append_feasibility,
+                                           on_log=writer.append_log)  # fmt: skip
+                    _write_rejected(writer, result)
+                    designs, t_sim, t_maps = _write_designs(writer, spec, study, result, report,
+                                                            executor)  # fmt: skip
+                except RunInterrupted:  # a solver stopped on the request: say how to resume
+                    stop.check()
+                    raise
+            writer.write_timings(
+                build=result.timings.build, force_stage=result.timings.force_stage,
+                nlp=result.timings.nlp, refine=result.timings.refine, simulate=t_sim,
+                maps=t_maps, total=time.perf_counter() - start,
+            )  # fmt: skip
+            writer.complete()
     return RunOutcome(path, bool(result.success and designs), result.message, designs,
                       counts["units"], counts["resumed"], time.perf_counter() - start)  # fmt: skip
 

@@ -19,6 +19,7 @@ import itertools
 import json
 import os
 import struct
+import weakref
 import zlib
 from pathlib import Path
 
@@ -201,6 +202,10 @@ class Journal:
     UTF-8 JSON, appended and synced one by one: the first is a ``header`` with
     the run's ``run_id``, then ``session`` records (the pid of each writer) and
     the data records, numbered by ``seq``. Use :meth:`acquire`.
+
+    A process forked while a journal is open (a pool worker) closes its copy of
+    the descriptor at once, so the lock stays with the writer alone and is gone
+    when the writer ends, whatever its workers do meanwhile.
     """
 
     def __init__(self, path: Path, fd: int):
@@ -209,6 +214,7 @@ class Journal:
         self._end = 0
         self.seq = 0
         """The last ``seq`` written or read."""
+        _OPEN_JOURNALS.add(self)
 
     @classmethod
     def acquire(cls, results: Path) -> Journal:
@@ -324,6 +330,22 @@ class Journal:
     def closed(self) -> bool:
         """The journal was released."""
         return self._fd < 0
+
+
+_OPEN_JOURNALS: weakref.WeakSet[Journal] = weakref.WeakSet()
+
+
+def _forget_journals_in_child() -> None:
+    """After a fork, in the child: close the inherited journals (the lock is the parent's)."""
+    for journal in list(_OPEN_JOURNALS):
+        if journal._fd >= 0:
+            with contextlib.suppress(OSError):
+                os.close(journal._fd)
+            journal._fd = -1
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_journals_in_child)
 
 
 def remove_stale_journal(path) -> bool:
