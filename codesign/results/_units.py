@@ -32,6 +32,7 @@ __all__ = [
     "SCALARS",
     "VECTORS",
     "FeasibilityRow",
+    "TableShape",
     "read_units",
     "replay",
     "single_line",
@@ -217,10 +218,30 @@ def replay(f: h5py.File, records: list[dict], after: int) -> int:
     return last
 
 
-def unit_record(row, table: Callable[[Any], tuple[str, h5py.Group]]) -> dict:
+@dataclasses.dataclass(frozen=True)
+class TableShape:
+    """What checking a unit needs of a ``/feasibility`` table: its name and sizes.
+
+    ``vectors`` maps each vector dataset to its number of entries per unit.
+    """
+
+    name: str
+    combinations: int
+    cells: int
+    vectors: dict
+
+    @classmethod
+    def of(cls, name: str, g: h5py.Group) -> TableShape:
+        """The shape of table ``g`` (read once: h5py lookups cost ~0.1 ms each)."""
+        m, n_cells = g["done"].shape
+        return cls(name, m, n_cells, {ds: g[ds].shape[2] for ds in VECTORS})
+
+
+def unit_record(row, table: Callable[[Any], TableShape]) -> dict:
     """The journal record of one work unit ``row`` (checked).
 
-    ``table(scenario)`` gives the scenario's name and its ``/feasibility`` group.
+    ``table(scenario)`` gives the :class:`TableShape` of the scenario's ``/feasibility``
+    table.
 
     Raises
     ------
@@ -231,8 +252,8 @@ def unit_record(row, table: Callable[[Any], tuple[str, h5py.Group]]) -> dict:
     missing = [a for a in _REQUIRED if not hasattr(row, a)]
     if missing:
         raise ResultsError(f"append_feasibility: a row lacks {missing}: {row!r}")
-    name, g = table(row.scenario)
-    m, n_cells = g["done"].shape
+    shape = table(row.scenario)
+    name, m, n_cells = shape.name, shape.combinations, shape.cells
     j, c = int(row.combination), int(row.cell)
     if not (0 <= j < m and 0 <= c < n_cells):
         raise ResultsError(
@@ -242,8 +263,7 @@ def unit_record(row, table: Callable[[Any], tuple[str, h5py.Group]]) -> dict:
     values = {}
     for ds, attr, kind, _ in SCALARS:
         values[ds] = _CAST[kind](getattr(row, attr, _DEFAULTS.get(attr)))
-    for ds in VECTORS:
-        n = g[ds].shape[2]
+    for ds, n in shape.vectors.items():
         value = getattr(row, ds, None)
         v = np.full(n, np.nan) if value is None else np.asarray(value, dtype=float)
         if v.shape != (n,):

@@ -32,6 +32,7 @@ from codesign.results._products import Products
 from codesign.results._units import (
     RESERVED_NAMES,
     FeasibilityRow,
+    TableShape,
     read_units,
     replay,
     single_line,
@@ -316,10 +317,6 @@ class ResultsWriter(Declarations, Products):
             raise ResultsError("ResultsWriter: start_feasibility(...) first")
         return f["feasibility"][name]
 
-    def _named_table(self, scenario) -> tuple[str, h5py.Group]:
-        name = self._scenario(scenario)
-        return name, self._table(name)
-
     def done(self, scenario) -> np.ndarray:
         """Which work units (combination, cell) of ``scenario`` are stored, bool (m, n_cells)."""
         return np.array(self._table(scenario)["done"][()], dtype=bool)
@@ -365,7 +362,15 @@ class ResultsWriter(Declarations, Products):
             Number of units written.
         """
         f = self._writable()
-        units = [unit_record(row, self._named_table) for row in rows]
+        shapes: dict = {}
+
+        def table(scenario) -> TableShape:  # each table's shape read once per chunk
+            if scenario not in shapes:
+                name = self._scenario(scenario)
+                shapes[scenario] = TableShape.of(name, self._table(name))
+            return shapes[scenario]
+
+        units = [unit_record(row, table) for row in rows]
         if not units:
             return 0
         seq = self._journal.append({"op": "units", "units": units})
