@@ -533,6 +533,9 @@ def test_writer_rejects_bad_input_with_clear_errors(tmp_path, run_file):
             writer.append_feasibility([FeasibilityRow("apple", 0, 0, True, "Solve_Succeeded")])
         with pytest.raises(ValueError, match="outside its"):
             writer.append_feasibility([FeasibilityRow(0, 99, 0, True, "Solve_Succeeded")])
+        with pytest.raises(ValueError, match=r"dn of unit \(0, 0\) of 'ellipse' must have"):
+            writer.append_feasibility([FeasibilityRow(0, 0, 0, True, "Solve_Succeeded",
+                                                      dn=np.zeros(7))])  # fmt: skip
         writer.append_feasibility(_chunks()[0])
         with pytest.raises(ValueError, match="work units of 'ellipse' are not stored"):
             writer.complete()
