@@ -180,12 +180,21 @@ class _Solvers:
 
 
 def build_solvers(spec: SynthesisSpec) -> _Solvers:
-    """Build the model and the co-design NLP of ``spec`` (use :func:`solvers_for`)."""
+    """Build the model and the co-design NLP of ``spec`` (use :func:`solvers_for`).
+
+    A spec that refines gets the refinement's margin NLP built here too (0.1 s on
+    the demo study), so that pool workers forked after the parent built its
+    solvers hold it as well (:mod:`codesign.parallel`).
+    """
     start = time.perf_counter()
     model = GraspModel(spec.topology, spec.contact_law, spec.controller)
     problem = spec.problem(model)
     nlp = build_nlp(problem, spec.options)
-    return _Solvers(model, problem, nlp, time.perf_counter() - start)
+    solvers = _Solvers(model, problem, nlp, 0.0)
+    if spec.refine:
+        solvers.margin_nlp  # noqa: B018 - built now, see above
+    solvers.build_time = time.perf_counter() - start
+    return solvers
 
 
 def solvers_for(spec: SynthesisSpec) -> _Solvers:
