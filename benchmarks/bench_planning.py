@@ -6,7 +6,8 @@ whole-arm ellipse (base position free) and ``studies/plan_parallel_jaw.toml``'s
 apple (every dimension fixed):
 
 a. the cold plan (median wall time of repeats, its stages, NLP solves and the
-   best combination's IPOPT iterations; target 0.1 s);
+   best combination's IPOPT iterations; target 0.1 s), and beside it the cold
+   plan with ``PlanOptions(screen=True)`` (each start's geometry NLP first);
 b. the warm re-plan of :class:`~codesign.planning.Replanner` after small changes
    of the pose or the load (median wall time, verification included, its CPU
    time — the wall time of an idle machine — and IPOPT iterations; target
@@ -182,6 +183,14 @@ def _online() -> None:
               f" {tm.force_stage * 1e3:.1f}, reach {tm.reach * 1e3:.1f}, NLP {tm.nlp * 1e3:.1f}"
               f" ms), {plan.n_solves} NLP solves, best combination {plan.best.combination}"
               f" ({plan.best.result.iterations} IPOPT iterations)")  # fmt: skip
+        screened = Planner(nlp, replace(options, screen=True))
+        screened.plan(scenario, dims, free)  # warm-up (the geometry NLP, built on first use)
+        alt = [screened.plan(scenario, dims, free) for _ in range(REPEATS)]
+        same = alt[-1].best is not None and alt[-1].best.combination == plan.best.combination
+        print(f"  with PlanOptions(screen=True): cold plan"
+              f" {float(np.median([r.timings.total for r in alt])) * 1e3:.1f} ms, NLP"
+              f" {alt[-1].timings.nlp * 1e3:.1f} ms, {alt[-1].n_solves} solves (screens"
+              f" included), same best grasp: {same}")  # fmt: skip
         print(f"  {'change':22s} {'cold plan':>10s} {'iter':>5s}  {'warm':>9s} {'cpu':>8s}"
               f" {'iter':>5s} {'IPOPT':>8s} {'guarded':>9s}  same (re-plan/guarded)"
               f" dF [N^2]")  # fmt: skip

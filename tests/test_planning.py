@@ -173,6 +173,20 @@ def test_preselection_does_not_change_the_plan(setup):
     assert np.sum(with_pre.status == "Preselect_Rejected") > 0
 
 
+def test_the_geometry_screen_skips_only_combinations_the_full_nlp_fails_and_keeps_the_plan(setup):
+    problem, nlp, scenario = setup
+    dims = problem.model.topology.dimension_nominal
+    plain = Planner(nlp, PlanOptions(samples=20)).plan(scenario, dims, free=FREE)
+    screened = Planner(nlp, PlanOptions(samples=20, screen=True)).plan(scenario, dims, free=FREE)
+    assert plain.success and screened.success
+    assert screened.best.combination == plain.best.combination
+    np.testing.assert_allclose(screened.best.total_force, plain.best.total_force, rtol=1e-9)
+    skipped = np.flatnonzero(screened.status == "Screen_Infeasible")
+    assert skipped.size > 0  # at 20 samples two combinations are screened out
+    assert not np.isin(plain.status[skipped], ["Solve_Succeeded"]).any()  # the full NLP fails
+    assert all("without the stability constraints" in m for m in screened.message[skipped])
+
+
 def test_continuous_mode_finds_boundary_points_no_worse_than_the_samples(setup):
     problem, nlp, scenario = setup
     dims = problem.model.topology.dimension_nominal

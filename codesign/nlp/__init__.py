@@ -51,6 +51,7 @@ from codesign.nlp._policy import (
     IterationGuard,
     SolvePolicy,
     raise_on_stop_request,
+    screen_rejection,
 )
 from codesign.nlp._problem import (
     DEFAULT_OMEGA0,
@@ -108,6 +109,7 @@ __all__ = [
     "hermite_curve",
     "jit_compiler",
     "raise_on_stop_request",
+    "screen_rejection",
     "verify",
     "warm_solver",
 ]

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import signal
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -34,6 +34,7 @@ __all__ = [
     "IterationGuard",
     "SolvePolicy",
     "raise_on_stop_request",
+    "screen_rejection",
 ]
 
 STATUS_ITERATION_LIMIT = "Maximum_Iterations_Exceeded"
@@ -46,6 +47,28 @@ STATUS_SCREENED = "Screen_Infeasible"
 relaxation) IPOPT found locally infeasible: the full NLP was not started."""
 
 RETRY_STATUSES = (STATUS_ITERATION_LIMIT, STATUS_STALLED)
+
+
+def screen_rejection(screen, where: str = ""):
+    """The record of a pair the geometry screen rejected, from the screen's result.
+
+    Parameters
+    ----------
+    screen : CodesignResult
+        :meth:`CodesignNLP.screen`'s result, IPOPT's ``Infeasible_Problem_Detected``.
+    where : str
+        Where the screen ran, for the message (e.g. ``" over the union of the
+        reached cells"``).
+
+    Returns
+    -------
+    CodesignResult
+        ``screen`` with status :data:`STATUS_SCREENED`, not a success, and the reason
+        (its iterations and time are the screen's).
+    """
+    return replace(screen, success=False, status=STATUS_SCREENED, message=(
+        f"infeasible without the stability constraints{where} (geometry NLP: IPOPT "
+        "Infeasible_Problem_Detected)"))  # fmt: skip
 
 
 @dataclass(frozen=True)

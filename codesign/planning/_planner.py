@@ -103,6 +103,15 @@ class PlanOptions:
         links cross the object deeper than ``clearance + clearance_slack`` [m] (plus
         twice the penetration range when the forces are free), the combination is
         recorded as ``Collision`` without an NLP solve.
+    screen : bool
+        Solve each start's geometry NLP first (the co-design NLP without its
+        stability constraints, :meth:`~codesign.nlp.CodesignNLP.screen`, a
+        relaxation) and skip the full solve of a start it finds locally
+        infeasible (recorded ``Screen_Infeasible``; the next start is tried). It
+        pays where many combinations that reach the NLP are geometrically
+        infeasible (a whole-arm gripper: cold plan 2.5 → 1.9 s, the same best
+        grasp) and costs one screen per solved start otherwise (the parallel jaw:
+        44 → 63 ms), so it is off by default.
     """
 
     samples: int = 36
@@ -120,6 +129,7 @@ class PlanOptions:
     clearance_slack: float = 5e-3
     window: float = 0.5
     knots: int = 9
+    screen: bool = False
 
     def __post_init__(self):
         if self.mode not in PLAN_MODES:
@@ -460,7 +470,8 @@ class Planner:
         if isinstance(out, tuple):
             return None, *out
         starts = (found.dn[:out], found.dims[:out], found.q_g[:out])
-        result = solve_from(self.nlp, comb, starts, lo, hi, self.options.staged, count, clock)
+        result = solve_from(self.nlp, comb, starts, lo, hi, self.options.staged, count, clock,
+                            screen=self.options.screen)  # fmt: skip
         return result, result.status, result.message
 
     def evaluate(self, scenario: ObjectScenario, candidates: Candidates, rows, *,

@@ -24,7 +24,7 @@ import numpy as np
 
 from codesign._util import frozen
 from codesign.errors import ArgumentError
-from codesign.nlp import CodesignNLP, CodesignResult
+from codesign.nlp import CodesignNLP, CodesignResult, screen_rejection
 from codesign.scenario import (
     STATUS_PRESELECT,
     CombinationSet,
@@ -37,7 +37,7 @@ __all__ = ["FORCE_CHUNK", "chunked_force_stage", "rank_grasps", "solve_from"]
 
 
 def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
-               clock=None) -> CodesignResult:  # fmt: skip
+               clock=None, *, screen: bool = False) -> CodesignResult:  # fmt: skip
     """The NLP of one combination from its reach placements, one start after the other.
 
     Parameters
@@ -52,7 +52,11 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
     staged : bool
         :attr:`PlanOptions.staged`.
     count, clock : dict, optional
-        ``solves`` and ``nlp`` [s] accumulated.
+        ``solves`` and ``nlp`` [s] accumulated (a screen counts as a solve).
+    screen : bool
+        :attr:`PlanOptions.screen`: each start's geometry NLP first
+        (:meth:`CodesignNLP.screen`); a start it finds locally infeasible is not
+        solved in full (``Screen_Infeasible``) and the next start is tried.
 
     Returns
     -------
@@ -65,12 +69,20 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
     result = None
     for a in range(len(dn)):
         start = time.perf_counter()
-        result = nlp.solve(replace(comb, dn=dn[a]), lo, hi, dims0=dims[a], q_g0=q_g[a],
-                           staged=staged)  # fmt: skip
+        attempt = replace(comb, dn=dn[a])
+        result = None
+        if screen:
+            found = nlp.screen(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a])
+            if count is not None:
+                count["solves"] += 1
+            if found.status == "Infeasible_Problem_Detected":
+                result = screen_rejection(found)
+        if result is None:
+            result = nlp.solve(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a], staged=staged)
+            if count is not None:
+                count["solves"] += 1
         if clock is not None:
             clock["nlp"] += time.perf_counter() - start
-        if count is not None:
-            count["solves"] += 1
         if result.success:
             break
     return result

@@ -19,7 +19,7 @@ import numpy as np
 
 from codesign._util import frozen
 from codesign.model import GraspModel
-from codesign.nlp import STATUS_SCREENED, CodesignNLP, GraspProblem, build_nlp
+from codesign.nlp import CodesignNLP, GraspProblem, build_nlp, screen_rejection
 from codesign.parallel import process_state
 from codesign.scenario import STATUS_UNREACHABLE, ReachTask, reach_solver, world_contacts
 from codesign.stability import Simulator
@@ -83,9 +83,7 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
                     iterations += screen.iterations
                     elapsed += screen.solve_time
                     if screen.status == "Infeasible_Problem_Detected":
-                        result = replace(screen, success=False, status=STATUS_SCREENED, message=(
-                            "infeasible without the stability constraints (geometry NLP: "
-                            "IPOPT Infeasible_Problem_Detected)"))  # fmt: skip
+                        result = screen_rejection(screen)
                         break
                 result = nlp.solve(
                     start, lower[c], upper[c], dims0=found.dims[a], q_g0=found.q_g[a],
@@ -135,9 +133,7 @@ def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _Unio
     screen = nlp.screen(replace(comb, dn=found.dn[0]), lo, hi, dims0=found.dims[0],
                         q_g0=found.q_g[0], max_iter=policy.screen_iter)  # fmt: skip
     if screen.status == "Infeasible_Problem_Detected":
-        result = replace(screen, success=False, status=STATUS_SCREENED, message=(
-            "infeasible without the stability constraints over the union of the reached "
-            "cells (geometry NLP: IPOPT Infeasible_Problem_Detected)"))  # fmt: skip
+        result = screen_rejection(screen, " over the union of the reached cells")
         return _UnionScreen(True, result, ())
     cells = ()
     if screen.status in _CONVERGED:
