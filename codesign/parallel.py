@@ -534,7 +534,7 @@ class ProcessExecutor(Executor):
         index_of: dict[cf.Future, int] = {}
         results: list = [None] * len(units)
         try:
-            with _sigint_blocked():  # a broken pool's replacement workers start here
+            with _sigint_blocked():  # a process the pool starts on a submit inherits it
                 for index, unit in enumerate(units):
                     index_of[self._pool.submit(_run_unit, fn, unit, key, payload)] = index
             pending = set(index_of)

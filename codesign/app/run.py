@@ -193,15 +193,6 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
                                         study.name)  # fmt: skip
     spec = synthesis_spec(study)
     counts = {"units": 0, "resumed": 0}
-
-    def stored(unit) -> list[CellRecord] | None:
-        counts["units"] += 1
-        table = writer.stored_rows(unit.scenario, unit.combination_ids)
-        if table is None:
-            return None
-        counts["resumed"] += 1
-        return [CellRecord(**row) for row in table]
-
     with make_executor(workers, scheduler) as executor:
         executor.stop_check = stop.check
         # the solvers first, then the workers: forked workers inherit them (codesign.parallel)
@@ -209,6 +200,15 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
         executor.start()
         writer = open_writer()  # after the workers started: they never hold its lock
         stop.hint = f"{path} is resumable with --resume"
+
+        def stored(unit) -> list[CellRecord] | None:
+            counts["units"] += 1
+            table = writer.stored_rows(unit.scenario, unit.combination_ids)
+            if table is None:
+                return None
+            counts["resumed"] += 1
+            return [CellRecord(**row) for row in table]
+
         with writer:
             if note:
                 writer.note("forced_resume", note)
