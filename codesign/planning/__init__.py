@@ -23,6 +23,11 @@ Search options (seed 003):
 - ``first_feasible``: evaluate in ascending force-stage order and stop at the
   first grasp that meets every limit (verified by :func:`codesign.nlp.verify`
   inside :meth:`CodesignNLP.solve`);
+- ``screen``: each NLP start's geometry NLP first (the co-design NLP without its
+  stability constraints, a relaxation); a start it finds locally infeasible is
+  recorded ``Screen_Infeasible`` without the full solve (off by default: it pays
+  where many combinations that reach the NLP are geometrically infeasible, as
+  for a whole-arm gripper);
 - ``mode="continuous"``: the contact positions become continuous NLP variables
   along the boundary (:class:`~codesign.nlp.ContactSearchNLP`). Multi-start:
   each of the ``multistart`` best discrete grasps starts one search, in which

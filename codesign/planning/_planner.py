@@ -213,7 +213,8 @@ class PlanResult:
     combinations : ndarray of int (m, k)
         The enumerated combinations (sample indices per pad).
     status : ndarray of str (m,)
-        ``Preselect_Rejected``, ``Force_Infeasible``, ``Unreachable``, IPOPT's status
+        ``Preselect_Rejected``, ``Force_Infeasible``, ``Unreachable``, ``Collision``,
+        ``Screen_Infeasible`` (with :attr:`PlanOptions.screen`), IPOPT's status
         (``Solve_Succeeded``, ...), ``Verification_Failed``, ``Pruned_By_Bound`` (its
         force lower bound cannot beat the best grasp) or ``Not_Evaluated``.
     message : ndarray of str (m,)
@@ -221,7 +222,7 @@ class PlanResult:
     force_bound, total_force : ndarray (m,)
         Force-stage and verified ``Σ|F_i|²`` [N²] (NaN where none).
     n_solves, n_reach : int
-        NLP solves and reach searches done.
+        NLP solves (geometry screens included) and reach searches done.
     mode : str
         Search mode.
     timings : PlanTimings
