@@ -105,6 +105,7 @@ from dataclasses import dataclass
 from typing import Any
 from urllib.parse import urlsplit
 
+from codesign import _interrupt
 from codesign.errors import ArgumentError, RunInterrupted
 
 __all__ = [
@@ -254,8 +255,6 @@ def _worker_init(parent: int) -> None:
     A forked worker also drops what it inherited of the parent's stop handling:
     SIGTERM's handler (back to the default) and any stop request.
     """
-    from codesign import _interrupt
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _interrupt.clear()
@@ -512,8 +511,7 @@ class ProcessExecutor(Executor):
         RuntimeError
             The executor is closed.
         """
-        if self._closed:
-            raise RuntimeError(f"start: {self!r} is closed")
+        super().start()
         if self._pool is not None:
             return
         method = self._requested
