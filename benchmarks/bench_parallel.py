@@ -35,7 +35,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from codesign.parallel import _selftest_sleep, available_cores, make_executor
+from codesign import _selftest
+from codesign.parallel import available_cores, make_executor
 
 __all__ = ["ChainResult", "ChainSolver", "build_chain_solver", "main", "solve_chain"]
 
@@ -105,7 +106,7 @@ def _run(executor, params):
     kwargs = {"setup": build_chain_solver, "setup_args": (CHAIN_LENGTH,)}
     cold, results = _timed(executor, solve_chain, params, **kwargs)
     warm, again = _timed(executor, solve_chain, params, **kwargs)
-    noop, _ = _timed(executor, _selftest_sleep, [0.0] * NOOP_UNITS)
+    noop, _ = _timed(executor, _selftest.sleep, [0.0] * NOOP_UNITS)
     return cold, warm, noop / NOOP_UNITS, results, again
 
 

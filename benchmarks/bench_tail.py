@@ -22,9 +22,10 @@ import time
 from dataclasses import replace
 
 import codesign as cds
+from codesign import _selftest
 from codesign.app.compose import synthesis_spec
 from codesign.app.maps import search_bounds
-from codesign.parallel import _selftest_sleep, make_executor
+from codesign.parallel import make_executor
 from codesign.synthesis import (
     MapUnit,
     SimulationUnit,
@@ -76,7 +77,7 @@ def main() -> None:
         for workers in (1, 2):
             with make_executor(workers=workers) as executor:
                 # warm, as after the NLP stage: every worker holds the study's solvers
-                executor.map_units(_selftest_sleep, [0.3] * workers, setup=build_solvers,
+                executor.map_units(_selftest.sleep, [0.3] * workers, setup=build_solvers,
                                    setup_args=(spec,))  # fmt: skip
                 rows[workers].append(_tail(executor, spec, study, studies, cell))
             t_ref, t_des, n_units, refined = rows[workers][-1]

@@ -67,6 +67,14 @@ of SIGTERM (the parent's stop handlers are not its own), forgets any stop
 request and closes the results journals it inherited, so the journal's lock
 stays the parent's alone (:mod:`codesign.results`).
 
+**Memory allocator.** Before the first unit of every process (this one for
+the serial executor, each pool or Dask worker) :func:`codesign._malloc.tune`
+sets glibc's malloc thresholds so that IPOPT's and MUMPS's work arrays are
+reused from the heap instead of mapped anew in every solve. This matters most
+on Dask: its nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which
+made the demo study's solves 25–40 % slower. ``CODESIGN_TUNE_MALLOC=0`` turns it
+off.
+
 **Workers die with their parent.** Pool workers ignore SIGINT (a terminal's
 Ctrl-C reaches the whole process group; the parent decides what it means) and
 are started with SIGINT blocked, so not even their start-up sees it. On Linux
@@ -101,11 +109,10 @@ import threading
 import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from typing import Any
 from urllib.parse import urlsplit
 
-from codesign import _interrupt
+from codesign import _interrupt, _malloc
 from codesign.errors import ArgumentError, RunInterrupted
 
 __all__ = [
@@ -223,6 +230,7 @@ def process_state(setup: Callable[..., Any], *setup_args: Any) -> Any:
 def _run_unit(fn: Callable[[Any, Any], Any], unit: Any, key: str | None, payload: Any) -> Any:
     """Task run by every executor: get the process's cached state, apply ``fn``."""
     with _PROCESS_LOCK:
+        _malloc.tune()  # once per process: IPOPT's work arrays stay on the heap
         state = None if key is None else _worker_state(key, payload)
         return fn(state, unit)
 
@@ -752,83 +760,3 @@ def _dask_executor(scheduler: Any) -> DaskExecutor:
         "make_executor: scheduler must be an address 'tcp://HOST:PORT', a "
         f"distributed.Client or a Dask cluster, got {type(scheduler).__name__}"
     )
-
-
-# ---------------------------------------------------------------------------
-# self-test pair (used by tests/test_parallel.py and benchmarks/bench_parallel.py)
-# ---------------------------------------------------------------------------
-#
-# They live here, not in the test module, so that any worker that can import
-# codesign can run them: spawned pool workers, LocalCluster workers and remote
-# Dask workers alike, whatever pytest's import mode. They also smoke-test a
-# real cluster: ``make_executor(scheduler=...).map_units(_selftest_unit, [0.5],
-# setup=_selftest_setup, setup_args=(1e-10,))``.
-
-_SELFTEST_BUILDS: dict[tuple, int] = {}
-
-
-@dataclass(frozen=True)
-class _SelftestState:
-    """What ``_selftest_setup`` builds once per process."""
-
-    setup_args: tuple
-    pid: int
-    build: int  # how many times setup ran for these args in this process, this one included
-    solver: Any  # casadi.Function (nlpsol, IPOPT)
-
-
-@dataclass(frozen=True)
-class _SelftestResult:
-    """One solve of min_x (x − p)² + x⁴ [-]."""
-
-    p: float
-    x: float
-    f: float
-    success: bool
-    pid: int
-    builds: int  # setup runs for these args in this process when the unit ran
-    built_in: int  # pid of the process that built the state (the parent's, if forked after)
-
-
-def _selftest_setup(tol: float) -> _SelftestState:
-    """Build the IPOPT solver of min_x (x − p)² + x⁴ with parameter p; count the builds."""
-    import casadi as ca
-
-    if not tol > 0.0:
-        raise ArgumentError(f"_selftest_setup: tol must be > 0, got {tol!r}")
-    x = ca.SX.sym("x")
-    p = ca.SX.sym("p")
-    solver = ca.nlpsol(
-        "selftest_solver",
-        "ipopt",
-        {"x": x, "p": p, "f": (x - p) ** 2 + x**4},
-        {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": tol},
-    )
-    args = (tol,)
-    _SELFTEST_BUILDS[args] = _SELFTEST_BUILDS.get(args, 0) + 1
-    return _SelftestState(args, os.getpid(), _SELFTEST_BUILDS[args], solver)
-
-
-def _selftest_unit(state: _SelftestState, p: float) -> _SelftestResult:
-    """Solve the self-test problem for parameter ``p`` with the cached solver."""
-    p = float(p)
-    if p != p or p in (float("inf"), float("-inf")):
-        raise ArgumentError(f"_selftest_unit: p must be finite, got {p!r}")
-    sol = state.solver(x0=0.0, p=p)
-    return _SelftestResult(
-        p=p,
-        x=float(sol["x"]),
-        f=float(sol["f"]),
-        success=bool(state.solver.stats()["success"]),
-        pid=os.getpid(),
-        builds=_SELFTEST_BUILDS[state.setup_args],
-        built_in=state.pid,
-    )
-
-
-def _selftest_sleep(state: Any, seconds: float) -> tuple[float, int]:
-    """Sleep ``seconds`` [s] and return ``(seconds, pid)``: makes completion order differ."""
-    import time
-
-    time.sleep(seconds)
-    return seconds, os.getpid()

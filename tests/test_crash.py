@@ -37,10 +37,10 @@ import test_results as T
 from test_app_run import TINY, _assert_same, _tables
 from test_results_explore import _RegionStub
 
-from codesign import results
+from codesign import _selftest, results
 from codesign.cli import main
 from codesign.errors import ResultsError, RunInterrupted
-from codesign.parallel import ProcessExecutor, SerialExecutor, _selftest_sleep
+from codesign.parallel import ProcessExecutor, SerialExecutor
 from codesign.results import ResultsWriter
 from codesign.results import _storage as S
 
@@ -397,7 +397,7 @@ def test_serial_executor_stops_between_units_when_stop_check_raises():
     executor.stop_check = _stop_after(2)
     done = []
     with pytest.raises(RunInterrupted):
-        executor.map_units(_selftest_sleep, [0.0] * 5, on_result=lambda i, r: done.append(i))
+        executor.map_units(_selftest.sleep, [0.0] * 5, on_result=lambda i, r: done.append(i))
     assert done == [0, 1]
 
 
@@ -406,7 +406,7 @@ def test_a_stopped_pool_kills_its_units_in_flight_instead_of_waiting():
     with pytest.raises(RunInterrupted):
         with ProcessExecutor(2) as executor:
             executor.stop_check = _stop_after(0)
-            executor.map_units(_selftest_sleep, [60.0, 60.0, 60.0])
+            executor.map_units(_selftest.sleep, [60.0, 60.0, 60.0])
     assert time.monotonic() - start < 30
 
 
@@ -416,12 +416,12 @@ def test_workers_forked_while_a_journal_is_open_leave_its_lock_to_the_writer(tmp
     child = (
         "import json, sys\n"
         "from codesign.errors import ResultsError\n"
-        "from codesign.parallel import ProcessExecutor, _selftest_sleep\n"
+        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
         "from codesign.results import _storage as S\n"
         "path = sys.argv[1]\n"
         "journal = S.Journal.acquire(path)\n"
         "with ProcessExecutor(2, start_method='fork') as ex:\n"
-        "    ex.map_units(_selftest_sleep, [0.0, 0.0])\n"
+        "    ex.map_units(_selftest.sleep, [0.0, 0.0])\n"
         "    journal.release()\n"
         "    try:\n"
         "        S.Journal.acquire(path).release()\n"
@@ -439,14 +439,14 @@ def test_workers_forked_while_a_journal_is_open_leave_its_lock_to_the_writer(tmp
 def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
     child = (
         "import json, os, signal, time\n"
-        "from codesign.parallel import ProcessExecutor, _selftest_sleep\n"
+        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
         "got = []\n"
         "signal.signal(signal.SIGINT, lambda *_: got.append(1))\n"
         "with ProcessExecutor(2) as ex:\n"
-        "    first = {pid for _, pid in ex.map_units(_selftest_sleep, [0.5, 0.5])}\n"
+        "    first = {pid for _, pid in ex.map_units(_selftest.sleep, [0.5, 0.5])}\n"
         "    os.killpg(0, signal.SIGINT)\n"  # Ctrl-C: the whole process group
         "    time.sleep(0.5)\n"
-        "    again = {pid for _, pid in ex.map_units(_selftest_sleep, [0.1] * 6)}\n"
+        "    again = {pid for _, pid in ex.map_units(_selftest.sleep, [0.1] * 6)}\n"
         "print(json.dumps({'got': len(got), 'same': sorted(again) == sorted(again & first)}))\n"
     )
     proc = subprocess.run([sys.executable, "-c", child], env=_env(), capture_output=True,
@@ -459,11 +459,11 @@ def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
 def test_sigkill_of_a_pool_owner_leaves_no_worker_or_open_pipe(tmp_path):
     tag = uuid.uuid4().hex
     child = (
-        "from codesign.parallel import ProcessExecutor, _selftest_sleep\n"
+        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
         "with ProcessExecutor(2) as ex:\n"
-        "    ex.map_units(_selftest_sleep, [0.1, 0.1])\n"
+        "    ex.map_units(_selftest.sleep, [0.1, 0.1])\n"
         "    print('started', flush=True)\n"
-        "    ex.map_units(_selftest_sleep, [600.0, 600.0])\n"
+        "    ex.map_units(_selftest.sleep, [600.0, 600.0])\n"
     )
     proc = subprocess.Popen([sys.executable, "-c", child], env=_env(**{H.TAG: tag}),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT,

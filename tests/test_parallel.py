@@ -4,7 +4,7 @@ The work units solve min_x (x − p)² + x⁴ with an IPOPT ``nlpsol`` built onc
 worker process by ``setup``; the answer is checked against the real root of the
 stationarity cubic 2x³ + x − p = 0 (numpy.roots), and every executor must return
 bit-identical results in unit order. The toy functions live in
-``codesign.parallel`` (``_selftest_*``) so that any worker can import them,
+``codesign._selftest`` so that any worker can import them,
 whatever pytest's import mode; one test checks separately that a function from a
 module the parent put on ``sys.path`` also runs on spawned workers.
 
@@ -25,6 +25,7 @@ import textwrap
 import numpy as np
 import pytest
 
+from codesign import _selftest
 from codesign.errors import RunInterrupted
 from codesign.parallel import (
     START_METHODS,
@@ -34,9 +35,6 @@ from codesign.parallel import (
     SerialExecutor,
     SetupError,
     UnitError,
-    _selftest_setup,
-    _selftest_sleep,
-    _selftest_unit,
     make_executor,
     process_state,
 )
@@ -47,7 +45,7 @@ PROBE_MODULE = "_codesign_parallel_probe"
 
 
 def _solve_all(executor: Executor, units=UNITS, tol=TOL):
-    return executor.map_units(_selftest_unit, units, setup=_selftest_setup, setup_args=(tol,))
+    return executor.map_units(_selftest.unit, units, setup=_selftest.setup, setup_args=(tol,))
 
 
 def _stationary_point(p: float) -> float:
@@ -125,12 +123,12 @@ def test_on_result_exception_propagates_unchanged_and_stops_the_run():
         raise KeyError("writer failed")
 
     with pytest.raises(KeyError, match="writer failed"):
-        SerialExecutor().map_units(_selftest_sleep, [0.0, 0.0, 0.0], on_result=on_result)
+        SerialExecutor().map_units(_selftest.sleep, [0.0, 0.0, 0.0], on_result=on_result)
     assert calls == [0]
 
 
 def test_empty_units_give_an_empty_list():
-    assert SerialExecutor().map_units(_selftest_unit, [], setup=_selftest_setup) == []
+    assert SerialExecutor().map_units(_selftest.unit, [], setup=_selftest.setup) == []
 
 
 # ---- process pool ------------------------------------------------------------------
@@ -161,7 +159,7 @@ def test_pool_builds_state_at_most_once_per_worker_process(pool):
 def test_pool_returns_results_in_unit_order_and_calls_on_result_once_per_unit(pool):
     units = [0.5, 0.0, 0.0, 0.0, 0.0]  # unit 0 sleeps; the other worker finishes 1-4 first
     seen = []
-    results = pool.map_units(_selftest_sleep, units, on_result=lambda i, r: seen.append((i, r)))
+    results = pool.map_units(_selftest.sleep, units, on_result=lambda i, r: seen.append((i, r)))
     assert [seconds for seconds, _ in results] == units
     order = [i for i, _ in seen]
     assert sorted(order) == list(range(len(units)))
@@ -180,8 +178,8 @@ def test_pool_workers_see_the_parent_sys_path(pool):
 _START_PROBE = textwrap.dedent(
     """
     import json, os, signal, threading
-    from codesign import _interrupt
-    from codesign.parallel import ProcessExecutor, _selftest_setup, _selftest_unit, process_state
+    from codesign import _interrupt, _selftest
+    from codesign.parallel import ProcessExecutor, process_state
 
     def probe(state, unit):
         return [os.getpid(), state.pid, signal.getsignal(signal.SIGTERM) == signal.SIG_DFL,
@@ -189,13 +187,13 @@ _START_PROBE = textwrap.dedent(
 
     signal.signal(signal.SIGTERM, lambda *_: None)  # the parent's own stop handling
     _interrupt.request(signal.SIGTERM)
-    process_state(_selftest_setup, 1e-9)  # the state, built before the workers start
+    process_state(_selftest.setup, 1e-9)  # the state, built before the workers start
     out = {"parent": os.getpid()}
     with ProcessExecutor(2) as ex:
         ex.start()
         out["method"] = ex.start_method
-        out["rows"] = ex.map_units(probe, [0, 1, 2, 3], setup=_selftest_setup, setup_args=(1e-9,))
-        solved = ex.map_units(_selftest_unit, [0.5], setup=_selftest_setup, setup_args=(1e-9,))
+        out["rows"] = ex.map_units(probe, [0, 1, 2, 3], setup=_selftest.setup, setup_args=(1e-9,))
+        solved = ex.map_units(_selftest.unit, [0.5], setup=_selftest.setup, setup_args=(1e-9,))
         out["x"] = solved[0].x
     done = threading.Event()
     other = threading.Thread(target=done.wait)
@@ -225,7 +223,7 @@ def test_a_single_threaded_parent_forks_workers_that_reuse_its_state_without_its
 
 
 def test_spawned_workers_build_their_own_state():
-    process_state(_selftest_setup, 4e-10)
+    process_state(_selftest.setup, 4e-10)
     with ProcessExecutor(2, start_method="spawn") as executor:
         executor.start()
         assert executor.start_method == "spawn"
@@ -299,7 +297,7 @@ def test_make_executor_rejects_bad_arguments(kwargs, match):
     ],
 )
 def test_map_units_rejects_uncallable_or_unpicklable_arguments(kwargs, match):
-    call = {"fn": _selftest_unit, "setup": _selftest_setup, "setup_args": (TOL,)} | kwargs
+    call = {"fn": _selftest.unit, "setup": _selftest.setup, "setup_args": (TOL,)} | kwargs
     fn = call.pop("fn")
     with pytest.raises(ValueError, match=match):
         SerialExecutor().map_units(fn, [0.0], **call)
@@ -331,14 +329,14 @@ def test_dask_local_cluster_gives_bit_identical_results_building_state_once(clus
         assert executor.n_workers == 2
         units = UNITS * 3
         results = executor.map_units(
-            _selftest_unit,
+            _selftest.unit,
             units,
-            setup=_selftest_setup,
+            setup=_selftest.setup,
             setup_args=(3e-10,),
             on_result=lambda i, r: seen.append(i),
         )
         again = executor.map_units(
-            _selftest_unit, units, setup=_selftest_setup, setup_args=(3e-10,)
+            _selftest.unit, units, setup=_selftest.setup, setup_args=(3e-10,)
         )
     np.testing.assert_array_equal([r.x for r in results], [r.x for r in serial] * 3)
     assert [r.p for r in results] == units
@@ -347,6 +345,18 @@ def test_dask_local_cluster_gives_bit_identical_results_building_state_once(clus
     assert 1 <= len(pids) <= 2
     assert os.getpid() not in pids
     assert {r.builds for r in results + again} == {1}
+
+
+@pytest.mark.slow
+def test_dask_workers_keep_work_arrays_on_the_heap_despite_the_nannys_trim_setting(cluster):
+    from distributed import Client
+
+    with Client(cluster) as client:
+        nanny_setting = set(client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_").values())
+        with make_executor(scheduler=client) as executor:
+            rows = executor.map_units(_selftest.page_faults, [4, 4, 4, 4])
+    assert nanny_setting == {"65536"}  # Dask's default: every 4 MiB array mapped anew
+    assert max(faults for faults, _ in rows) < 100  # 50 mapped arrays take about 25,000
 
 
 @pytest.mark.slow
@@ -359,7 +369,7 @@ def test_dask_by_address_names_the_failed_unit_and_leaves_a_given_client_open(cl
         assert isinstance(info.value.__cause__, ValueError)
         order = []
         executor.map_units(
-            _selftest_sleep, [0.5, 0.0, 0.0, 0.0], on_result=lambda i, r: order.append(i)
+            _selftest.sleep, [0.5, 0.0, 0.0, 0.0], on_result=lambda i, r: order.append(i)
         )
         assert order.index(0) > 0
     with Client(cluster) as client:

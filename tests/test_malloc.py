@@ -1,0 +1,67 @@
+"""Tests of codesign._malloc: a study's processes keep IPOPT-sized work arrays on the heap.
+
+The claim is checked by what the kernel counts, not by the code's own flags: a
+process that maps and unmaps a 4 MiB array each time faults again on its pages
+every time (about 500 minor faults per allocation measured on Linux x86-64, as
+the kernel maps some pages two at a time), one that reuses its heap takes none. Each check
+runs in a fresh interpreter (or fresh workers) started with Dask's nanny setting
+``MALLOC_TRIM_THRESHOLD_=65536``, under which glibc maps every such array.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from codesign import _malloc, _selftest
+from codesign.parallel import ProcessExecutor
+
+pytestmark = pytest.mark.skipif(
+    not sys.platform.startswith("linux"), reason="glibc's mallopt is used on Linux only"
+)
+
+DASK_NANNY = {"MALLOC_TRIM_THRESHOLD_": "65536"}
+MAPPED = 50 * 200  # fewest faults of 50 mapped 4 MiB arrays (about 25,000 measured)
+REUSED = 100  # faults of 50 arrays taken from the heap, with slack
+
+_PROBE = """
+import json
+from codesign import _malloc, _selftest
+before, _ = _selftest.page_faults(None, 4)
+tuned = _malloc.tune()
+after, _ = _selftest.page_faults(None, 4)
+print(json.dumps([before, tuned, after, _malloc.tune()]))
+"""
+
+
+def _probe(**env) -> list:
+    proc = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True,
+                          env=os.environ | DASK_NANNY | env, timeout=120)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout)
+
+
+def test_tuned_process_reuses_freed_work_arrays_under_dasks_trim_setting():
+    before, tuned, after, again = _probe()
+    assert before > MAPPED  # the setting does map every array (the test can fail)
+    assert tuned and again  # set once, then reported as set
+    assert after < REUSED
+
+
+def test_codesign_tune_malloc_0_leaves_the_allocator_alone():
+    before, tuned, after, _ = _probe(**{_malloc.ENVIRONMENT_SWITCH: "0"})
+    assert not tuned
+    assert before > MAPPED and after > MAPPED
+
+
+def test_pool_workers_tune_their_allocator_before_the_first_unit(monkeypatch):
+    for name, value in DASK_NANNY.items():
+        monkeypatch.setenv(name, value)  # read by each spawned worker's C library at start
+    with ProcessExecutor(2, start_method="spawn") as executor:
+        rows = executor.map_units(_selftest.page_faults, [4, 4, 4, 4])
+    assert os.getpid() not in {pid for _, pid in rows}
+    assert max(faults for faults, _ in rows) < REUSED
