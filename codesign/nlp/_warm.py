@@ -18,7 +18,12 @@ expressions go through CasADi's common-subexpression elimination (the same
 values, ~13 % fewer instructions in the constraint Jacobian), MUMPS does not
 rescale the small KKT system, CasADi does not compute the parameter
 multipliers, and there is no Python iteration callback (about 0.1 ms per
-iteration). Without the callback a stop request (:mod:`codesign._interrupt`)
+iteration). It also stops at IPOPT's ``tol`` 1e-6 instead of the NLP's 1e-8:
+whether a grasp holds is decided by the re-verification from the model (the
+criterion certified after rounding, every limit), not by the last digits of the
+optimum. On the whole-arm benchmark a 0.1 N load step then takes 2 iterations
+instead of 6 and a 0.1 mm pose step 4 instead of 5, with Σ|F|² within
+2.3e-7 N² of the 1e-8 solve and the same grasp as a cold plan. Without the callback a stop request (:mod:`codesign._interrupt`)
 cannot end a warm solve inside IPOPT's loop; it is checked before and right
 after the solve instead, which raises :class:`~codesign.errors.RunInterrupted`
 (a solve that saw a request is never a result). The cold :meth:`WarmSolver.solve`
@@ -67,6 +72,7 @@ WARM_START_IPOPT = (
     ("warm_start_slack_bound_frac", 1e-9),  # [-]
     ("warm_start_mult_bound_push", 1e-9),  # [-] and the bound multipliers
     ("mu_init", 1e-6),  # [-] barrier parameter near the previous solution's
+    ("tol", 1e-6),  # [-] IPOPT's scaled NLP error; a grasp is judged by verify (module docstring)
     ("mumps_scaling", 0),  # no rescaling of the small KKT system (-0.3 ms a solve)
     ("mumps_permuting_scaling", 0),  # [-] (the same iterates on the benchmark's changes)
 )
