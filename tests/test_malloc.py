@@ -26,7 +26,8 @@ pytestmark = pytest.mark.skipif(
 
 DASK_NANNY = {"MALLOC_TRIM_THRESHOLD_": "65536"}
 MAPPED = 50 * 200  # fewest faults of 50 mapped 4 MiB arrays (about 25,000 measured)
-REUSED = 100  # faults of 50 arrays taken from the heap, with slack
+REUSED = 2000  # most faults of 50 arrays taken from the heap (0-566 measured: a Dask
+# task's thread arena may grow once), far below the 25,000 of mapped ones
 
 _PROBE = """
 import json

@@ -356,7 +356,9 @@ def test_dask_workers_keep_work_arrays_on_the_heap_despite_the_nannys_trim_setti
         with make_executor(scheduler=client) as executor:
             rows = executor.map_units(_selftest.page_faults, [4, 4, 4, 4])
     assert nanny_setting == {"65536"}  # Dask's default: every 4 MiB array mapped anew
-    assert max(faults for faults, _ in rows) < 100  # 50 mapped arrays take about 25,000
+    # 50 mapped arrays take about 25,000 faults; reused ones 0-566 (the task thread's arena
+    # may grow once)
+    assert max(faults for faults, _ in rows) < 2000
 
 
 @pytest.mark.slow
