@@ -11,7 +11,8 @@ included), side by side in one run, ``ROUNDS`` rounds in alternating order of
   counted; one untimed run first lets its workers build the study's solvers,
   which they keep, as between the runs of a study); the cluster's processes are
   stopped (SIGSTOP) while the other runs are timed, so that their idle
-  heartbeats do not share the cores with them;
+  heartbeats do not share the cores with them, and idle :data:`SETTLE` seconds
+  after they are continued;
 
 and prints each time, the best and the median of each, the whole-run parallel
 efficiency ``serial / (2 × pool)`` and the Dask overhead ``Dask / pool`` of both.
@@ -36,7 +37,10 @@ from codesign import study
 
 ROOT = Path(__file__).resolve().parents[1]
 ROUNDS = 4
-"""Alternating rounds of the command on 1 and 2 workers."""
+"""Alternating rounds of the commands."""
+
+SETTLE = 2.0
+"""Seconds the resumed Dask cluster idles before it is timed [s]."""
 
 
 def _command(path: Path, where: list[str], output: Path) -> float:
@@ -100,7 +104,10 @@ def main() -> None:
         walls: dict[str, list[float]] = {kind: [] for kind in kinds}
         for r in range(ROUNDS):
             for kind in kinds if r % 2 == 0 else reversed(kinds):
-                pause(not kind.startswith("Dask"))
+                dask = kind.startswith("Dask")
+                pause(not dask)
+                if dask:
+                    time.sleep(SETTLE)  # resumed: heartbeats catch up, as on an idle cluster
                 walls[kind].append(_command(path, kinds[kind], out))
     print(f"  codesign run, {ROUNDS} alternating rounds (wall, start-up and exit included):")
     for kind, ts in walls.items():
