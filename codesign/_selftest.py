@@ -14,15 +14,15 @@ smoke-test a real cluster::
 
 from __future__ import annotations
 
+import ctypes
 import os
-import resource
 import time
 from dataclasses import dataclass
 from typing import Any
 
 from codesign.errors import ArgumentError
 
-__all__ = ["Result", "State", "page_faults", "setup", "sleep", "unit"]
+__all__ = ["Result", "State", "mapped", "setup", "sleep", "unit"]
 
 _BUILDS: dict[tuple, int] = {}
 
@@ -92,18 +92,35 @@ def sleep(state: Any, seconds: float) -> tuple[float, int]:
     return seconds, os.getpid()
 
 
-def page_faults(state: Any, megabytes: int) -> tuple[int, int]:
-    """Allocate and free a ``megabytes`` [MiB] array 50 times; return (minor page faults, pid).
+class _MallInfo2(ctypes.Structure):
+    """glibc's ``struct mallinfo2`` (glibc >= 2.33)."""
 
-    A process that keeps freed work arrays on its heap (:mod:`codesign._malloc`)
-    faults almost never after the first allocation; one that maps and unmaps
-    them faults on its pages every time (about 500 per 4 MiB array).
+    _fields_ = [(name, ctypes.c_size_t) for name in ("arena", "ordblks", "smblks", "hblks",
+                "hblkhd", "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]  # fmt: skip
+
+
+def _mapped_bytes() -> int:
+    """Bytes glibc's malloc holds in ``mmap``-ed blocks now (``mallinfo2().hblkhd``)."""
+    mallinfo2 = ctypes.CDLL(None).mallinfo2
+    mallinfo2.restype = _MallInfo2
+    return int(mallinfo2().hblkhd)
+
+
+def mapped(state: Any, megabytes: int) -> tuple[bool, int]:
+    """Whether a ``megabytes`` [MiB] array allocated now is ``mmap``-ed; and the pid.
+
+    Allocates and frees the array twice and reports the second allocation, as a
+    solve's work arrays are allocated again in every solve: a process that keeps
+    freed work arrays on its heap (:mod:`codesign._malloc`, or glibc's default
+    dynamic threshold once it has grown) returns False, one started with Dask's
+    ``MALLOC_TRIM_THRESHOLD_`` True. Needs glibc >= 2.33 (``mallinfo2``).
     """
     import numpy as np
 
     n = int(megabytes) << 17  # float64 elements
-    np.ones(n)  # the first allocation may fault
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-    for _ in range(50):
-        np.ones(n)
-    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before, os.getpid()
+    np.ones(n)  # the first allocation (and free) of this size
+    before = _mapped_bytes()
+    array = np.ones(n)
+    grown = _mapped_bytes() - before
+    del array
+    return grown >= n * 8, os.getpid()

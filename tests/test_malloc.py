@@ -1,11 +1,11 @@
 """Tests of codesign._malloc: a study's processes keep IPOPT-sized work arrays on the heap.
 
-The claim is checked by what the kernel counts, not by the code's own flags: a
-process that maps and unmaps a 4 MiB array each time faults again on its pages
-every time (about 500 minor faults per allocation measured on Linux x86-64, as
-the kernel maps some pages two at a time), one that reuses its heap takes none. Each check
+The claim is checked by what glibc itself reports, not by the code's own flags:
+whether a 4 MiB array allocated a second time is an ``mmap``-ed block
+(``mallinfo2().hblkhd`` grows by its size) or comes from the heap. Each check
 runs in a fresh interpreter (or fresh workers) started with Dask's nanny setting
-``MALLOC_TRIM_THRESHOLD_=65536``, under which glibc maps every such array.
+``MALLOC_TRIM_THRESHOLD_=65536``, under which glibc maps every such array anew
+(the demo study's solves ran 25–40 % slower so).
 """
 
 from __future__ import annotations
@@ -25,16 +25,13 @@ pytestmark = pytest.mark.skipif(
 )
 
 DASK_NANNY = {"MALLOC_TRIM_THRESHOLD_": "65536"}
-MAPPED = 50 * 200  # fewest faults of 50 mapped 4 MiB arrays (about 25,000 measured)
-REUSED = 2000  # most faults of 50 arrays taken from the heap (0-566 measured: a Dask
-# task's thread arena may grow once), far below the 25,000 of mapped ones
 
 _PROBE = """
 import json
 from codesign import _malloc, _selftest
-before, _ = _selftest.page_faults(None, 4)
+before, _ = _selftest.mapped(None, 4)
 tuned = _malloc.tune()
-after, _ = _selftest.page_faults(None, 4)
+after, _ = _selftest.mapped(None, 4)
 print(json.dumps([before, tuned, after, _malloc.tune()]))
 """
 
@@ -48,21 +45,21 @@ def _probe(**env) -> list:
 
 def test_tuned_process_reuses_freed_work_arrays_under_dasks_trim_setting():
     before, tuned, after, again = _probe()
-    assert before > MAPPED  # the setting does map every array (the test can fail)
+    assert before  # the setting does map the array (the test can fail)
     assert tuned and again  # set once, then reported as set
-    assert after < REUSED
+    assert not after
 
 
 def test_codesign_tune_malloc_0_leaves_the_allocator_alone():
     before, tuned, after, _ = _probe(**{_malloc.ENVIRONMENT_SWITCH: "0"})
     assert not tuned
-    assert before > MAPPED and after > MAPPED
+    assert before and after
 
 
 def test_pool_workers_tune_their_allocator_before_the_first_unit(monkeypatch):
     for name, value in DASK_NANNY.items():
         monkeypatch.setenv(name, value)  # read by each spawned worker's C library at start
     with ProcessExecutor(2, start_method="spawn") as executor:
-        rows = executor.map_units(_selftest.page_faults, [4, 4, 4, 4])
+        rows = executor.map_units(_selftest.mapped, [4, 4, 4, 4])
     assert os.getpid() not in {pid for _, pid in rows}
-    assert max(faults for faults, _ in rows) < REUSED
+    assert not any(was_mapped for was_mapped, _ in rows)

@@ -354,11 +354,9 @@ def test_dask_workers_keep_work_arrays_on_the_heap_despite_the_nannys_trim_setti
     with Client(cluster) as client:
         nanny_setting = set(client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_").values())
         with make_executor(scheduler=client) as executor:
-            rows = executor.map_units(_selftest.page_faults, [4, 4, 4, 4])
+            rows = executor.map_units(_selftest.mapped, [4, 4, 4, 4])
     assert nanny_setting == {"65536"}  # Dask's default: every 4 MiB array mapped anew
-    # 50 mapped arrays take about 25,000 faults; reused ones 0-566 (the task thread's arena
-    # may grow once)
-    assert max(faults for faults, _ in rows) < 2000
+    assert not any(was_mapped for was_mapped, _ in rows)  # from the heap instead
 
 
 @pytest.mark.slow
