@@ -57,9 +57,8 @@ def tune() -> bool:
         return _state["tuned"]
     _state["pid"] = os.getpid()  # a forked child sets them again (inherited; harmless)
     _state["tuned"] = False
-    if os.environ.get(ENVIRONMENT_SWITCH, "").strip() == "0" or not sys.platform.startswith(
-        "linux"
-    ):
+    switched_off = os.environ.get(ENVIRONMENT_SWITCH, "").strip() == "0"
+    if switched_off or not sys.platform.startswith("linux"):
         return False
     try:
         mallopt = ctypes.CDLL(None).mallopt

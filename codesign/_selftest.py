@@ -1,4 +1,5 @@
-"""Self-test work units of :mod:`codesign.parallel` (tests and benchmarks use them).
+"""Self-test work units of :mod:`codesign.parallel` and :mod:`codesign._malloc` (tests and
+benchmarks use them).
 
 They live in the package, not in a test module, so that any worker that can
 import codesign can run them: spawned pool workers, ``LocalCluster`` workers
