@@ -45,6 +45,7 @@ from codesign.nlp._contact_search import (
 )
 from codesign.nlp._gains import GainsNLP, GainsResult
 from codesign.nlp._policy import (
+    STATUS_INFEASIBLE,
     STATUS_ITERATION_LIMIT,
     STATUS_SCREENED,
     STATUS_STALLED,
@@ -80,6 +81,7 @@ __all__ = [
     "MARGIN_FLOOR",
     "OBJECTIVES",
     "STABILITY_MODES",
+    "STATUS_INFEASIBLE",
     "STATUS_ITERATION_LIMIT",
     "STATUS_SCREENED",
     "STATUS_STALLED",

@@ -28,6 +28,7 @@ from codesign import _interrupt
 from codesign.errors import ModelError, RunInterrupted
 
 __all__ = [
+    "STATUS_INFEASIBLE",
     "STATUS_ITERATION_LIMIT",
     "STATUS_SCREENED",
     "STATUS_STALLED",
@@ -42,6 +43,9 @@ STATUS_ITERATION_LIMIT = "Maximum_Iterations_Exceeded"
 STATUS_STALLED = "Stalled"
 """An attempt stopped because its constraint violation made no progress (see
 :attr:`SolvePolicy.stall_window`)."""
+STATUS_INFEASIBLE = "Infeasible_Problem_Detected"
+"""IPOPT's status of a problem it found locally infeasible (a geometry screen that
+rejects its pair ends so)."""
 STATUS_SCREENED = "Screen_Infeasible"
 """A pair whose geometry NLP (the co-design NLP without its stability constraints, a
 relaxation) IPOPT found locally infeasible: the full NLP was not started."""
@@ -55,7 +59,7 @@ def screen_rejection(screen, where: str = ""):
     Parameters
     ----------
     screen : CodesignResult
-        :meth:`CodesignNLP.screen`'s result, IPOPT's ``Infeasible_Problem_Detected``.
+        :meth:`CodesignNLP.screen`'s result, with status :data:`STATUS_INFEASIBLE`.
     where : str
         Where the screen ran, for the message (e.g. ``" over the union of the
         reached cells"``).

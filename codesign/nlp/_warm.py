@@ -13,20 +13,20 @@ one; the result is verified like any other (:func:`~codesign.nlp.verify`).
 
 A warm solve takes a few iterations of a few milliseconds, so its fixed costs count
 (issue 14: a re-plan ≤ 10 ms). The warm instance therefore differs from the NLP's
-own solver in how it evaluates, never in what it solves: its expressions go through
-CasADi's common-subexpression elimination (the same values, ~13 % fewer instructions
-in the constraint Jacobian), MUMPS does not rescale the small KKT system, CasADi
-does not compute the parameter multipliers, and there is no Python iteration
-callback (about 0.1 ms per iteration). It also stops at IPOPT's ``tol`` 1e-6 instead
-of the NLP's 1e-8: whether a grasp holds is decided by the re-verification from the
-model (the criterion certified after rounding, every limit), not by the last digits
-of the optimum. On the whole-arm benchmark a 0.1 N load step then takes 2 iterations
-instead of 6 and a 0.1 mm pose step 4 instead of 5, with Σ|F|² within 2.3e-7 N² of
-the 1e-8 solve and the same grasp as a cold plan. Without the callback a stop
-request (:mod:`codesign._interrupt`) cannot end a warm solve inside IPOPT's loop; it
-is checked before and right after the solve instead, which raises
-:class:`~codesign.errors.RunInterrupted` (a solve that saw a request is never a
-result). The cold :meth:`WarmSolver.solve` is the NLP's own solver, callback
+own solver in how it evaluates and when it stops, never in what it solves: its
+expressions go through CasADi's common-subexpression elimination (the same values,
+~13 % fewer instructions in the constraint Jacobian), MUMPS does not rescale the
+small KKT system, CasADi does not compute the parameter multipliers, and there is no
+Python iteration callback (about 0.1 ms per iteration). It also stops at IPOPT's
+``tol`` 1e-6 instead of the NLP's 1e-8: whether a grasp holds is decided by the
+re-verification from the model (the criterion certified after rounding, every
+limit), not by the last digits of the optimum. On the whole-arm benchmark a 0.1 N
+load step then takes 2 iterations instead of 6 and a 0.1 mm pose step 4 instead of
+5, with Σ|F|² within 2.3e-7 N² of the 1e-8 solve and the same grasp as a cold plan.
+Without the callback a stop request (:mod:`codesign._interrupt`) cannot end a warm
+solve inside IPOPT's loop; it is checked before and right after the solve instead,
+which raises :class:`~codesign.errors.RunInterrupted` (a solve that saw a request is
+never a result). The cold :meth:`WarmSolver.solve` is the NLP's own solver, callback
 included. With ``NLPOptions(jit=True)`` the warm instance's functions are compiled
 too (once per machine, :mod:`codesign.nlp._compiled`).
 

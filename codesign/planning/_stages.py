@@ -24,7 +24,7 @@ import numpy as np
 
 from codesign._util import frozen
 from codesign.errors import ArgumentError
-from codesign.nlp import CodesignNLP, CodesignResult, screen_rejection
+from codesign.nlp import STATUS_INFEASIBLE, CodesignNLP, CodesignResult, screen_rejection
 from codesign.scenario import (
     STATUS_PRESELECT,
     CombinationSet,
@@ -75,7 +75,7 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
             found = nlp.screen(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a])
             if count is not None:
                 count["solves"] += 1
-            if found.status == "Infeasible_Problem_Detected":
+            if found.status == STATUS_INFEASIBLE:
                 result = screen_rejection(found)
         if result is None:
             result = nlp.solve(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a], staged=staged)

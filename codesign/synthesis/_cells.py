@@ -19,7 +19,7 @@ import numpy as np
 
 from codesign._util import frozen
 from codesign.model import GraspModel
-from codesign.nlp import CodesignNLP, GraspProblem, build_nlp, screen_rejection
+from codesign.nlp import STATUS_INFEASIBLE, CodesignNLP, GraspProblem, build_nlp, screen_rejection
 from codesign.parallel import process_state
 from codesign.scenario import STATUS_UNREACHABLE, ReachTask, reach_solver, world_contacts
 from codesign.stability import Simulator
@@ -82,7 +82,7 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
                                         q_g0=found.q_g[a], max_iter=policy.screen_iter)  # fmt: skip
                     iterations += screen.iterations
                     elapsed += screen.solve_time
-                    if screen.status == "Infeasible_Problem_Detected":
+                    if screen.status == STATUS_INFEASIBLE:
                         result = screen_rejection(screen)
                         break
                 result = nlp.solve(
@@ -132,7 +132,7 @@ def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _Unio
     lo, hi = lower[reached].min(axis=0), upper[reached].max(axis=0)
     screen = nlp.screen(replace(comb, dn=found.dn[0]), lo, hi, dims0=found.dims[0],
                         q_g0=found.q_g[0], max_iter=policy.screen_iter)  # fmt: skip
-    if screen.status == "Infeasible_Problem_Detected":
+    if screen.status == STATUS_INFEASIBLE:
         result = screen_rejection(screen, " over the union of the reached cells")
         return _UnionScreen(True, result, ())
     cells = ()
