@@ -52,5 +52,6 @@ def test_every_mutation_edit_changes_the_source(edit):
 
 def test_test_files_named_to_catch_a_mutation_exist():
     named = [f for m in MUTATIONS for f in m.get("caught_by", [])]
+    assert named  # at least "decay rate from sym(Kp)" names tests/test_stability.py
     for f in named:
         assert f.startswith("tests/test_") and (ROOT / f).is_file(), f

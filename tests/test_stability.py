@@ -1,11 +1,11 @@
 """Tests of codesign.stability: every claim is checked against something independent.
 
 References used: eigenvalues of the state matrix (``np.linalg.eigvals``), roots of
-complex quadratics (``np.roots``), closed forms of damped oscillators, the
-``D^-1/2`` definition through ``scipy.linalg.sqrtm``, 50-digit mpmath evaluations
-of α, β, γ, δ and of the eigenvalues (for the rounding-sound verdicts on
-ill-conditioned systems), and bisection on the numeric criterion for the NLP
-encodings.
+complex quadratics (``np.roots``), closed forms of damped oscillators and of a
+circulatory system's flutter, the ``D^-1/2`` definition through
+``scipy.linalg.sqrtm``, 50-digit mpmath evaluations of α, β, γ, δ and of the
+eigenvalues (for the rounding-sound verdicts on ill-conditioned systems), and
+bisection on the numeric criterion for the NLP encodings.
 """
 
 from __future__ import annotations
@@ -559,6 +559,36 @@ def test_decay_rate_matches_the_damped_oscillator_closed_form():
     np.testing.assert_allclose(got, expected, rtol=1e-7, atol=1e-12)
     assert (got > 0).any() and (got < 0).any()  # stable and unstable oscillators
     assert decay_rate([[2.0]], [[8.0]], [[0.4]]) == pytest.approx(0.1)  # λ = −0.1 ± 1.997i
+
+
+@pytest.mark.parametrize(("k", "c"), [(100.0, 0.2), (4.0e4, 3.0), (2.5, 0.5)])
+def test_decay_rate_sees_flutter_of_a_circulatory_system(k: float, c: float):
+    """q'' + c q' + (k I + N) q = 0 with N = ν [[0, 1], [−1, 0]] flutters at |ν| = c √k.
+
+    I, N and the damping commute and N has the eigenvalues ±iν, so the modes obey
+    λ² + cλ + k ± iν = 0: λ = (−c ± √z)/2 with z = c² − 4k ∓ 4iν (conjugate pairs,
+    equal real parts), hence σ = −max Re λ = (c − Re √z)/2 with the principal root.
+    With (Re √z)² = (|z| + Re z)/2 and |z|² = (c² − 4k)² + 16ν², the cancellation-free
+    form is σ = 4 (c²k − ν²) / ((c² + 4k + |z|) (c + Re √z)): stable iff ν² < c²k.
+    The symmetric part of Kp (k I) drops N and gives σ = c/2 for every ν (c² < 4k):
+    it hides the flutter, which only the skew (circulatory) stiffness causes.
+    """
+    nu_star = c * np.sqrt(k)
+    ratios = np.array([0.0, 0.25, 0.5, 0.9, 0.99, 1.01, 1.1, 2.0, 10.0, -0.5, -3.0])
+    nu = ratios * nu_star
+    z = c**2 - 4 * k - 4j * nu
+    root = np.sqrt(z).real
+    expected = 4 * (c**2 * k - nu**2) / ((c**2 + 4 * k + np.abs(z)) * (c + root))
+    np.testing.assert_allclose(expected, (c - root) / 2, rtol=1e-11)  # the two forms agree
+    N = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    Kp = k * np.eye(2) + nu[:, None, None] * N
+    got = decay_rate(np.eye(2), Kp, c * np.eye(2))
+    # float64 resolves Re λ to ~1e-15 |λ| with |λ| ≈ √k; beyond that, 1e-10 relative
+    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-13 * np.sqrt(k))
+    np.testing.assert_array_equal(got > 0, np.abs(ratios) < 1)  # changes sign at ν*
+    assert abs(decay_rate(np.eye(2), k * np.eye(2) + nu_star * N, c * np.eye(2))) < 1e-12 * k
+    assert got[0] == pytest.approx(c / 2, rel=1e-12)  # ν = 0: the symmetric oscillator
+    assert np.all(got[1:] < c / 2 - 1e-3 * c)  # N lowers σ: sym(Kp) would not see it
 
 
 @settings(max_examples=40, deadline=None)
