@@ -367,7 +367,8 @@ def _map(args: argparse.Namespace) -> int:
             raise CodesignError(f"--res for --axes s1,s2 counts boundary samples (N² grasp "
                                 f"solves): must be in [3, {MAX_REGION_SAMPLES}], got "
                                 f"{args.res}")  # fmt: skip
-        name = compute_region_map(args.results, args.design, samples=args.res, overwrite=True)
+        name = compute_region_map(args.results, args.design, samples=args.res, overwrite=True,
+                                  warn=lambda message: _warn(args, message))  # fmt: skip
         if not args.quiet:
             print(_printable(f"{args.results}: stored /regions/{name}"))
         return EXIT_OK

@@ -507,6 +507,7 @@ def plot_regions(
     labels: tuple[str, str] = ("s₁: contact 1", "s₂: contact 2"),
     periodic: tuple[bool, bool] = (True, True),
     title: str | None = None,
+    marks=(),
 ) -> Figure:
     """Grasp-region map over two contact positions (k = 2), regions numbered.
 
@@ -531,6 +532,9 @@ def plot_regions(
         Passed to :func:`codesign.maps.stable_regions`.
     title : str, optional
         Axes title.
+    marks : sequence of (float, float, str)
+        Grasps to mark, ``(s1, s2, label)``: e.g. a design's own grasp (a red
+        star each, one legend entry per label).
 
     Returns
     -------
@@ -608,6 +612,10 @@ def plot_regions(
         handles.append(Line2D([], [], color="k", lw=0.8, label="no. of a thin region (leader)"))
     if outlined:
         handles.append(Patch(facecolor="none", edgecolor="k", lw=1.6, label="single-cell region"))
+    for a, b, label in marks:
+        (star,) = ax.plot([a], [b], ls="none", marker="*", ms=14, mfc="tab:red", mec="k",
+                          mew=0.8, zorder=5, label=str(label))  # fmt: skip
+        handles.append(star)
     ax.set_xlabel(f"{labels[0]} [arc-length fraction]")
     ax.set_ylabel(f"{labels[1]} [arc-length fraction]")
     if title:

@@ -100,6 +100,22 @@ def test_every_stored_design_rebuilds_from_the_file_and_its_eigenvalues_decay(ru
 
 
 @pytest.mark.slow
+def test_certified_implies_feasible_in_every_table_and_design(run):
+    _, path, _ = run
+    with results.open(path, warn=False) as f:
+        view = f.feasibility
+        tables = [] if view is None else list(view.tables.values())
+        designs = dict(f.designs)
+    for table in tables:
+        wrong = np.argwhere(table.certified & ~table.feasible)
+        assert wrong.size == 0, f"{table.scenario}: certified but not feasible at {wrong[:5]}"
+        failed = table.done & ~table.feasible
+        assert not np.any(table.certified[failed])
+    for design_id, d in designs.items():
+        assert not d.certified or d.success, f"{design_id} is certified but not verified"
+
+
+@pytest.mark.slow
 def test_show_names_the_study_its_status_and_every_design(run, capsys):
     name, path, _ = run
     assert main(["show", str(path)]) == 0

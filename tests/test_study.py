@@ -321,8 +321,12 @@ def test_attempt_policy_keys_set_the_policy_and_leave_ipopts_options_alone():
     policy = compose.solve_policy(s)
     assert policy.max_iter == (150, 80, 40) and policy.retry_on == ("Stalled",)
     assert not policy.screen and policy.stall_window == 0
-    # IPOPT's own cap follows the largest attempt unless the study sets it
-    assert dict(compose.nlp_options(s).ipopt)["max_iter"] == 150
+    # IPOPT's own cap follows the largest attempt or extension unless the study sets it
+    assert policy.extend_to == 3000  # the default: promising attempts may go on to 3000
+    assert dict(compose.nlp_options(s).ipopt)["max_iter"] == 3000
+    no_extension = study.loads(text + "extend_to = 0\n")
+    assert compose.solve_policy(no_extension).extend_to == 0
+    assert dict(compose.nlp_options(no_extension).ipopt)["max_iter"] == 150
     capped = study.loads(text + '"ipopt.max_iter" = 60\n')
     assert dict(compose.nlp_options(capped).ipopt)["max_iter"] == 60
     assert compose.solve_policy(study.loads(MINIMAL)).max_iter == (200, 100)  # the default

@@ -69,7 +69,8 @@ def solve_policy(study) -> SolvePolicy:
     return SolvePolicy(max_iter=solver.attempts, retry_on=solver.retry_on, screen=solver.screen,
                        screen_iter=solver.screen_iter, screen_union=solver.screen_union,
                        stall_window=solver.stall_window,
-                       stall_factor=solver.stall_factor)  # fmt: skip
+                       stall_factor=solver.stall_factor,
+                       extend_to=solver.extend_to)  # fmt: skip
 
 
 def nlp_options(study) -> NLPOptions:
@@ -85,7 +86,7 @@ def nlp_options(study) -> NLPOptions:
         if key.startswith("ipopt.")
     }
     policy = solve_policy(study)
-    ipopt.setdefault("max_iter", max(*policy.max_iter, policy.screen_iter))
+    ipopt.setdefault("max_iter", policy.iteration_limit)
     ipopt = tuple(ipopt.items())
     extra = {} if control.omega0 is None else {"omega0": control.omega0}
     return NLPOptions(stability=control.stability, margin_min=control.margin_min,
@@ -125,8 +126,9 @@ def synthesis_spec(study) -> SynthesisSpec:
 
 
 def plan_options(study) -> PlanOptions:
-    """Algorithm 6.2's options from the study's ``[search]`` table."""
+    """Algorithm 6.2's options from the study's ``[search]`` table, and ``[solver]``'s
+    attempt policy (the one the synthesis solves under)."""
     search = study.search
     return PlanOptions(samples=search.samples, mode=search.mode, preselect=search.preselect,
-                       first_feasible=search.first_feasible,
-                       multistart=search.multistart)  # fmt: skip
+                       first_feasible=search.first_feasible, multistart=search.multistart,
+                       policy=solve_policy(study))  # fmt: skip

@@ -27,6 +27,7 @@ from matplotlib.figure import Figure
 
 from codesign import plots
 from codesign import results as cres
+from codesign.app.maps import design_grasp
 from codesign.app.stored import _design_point, load_study
 from codesign.errors import ModelError, ResultsError
 from codesign.maps import (
@@ -302,7 +303,9 @@ def _regions_figure(res, feasibility, scenario: str) -> Figure | None:
     mask = np.zeros((n, n), dtype=bool)
     idx = np.asarray(combos.indices)
     mask[idx[:, 0], idx[:, 1]] = feasible
-    fig = plots.plot_regions(obj.s, obj.s, mask, labels=("s₁: pad 1", "s₂: pad 2"))
+    marks = [(*own, f"{d}'s grasp") for d in res.designs
+             if res.designs[d].scenario == scenario and (own := design_grasp(res, d))]  # fmt: skip
+    fig = plots.plot_regions(obj.s, obj.s, mask, labels=("s₁: pad 1", "s₂: pad 2"), marks=marks)
     parts = [
         f"{d} ∈ [{lo:.3g}, {hi:.3g}] {u}"
         for d, u, n, lo, hi in zip(
@@ -427,7 +430,10 @@ def _write_region_maps(res, out, fmts, dpi) -> list[Path]:
     """Figures of the stored grasp-region maps (``/regions/<name>``)."""
     written: list[Path] = []
     for name, view in res.regions.items():
-        fig = plots.plot_regions(view.s1, view.s2, view.feasible)
+        design = name.removesuffix("_regions")
+        own = design_grasp(res, design) if design in res.designs else None
+        marks = [(*own, f"{design}'s grasp")] if own else []
+        fig = plots.plot_regions(view.s1, view.s2, view.feasible, marks=marks)
         fig.axes[0].set_title(f"grasp regions: {name}")
         written += _save(fig, out / f"regions_{_safe(name)}", fmts, dpi)
     return written

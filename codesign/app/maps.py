@@ -15,6 +15,7 @@ Import convention::
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -22,7 +23,7 @@ import numpy as np
 
 from codesign import results as cres
 from codesign._signals import stopping
-from codesign.app.compose import gain_bounds, synthesis_spec
+from codesign.app.compose import gain_bounds, solve_policy, synthesis_spec
 from codesign.app.stored import design_point, load_study
 from codesign.errors import ModelError, ResultsError
 from codesign.maps import framed_section, gain_section
@@ -33,6 +34,7 @@ __all__ = [
     "MAP_SUFFIX",
     "compute_map",
     "compute_region_map",
+    "design_grasp",
     "search_bounds",
     "section_through",
 ]
@@ -185,8 +187,39 @@ def compute_map(
     return _store(path, lambda: cres.append_map(path, name, gmap, design=design, overwrite=True))
 
 
+def design_grasp(res, design_id) -> tuple[float, float] | None:
+    """Arc-length fractions ``(s1, s2)`` [-] of a stored two-pad design's own grasp.
+
+    A run's design: the boundary samples of its combination; a planned design:
+    its plan's best grasp. None when the file does not say (or k ≠ 2).
+    """
+    design = res.designs.get(str(design_id))
+    if design is None:
+        return None
+    combos, obj = res.combinations.get(design.scenario), res.objects.get(design.scenario)
+    if combos is not None and obj is not None and 0 <= design.combination < len(combos.indices):
+        idx = np.asarray(combos.indices)[design.combination]
+        return (float(obj.s[idx[0]]), float(obj.s[idx[1]])) if idx.size == 2 else None
+    plan = res.plans.get(design.scenario)
+    if plan is not None and np.asarray(plan.best_s).size == 2:
+        return tuple(float(v) for v in np.asarray(plan.best_s))
+    return None
+
+
+def _own_cell(region, s) -> tuple[int, int]:
+    """The grid cell of the region map nearest to the fractions ``s`` (periodic)."""
+    grid = np.asarray(region.s, dtype=float)
+
+    def nearest(v):
+        d = np.abs(grid - v)
+        return int(np.argmin(np.minimum(d, 1.0 - d)))
+
+    return nearest(s[0]), nearest(s[1])
+
+
 def compute_region_map(path, design_id, samples: int | None = None, name=None, *,
-                       study_dir=None, overwrite: bool = False) -> str:  # fmt: skip
+                       study_dir=None, overwrite: bool = False,
+                       warn: Callable[[str], None] | None = None) -> str:  # fmt: skip
     """Grasp-region map (seed 004) of a stored design's gripper: ``/regions/<name>``.
 
     Every ordered pair of ``samples`` boundary samples of the design's object is tried
@@ -194,6 +227,11 @@ def compute_region_map(path, design_id, samples: int | None = None, name=None, *
     the file's status is left as it is. By default the study's own boundary samples
     (``[search] samples``) are used, so the map contains the samples the design's
     grasp was found at; a multiple of them refines it.
+
+    Each pair is solved under the study's attempt policy (``[solver]``), as the
+    run solved it. The design's own grasp must be in the map when the design is
+    verified: if its cell is not feasible, ``warn`` (default
+    :func:`warnings.warn`) says so, with the cell's status.
 
     Returns
     -------
@@ -206,12 +244,22 @@ def compute_region_map(path, design_id, samples: int | None = None, name=None, *
             raise ResultsError(f"{path}: no design {design_id!r}; stored: {list(res.designs)}")
         design = res.designs[str(design_id)]
         scenario_name = design.scenario
+        own = design_grasp(res, design_id) if design.success else None
     spec = synthesis_spec(study)
     scenario = next((s for s in spec.scenarios if s.name == scenario_name), spec.scenarios[0])
     nlp = solvers_for(spec).nlp
     samples = study.search.samples if samples is None else samples
-    region = grasp_region_map(nlp, scenario, np.asarray(design.dims, dtype=float), samples=samples)
+    region = grasp_region_map(nlp, scenario, np.asarray(design.dims, dtype=float), samples=samples,
+                              policy=solve_policy(study))  # fmt: skip
     name = f"{design_id}_regions" if name is None else str(name)
+    if own is not None:
+        i, j = _own_cell(region, own)
+        if not region.feasible[i, j]:
+            why = f" ({region.message[i, j]})" if region.message[i, j] else ""
+            message = (f"{design_id}'s own grasp (s1 = {own[0]:.4g}, s2 = {own[1]:.4g}) is not "
+                       f"in its region map {name!r}: the pair there ended "
+                       f"{region.status[i, j]}{why}")  # fmt: skip
+            (warn or (lambda text: warnings.warn(text, stacklevel=3)))(message)
     return _store(path, lambda: cres.append_region_map(path, name, region, overwrite=overwrite))
 
 

@@ -105,6 +105,10 @@ def summary(path) -> str:
             for obj, ok, why in zip(ref.object, ref.success, ref.message, strict=True):
                 if not ok:
                     lines.append(f"    not served: {obj}: {why}")
+            if ref.attrs.get("objective"):
+                lines.append(f"    objective: {printable(str(ref.attrs['objective']))}")
+            if ref.attrs.get("active_terms"):
+                lines.append(f"    decided by: {printable(str(ref.attrs['active_terms']))}")
         if f.maps:
             lines.append("  maps: " + ", ".join(f.maps))
         if f.timings:

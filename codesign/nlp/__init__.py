@@ -29,6 +29,7 @@ Import convention::
 
 from __future__ import annotations
 
+from codesign.nlp._attempts import PolicyOutcome, solve_with_policy
 from codesign.nlp._codesign import (
     CodesignNLP,
     ContactSymbols,
@@ -99,6 +100,7 @@ __all__ = [
     "GraspProblem",
     "IterationGuard",
     "NLPOptions",
+    "PolicyOutcome",
     "PrimalDual",
     "SolvePolicy",
     "SolverInputs",
@@ -112,6 +114,7 @@ __all__ = [
     "jit_compiler",
     "raise_on_stop_request",
     "screen_rejection",
+    "solve_with_policy",
     "verify",
     "warm_solver",
 ]

@@ -40,6 +40,9 @@ from codesign.stability import criterion_constraints, lyapunov_equation_constrai
 __all__ = ["STAGED_OMEGA0", "CodesignNLP", "ContactSymbols", "SolverInputs", "VariableLayout",
            "build_nlp"]  # fmt: skip
 
+GAIN_TIE = 1e-6
+"""Weight [-] of the gain pin's tie-break toward the upper gain bounds (:class:`GainsNLP`)."""
+
 STAGED_OMEGA0 = 30.0
 """Time scale [rad/s] of the exact mode's staged fallback (the slow modes' scale)."""
 
@@ -120,10 +123,12 @@ class CodesignNLP:
     Use :func:`build_nlp` to create it.
     """
 
-    def __init__(self, problem: GraspProblem, options: NLPOptions):
+    def __init__(self, problem: GraspProblem, options: NLPOptions, *, skew_floor: float = 0.0):
         self.problem = problem
         self.options = options
+        self._skew_floor = float(skew_floor)  # see codesign.stability.criterion_constraints
         self._staged = None  # exact mode's fallback NLPs, built on first need
+        self._gains_pin = None  # the margin-maximising gains NLP, built on first need
         self._screen = None  # the geometry NLP (no stability block), built on first need
         self._build()
 
@@ -228,7 +233,9 @@ class CodesignNLP:
         # ---- stability ----
         D, Kp, Kd = lin["D"], lin["Kp"], lin["Kd"]
         if opt.stability == "criterion":
-            block = criterion_constraints(D, Kp, Kd, opt.omega0, opt.margin_min)
+            block = criterion_constraints(
+                D, Kp, Kd, opt.omega0, opt.margin_min, skew_floor=self._skew_floor
+            )
             stab_objective = -block.margin
         elif opt.stability == "none":
             block = _EmptyBlock()
@@ -276,6 +283,24 @@ class CodesignNLP:
         # kept for the warm-start solver of the same NLP (codesign.nlp._warm), built on need
         self._expressions = {"x": x, "p": p, "f": J, "g": g_all}
         self._solver_options = solver_options
+
+    def regularizer(self, dims, gains_hat):
+        """Σ((dims − nominal)/range)² + Σ(ĝ − ĝ_mid)²: the distance of a design from the
+        topology's nominal dimensions and the middle of the gain bounds [-].
+
+        Ranges are the topology's dimension bounds (a fixed dimension adds a
+        constant); gains are scaled by :attr:`VariableLayout.gain_scale`, so both
+        sums are O(1). Added to an objective that leaves some of them free (Σ|F|²
+        does not see the gains), it makes the optimum an isolated point: the
+        refinement's second stage (:func:`codesign.synthesis.refine`) uses it. Not
+        part of this NLP's own objective: with L-BFGS its weak curvature costs the
+        per-pair solves their convergence (21 → 4 feasible pairs on the demo
+        study at weight 1e-3).
+        """
+        topo, prob = self.problem.model.topology, self.problem
+        width = np.maximum(topo.dimension_upper - topo.dimension_lower, 1e-9)
+        mid = 0.5 * (prob.gain_lower + prob.gain_upper) / self._gain_scale
+        return ca.sumsqr((dims - topo.dimension_nominal) / width) + ca.sumsqr(gains_hat - mid)
 
     @functools.cached_property
     def oracle(self) -> ca.Function:
@@ -403,6 +428,8 @@ class CodesignNLP:
                                     fixed_gains=fixed_gains, staged=staged)  # fmt: skip
         run = self._run(inputs, max_iter, stall)
         result = self._result(comb, *run)
+        if result.success and self._pins_gains(fixed_gains):
+            result = self._pin_gains(comb, run, result, fixed_gains)
         if self.options.stability == "exact" and not result.success:
             staged_result = self._staged_exact(comb, lo, hi, dims0, q_g0, gains0, fixed_gains,
                                                staged, run[0], result)  # fmt: skip
@@ -517,7 +544,8 @@ class CodesignNLP:
             self.guard.arm(max_iter)
         else:
             self.guard.arm(max_iter, inputs.lbg, inputs.ubg, stall.stall_window,
-                           stall.stall_factor, stall.stall_tol)  # fmt: skip
+                           stall.stall_factor, stall.stall_tol, stall.extend_to,
+                           stall.promising_tol, stall.promising_factor)  # fmt: skip
         start = time.perf_counter()
         sol = self.solver(x0=inputs.x0, p=inputs.p, lbx=inputs.lbx, ubx=inputs.ubx,
                           lbg=inputs.lbg, ubg=inputs.ubg)  # fmt: skip
@@ -542,6 +570,49 @@ class CodesignNLP:
             return {"iteration_limit": STATUS_ITERATION_LIMIT,
                     "stalled": STATUS_STALLED}.get(self.guard.reason, status)  # fmt: skip
         return status
+
+    def _pins_gains(self, fixed_gains) -> bool:
+        """Whether a verified solve's gains are pinned (:attr:`NLPOptions.pin_gains`)."""
+        opt, n = self.options, self.problem.model.controller.n_gains
+        if not (opt.pin_gains and opt.stability == "criterion" and n):
+            return False
+        return fixed_gains is None or not np.all(np.isfinite(np.asarray(fixed_gains, float)))
+
+    def _pin_gains(self, comb, run, result: CodesignResult, fixed_gains) -> CodesignResult:
+        """``result`` with the margin-maximising gains at its grasp, if that verifies.
+
+        The gains enter the linearisation affinely, so the grasp linearised with
+        zero gains and :class:`~codesign.nlp.GainsNLP` (objective ``max``) give
+        the best certified margin of this geometry, forces and configuration. The
+        time of that small solve (4 gains and the criterion's slacks) is added to
+        the result's, not its iterations: those count the co-design NLP's. Where
+        the margin is 1 at any symmetric gains (a symmetric stiffness matrix: no
+        tangential load) the pin ends acceptably on that plateau, so those gains
+        are not unique; the stored margin, 1, is.
+        """
+        from codesign.nlp._gains import GainsNLP
+
+        prob, model = self.problem, self.problem.model
+        if self._gains_pin is None:
+            self._gains_pin = GainsNLP(model, prob.gain_lower, prob.gain_upper, "criterion",
+                                       self.options.omega0, objective="max",
+                                       margin_min=self.options.margin_min,
+                                       tie=GAIN_TIE)  # fmt: skip
+        x, converged, status, iterations, elapsed, objective = run
+        try:
+            lin0 = model.linearize(replace(result.point, gains=np.zeros(len(result.point.gains)),
+                                           tau_star=None))  # fmt: skip
+            pin = self._gains_pin.solve(lin0.D, lin0.Kp, lin0.Kd, gains0=result.point.gains,
+                                        fixed_gains=fixed_gains)  # fmt: skip
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
+            return result
+        if not pin.success:
+            return result
+        x = np.array(x, dtype=float)
+        x[self.layout.gains] = pin.gains / self._gain_scale
+        pinned = self._result(comb, x, converged, status, iterations, elapsed + pin.solve_time,
+                              objective)  # fmt: skip
+        return pinned if pinned.success else result
 
     def _staged_exact(self, comb, lo, hi, dims0, q_g0, gains0, fixed_gains, staged, x, joint):
         """Exact-mode fallback when the joint solve fails: geometry, then certified gains.

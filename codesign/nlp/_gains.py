@@ -69,11 +69,17 @@ class GainsNLP:
         Time scale [rad/s].
     objective : {"max", "min_gains"}
         Maximise the certified margin or decay rate, or minimise Σ (gain/bound)².
+    tie : float
+        With ``objective="max"``: weight [-] of a tie-break toward the upper bounds
+        of the symmetric gains and the middle of the anti-symmetric ones,
+        ``Σ (gain/bound − target/bound)²``, which decides where the margin leaves
+        the gains free (a symmetric grasp certifies with margin 1 at any symmetric
+        gains). Default 0.
     """
 
     def __init__(self, model: GraspModel, gain_lower, gain_upper, stability="criterion",
                  omega0=1.0, objective="max", margin_min=1e-3, sigma_min=0.0, kappa=100.0,
-                 ipopt=()):  # fmt: skip
+                 ipopt=(), tie=0.0):  # fmt: skip
         if stability not in ("criterion", "exact"):
             raise ModelError(
                 f"GainsNLP: stability must be 'criterion' or 'exact', got {stability!r}"
@@ -103,6 +109,10 @@ class GainsNLP:
             value, best = block.sigma, -block.sigma / omega0
         self._block = block
         J = best if objective == "max" else ca.sumsqr(gains_hat)
+        if objective == "max" and tie:
+            skew = np.array([k.antisymmetric for k in model.controller.gain_kinds])
+            target = np.where(skew, 0.5 * (self._lo + self._hi), self._hi)
+            J = J + float(tie) * ca.sumsqr(gains_hat - target)  # where the margin is flat
         x = ca.vertcat(gains_hat, block.x)
         p = ca.vertcat(ca.vec(D), ca.vec(Kp0), ca.vec(Kd0))
         opts = {"print_level": 0, "sb": "yes", "max_iter": 1000, "tol": 1e-10,

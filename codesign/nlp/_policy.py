@@ -115,6 +115,21 @@ class SolvePolicy:
         Required reduction of the least violation over the window, in (0, 1].
     stall_tol : float
         Violation [scaled constraint units] below which a solve is never called stalled.
+    extend_to : int
+        An attempt still *promising* when it reaches its limit goes on, up to this
+        many iterations (0: never). Promising: its least constraint violation is at
+        most ``promising_tol``, or fell to ``promising_factor`` of itself over the
+        last ``stall_window`` iterations. Going on changes no iterate (the guard only
+        decides when to stop), so a pair the reference solve (one attempt of
+        ``extend_to`` iterations, no screen, no stall rule) finds feasible is found
+        here too unless its solve stops being promising on the way; a promising
+        attempt is never called stalled either. Default 3000, the reference's limit.
+    promising_tol : float
+        Violation [scaled constraint units] at or below which an attempt is
+        near-feasible, hence promising. Default 1e-3.
+    promising_factor : float
+        Reduction of the least violation over ``stall_window`` iterations that makes
+        an attempt promising, in (0, 1]. Default 0.5.
     """
 
     max_iter: tuple = (200, 100)
@@ -125,6 +140,9 @@ class SolvePolicy:
     stall_window: int = 60
     stall_factor: float = 0.9
     stall_tol: float = 1e-6
+    extend_to: int = 3000
+    promising_tol: float = 1e-3
+    promising_factor: float = 0.5
 
     def __post_init__(self):
         limits = tuple(int(n) for n in np.atleast_1d(self.max_iter))
@@ -147,6 +165,15 @@ class SolvePolicy:
             )
         if not float(self.stall_tol) >= 0.0:
             raise ModelError(f"SolvePolicy: stall_tol must be >= 0, got {self.stall_tol!r}")
+        if not 0 <= int(self.extend_to) <= 2**31 - 1:
+            raise ModelError(f"SolvePolicy: extend_to must be >= 0, got {self.extend_to!r}")
+        object.__setattr__(self, "extend_to", int(self.extend_to))
+        if not float(self.promising_tol) >= 0.0:
+            raise ModelError(f"SolvePolicy: promising_tol must be >= 0, got {self.promising_tol!r}")
+        if not 0.0 < float(self.promising_factor) <= 1.0:
+            raise ModelError(
+                f"SolvePolicy: promising_factor must be in (0, 1], got {self.promising_factor!r}"
+            )
 
     @property
     def attempts(self) -> int:
@@ -157,10 +184,15 @@ class SolvePolicy:
         """Whether an attempt that ended with ``status`` earns another one."""
         return status in self.retry_on
 
+    @property
+    def iteration_limit(self) -> int:
+        """The most IPOPT iterations any solve of this policy may take."""
+        return max(*self.max_iter, self.screen_iter, self.extend_to)
+
     @classmethod
     def single(cls, max_iter: int) -> SolvePolicy:
         """One attempt of ``max_iter`` iterations, no screen, no stall rule (a reference)."""
-        return cls(max_iter=(max_iter,), retry_on=(), screen=False, stall_window=0)
+        return cls(max_iter=(max_iter,), retry_on=(), screen=False, stall_window=0, extend_to=0)
 
 
 class IterationGuard(ca.Callback):
@@ -201,32 +233,57 @@ class IterationGuard(ca.Callback):
 
     # ---- the rules ----
     def arm(self, limit: float, lbg=None, ubg=None, window: int = 0, factor: float = 0.5,
-            tol: float = 1e-6) -> None:  # fmt: skip
-        """Reset for a new solve: ``limit`` iterations, stall rule on ``(lbg, ubg)``."""
+            tol: float = 1e-6, extend_to: int = 0, near_tol: float = 0.0,
+            near_factor: float = 0.5) -> None:  # fmt: skip
+        """Reset for a new solve: ``limit`` iterations, stall rule on ``(lbg, ubg)``.
+
+        With ``extend_to`` > ``limit`` (and ``lbg``, ``ubg`` given) a solve still
+        promising at ``limit`` goes on up to ``extend_to`` iterations (see
+        :attr:`SolvePolicy.extend_to`; ``near_tol``, ``near_factor`` are its
+        ``promising_tol``, ``promising_factor``).
+        """
         self.limit, self.window, self.factor, self.tol = limit, int(window), factor, tol
+        self.extend_to, self.near_tol, self.near_factor = extend_to, near_tol, near_factor
         self.lbg = None if lbg is None else np.asarray(lbg, dtype=float)
         self.ubg = None if ubg is None else np.asarray(ubg, dtype=float)
-        self.iteration, self.reason, self.best = -1, None, []
+        self.iteration, self.reason, self.best, self.extended = -1, None, [], False
 
     def eval(self, arg):
         self.iteration += 1  # IPOPT calls once for iteration 0 (the start), then once each
+        if self.lbg is not None:
+            self._track(arg[self._g])
         if _interrupt.requested():
             self.reason = "interrupted"
         elif self.iteration >= self.limit:
-            self.reason = "iteration_limit"
-        elif self.window and self.lbg is not None and self._stalled(arg[self._g]):
+            if self.iteration < self.extend_to and self._promising():
+                self.extended = True  # going on: the iterates are the unguarded solve's
+            else:
+                self.reason = "iteration_limit"
+        elif self.window and self.lbg is not None and self._stalled():
             self.reason = "stalled"
         return [1 if self.reason else 0]
 
-    def _stalled(self, g) -> bool:
+    def _track(self, g) -> None:
+        """Append the least constraint violation so far [scaled units]."""
         g = np.asarray(g, dtype=float).ravel()
         violation = float(np.max(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0),
                                  initial=0.0))  # fmt: skip
         violation = violation if math.isfinite(violation) else math.inf
-        best = min(violation, self.best[-1]) if self.best else violation
-        self.best.append(best)
-        n = len(self.best) - 1
-        if best <= self.tol or n < self.window:
+        self.best.append(min(violation, self.best[-1]) if self.best else violation)
+
+    def _promising(self) -> bool:
+        """Near-feasible, or the least violation halved (``near_factor``) over the window."""
+        if not self.best:
+            return False
+        best, n = self.best[-1], len(self.best) - 1
+        if best <= self.near_tol:
+            return True
+        w = max(self.window, 1)
+        return n >= w and best <= self.near_factor * self.best[n - w]
+
+    def _stalled(self) -> bool:
+        best, n = self.best[-1], len(self.best) - 1
+        if best <= max(self.tol, self.near_tol) or n < self.window:
             return False
         return best > self.factor * self.best[n - self.window]
 

@@ -152,6 +152,14 @@ class NLPOptions:
         IPOPT options passed verbatim (without the ``ipopt.`` prefix).
     verify_tol : float
         Relative tolerance of the numeric re-verification.
+    pin_gains : bool
+        Criterion mode: after a verified solve, replace the free gains by those
+        that maximise the criterion margin at the solution's grasp (the geometry,
+        forces and configuration held; :class:`~codesign.nlp.GainsNLP`, ties
+        broken toward the upper gain bounds) and verify again; kept only if that
+        verifies. Σ|F|² does not see the gains, so without it IPOPT stops
+        anywhere in the certified gain set and a stored margin depends on where
+        (the same pair stored 0.977 in one run, 0.997 in another). Default True.
     jit : bool
         Evaluate the NLP's functions as compiled C, compiled once per machine and
         NLP structure and cached on disk (:mod:`codesign.nlp._compiled`): the same
@@ -177,6 +185,7 @@ class NLPOptions:
     smoothing: float = 2000.0
     ipopt: tuple = field(default_factory=tuple)
     verify_tol: float = 1e-6
+    pin_gains: bool = True
     jit: bool = False
 
     def __post_init__(self):
@@ -197,6 +206,7 @@ class NLPOptions:
             raise ModelError(f"NLPOptions: omega0 must be > 0 [rad/s], got {self.omega0}")
         object.__setattr__(self, "ipopt", tuple((str(k), v) for k, v in dict(self.ipopt).items()))
         object.__setattr__(self, "jit", bool(self.jit))
+        object.__setattr__(self, "pin_gains", bool(self.pin_gains))
 
 
 @dataclass(frozen=True)

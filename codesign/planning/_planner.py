@@ -22,7 +22,7 @@ from codesign import forces
 from codesign._util import frozen, vector
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry
-from codesign.nlp import CodesignNLP, CodesignResult, ContactPatch, ContactSearchNLP
+from codesign.nlp import CodesignNLP, CodesignResult, ContactPatch, ContactSearchNLP, SolvePolicy
 from codesign.planning._chains import chain_reach, reach_screen
 from codesign.planning._stages import chunked_force_stage, rank_grasps, solve_from
 from codesign.planning._workspace import pad_workspaces
@@ -112,6 +112,12 @@ class PlanOptions:
         infeasible (a whole-arm gripper: cold plan 2.5 → 1.9 s, the same best
         grasp) and costs one screen per solved start otherwise (the parallel jaw:
         44 → 63 ms), so it is off by default.
+    policy : SolvePolicy, optional
+        Solve each combination under this attempt policy, as the synthesis does
+        (:func:`codesign.nlp.solve_with_policy`; it replaces ``screen``, and its
+        ``attempts`` cap this ``attempts``): the study's ``[solver]`` policy, so a
+        pair gets the same verdict in ``run``, ``plan`` and a grasp-region map.
+        Default None: every start in turn, each to IPOPT's own ``max_iter``.
     """
 
     samples: int = 36
@@ -130,6 +136,7 @@ class PlanOptions:
     window: float = 0.5
     knots: int = 9
     screen: bool = False
+    policy: SolvePolicy | None = None
 
     def __post_init__(self):
         if self.mode not in PLAN_MODES:
@@ -147,6 +154,8 @@ class PlanOptions:
             )
         if not 0 <= self.bound_tol < 1:
             raise ModelError(f"PlanOptions: bound_tol must be in [0, 1), got {self.bound_tol}")
+        if self.policy is not None and not isinstance(self.policy, SolvePolicy):
+            raise ModelError(f"PlanOptions: policy must be a SolvePolicy, got {self.policy!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -472,7 +481,7 @@ class Planner:
             return None, *out
         starts = (found.dn[:out], found.dims[:out], found.q_g[:out])
         result = solve_from(self.nlp, comb, starts, lo, hi, self.options.staged, count, clock,
-                            screen=self.options.screen)  # fmt: skip
+                            screen=self.options.screen, policy=self.options.policy)  # fmt: skip
         return result, result.status, result.message
 
     def evaluate(self, scenario: ObjectScenario, candidates: Candidates, rows, *,

@@ -198,6 +198,7 @@ def grasp_region_map(
     preselect: bool = True,
     attempts: int = 2,
     reach_tol: float = 1e-5,
+    policy=None,
 ) -> GraspRegionMap:
     """Evaluate every ordered pair of ``samples`` contact positions for a given two-pad gripper.
 
@@ -221,6 +222,9 @@ def grasp_region_map(
         NLP starts (distinct reach placements) per pair.
     reach_tol : float
         Largest pad-placement residual counted as reachable [m].
+    policy : SolvePolicy, optional
+        The attempt policy of each pair (:attr:`PlanOptions.policy`): pass the
+        study's, so that a pair the run found feasible is solved the same way here.
 
     Returns
     -------
@@ -242,7 +246,7 @@ def grasp_region_map(
         raise ModelError(f"grasp_region_map: samples must be an integer >= 3, got {samples!r}")
     samples = int(samples)
     options = PlanOptions(samples=samples, preselect=preselect, attempts=attempts,
-                          reach_tol=reach_tol)  # fmt: skip
+                          reach_tol=reach_tol, policy=policy)  # fmt: skip
     planner = Planner(nlp, options)
     clock = {"reach": 0.0, "nlp": 0.0}
     count = {"reach": 0, "solves": 0}

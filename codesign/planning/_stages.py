@@ -24,7 +24,14 @@ import numpy as np
 
 from codesign._util import frozen
 from codesign.errors import ArgumentError
-from codesign.nlp import STATUS_INFEASIBLE, CodesignNLP, CodesignResult, screen_rejection
+from codesign.nlp import (
+    STATUS_INFEASIBLE,
+    CodesignNLP,
+    CodesignResult,
+    SolvePolicy,
+    screen_rejection,
+    solve_with_policy,
+)
 from codesign.scenario import (
     STATUS_PRESELECT,
     CombinationSet,
@@ -37,7 +44,8 @@ __all__ = ["FORCE_CHUNK", "chunked_force_stage", "rank_grasps", "solve_from"]
 
 
 def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
-               clock=None, *, screen: bool = False) -> CodesignResult:  # fmt: skip
+               clock=None, *, screen: bool = False,
+               policy: SolvePolicy | None = None) -> CodesignResult:  # fmt: skip
     """The NLP of one combination from its reach placements, one start after the other.
 
     Parameters
@@ -57,6 +65,11 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
         :attr:`PlanOptions.screen`: each start's geometry NLP first
         (:meth:`CodesignNLP.screen`); a start it finds locally infeasible is not
         solved in full (``Screen_Infeasible``) and the next start is tried.
+    policy : SolvePolicy, optional
+        :attr:`PlanOptions.policy`: solve as the synthesis does
+        (:func:`codesign.nlp.solve_with_policy`: the policy's screen, attempts,
+        iteration limits, stall rule and extension; ``screen`` is then ignored).
+        Default: every start in turn, each to IPOPT's own ``max_iter``.
 
     Returns
     -------
@@ -66,6 +79,14 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
     dn, dims, q_g = (np.asarray(v, dtype=float) for v in starts)
     if not len(dn):
         raise ArgumentError("solve_from: needs at least one start")
+    if policy is not None:
+        start = time.perf_counter()
+        out = solve_with_policy(nlp, policy, comb, (dn, dims, q_g), lo, hi, staged=staged)
+        if count is not None:
+            count["solves"] += out.solves
+        if clock is not None:
+            clock["nlp"] += time.perf_counter() - start
+        return out.result
     result = None
     for a in range(len(dn)):
         start = time.perf_counter()

@@ -125,7 +125,7 @@ def fill_design(g: h5py.Group, rec: DesignRecord, result, model, simulation, sce
         L.put(g, key, float(getattr(result, key)), unit)
     L.put(g, "residual", float(result.residual), _residual_units(rec.residual, f_units))
     L.put(g, "objective", float(result.objective), objective_units)
-    L.put(g, "certified", bool(result.certified), "1")
+    L.put(g, "certified", bool(result.success and result.certified), "1")  # a verdict
     L.put(g, "iterations", int(result.iterations), "1")
     points, normals = _fill_contacts(g.create_group("contacts"), rec, point, model)
     _fill_quality(g, points, normals, model.contact_law)

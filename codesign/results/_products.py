@@ -209,7 +209,10 @@ class Products:
                            ("message", single_line(refined.message, 2000)),
                            ("success", bool(refined.success)), ("cell", int(refined.cell)),
                            ("worst_margin", float(refined.worst_margin)),
-                           ("iterations", int(refined.iterations))):  # fmt: skip
+                           ("iterations", int(refined.iterations)),
+                           ("objective", str(getattr(refined, "objective", ""))),
+                           ("active_terms", single_line(
+                               "; ".join(getattr(refined, "active", ())), 2000))):  # fmt: skip
             g.attrs[key] = value
         cases = refined.scenarios
         L.scale(g, "scenario", np.arange(len(cases), dtype=np.int64), "1")

@@ -77,11 +77,12 @@ class FeasibilityRow:
     objective : float
         NLP objective (its units depend on the objective chosen).
     margin : float
-        Criterion margin m [-].
+        Criterion margin m [-] at the stored point (a failed solve's iterate too).
     decay_rate : float
-        −max Re λ(A) [1/s].
+        −max Re λ(A) [1/s] at the stored point.
     certified : bool
-        The criterion certifies the grasp.
+        The pair is feasible (converged and verified) and the criterion certifies
+        it; never true for a failed solve.
     reach_residual : float
         Pad-placement residual of the reach search [m].
     dims, q_g, gains, dn, slopes, f_n, f_t, tau_star : array_like or None

@@ -351,7 +351,9 @@ class RefinementView:
     ``object`` (names), ``combination``, ``success``, ``message`` (why not),
     ``margin`` [-], ``decay_rate`` [1/s], ``design`` (the id it was stored as,
     ``""`` when not served); ``attrs``: ``method``, ``status``, ``message``,
-    ``success``, ``cell``, ``worst_margin``, ``iterations``.
+    ``success``, ``cell``, ``worst_margin``, ``iterations``, ``objective`` (what the
+    design optimises) and ``active_terms`` (what decides it at the optimum, ``; ``
+    separated; both empty in files written before they were recorded).
     """
 
     object: np.ndarray

@@ -180,6 +180,7 @@ def criterion_constraints(
     name: str = "criterion",
     beta_min: float = 1e-8,
     initial: tuple[Any, Any, Any] | None = None,
+    skew_floor: float = 0.0,
 ) -> CriterionBlock:
     r"""Smooth, non-dimensional NLP encoding of the stability criterion (MODEL.md §6).
 
@@ -206,6 +207,12 @@ def criterion_constraints(
         Prefix of every variable and constraint name.
     beta_min : float, optional
         Lower bound of ``β̂`` [-], which keeps the division by ``β̂`` smooth.
+    skew_floor : float, optional
+        Smoothing of the skew-norm bounds [-]: ``ĝ² ≥ ‖N_P,as‖²/(2β̂²) + f²`` (and
+        ``d̂`` alike), conservative by at most ``f`` in ``ĝ`` and ``d̂``. With
+        ``f = 0`` (default) the bounds meet their variables' lower bound 0 where a
+        skew part vanishes, a corner at which the constraint gradients vanish and
+        IPOPT crawls when the objective presses toward it (the refinement does).
     initial : tuple of array_like, optional
         Numeric ``(D, Kp, Kd)`` at the initial point, used for
         :attr:`~ConstraintBlock.x0` (see :meth:`CriterionBlock.initial_guess`).
@@ -297,8 +304,9 @@ def criterion_constraints(
 
     # ---- constraints ----
     delta_hat = d_hat * beta_hat
-    g_gamma = 0.5 * ca.sumsqr(0.5 * (Np - Np.T) / beta_hat) - g_hat**2  # ≤ 0
-    g_delta = 0.5 * ca.sumsqr(0.5 * (Nq - Nq.T) / beta_hat) - d_hat**2  # ≤ 0
+    floor2 = float(skew_floor) ** 2  # ĝ, d̂ ≥ √(‖·‖² + floor²): smooth where a skew part is 0
+    g_gamma = 0.5 * ca.sumsqr(0.5 * (Np - Np.T) / beta_hat) + floor2 - g_hat**2  # ≤ 0
+    g_delta = 0.5 * ca.sumsqr(0.5 * (Nq - Nq.T) / beta_hat) + floor2 - d_hat**2  # ≤ 0
     g_crit = (1 - margin_min) * alpha_hat - g_hat * delta_hat - g_hat**2  # ≥ ε
 
     scalars = ConstraintBlock(

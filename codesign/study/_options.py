@@ -408,7 +408,7 @@ class SolverSpec:
     ``casadi.nlpsol(..., "ipopt", options)``.
 
     The bare keys ``attempts``, ``retry_on``, ``screen``, ``screen_iter``,
-    ``screen_union``, ``stall_window`` and ``stall_factor`` set how each
+    ``screen_union``, ``stall_window``, ``stall_factor`` and ``extend_to`` set how each
     (combination, cell) pair is solved (:class:`codesign.nlp.SolvePolicy`; the
     fields below); ``jit`` compiles the NLPs (below). Every other key is an
     ``nlpsol`` option.
@@ -432,8 +432,8 @@ class SolverSpec:
     attempts: tuple[int, ...] = (200, 100)
     """IPOPT iterations of each attempt at a (combination, cell) pair, 1 to 20 integers in
     [1, 100000] (a bare integer is one attempt); each attempt starts from the next-best pad
-    placement. ``"ipopt.max_iter"``, when given, caps every attempt. Default ``[200, 100]``
-    (measured on the demo study: same feasible pairs and design as one attempt of 3000)."""
+    placement. ``"ipopt.max_iter"``, when given, caps every attempt (and ``extend_to``).
+    Default ``[200, 100]``."""
     retry_on: tuple[str, ...] = ("Maximum_Iterations_Exceeded", "Stalled")
     """Final statuses of an attempt that earn the next one (IPOPT's status names,
     ``"Stalled"``, ``"Verification_Failed"``)."""
@@ -452,6 +452,13 @@ class SolverSpec:
     ``stall_factor`` of itself, else the attempt stops as ``Stalled``; 0 = never."""
     stall_factor: float = 0.9
     """The stall rule's required reduction, in (0, 1] [-]."""
+    extend_to: int = 3000
+    """An attempt still promising at its limit (constraint violation ≤ 1e-3, or halved over
+    the last ``stall_window`` iterations) goes on up to this many iterations, in [0, 100000]
+    (0 = never; :attr:`codesign.nlp.SolvePolicy.extend_to`). Going on changes no iterate, so
+    the policy finds every pair the reference (one attempt of ``extend_to`` iterations, no
+    screen, no stall rule) finds unless a solve stops being promising on the way: measured
+    on the demo study at 12, 16, 24 and 32 samples, none is lost."""
     jit: bool = False
     """Evaluate the co-design NLPs as compiled C, compiled once per machine and NLP
     structure and cached on disk (``$CODESIGN_CACHE_DIR``, else ``~/.cache/codesign``;
@@ -505,6 +512,7 @@ class SolverSpec:
                                      maximum=100_000))  # fmt: skip
         put("stall_factor", _real("solver.stall_factor", self.stall_factor, "-",
                                   lambda x: 0 < x <= 1, "must be in (0, 1]"))  # fmt: skip
+        put("extend_to", _integer("solver.extend_to", self.extend_to, 0, maximum=100_000))
         put("jit", _boolean("solver.jit", self.jit))
         if self.jit:  # a missing compiler is an error of the study, not of the run
             from codesign.errors import ModelError
@@ -517,7 +525,7 @@ class SolverSpec:
 
 
 POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "screen_union", "stall_window",
-               "stall_factor", "jit")  # fmt: skip
+               "stall_factor", "extend_to", "jit")  # fmt: skip
 """``[solver]`` keys of codesign's own — the attempt policy (:class:`codesign.nlp.SolvePolicy`)
 and ``jit`` — not ``nlpsol``'s."""
 

@@ -77,7 +77,6 @@ from codesign.synthesis._driver import (
     prepare,
     run_synthesis,
 )
-from codesign.synthesis._refine import T_MAX as T_MAX
 from codesign.synthesis._refine import RefinedDesign, RefinedScenario, refine
 from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
 

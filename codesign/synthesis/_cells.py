@@ -19,7 +19,14 @@ import numpy as np
 
 from codesign._util import frozen
 from codesign.model import GraspModel
-from codesign.nlp import STATUS_INFEASIBLE, CodesignNLP, GraspProblem, build_nlp, screen_rejection
+from codesign.nlp import (
+    STATUS_INFEASIBLE,
+    CodesignNLP,
+    GraspProblem,
+    build_nlp,
+    screen_rejection,
+    solve_with_policy,
+)
 from codesign.parallel import process_state
 from codesign.scenario import STATUS_UNREACHABLE, ReachTask, reach_solver, world_contacts
 from codesign.stability import Simulator
@@ -72,29 +79,16 @@ def solve_unit(nlp: CodesignNLP, unit: SynthesisUnit) -> list[CellRecord]:
                                                  reach_residual=best[c]))  # fmt: skip
                 continue
             n_try = min(policy.attempts, int(np.sum(found.residual <= unit.reach_tol)))
-            for a in range(n_try):
-                start = replace(comb, dn=found.dn[a], slopes=comb.slopes if prev is None
-                                else prev.slopes)  # fmt: skip
-                # a cell the union screen's solution lies in passes its own screen
-                screened = union is not None and a == 0 and c in union.cells
-                if policy.screen and not screened:
-                    screen = nlp.screen(start, lower[c], upper[c], dims0=found.dims[a],
-                                        q_g0=found.q_g[a], max_iter=policy.screen_iter)  # fmt: skip
-                    iterations += screen.iterations
-                    elapsed += screen.solve_time
-                    if screen.status == STATUS_INFEASIBLE:
-                        result = screen_rejection(screen)
-                        break
-                result = nlp.solve(
-                    start, lower[c], upper[c], dims0=found.dims[a], q_g0=found.q_g[a],
-                    gains0=None if prev is None else prev.gains, max_iter=policy.max_iter[a],
-                    stall=policy,
-                )  # fmt: skip
-                iterations, elapsed = iterations + result.iterations, elapsed + result.solve_time
-                if result.success or not policy.retries(result.status):
-                    break
+            start = comb if prev is None else replace(comb, slopes=prev.slopes)
+            # a cell the union screen's solution lies in passes its own screen
+            out = solve_with_policy(nlp, policy, start, (found.dn[:n_try], found.dims[:n_try],
+                                    found.q_g[:n_try]), lower[c], upper[c],
+                                    gains0=None if prev is None else prev.gains,
+                                    screened=union is not None and c in union.cells)  # fmt: skip
+            result = out.result
+            iterations, elapsed = iterations + out.iterations, elapsed + out.solve_time
             records.append(CellRecord.solved(head, result, iterations=iterations,
-                                             attempts=a + 1, solve_time=elapsed,
+                                             attempts=out.attempts, solve_time=elapsed,
                                              reach_residual=best[c]))  # fmt: skip
             if result.success:
                 prev = result
@@ -146,6 +140,12 @@ def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _Unio
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
+SKEW_FLOOR = float(__import__("os").environ.get("SKF", "1e-4"))
+"""Smoothing [-] of the refinement NLP's skew-norm bounds
+(:func:`codesign.stability.criterion_constraints`): its optimum presses the
+anti-symmetric damping to 0, where the unsmoothed bound has a corner."""
+
+
 @dataclass(eq=False)
 class _Solvers:
     """The per-process NLPs of a spec (built once)."""
@@ -171,7 +171,7 @@ class _Solvers:
         if self._margin_nlp is None:
             # only its expressions and layout are used: never compiled
             options = replace(self.nlp.options, objective="max_margin", jit=False)
-            self._margin_nlp = build_nlp(self.problem, options)
+            self._margin_nlp = CodesignNLP(self.problem, options, skew_floor=SKEW_FLOOR)
         return self._margin_nlp
 
 

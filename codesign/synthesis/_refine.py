@@ -68,7 +68,8 @@ class RefinedScenario:
     point = _record("point", "The grasp as a model input, ``tau_star`` set.")
     margin = _record("margin", "Criterion margin [-].")
     decay_rate = _record("decay_rate", "−max Re λ(A) [1/s].")
-    certified = _record("certified", "The numeric criterion certifies the grasp.")
+    certified = property(lambda self: bool(self.verification.ok and self.verification.certified),
+                         doc="A verified grasp the numeric criterion certifies.")  # fmt: skip
     q_g = _record("q_g", "Joint configuration [rad or m].")
     gains = _record("gains", "Controller gains.")
     dn = _record("dn", "Penetrations [m].")
@@ -88,6 +89,11 @@ class RefinedDesign:
     multi-scenario NLP fails: each candidate dims — each scenario's own and the
     cell centre — fixed and every scenario re-solved). ``status`` is IPOPT's
     status of the multi-scenario NLP.
+
+    ``objective`` states what the design optimises (:data:`OBJECTIVE`; the
+    fallback's is not an optimum and says so) and ``active`` names the terms
+    that decide it at the optimum: the margin cap or floor, the dimensions and
+    gains at a bound.
     """
 
     method: str
@@ -100,6 +106,57 @@ class RefinedDesign:
     iterations: int
     solve_time: float
     scenarios: tuple
+    objective: str = ""
+    active: tuple = ()
+
+
+OBJECTIVE = (
+    "lexicographic: (1) the worst-case criterion margin over the served scenarios, up to "
+    "the cap 0.999; (2) at that margin, the mean over scenarios of sum|F|^2/(k f_min^2) "
+    "+ 100 * [sum((dims - nominal)/range)^2 + sum(gain/scale - middle of its bounds)^2]"
+)
+"""The refined design's objective (criterion mode), as stored in the results file."""
+FALLBACK_OBJECTIVE = (
+    "none: common dimensions found by fixed-dimension solves (the multi-scenario NLP "
+    "failed); the design is a feasible point, not an optimum"
+)
+
+
+def _objective(solvers) -> str:
+    """:data:`OBJECTIVE`, or its exact-mode form (the certificate's size for the margin)."""
+    if solvers.margin_nlp.options.stability == "criterion":
+        return OBJECTIVE
+    return OBJECTIVE.replace(
+        "criterion margin over the served scenarios, up to the cap 0.999",
+        "Lyapunov certificate's -trace(P)/n over the served scenarios",
+    )
+
+
+def _active_terms(spec, solvers, dims, cases, lo, hi, t: float) -> tuple[str, ...]:
+    """The terms that decide a refined design: the margin cap or floor, bounds at work."""
+    names = spec.topology.dimension_names
+    out = [f"worst-case margin at the cap {T_MAX}" if t >= T_MAX - 1e-9
+           else f"worst-case margin {t:.6g} (below the cap {T_MAX})"]  # fmt: skip
+    floor = min(t, T_MAX)
+    at_floor = [f"{c.object_name}/{c.combination}" for c in cases
+                if c.margin <= floor + 1e-6]  # fmt: skip
+    if at_floor:
+        out.append("margin floor reached by " + ", ".join(at_floor))
+    free = hi > lo
+    for i in np.flatnonzero(free):
+        tol = 1e-7 * max(1.0, hi[i] - lo[i])
+        if dims[i] <= lo[i] + tol:
+            out.append(f"{names[i]} at its lower bound {lo[i]:.6g}")
+        elif dims[i] >= hi[i] - tol:
+            out.append(f"{names[i]} at its upper bound {hi[i]:.6g}")
+    prob = solvers.problem
+    gains = cases[0].gains if cases else np.zeros(0)
+    for name, g, a, b in zip(solvers.model.controller.gain_names, gains, prob.gain_lower,
+                             prob.gain_upper, strict=False):  # fmt: skip
+        tol = 1e-7 * max(1.0, b - a)
+        if g <= a + tol or g >= b - tol:
+            out.append(f"{name} at its {'lower' if g <= a + tol else 'upper'} bound")
+    return tuple(out)
 
 
 def _shared_entries(spec, layout, share_gains: bool) -> list[np.ndarray]:
@@ -116,18 +173,33 @@ def _with_placement(spec, dims, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     return np.where(placed, lo, dims), np.where(placed, hi, dims)
 
 
+T_MAX = 0.999
+"""Cap of the first stage's worst-case margin [-]: margins closer to 1 are not sought."""
+TIE_WEIGHT = 100.0
+"""Weight [-] of the tie-breaking term (:meth:`codesign.nlp.CodesignNLP.regularizer`)
+in the second stage's objective, beside the mean Σ|F|²/(k f_min²). Measured on the
+demo study's candidates: at 1e-2 the second stage of a grasp with no tangential load
+(margin 1) ends in restoration failures from every start; at 100 it converges from
+each of 3 starts to one design (dims equal to 1e-6, gains to 1e-7 of their bounds).
+The forces hardly compete with it: the object's balance and ``f_min`` fix them."""
+FLOOR_SLACK = 1e-7
+"""How far [-] below the first stage's worst-case margin the second stage may go."""
+
+
 @dataclass(frozen=True, eq=False)
 class _MarginProblem:
-    """The multi-scenario NLP of one refinement attempt (internal).
+    """The multi-scenario NLP of one refinement stage (internal).
 
-    ``x`` stacks every scenario's variables (``n_x`` each, the margin NLP's
-    layout) and then ``t``, the worst-case margin [-]; ``x0`` and the bounds are
-    IPOPT's inputs. The expressions are SX: the margin NLP's oracle (an SX
-    Function) is inlined once per scenario, so IPOPT evaluates one flat SX graph
-    (2.5–5× faster per iteration than calling the oracle through MX nodes).
+    ``x`` stacks every scenario's variables (``n_x`` each, the co-design NLP's
+    layout) and then ``t``, the worst-case margin [-]; ``f`` is the stage's
+    objective; ``x0`` and the bounds are IPOPT's inputs. The expressions are SX:
+    the NLPs' oracles (SX Functions) are inlined once per scenario, so IPOPT
+    evaluates one flat SX graph (2.5–5× faster per iteration than calling the
+    oracle through MX nodes).
     """
 
     x: ca.SX
+    f: ca.SX
     g: ca.SX
     x0: np.ndarray
     lbx: np.ndarray
@@ -136,60 +208,97 @@ class _MarginProblem:
     ubg: np.ndarray
 
 
-def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains) -> _MarginProblem:
-    """Max worst-case margin over scenarios with shared dims (and gains): x per scenario.
+def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains, floor=None,
+                    x_start=None) -> _MarginProblem:  # fmt: skip
+    """One stage of the refinement over scenarios with shared dims (and gains).
 
+    ``floor`` None: the first stage, max ``t`` with every scenario's margin ≥ t
+    and ``t ≤ T_MAX``. Otherwise the second stage: every margin ≥ ``floor``,
+    minimise the scenarios' mean Σ|F|² (the per-cell objective) plus
+    ``TIE_WEIGHT`` times the mean tie-breaking term. In exact mode "margin" is the
+    margin NLP's objective with its sign changed (the certificate's size).
     A scenario's start outside the certified region has its ``α̂`` at the bound
     0, where the margin is guarded (:attr:`codesign.stability.CriterionBlock.margin`).
     """
     mnlp = solvers.margin_nlp
-    sl, oracle = mnlp.layout, mnlp.oracle
+    sl, oracle, forces = mnlp.layout, mnlp.oracle, solvers.nlp.oracle
     data = [mnlp.solver_inputs(c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
     xs = [ca.SX.sym(f"x_{r}", mnlp.n_x) for r in range(len(combs))]
-    t = ca.SX.sym("t")  # worst-case margin [-] (exact mode: certified σ/ω0)
+    t = ca.SX.sym("t")  # worst-case margin [-] (exact mode: minus the certificate's size)
     shared = _shared_entries(spec, sl, share_gains)
-    g, lbg, ubg = [], [], []
+    g, lbg, ubg, second = [], [], [], []
     x0 = [d.x0.copy() for d in data]
     for part in shared:
         mean = np.mean([x[part] for x in x0], axis=0)
         for x in x0:
             x[part] = mean
+    if x_start is not None:  # the first stage's solution, slacks included
+        x0 = [np.asarray(x, dtype=float).copy() for x in x_start]
+    x0 = [np.clip(x, d.lbx, d.ubx) for x, d in zip(x0, data, strict=True)]
     margins = []
     for r, (x, d) in enumerate(zip(xs, data, strict=True)):
         f_r, g_r = oracle(x, ca.DM(d.p))
-        g += [g_r, f_r + t]  # scenario constraints; margin_r >= t
+        g += [g_r, f_r + t]  # the scenario's constraints; its margin -f_r at least t
         lbg += [d.lbg, [-np.inf]]
         ubg += [d.ubg, [0.0]]
-        margins.append(-float(oracle(ca.DM(np.clip(x0[r], d.lbx, d.ubx)), d.p)[0]))
+        margins.append(-float(oracle(ca.DM(x0[r]), d.p)[0]))
+        f_forces = forces(x, ca.DM(d.p))[0]  # Σ|F|² / (k f_min²) (+ its own regularizer)
+        second.append(f_forces + TIE_WEIGHT * mnlp.regularizer(x[sl.dims], x[sl.gains]))
         for part in shared if r else ():
             g.append(x[part.tolist()] - xs[0][part.tolist()])  # shared dimensions (and gains)
             n = part.size
             lbg.append(np.zeros(n))
             ubg.append(np.zeros(n))
-    t0 = float(np.clip(min(margins), -1.0, 1.0)) if margins else 0.0
+    if floor is None:  # first stage: the worst-case margin, capped
+        t0 = float(np.clip(min(margins), -1.0, 1.0)) if margins else 0.0
+        f, t_lo, t_hi = -t, -10.0, T_MAX
+    else:  # second stage: the least squeeze and the tie-break at that margin
+        t0 = t_lo = t_hi = float(floor)
+        f = sum(second) / len(second)
     return _MarginProblem(
-        ca.vertcat(*xs, t), ca.vertcat(*g),
-        np.concatenate([*[np.clip(x, d.lbx, d.ubx) for x, d in zip(x0, data, strict=True)],
-                        [t0]]),
-        np.concatenate([*[d.lbx for d in data], [-10.0]]),
-        np.concatenate([*[d.ubx for d in data], [T_MAX]]),
+        ca.vertcat(*xs, t), f, ca.vertcat(*g),
+        np.concatenate([*x0, [t0]]),
+        np.concatenate([*[d.lbx for d in data], [t_lo]]),
+        np.concatenate([*[d.ubx for d in data], [t_hi]]),
         np.concatenate(lbg), np.concatenate(ubg),
     )  # fmt: skip
 
 
-def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
-    """Solve :func:`_margin_problem`: (success, status, iterations, time, x per scenario, t)."""
+REFINE_MAX_ITER = 3000
+"""IPOPT iterations of one refinement stage."""
+
+
+def _solve_stage(solvers, prob: _MarginProblem, floor=None):
+    """Solve one stage (:func:`_margin_problem`): (status, iterations, time, x per scenario, t).
+
+    Both use the exact Hessian (L-BFGS stalls on the second stage's weakly curved
+    directions, and from some starts calls the first one infeasible). The first
+    stage may stop acceptably on its plateau (the cap is a proper KKT point when
+    reachable); of the second, whose optimum is a point, only a converged solve
+    counts.
+    """
     mnlp = solvers.margin_nlp
-    prob = _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains)
     ipopt = {"print_level": 0, "sb": "yes", "tol": 1e-8,
              "hessian_approximation": "limited-memory"}  # fmt: skip
     ipopt.update(dict(mnlp.options.ipopt))
-    # the criterion margin's supremum 1 is approached, not attained: cap the worst case
-    # at T_MAX (a proper KKT point when reachable) and stop on a plateau
-    ipopt.update(max_iter=300, acceptable_tol=1e-4, acceptable_iter=10)
-    t = prob.x[-1]
+    if floor is None:
+        ipopt.update(max_iter=300, acceptable_tol=1e-4, acceptable_iter=10,
+                     hessian_approximation="exact")  # fmt: skip
+    else:
+        # starts at the first stage's solution, which sits on bounds (gains, slacks): IPOPT
+        # must not push it into the interior by its default 1 % (that breaks the slacks'
+        # equalities by ~1)
+        ipopt.update(
+            max_iter=REFINE_MAX_ITER,
+            hessian_approximation="exact",
+            acceptable_iter=10,
+            acceptable_tol=1e-6,
+            bound_push=1e-8,
+            bound_frac=1e-8,
+            mu_init=1e-4,
+        )
     guard = IterationGuard("refine_guard", prob.x.numel(), prob.g.numel(), 0)  # stop requests
-    solver = ca.nlpsol("refine", "ipopt", {"x": prob.x, "f": -t, "g": prob.g},
+    solver = ca.nlpsol("refine", "ipopt", {"x": prob.x, "f": prob.f, "g": prob.g},
                        {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
                         "iteration_callback": guard})  # fmt: skip
     start = time.perf_counter()
@@ -197,9 +306,32 @@ def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
     raise_on_stop_request()
     stats, x = solver.stats(), np.asarray(sol["x"]).ravel()
     n = mnlp.n_x
-    return (bool(stats.get("success", False)), str(stats.get("return_status", "unknown")),
-            int(stats.get("iter_count", -1)), time.perf_counter() - start,
-            [x[r * n : (r + 1) * n] for r in range(len(combs))], float(x[-1]))  # fmt: skip
+    return (str(stats.get("return_status", "unknown")), int(stats.get("iter_count", -1)),
+            time.perf_counter() - start, [x[r * n : (r + 1) * n] for r in range(len(x) // n)],
+            float(x[-1]))  # fmt: skip
+
+
+def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
+    """Both stages: (status, iterations, time, x per scenario or None, worst-case margin).
+
+    The second stage starts at the first one's solution; where every start is
+    already certified with margin ≥ ``T_MAX`` (the cap: nothing for the first stage
+    to gain) it starts at the starts themselves.
+    """
+    args = (spec, solvers, combs, starts, lo, hi, share_gains)
+    first = _margin_problem(*args)
+    t = float(first.x0[-1])  # the starts' worst margin, clipped to [-1, 1]
+    status, iters, elapsed, xs = "", 0, 0.0, None
+    if t < T_MAX:
+        status, iters, elapsed, xs, t = _solve_stage(solvers, first)
+        if status not in _STAGE1_USABLE:
+            return status, iters, elapsed, None, t
+    floor = min(t, T_MAX) - FLOOR_SLACK
+    status, it2, dt2, xs2, _ = _solve_stage(solvers, _margin_problem(*args, floor, xs), floor)
+    iters, elapsed = iters + it2, elapsed + dt2
+    if status not in _CONVERGED:
+        return f"{status} (second stage)", iters, elapsed, None, t
+    return status, iters, elapsed, xs2, t
 
 
 def _checked(spec, solvers, pick, point) -> RefinedScenario:
@@ -224,18 +356,17 @@ def _simulated(solvers, case: RefinedScenario, simulate: bool) -> RefinedScenari
                    predicted_rate=sim.predicted_rate)  # fmt: skip
 
 
-T_MAX = 0.999  # cap of the refinement's worst-case margin [-]
-_USABLE = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Maximum_Iterations_Exceeded",
-           "Search_Direction_Becomes_Too_Small")  # fmt: skip
+_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_STAGE1_USABLE = (*_CONVERGED, "Maximum_Iterations_Exceeded", "Search_Direction_Becomes_Too_Small")
 
 
 def _attempt(spec, solvers, picks, combs, starts, lo, hi, modes=None):
     """Multi-scenario NLP (shared gains first if asked), verified; None if it fails."""
     mnlp, status, iters, elapsed = solvers.margin_nlp, "", 0, 0.0
     for share in modes or ([True, False] if spec.share_gains else [False]):
-        _, status, it, dt, xs, _ = _multi_scenario(spec, solvers, combs, starts, lo, hi, share)
+        status, it, dt, xs, _ = _multi_scenario(spec, solvers, combs, starts, lo, hi, share)
         iters, elapsed = iters + it, elapsed + dt
-        if status in _USABLE:  # the point is judged by verify(), not by IPOPT's status
+        if xs is not None:  # the second stage's optimum is the design; verify() checks it
             for x in xs:  # decode with exactly the shared values of scenario 0
                 for part in _shared_entries(spec, mnlp.layout, share):
                     x[part] = xs[0][part]
@@ -383,9 +514,12 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
         checked = tuple(_simulated(solvers, r, simulate) for r in checked)
         method = f"multi-scenario NLP, {'shared' if share else 'per-scenario'} gains"
         message = f"not served (object, combination): {dropped}" if dropped else ""
+        worst = min(r.margin for r in checked)
         return RefinedDesign(method, status, message, all(r.success for r in checked), cell,
-                             frozen(dims), min(r.margin for r in checked), iters, elapsed,
-                             checked)  # fmt: skip
+                             frozen(dims), worst, iters, elapsed, checked,
+                             _objective(solvers),
+                             _active_terms(spec, solvers, dims, checked, lo, hi,
+                                           worst))  # fmt: skip
     # fallback: the dimensions that serve every object, by solves with fixed dimensions
     found = _common_dimensions(spec, solvers, studies, cell, lo, hi)
     iters, elapsed = iters + found.iterations, elapsed + found.solve_time
@@ -412,7 +546,7 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
     worst = min((c.margin for c in cases if c.success), default=math.nan)
     return RefinedDesign("common dimensions, re-solved per scenario", status, message,
                          not unserved, cell, frozen(found.dims), worst, iters, elapsed,
-                         cases)  # fmt: skip
+                         cases, FALLBACK_OBJECTIVE)  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)

@@ -242,7 +242,9 @@ class CellRecord:
     Arrays are the last attempt's point (NaN when unreachable): ``dims`` [m],
     ``q_g`` [rad or m], ``gains``, ``dn`` [m], ``slopes`` [-], ``f_n``/``f_t`` [N],
     ``tau_star`` [N·m or N]; ``margin`` [-] and ``decay_rate`` [1/s] are the
-    numeric re-verification's.
+    numeric re-verification's of that point, a failed solve's iterate included (a
+    number, not a verdict). ``certified`` is a verdict: true only for a success (a
+    converged solve that passed every check) that the criterion certifies.
     """
 
     scenario: int
@@ -282,7 +284,8 @@ class CellRecord:
             **head, success=result.success, status=result.status, message=result.message,
             iterations=iterations, attempts=attempts, solve_time=solve_time,
             objective=result.objective, margin=v.margin, decay_rate=v.decay_rate,
-            certified=v.certified, reach_residual=reach_residual, dims=v.dims, q_g=v.q_g,
+            certified=bool(result.success and v.certified),  # a verdict: only of a solution
+            reach_residual=reach_residual, dims=v.dims, q_g=v.q_g,
             gains=v.gains, dn=v.dn, slopes=v.slopes, f_n=v.f_n, f_t=v.f_t, tau_star=v.tau_star,
         )  # fmt: skip
 
