@@ -13,7 +13,8 @@ from codesign.contact import HertzWalton, LinearSpring
 from codesign.errors import ModelError
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
 from codesign.nlp import NLPOptions, build_nlp
-from codesign.stability import Simulator, fit_exponential_rate
+from codesign.stability import MAX_STEPS, VERDICTS, Simulator, fit_exponential_rate
+from codesign.stability._simulate import _sample_count
 
 
 def _ellipse_in_fixture(law, a, b, r, delta, axis):
@@ -158,6 +159,85 @@ def _disc_between_linear_springs(b_n=2.0, b_t=40.0):
     return _ellipse_in_fixture(law, 0.04, 0.04, 0.01, 1e-3, "minor")
 
 
+def _disc_rates(point, b_n=2.0, k_n=2e4):
+    """Closed form of the disc's normal motion: decay rate σ [1/s], frequency ω [rad/s]."""
+    sigma = b_n / point.mass
+    return sigma, np.sqrt(2 * k_n / point.mass - sigma**2)
+
+
+def test_default_horizon_spans_three_slowest_time_constants():
+    model, point = _disc_between_linear_springs(b_n=2.0, b_t=40.0)
+    sigma, omega = _disc_rates(point)
+    assert 3 / sigma > 3 * 2 * np.pi / omega  # the time constants, not the periods, decide
+    result = Simulator(model).run(point)
+    assert result.horizon_needed == pytest.approx(3 / sigma, rel=1e-6)
+    assert result.t[-1] == pytest.approx(3 / sigma, rel=1e-6)
+    assert result.verdict == "decays" and result.reason == ""
+    assert result.rate == pytest.approx(sigma, rel=0.05)
+
+
+def test_default_horizon_spans_three_periods_of_a_strongly_damped_slowest_mode():
+    model, point = _disc_between_linear_springs(b_n=20.0, b_t=40.0)
+    sigma, omega = _disc_rates(point, b_n=20.0)
+    assert 3 * 2 * np.pi / omega > 3 / sigma  # here the periods decide
+    result = Simulator(model).run(point)
+    assert result.horizon_needed == pytest.approx(3 * 2 * np.pi / omega, rel=1e-6)
+    assert result.t[-1] == pytest.approx(result.horizon_needed, rel=1e-9)
+    assert result.verdict == "decays"
+
+
+def test_simulation_cut_short_by_cost_limit_is_inconclusive():
+    model, point = _disc_between_linear_springs(b_n=2.0, b_t=40.0)
+    sigma, _ = _disc_rates(point)
+    sim = Simulator(model)
+    full = sim.run(point)
+    result = sim.run(point, max_steps=100)
+    assert 0 < result.t[-1] < 0.5 * full.t[-1]  # stopped within a chunk of the budget
+    assert result.success  # the integrator did its part: the horizon is what is missing
+    assert result.verdict == "inconclusive" and full.verdict == "decays"
+    assert "needed" in result.reason and "max_steps" in result.reason
+    assert f"{3 / sigma:.4g} s needed" in result.reason
+    # the samples it kept are those of the full run: the same grid, cut
+    np.testing.assert_allclose(result.q, full.q[: result.t.size], rtol=0, atol=1e-12)
+
+
+def test_a_t_end_shorter_than_the_needed_horizon_is_inconclusive_and_a_longer_one_decays():
+    model, point = _disc_between_linear_springs(b_n=2.0, b_t=40.0)
+    sigma, _ = _disc_rates(point)
+    sim = Simulator(model)
+    short = sim.run(point, t_end=0.5 / sigma)
+    assert short.t[-1] == pytest.approx(0.5 / sigma, rel=1e-12)
+    assert short.verdict == "inconclusive" and "t_end" in short.reason
+    longer = sim.run(point, t_end=4 / sigma, max_steps=1)  # a given t_end is not capped
+    assert longer.t[-1] == pytest.approx(4 / sigma, rel=1e-12)
+    assert longer.verdict == "decays"
+
+
+def test_the_compiled_integrators_agree_with_lsoda_on_the_closed_form_rate():
+    model, point = _disc_between_linear_springs(b_n=2.0, b_t=40.0)
+    sigma, _ = _disc_rates(point)
+    sim = Simulator(model)
+    rates = {m: sim.run(point, method=m, samples=400).rate for m in ("adams", "bdf", "lsoda")}
+    for method, rate in rates.items():
+        assert rate == pytest.approx(sigma, rel=0.02), method
+
+
+def test_inconclusive_is_a_verdict_and_max_steps_defaults_to_the_documented_limit():
+    import inspect
+
+    assert "inconclusive" in VERDICTS
+    assert inspect.signature(Simulator.run).parameters["max_steps"].default == MAX_STEPS
+
+
+def test_unresolved_samples_step_through_the_phase_of_the_oscillation():
+    omega = 2 * np.pi * 1000.0  # [rad/s]: 1 kHz, sampled every ~10 periods
+    count = _sample_count(10.0, 1001, omega)
+    assert 1001 <= count <= 1101
+    phase = (10.0 / (count - 1) * 1000.0) % 1  # periods per sample step, fractional part
+    assert 0.55 < phase < 0.7  # not 0: the samples would all see one phase
+    assert _sample_count(10.0, 1001, 2 * np.pi * 10.0) == 1001  # resolved: unchanged
+
+
 @pytest.mark.slow
 def test_fitted_rate_is_the_closed_form_rate_of_a_disc_between_linear_springs():
     model, point = _disc_between_linear_springs(b_n=2.0, b_t=40.0)
@@ -216,7 +296,8 @@ def test_simulation_rejects_bad_options():
     for options, word in [({"perturbation": 0.0}, "perturbation"),
                           ({"perturbation": np.nan}, "perturbation"),
                           ({"t_end": -1.0}, "t_end"), ({"samples": 3}, "samples"),
-                          ({"max_cycles": 0.0}, "max_cycles"), ({"n_periods": -1.0}, "n_periods"),
+                          ({"max_steps": 0}, "max_steps"), ({"n_periods": -1.0}, "n_periods"),
+                          ({"max_time": 0.0}, "max_time"), ({"method": "euler"}, "method"),
                           ({"direction": [np.nan, 0.0, 0.0]}, "direction"),
                           ({"direction": [0.0, 0.0, 0.0]}, "direction")]:  # fmt: skip
         with pytest.raises(ModelError, match=word):

@@ -55,6 +55,8 @@ from codesign.stability._nlp import (
     lyapunov_constraints,
 )
 from codesign.stability._simulate import (
+    MAX_STEPS,
+    METHODS,
     VERDICTS,
     SimulationResult,
     Simulator,
@@ -62,6 +64,8 @@ from codesign.stability._simulate import (
 )
 
 __all__ = [
+    "MAX_STEPS",
+    "METHODS",
     "VERDICTS",
     "ConstraintBlock",
     "Criterion",

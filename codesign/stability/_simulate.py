@@ -21,12 +21,35 @@ object-fixed material points at the contact, ``t_iᵀ(v_Y − v_X)`` — the tim
 derivative of the model's ``δt_i(q)`` — so the simulation and the linearisation
 agree to first order.
 
-The verdict reports ``decays``, ``grows``, ``contact lost`` or ``slipped``, with
-the exponential rate fitted to the trajectory. By default the run starts exactly
-on the least-damped mode of the linearisation and lasts a few of its time
-constants and periods; the rate is fitted to that mode's amplitude ``|wᴴ Δz(t)|``
-(``w`` its left eigenvector), which for the linear system is exactly
-``exp(Re λ t)`` — monotone, so no envelope of an oscillating curve is needed.
+The verdict is one of :data:`VERDICTS`: ``contact lost`` or ``slipped`` when a
+contact separated or slipped (the linear model no longer applies), else
+``decays`` or ``grows`` by the sign of the exponential rate fitted to the
+trajectory — but only when the run covered the horizon the verdict needs;
+otherwise ``inconclusive``, with the reason (horizon reached against needed).
+
+**Horizon rule.** By default the run starts exactly on the least-damped mode of
+the linearisation, ``λ`` (largest ``Re λ``; its decay rate ``σ = −Re λ``), and
+must last ``n_time_constants = 3`` time constants ``1/|σ|``; when that mode
+oscillates, also ``n_periods = 3`` of its periods ``2π/|Im λ|`` (unless they
+would take it below 1e-6 of its start). The cost limit is ``max_steps``
+integrator steps (:data:`MAX_STEPS`, 4·10⁶ by default: ~25–50 s of integration;
+the stiff aluminium grasp of ``studies/two_finger_trapezoid.toml``, σ = 0.18 1/s
+at 1.85·10⁴ rad/s, needs 16.7 s simulated, 2.05·10⁶ steps, 11–24 s). A run that
+the limit (or a given ``max_time``, or a ``t_end`` below the needed horizon)
+stops short of the needed horizon is ``inconclusive``, as is one whose
+integrator fails; ``contact lost`` and ``slipped`` stand on any horizon (the
+event was seen).
+
+The rate is fitted to that mode's amplitude ``|wᴴ Δz(t)|`` (``w`` its left
+eigenvector), which for the linear system is exactly ``exp(Re λ t)`` —
+monotone, so no envelope of an oscillating curve is needed, and a few hundred
+output samples suffice however many periods the run spans (the integrator
+keeps its own steps; only the samples are stored).
+
+The integrator is SUNDIALS CVODES through CasADi (compiled right-hand side and
+Jacobian, no Python call per step): Adams–Moulton with Newton iterations by
+default, BDF on request, or SciPy's LSODA (a Python call per step, ~30x slower;
+kept for cross-checks).
 
 Import convention::
 
@@ -49,9 +72,21 @@ from codesign._util import cross, perp
 from codesign.errors import ModelError
 from codesign.model import GraspModel, GraspPoint
 
-__all__ = ["VERDICTS", "SimulationResult", "Simulator", "fit_exponential_rate"]
+__all__ = ["METHODS", "VERDICTS", "SimulationResult", "Simulator", "fit_exponential_rate"]
 
-VERDICTS = ("decays", "grows", "contact lost", "slipped")
+VERDICTS = ("decays", "grows", "contact lost", "slipped", "inconclusive")
+"""Verdicts of :meth:`Simulator.run` (see :class:`SimulationResult`); ``codesign.synthesis``
+adds ``not run`` and ``failed: <why>`` for a design it did not simulate."""
+
+METHODS = ("adams", "bdf", "lsoda")
+"""Integrators of :meth:`Simulator.run`: CVODES Adams–Moulton or BDF, or SciPy's LSODA."""
+
+MAX_STEPS = 4_000_000
+"""Default cost limit of :meth:`Simulator.run`: CVODES steps of the default horizon [-].
+
+Measured (Adams, rtol 1e-9, one core): 6–12 µs per step; the trapezoid study's
+three time constants take 2.05·10⁶ steps (11–24 s), every other shipped study's
+designs under 10⁴ (under 0.2 s)."""
 
 
 @dataclass(frozen=True)
@@ -72,8 +107,10 @@ class SimulationResult:
         Whether each contact slipped at each sample.
     verdict : str
         One of :data:`VERDICTS`: ``contact lost`` and ``slipped`` take precedence
-        (the linear model no longer applies), else ``decays`` or ``grows`` by the
-        sign of the fitted rate.
+        (the linear model no longer applies); else ``inconclusive`` when the run
+        stopped short of ``horizon_needed`` (cost limit, ``max_time``, a shorter
+        ``t_end``, or the integrator failing) or no rate could be fitted (see
+        ``reason``); else ``decays`` or ``grows`` by the sign of the fitted rate.
     rate : float
         Fitted exponential decay rate σ [1/s] (positive = decays) of the slowest
         mode the initial deviation excites: the log-linear least-squares slope of
@@ -85,7 +122,8 @@ class SimulationResult:
         Initial deviation Δq from the equilibrium; the initial velocity Δq' is
         ``qd[0]`` (zero unless the run starts on a mode).
     success : bool
-        Whether the integrator reached the final time.
+        Whether the integrator ran without failing (a run the cost limit stopped
+        early succeeded up to ``t[-1]``).
     message : str
         The integrator's status message.
     wall_time : float
@@ -98,6 +136,14 @@ class SimulationResult:
     fitted_eigenvalue : complex
         Eigenvalue λ of A whose mode ``rate`` was fitted to [1/s] (NaN when not
         computed).
+    horizon_needed : float
+        Horizon the verdict needs [s]: ``n_time_constants / |Re λ|`` of the fitted
+        mode, and for an oscillating decaying mode at least ``n_periods`` periods
+        ``2π/|Im λ|`` (inf for ``Re λ = 0``; NaN when not computed). The run
+        reached ``t[-1]``.
+    reason : str
+        Why the verdict is ``inconclusive`` (horizon reached against needed and
+        what stopped it); empty otherwise.
     """
 
     t: np.ndarray
@@ -114,6 +160,8 @@ class SimulationResult:
     wall_time: float
     envelope: np.ndarray | None = None
     fitted_eigenvalue: complex = complex("nan")
+    horizon_needed: float = float("nan")
+    reason: str = ""
 
     @property
     def contact_lost(self) -> bool:
@@ -275,14 +323,15 @@ class Simulator:
         direction="slowest",
         t_end: float | None = None,
         n_time_constants: float = 3.0,
-        max_time: float = 5.0,
-        max_cycles: float = 200.0,
+        max_time: float | None = None,
+        max_steps: int = MAX_STEPS,
         samples: int = 2000,
         rtol: float = 1e-9,
         atol: float = 1e-13,
         rng=None,
         *,
         n_periods: float = 3.0,
+        method: str = "adams",
     ) -> SimulationResult:
         """Simulate the grasp at ``point`` from a perturbed equilibrium.
 
@@ -306,25 +355,28 @@ class Simulator:
             first order). ``"random"`` or a vector: ``Δq`` in that direction, from
             rest.
         t_end : float, optional
-            Final time [s]. By default ``n_time_constants / |Re λ|`` of the fitted
-            mode (the slowest one unless the direction leaves it unexcited), and for
-            a decaying oscillatory mode at least ``n_periods`` of its periods (but
-            never so long that it decays below 1e-6 of its start), capped at
-            ``max_time`` and at ``max_cycles`` periods of the fastest excited mode
-            (stiff metal contacts oscillate at ~10⁴–10⁵ rad/s: without the cap a
-            lightly damped grasp would take hours to integrate; the fitted rate then
-            covers a shorter window, which the modal envelope resolves because it
-            does not oscillate).
+            Final time [s], run whatever it costs (no step limit). By default the
+            needed horizon (``SimulationResult.horizon_needed``):
+            ``n_time_constants / |Re λ|`` of the fitted mode (the slowest one unless
+            the direction leaves it unexcited), and for a decaying oscillatory mode
+            at least ``n_periods`` of its periods (but never so long that it decays
+            below 1e-6 of its start), cut at ``max_time`` and by the cost limit
+            ``max_steps``. A run shorter than the needed horizon — cut, or a
+            ``t_end`` below it — has the verdict ``inconclusive`` (unless a contact
+            opened or slipped).
         n_time_constants : float
-            Default horizon in time constants ``1/|Re λ|`` of the fitted mode.
-        max_time : float
-            Cap of the default horizon [s].
-        max_cycles : float
-            Cap of the default horizon in periods ``2π/|λ|`` of the fastest mode the
-            initial deviation excites (the slowest mode itself for
-            ``direction="slowest"``, every mode otherwise).
+            Needed horizon in time constants ``1/|Re λ|`` of the fitted mode.
+        max_time : float, optional
+            Cap of the default horizon [s] (none by default).
+        max_steps : int
+            Cost limit of the default horizon: integrator steps (CVODES; checked
+            after each chunk of 100 samples, so a run stops within one chunk of it).
+            Not applied to a given ``t_end`` nor to ``method="lsoda"``.
         samples : int
-            Number of output samples (at least 4).
+            Number of output samples (at least 4), evenly spaced; when they cannot
+            resolve the fitted mode's oscillation their count is raised by up to
+            10 % so that successive samples step through its phase (no
+            stroboscopic aliasing).
         rtol, atol : float
             Integrator tolerances.
         rng : numpy.random.Generator, optional
@@ -332,6 +384,11 @@ class Simulator:
         n_periods : float
             Least default horizon in periods ``2π/|Im λ|`` of the fitted mode when it
             oscillates and decays.
+        method : {"adams", "bdf", "lsoda"}
+            The integrator (:data:`METHODS`): CVODES Adams–Moulton with Newton
+            iterations (default: accurate on lightly damped oscillations, the
+            least-damped mode of stiff contacts), CVODES BDF (strongly damped stiff
+            modes), or SciPy's LSODA (a Python call per step, ~30x slower).
 
         Returns
         -------
@@ -355,7 +412,7 @@ class Simulator:
         shows as a departure of this envelope from a straight line in log scale.
         """
         _check_run_options(perturbation, t_end, n_time_constants, n_periods, max_time,
-                           max_cycles, samples, rtol, atol)  # fmt: skip
+                           max_steps, samples, rtol, atol, method)  # fmt: skip
         m = self.model
         n = m.n
         eq = m.equilibrium(point)
@@ -417,46 +474,39 @@ class Simulator:
         left = left / np.where(np.abs(norms) > 0, norms, 1.0).conj()
         y0 = np.abs(left.conj().T @ np.concatenate([dq, dqd]))
         excited = ~(y0 < _EXCITED * np.max(y0))  # NaN counts as excited
-        # the fastest excited mode [rad/s] sets the integrator's step
         if on_mode:  # only the slowest mode (and its conjugate), to first order
-            fitted, omega_top = slowest, float(abs(eig[slowest]))
+            fitted = slowest
         else:
             fitted = _least_damped(np.where(excited, eig, -np.inf))
-            omega_top = float(np.max(np.abs(eig[excited])))
         lam = eig[fitted]
 
+        needed = _needed_horizon(lam, n_time_constants, n_periods)
+        budget = max_steps if t_end is None else np.inf  # a given t_end runs to its end
         if t_end is None:
-            sigma = float(-lam.real)
-            t_end = n_time_constants / abs(sigma) if sigma != 0 else np.inf
-            if sigma > 0 and abs(lam.imag) > 0:
-                t_end = max(t_end, n_periods * 2 * np.pi / abs(lam.imag))
-                t_end = min(t_end, np.log(1 / _FLOOR) / sigma)
-            t_end = min(t_end, max_time, max_cycles * 2 * np.pi / max(omega_top, 1e-12))
+            t_end = needed if max_time is None else min(needed, max_time)
+            cut = "" if max_time is None or max_time >= needed else f"max_time = {max_time:g} s"
+        else:
+            cut = f"t_end = {t_end:g} s"
+        if not np.isfinite(t_end):  # Re λ = 0 and no cap: the budget alone ends the run
+            t_end = 100 * 2 * np.pi / max(abs(lam), 1e-3)
+            cut = f"t_end = {t_end:g} s (100 periods)"
         pars = m._inputs(point, tau_star=tau)
         par_values = [ca.DM(pars[name]) for name in self._par_names]
-        # the point's parameters folded in: one argument per call is ~5x cheaper
-        z_sym = ca.SX.sym("z", 2 * n + m.k)
-        rhs = ca.Function("grasp_rhs_at_point", [z_sym], [self.rhs(z_sym, *par_values)])
-        rhs_jac = ca.Function("grasp_rhs_jacobian_at_point", [z_sym],
-                              [self.rhs_jacobian(z_sym, *par_values)])  # fmt: skip
-
-        def f(_t, z):
-            return np.asarray(rhs(z)).ravel()
-
-        def jac(_t, z):
-            return np.asarray(rhs_jac(z))
-
         z0 = np.concatenate([q0, dqd, s0])
+        samples = _sample_count(t_end, samples, abs(lam.imag))
         t_eval = np.linspace(0.0, t_end, samples)
         start = time.perf_counter()
-        from scipy.integrate import solve_ivp  # imported here: only a simulation needs it
-
-        sol = solve_ivp(f, (0.0, t_end), z0, method="LSODA", t_eval=t_eval, jac=jac,
-                        rtol=rtol, atol=atol)  # fmt: skip
+        if method == "lsoda":
+            t_out, z, success, message = self._lsoda(par_values, z0, t_eval, rtol, atol)
+        else:
+            t_out, z, success, message, steps = self._cvodes(par_values, z0, t_eval, rtol, atol,
+                                                             method, budget)  # fmt: skip
+            if steps > budget:
+                cut = (f"the cost limit max_steps = {max_steps:g} integrator steps "
+                       f"({steps} taken)")  # fmt: skip
         wall = time.perf_counter() - start
-        z = sol.y.T
         if z.shape[0]:
-            flags = self.contact_flags.map(z.shape[0])(sol.y, *par_values)
+            flags = self.contact_flags.map(z.shape[0])(z.T, *par_values)
             dn = np.asarray(flags[0]).T.reshape(-1, m.k)
             slip = np.asarray(flags[1]).T.reshape(-1, m.k) > 0.5
         else:
@@ -467,15 +517,25 @@ class Simulator:
         amplitude = np.abs(np.hstack([q_traj - point.q, qd_traj]) @ left[:, fitted].conj())
         envelope = amplitude / amplitude[0] if amplitude.size and amplitude[0] > 0 else amplitude
         keep = amplitude >= _FLOOR * np.max(amplitude) if amplitude.size else amplitude > 0
-        rate = fit_exponential_rate(sol.t[keep], amplitude[keep]) if np.sum(keep) > 3 else np.nan
+        rate = fit_exponential_rate(t_out[keep], amplitude[keep]) if np.sum(keep) > 3 else np.nan
+        reached = float(t_out[-1]) if t_out.size else 0.0
+        horizon = (f"{reached:.4g} s simulated of the {needed:.4g} s needed "
+                   f"({_rule(lam, n_time_constants, n_periods, needed)})")  # fmt: skip
+        reason = ""
         if np.any(dn <= 0):
             verdict = "contact lost"
         elif np.any(slip):
             verdict = "slipped"
+        elif not success:
+            verdict, reason = "inconclusive", f"{horizon}: the integrator stopped: {message}"
+        elif reached < needed * (1 - 1e-9):
+            verdict, reason = "inconclusive", f"{horizon}: cut short by {cut or 'the run'}"
+        elif not np.isfinite(rate):
+            verdict, reason = "inconclusive", f"{horizon}: too few samples to fit a rate"
         else:
             verdict = "decays" if rate > 0 else "grows"
         return SimulationResult(
-            t=sol.t,
+            t=t_out,
             q=q_traj,
             qd=qd_traj,
             dn=dn,
@@ -484,12 +544,69 @@ class Simulator:
             rate=rate,
             predicted_rate=predicted,
             perturbation=dq,
-            success=bool(sol.success),
-            message=str(sol.message),
+            success=success,
+            message=message,
             wall_time=wall,
             envelope=envelope,
             fitted_eigenvalue=complex(lam),
+            horizon_needed=needed,
+            reason=reason,
         )
+
+    def _lsoda(self, par_values, z0, t_eval, rtol, atol):
+        """SciPy LSODA on ``t_eval``: ``(t, z (m, 2n + k), success, message)``."""
+        from scipy.integrate import solve_ivp  # imported here: only a simulation needs it
+
+        z_sym = ca.SX.sym("z", z0.size)
+        # the point's parameters folded in: one argument per call is ~5x cheaper
+        rhs = ca.Function("grasp_rhs_at_point", [z_sym], [self.rhs(z_sym, *par_values)])
+        rhs_jac = ca.Function("grasp_rhs_jacobian_at_point", [z_sym],
+                              [self.rhs_jacobian(z_sym, *par_values)])  # fmt: skip
+        sol = solve_ivp(lambda _t, z: np.asarray(rhs(z)).ravel(), (0.0, t_eval[-1]), z0,
+                        method="LSODA", t_eval=t_eval, jac=lambda _t, z: np.asarray(rhs_jac(z)),
+                        rtol=rtol, atol=atol)  # fmt: skip
+        return sol.t, sol.y.T, bool(sol.success), str(sol.message)
+
+    def _cvodes(self, par_values, z0, t_eval, rtol, atol, method, max_steps):
+        """CVODES (compiled, CasADi) on ``t_eval`` in chunks, within ``max_steps`` steps.
+
+        Returns ``(t, z, success, message, steps)``. The system is autonomous, so
+        one integrator over ``_CHUNK`` sample steps from 0 serves every chunk; the
+        run stops after the chunk that takes the steps past ``max_steps`` (the
+        samples so far are kept, ``steps > max_steps`` tells), and a chunk that
+        fails keeps the samples before it.
+        """
+        z_sym = ca.SX.sym("z", z0.size)
+        dae = {"x": z_sym, "ode": self.rhs(z_sym, *par_values)}
+        opts = {"abstol": atol, "reltol": rtol, "linear_multistep_method": method,
+                "max_num_steps": int(min(max(max_steps, 500), 10**9))}  # fmt: skip
+        dt = t_eval[1] - t_eval[0]
+        built: dict[int, ca.Function] = {}
+        out, z, done, steps = [z0[None, :]], z0, 0, 0
+        success, message = True, "CVODES reached the final time."
+        while done < t_eval.size - 1 and steps <= max_steps:
+            n = min(_CHUNK, t_eval.size - 1 - done)
+            if n not in built:
+                built[n] = ca.integrator("grasp", "cvodes", dae, 0.0, dt * np.arange(1, n + 1),
+                                         opts)  # fmt: skip
+            try:
+                chunk = np.asarray(built[n](x0=z)["xf"]).T
+            except RuntimeError as exc:
+                lines = [line for line in str(exc).splitlines() if line.strip()]
+                success = False
+                message = f"CVODES failed after t = {t_eval[done]:.4g} s: {lines[-1].strip()}"
+                break
+            steps += int(built[n].stats().get("nsteps", 0))
+            if not np.all(np.isfinite(chunk)):
+                success = False
+                message = f"CVODES returned non-finite states after t = {t_eval[done]:.4g} s"
+                break
+            out.append(chunk)
+            z, done = chunk[-1], done + n
+        if success and done < t_eval.size - 1:
+            message = f"CVODES stopped at t = {t_eval[done]:.4g} s: {steps} steps > max_steps"
+        z_all = np.vstack(out)
+        return t_eval[: z_all.shape[0]], z_all, success, message, steps
 
     def _contact_change(self, point: GraspPoint, v) -> np.ndarray:
         """First-order change ``∂(δn, δt)/∂q · v`` (2k,) by central differences."""
@@ -508,6 +625,47 @@ class Simulator:
 # (well above the ~perturbation² that the nonlinearity feeds into an unexcited mode)
 _EXCITED = 1e-3
 _FLOOR = 1e-6  # the rate is fitted where the mode's amplitude is ≥ this × its largest
+_CHUNK = 100  # output samples per CVODES call (a failure keeps the chunks before it)
+_GOLDEN = (np.sqrt(5) - 1) / 2  # phase step of unresolved samples: covers the phase evenly
+
+
+def _needed_horizon(lam: complex, n_time_constants: float, n_periods: float) -> float:
+    """Horizon a verdict on mode ``λ`` needs [s] (the rule of :meth:`Simulator.run`)."""
+    sigma = -float(np.real(lam))
+    if sigma == 0:
+        return np.inf
+    needed = n_time_constants / abs(sigma)
+    if sigma > 0 and np.imag(lam) != 0:
+        periods = n_periods * 2 * np.pi / abs(np.imag(lam))
+        needed = max(needed, min(periods, np.log(1 / _FLOOR) / sigma))
+    return float(needed)
+
+
+def _rule(lam: complex, n_time_constants: float, n_periods: float, needed: float) -> str:
+    """Which part of the horizon rule set ``needed``, in words."""
+    sigma = -float(np.real(lam))
+    if sigma == 0:
+        return "the slowest mode neither decays nor grows"
+    tc = f"{n_time_constants:g} time constants 1/|σ| of the slowest mode, σ = {sigma:.4g} 1/s"
+    if needed > n_time_constants / abs(sigma) * (1 + 1e-12):
+        return f"{n_periods:g} periods of the slowest mode, longer than {tc}"
+    return tc
+
+
+def _sample_count(t_end: float, samples: int, omega: float) -> int:
+    """``samples``, or up to 10 % more so that unresolved oscillations are not strobed.
+
+    When a sample step spans more than a quarter period of ``omega`` [rad/s], the
+    count is chosen whose phase step (fraction of a period) is nearest the golden
+    ratio's, so that the samples cover the oscillation's phase evenly.
+    """
+    if not (omega > 0 and np.isfinite(t_end)):
+        return samples
+    counts = np.arange(samples, samples + samples // 10 + 1)
+    phase = t_end / (counts - 1) * omega / (2 * np.pi)
+    if phase[0] <= 0.25:
+        return samples
+    return int(counts[np.argmin(np.abs(phase % 1 - _GOLDEN))])
 
 
 def _least_damped(eig) -> int:
@@ -518,14 +676,14 @@ def _least_damped(eig) -> int:
     return int(ties[np.argmax(eig.imag[ties])])
 
 
-def _check_run_options(perturbation, t_end, n_time_constants, n_periods, max_time, max_cycles,
-                       samples, rtol, atol) -> None:  # fmt: skip
+def _check_run_options(perturbation, t_end, n_time_constants, n_periods, max_time, max_steps,
+                       samples, rtol, atol, method) -> None:  # fmt: skip
     """ModelError on a non-finite or non-positive option of :meth:`Simulator.run`."""
     positive = {"perturbation": perturbation, "n_time_constants": n_time_constants,
-                "max_time": max_time, "max_cycles": max_cycles, "rtol": rtol,
-                "atol": atol}  # fmt: skip
-    if t_end is not None:
-        positive["t_end"] = t_end
+                "max_steps": max_steps, "rtol": rtol, "atol": atol}  # fmt: skip
+    for name, value in (("t_end", t_end), ("max_time", max_time)):
+        if value is not None:
+            positive[name] = value
     for name, value in positive.items():
         if not (np.isscalar(value) and np.isfinite(value) and value > 0):
             raise ModelError(f"simulate: {name} must be a positive finite number, got {value!r}")
@@ -533,3 +691,5 @@ def _check_run_options(perturbation, t_end, n_time_constants, n_periods, max_tim
         raise ModelError(f"simulate: n_periods must be ≥ 0, got {n_periods!r}")
     if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 4:
         raise ModelError(f"simulate: samples must be an integer ≥ 4, got {samples!r}")
+    if method not in METHODS:
+        raise ModelError(f"simulate: method must be one of {METHODS}, got {method!r}")
