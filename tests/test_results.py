@@ -166,10 +166,11 @@ def _designs():
     sim = SimulationResult(
         t=t, q=np.outer(np.exp(-3 * t), [1e-4, 0, 0]),
         qd=np.outer(-3 * np.exp(-3 * t), [1e-4, 0, 0]),
-        dn=np.tile([6e-4, 9e-4], (11, 1)), slipping=np.zeros((11, 2), bool), verdict="decays",
-        rate=3.1, predicted_rate=3.0, perturbation=np.array([1e-4, 0, 0]), success=True,
+        dn=np.tile([6e-4, 9e-4], (11, 1)), slipping=np.zeros((11, 2), bool),
+        verdict="inconclusive", rate=3.1, predicted_rate=3.0,
+        perturbation=np.array([1e-4, 0, 0]), success=True,
         message="The solver successfully reached the end of the integration interval.",
-        wall_time=0.5,
+        wall_time=0.5, horizon_needed=1.0, reason="0.1 s simulated of the 1 s needed",
     )  # fmt: skip
     return {
         "rectangle": (rect_model, _result(rect_model, rect_point), sim),
@@ -350,8 +351,10 @@ def test_a_written_run_reads_back_the_values_that_were_written(run_file):
             if sim is None:
                 assert design.simulation is None
             else:
-                assert design.simulation.verdict == "decays"
+                assert design.simulation.verdict == "inconclusive"
                 assert design.simulation.rate == 3.1 and design.simulation.predicted_rate == 3.0
+                assert design.simulation.horizon_needed == 1.0
+                assert design.simulation.reason == "0.1 s simulated of the 1 s needed"
                 np.testing.assert_array_equal(design.simulation.q, sim.q)
         gmap = _gain_map()
         view = res.maps["arm_kpas_kdas"]
@@ -362,6 +365,20 @@ def test_a_written_run_reads_back_the_values_that_were_written(run_file):
         np.testing.assert_array_equal(view.decay_rate, gmap.decay_rate)
         assert view.units["kpas"] == "N*m/rad" and view.units["margin"] == "1"
         assert dict(res.timings) == {"force_stage": 0.5, "total": 1.0}
+
+
+def test_a_simulation_stored_without_its_horizon_reads_as_unknown(run_file, tmp_path):
+    import shutil
+
+    path = tmp_path / "before_the_horizon.h5"
+    shutil.copy(run_file, path)
+    with h5py.File(path, "r+") as f:  # as written before horizon_needed and reason were stored
+        del f["designs/rectangle/simulation/horizon_needed"]
+        del f["designs/rectangle/simulation/reason"]
+    with results.open(path, warn=False) as res:
+        sim = res.designs["rectangle"].simulation
+        assert math.isnan(sim.horizon_needed) and sim.reason == ""
+        assert sim.verdict == "inconclusive"
 
 
 def test_every_dataset_carries_a_units_attribute(run_file):

@@ -163,6 +163,8 @@ def _whole_arm_report() -> int:
     print(f"nonlinear simulation from a 1 % perturbation: {sim.verdict}, fitted rate"
           f" {sim.rate:.3f} 1/s vs {sim.predicted_rate:.3f} 1/s from the eigenvalues"
           f" ({sim.t[-1]:.2f} s simulated in {sim.wall_time:.1f} s)")  # fmt: skip
+    if sim.reason:
+        print(f"  not a confirmation: {sim.reason}")
     return 0
 
 

@@ -329,8 +329,11 @@ def _verification_section(res, checks) -> str:
         if s is None:
             sim = _badge(None, "not run")
         else:
-            sim = _Html(f"{_badge(s.verdict == 'decays', s.verdict)} fitted rate "
-                        f"{_num(s.rate)} 1/s (linear {_num(s.predicted_rate)} 1/s)")  # fmt: skip
+            # inconclusive: neither a confirmation nor a refutation, and why
+            ok = None if s.verdict == "inconclusive" else s.verdict == "decays"
+            why = f" <span class=msg>{_e(s.reason)}</span>" if ok is None and s.reason else ""
+            sim = _Html(f"{_badge(ok, s.verdict)} fitted rate {_num(s.rate)} 1/s "
+                        f"(linear {_num(s.predicted_rate)} 1/s){why}")  # fmt: skip
         rows.append([did, verdict, rebuild, _num(d.decay_rate), recomputed, _num(d.margin),
                      _num(c.margin), sim])  # fmt: skip
     note = _p(

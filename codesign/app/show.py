@@ -12,6 +12,7 @@ Import convention::
 
 from __future__ import annotations
 
+import math
 import tomllib
 import types
 
@@ -214,15 +215,33 @@ def design_summary(path, design_id: str) -> str:
         if d.simulation is not None:
             s = d.simulation
             lines.append(f"  nonlinear simulation: {s.verdict}, fitted rate {s.rate:.4g} 1/s "
-                         f"(eigenvalues {s.predicted_rate:.4g} 1/s)")  # fmt: skip
+                         f"(eigenvalues {s.predicted_rate:.4g} 1/s), {_horizon(s)}")  # fmt: skip
+            if s.verdict == "inconclusive" and s.reason:
+                lines.append(f"    not a confirmation: {s.reason}")
         if d.message:
             lines.append(f"  note: {d.message}")
     return _lines(lines)
 
 
 def simulation_report(design_id: str, sim) -> str:
-    """One paragraph on a nonlinear simulation (:class:`codesign.stability.SimulationResult`)."""
-    return printable(f"{design_id}: {sim.verdict}; fitted rate {sim.rate:.4g} 1/s"
+    """One paragraph on a nonlinear simulation (:class:`codesign.stability.SimulationResult`).
+
+    An ``inconclusive`` verdict is followed by its reason (horizon reached against
+    needed), so that it never reads as a confirmation.
+    """
+    why = f" ({sim.reason})" if sim.verdict == "inconclusive" and sim.reason else ""
+    return printable(f"{design_id}: {sim.verdict}{why}; fitted rate {sim.rate:.4g} 1/s"
                      f" vs {sim.predicted_rate:.4g}"
-                     f" 1/s from the eigenvalues; {sim.t[-1]:.3g} s simulated in "
+                     f" 1/s from the eigenvalues; {_horizon(sim)} simulated in "
                      f"{sim.wall_time:.2f} s; integrator: {sim.message}")  # fmt: skip
+
+
+def _horizon(sim) -> str:
+    """``"16.7 s"``, or ``"0.068 s of the 16.7 s needed"`` for a run cut short [s]."""
+    reached = float(sim.t[-1]) if len(sim.t) else 0.0
+    needed = float(getattr(sim, "horizon_needed", math.nan))
+    if math.isfinite(needed) and reached < needed * (1 - 1e-9):
+        return f"{reached:.3g} s of the {needed:.3g} s needed"
+    if math.isinf(needed):
+        return f"{reached:.3g} s (the slowest mode neither decays nor grows)"
+    return f"{reached:.3g} s"

@@ -64,6 +64,7 @@ _CONTACTS = {name: _F for name in ("point", "normal", "sample_point", "sample_no
 _SIMULATION = {"verdict": _S, "rate": _F, "predicted_rate": _F, "success": _B,
                "wall_time": _F, "perturbation": _F, "t": _F, "q": _F, "qd": _F, "dn": _F,
                "slipping": _B}  # fmt: skip
+_SIMULATION_OPTIONAL = {"horizon_needed": _F, "reason": _S}
 _MAP = {"margin": _F, "certified": _B, "decay_rate": _F, "alpha": _F, "beta": _F,
         "gamma": _F, "delta": _F}  # fmt: skip
 _REGION = {"s1": _F, "s2": _F, "feasible": _B, "margin": _F, "decay_rate": _F, "status": _S}
@@ -74,7 +75,7 @@ _REFINEMENT = {"object": _S, "combination": _I, "success": _B, "message": _S, "m
 _SCALARS = {"mass", "inertia", "alpha", "beta", "gamma", "delta", "margin", "certified",
             "decay_rate", "residual", "iterations", "solve_time", "objective", "force_closure",
             "epsilon", "epsilon_torque_scale", "verdict", "rate", "predicted_rate", "success",
-            "wall_time"}  # fmt: skip
+            "wall_time", "horizon_needed", "reason"}  # fmt: skip
 """Members stored as scalars in an object, a design or a simulation (arrays elsewhere)."""
 
 
@@ -262,4 +263,5 @@ def _check_design(path: Path, g: h5py.Group) -> None:
             raise _bad(path, f"{c.name}/{name} has shape {c[name].shape}, not one row per "
                        f"contact ({k})")  # fmt: skip
     if "simulation" in g:
-        _check_members(path, g["simulation"], _SIMULATION, scalars=True)
+        _check_members(path, g["simulation"], {**_SIMULATION, **_SIMULATION_OPTIONAL},
+                       optional=_SIMULATION_OPTIONAL, scalars=True)  # fmt: skip

@@ -203,6 +203,8 @@ def _fill_simulation(g: h5py.Group, sim, names, q_units, pad_names) -> None:
     L.put(g, "predicted_rate", float(sim.predicted_rate), "1/s")
     L.put(g, "success", bool(sim.success), "1")
     L.put(g, "wall_time", float(sim.wall_time), "s")
+    L.put(g, "horizon_needed", float(getattr(sim, "horizon_needed", np.nan)), "s")
+    L.put(g, "reason", str(getattr(sim, "reason", "")), "")
     L.put(g, "perturbation", sim.perturbation, q_units, dims=("coordinate",), components=names)
     L.scale(g, "t", np.asarray(sim.t, dtype=float), "s")
     traj, pads = ("t", "coordinate"), ("t", "contact")

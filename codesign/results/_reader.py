@@ -237,10 +237,12 @@ class ResultsFile:
         sim = None
         if "simulation" in g:
             s = g["simulation"]
+            later = ("horizon_needed", "reason")  # absent from files written before them
             sim = SimulationView(
                 message=L.read_attr(s, "message", ""),
-                **_fields(s, [f for f in SimulationView.__dataclass_fields__ if f != "message"]),
-            )
+                **_fields(s, [f for f in SimulationView.__dataclass_fields__
+                              if f != "message" and (f not in later or f in s)]),
+            )  # fmt: skip
         keys = ("success", "status", "message", "scenario", "combination", "cell", "topology",
                 "controller")  # fmt: skip
         attrs = {k: L.read_attr(g, k) for k in keys}

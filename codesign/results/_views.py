@@ -200,10 +200,12 @@ class ContactsView:
 class SimulationView:
     """``/designs/<id>/simulation``: the nonlinear check.
 
-    ``verdict`` (str), fitted ``rate`` and linear ``predicted_rate`` [1/s],
-    ``success``, ``message``, ``wall_time`` [s], ``perturbation`` (n,), and the
-    trajectory ``t`` [s], ``q``, ``qd`` (samples, n), ``dn`` [m], ``slipping``
-    (samples, k).
+    ``verdict`` (str, one of :data:`codesign.stability.VERDICTS`), fitted ``rate``
+    and linear ``predicted_rate`` [1/s], ``success``, ``message``, ``wall_time``
+    [s], ``perturbation`` (n,), and the trajectory ``t`` [s], ``q``, ``qd``
+    (samples, n), ``dn`` [m], ``slipping`` (samples, k); ``horizon_needed`` [s]
+    (the horizon the verdict needs, NaN in files written before it was stored)
+    and ``reason`` (why ``inconclusive``, else empty).
     """
 
     verdict: str
@@ -218,6 +220,8 @@ class SimulationView:
     qd: np.ndarray
     dn: np.ndarray
     slipping: np.ndarray
+    horizon_needed: float = math.nan
+    reason: str = ""
 
 
 @dataclass(frozen=True, eq=False)

@@ -50,8 +50,9 @@ class RefinedScenario:
     ``success`` and its fields (``margin``, ``decay_rate``, ``certified``,
     ``q_g``, ``gains``, ``dn``, ``slopes``, ``f_n``, ``f_t``, ``tau_star``,
     ``point``) read through. ``simulation`` is the nonlinear simulation's verdict
-    (``decays``, ``grows``, ``contact lost``, ``slipped``, ``not run`` or
-    ``failed: ...``) with its fitted rate and the eigenvalues' rate [1/s].
+    (``decays``, ``grows``, ``contact lost``, ``slipped``, ``inconclusive`` (cut
+    short of its horizon: not a confirmation), ``not run`` or ``failed: ...``)
+    with its fitted rate and the eigenvalues' rate [1/s].
     """
 
     scenario: int
