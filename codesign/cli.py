@@ -133,6 +133,17 @@ def _fraction(text: str) -> float:
     return value
 
 
+def _seconds(text: str) -> float:
+    """A finite positive duration [s]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds > 0, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds > 0, got {text!r}")
+    return value
+
+
 def _name(text: str) -> str:
     """A design id: non-empty, without '/'."""
     if not text or "/" in text or text in (".", ".."):
@@ -333,7 +344,8 @@ def _add_plan(subparsers: argparse._SubParsersAction, common: argparse.ArgumentP
 def _simulate(args: argparse.Namespace) -> int:
     from codesign.app import simulate_design, simulation_report
 
-    sim = simulate_design(args.results, args.design, args.perturbation, trust=args.trust)
+    sim = simulate_design(args.results, args.design, args.perturbation, t_end=args.t_end,
+                          trust=args.trust)  # fmt: skip
     print(simulation_report(args.design, sim))
     return EXIT_OK
 
@@ -342,7 +354,9 @@ def _add_simulate(subparsers: argparse._SubParsersAction, common: argparse.Argum
     p = subparsers.add_parser(
         "simulate", parents=[common], help="nonlinear simulation of a stored design",
         description="Rebuild a stored design from the results file and simulate the "
-        "nonlinear grasp from a small perturbation (separation and slip included).",
+        "nonlinear grasp from a small perturbation (separation and slip included). By default "
+        "the run lasts 3 time constants 1/sigma of the slowest mode (and 3 of its periods), "
+        "within a cost limit; a run cut short is 'inconclusive'.",
     )  # fmt: skip
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
     p.add_argument("--design", type=_name, required=True, metavar="ID",
@@ -351,6 +365,10 @@ def _add_simulate(subparsers: argparse._SubParsersAction, common: argparse.Argum
         "--perturbation", type=_fraction, default=0.01,
         help="initial deviation, fraction of the smallest overlap, in (0, 1) (default 0.01)",
     )  # fmt: skip
+    p.add_argument("--t-end", type=_seconds, default=None, metavar="SECONDS",
+                   help="simulated time [s], run whatever it costs (default: 3 time constants "
+                   "of the slowest mode, within the cost limit); shorter than that needs: "
+                   "verdict 'inconclusive'")  # fmt: skip
     _add_trust(p)
     p.set_defaults(handler=_simulate)
 

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from codesign import __version__
@@ -136,3 +137,47 @@ def test_check_warns_that_a_topology_module_runs(tmp_path, capsys):
     (line,) = err.splitlines()
     assert line.startswith(f"codesign check: warning: {study_path}: gripper.topology is the")
     assert "jaw.py" in line and "with your rights" in line
+
+
+# ---- simulate --t-end ----
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf", "ten"])
+def test_simulate_rejects_a_non_positive_t_end(value, capsys):
+    # the option is checked before the file is opened: no file needed
+    assert main(["simulate", "missing.h5", "--design", "design0", "--t-end", value]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1, err
+    assert "--t-end" in err and repr(value) in err and "Traceback" not in err
+
+
+def test_simulate_t_end_option_sets_the_horizon(monkeypatch, capsys):
+    import codesign.app
+    import codesign.app.stored
+    from codesign.stability import SimulationResult
+
+    seen = {}
+
+    def fake(path, design_id, perturbation=0.01, *, t_end=None, trust=None):
+        seen.update(path=str(path), design=design_id, t_end=t_end)
+        t = np.linspace(0.0, t_end, 5)
+        z = np.zeros((5, 1))
+        return SimulationResult(t=t, q=z, qd=z, dn=np.ones((5, 1)), slipping=z > 0,
+                                verdict="inconclusive", rate=0.2, predicted_rate=0.18,
+                                perturbation=np.zeros(1), success=True, message="ok",
+                                wall_time=0.1, horizon_needed=16.7,
+                                reason="0.25 s simulated of the 16.7 s needed")  # fmt: skip
+
+    monkeypatch.setattr(codesign.app, "simulate_design", fake)
+    monkeypatch.setattr(codesign.app.stored, "check_trust", lambda path: None)  # no file here
+    assert main(["simulate", "f.h5", "--design", "design0", "--t-end", "0.25"]) == 0
+    assert seen == {"path": "f.h5", "design": "design0", "t_end": 0.25}
+    out = capsys.readouterr().out
+    assert out.startswith("design0: inconclusive (0.25 s simulated of the 16.7 s needed)")
+    assert "0.25 s of the 16.7 s needed simulated" in out
+
+
+def test_simulate_help_documents_t_end(capsys):
+    assert main(["simulate", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "--t-end SECONDS" in out and "inconclusive" in out

@@ -312,7 +312,7 @@ def design_point(results_file, design_id, *, study_dir=None, check: bool = True,
 
 
 def simulate_design(path, design_id: str, perturbation: float = 0.01, *,
-                    trust: bool | None = None):  # fmt: skip
+                    t_end: float | None = None, trust: bool | None = None):  # fmt: skip
     """Simulate a stored design nonlinearly from the file alone.
 
     Parameters
@@ -323,13 +323,24 @@ def simulate_design(path, design_id: str, perturbation: float = 0.01, *,
         The design.
     perturbation : float
         Initial deviation, a fraction of the smallest overlap [-], in (0, 1).
+    t_end : float, optional
+        Simulated time [s], run whatever it costs. By default the horizon rule of
+        :meth:`codesign.stability.Simulator.run`: 3 time constants ``1/σ`` of the
+        slowest mode (and 3 of its periods), within the cost limit
+        :data:`codesign.stability.MAX_CYCLES`. A run shorter than that rule needs
+        has the verdict ``inconclusive``.
     trust : bool, optional
         See :func:`load_study`.
 
     Returns
     -------
     codesign.stability.SimulationResult
+
+    Raises
+    ------
+    codesign.errors.ModelError
+        A ``t_end`` or ``perturbation`` that is not a positive finite number.
     """
     with cres.open(path, warn=False) as f:
         model, point, _shape = design_point(f, design_id, trust=trust)
-    return Simulator(model).run(point, perturbation=perturbation)
+    return Simulator(model).run(point, perturbation=perturbation, t_end=t_end)
