@@ -8,7 +8,7 @@ here touches ``rcParams``. Figures print in grey: regions are told apart by fill
 grey levels and hatching, lines by style, and colour maps are ``viridis`` or
 ``Greys`` (monotone in lightness).
 
-- :func:`plot_simulation`: a stored simulation's decay against the eigenvalues;
+- :func:`plot_simulation`: a stored simulation's peak envelopes against the eigenvalues;
 - :func:`plot_gain_section`: a :class:`codesign.maps.GainMap` section, Figure-2
   style (certified region filled, exactly stable region hatched and outlined at
   ``σ = 0``, design point and its distances to the certified edges);
@@ -30,6 +30,7 @@ Import convention::
 from __future__ import annotations
 
 import math
+import textwrap
 
 import numpy as np
 from matplotlib.collections import LineCollection
@@ -447,13 +448,21 @@ def _cell_size_pt(ax, n1: int, n2: int) -> float:
 
 
 def plot_simulation(t, deviation, names, rate: float, predicted_rate: float, verdict: str = "",
-                    ax=None) -> Figure:  # fmt: skip
-    """A nonlinear simulation's decay: each coordinate's deviation and the fitted envelopes.
+                    ax=None, *, period: float | None = None, note: str = "") -> Figure:  # fmt: skip
+    """A nonlinear simulation's decay: each coordinate's peak envelope and the two rates.
 
     Each coordinate's deviation from the equilibrium is divided by its largest
-    magnitude (so metres and radians share one axis) and drawn on a log scale,
-    with the eigenvalues' envelope ``exp(−σ t)`` and the fitted ``exp(−rate t)``:
-    a grasp that decays as predicted runs parallel to the dashed line.
+    magnitude (so metres and radians share one axis) and drawn as its peak
+    envelope on a log scale: the largest ``|deviation|`` of each window of half a
+    ``period`` (at least 10 samples; at most 60 windows), one marker per
+    window (a hollow marker per coordinate, larger for earlier ones so that
+    coinciding envelopes stay visible), so an oscillation too fast for the
+    axis is not drawn as a solid band. The eigenvalues' ``exp(−σ t)`` is a wide
+    translucent line and the fitted ``exp(−rate t)`` a thin dashed line, both
+    over the envelopes, so all stay visible where they agree: a grasp that
+    decays as predicted has envelopes parallel to them. A coordinate whose
+    largest deviation is below 1e-3 of that of the coordinate of the same unit
+    that moves most is not drawn (named under the title).
 
     Parameters
     ----------
@@ -464,10 +473,15 @@ def plot_simulation(t, deviation, names, rate: float, predicted_rate: float, ver
     names : sequence of str
         Coordinate names, with units.
     rate, predicted_rate : float
-        Fitted and eigenvalue decay rates [1/s].
+        Fitted and eigenvalue decay rates [1/s] (NaN: not drawn).
     verdict : str
         The simulation's verdict, for the title.
     ax : matplotlib.axes.Axes, optional
+    period : float, optional
+        Period of the dominant oscillation [s] (that of the least-damped mode), for
+        the envelope's windows; without it the windows are 10 samples.
+    note : str
+        A line under the title, e.g. why the verdict is ``inconclusive``.
 
     Returns
     -------
@@ -481,21 +495,73 @@ def plot_simulation(t, deviation, names, rate: float, predicted_rate: float, ver
     fig, ax = _figure(ax)
     scale = np.max(np.abs(dev), axis=0)
     floor = 1e-12
+    window = _envelope_window(t, period)
+    lowest = 1.0
+    quiet = _quiet(names, scale)
     for j, name in enumerate(names):
-        if scale[j] > 0:
-            ax.semilogy(t, np.maximum(np.abs(dev[:, j]) / scale[j], floor), lw=0.8, alpha=0.7,
-                        label=name)  # fmt: skip
-    for r, style, label in ((predicted_rate, "--", "eigenvalues: exp(−σ t)"),
-                            (rate, ":", "fitted: exp(−rate t)")):  # fmt: skip
+        if scale[j] > 0 and j not in quiet:
+            tt, yy = _peaks(t, np.maximum(np.abs(dev[:, j]) / scale[j], floor), window)
+            # hollow markers, larger for earlier coordinates: coinciding envelopes stay visible
+            ax.semilogy(tt, yy, "-", marker=_MARKERS[j % len(_MARKERS)], mfc="none",
+                        ms=3 + 2 * (len(names) - 1 - j), lw=0.9, label=name)  # fmt: skip
+            lowest = min(lowest, float(np.min(yy)))
+    for r, kw, label in ((predicted_rate, dict(color="0.45", lw=7.0, alpha=0.4, zorder=3),
+                          "eigenvalues: exp(−σ t)"),
+                         (rate, dict(color="k", ls="--", lw=1.2, zorder=4),
+                          "fitted: exp(−rate t)")):  # fmt: skip
         if math.isfinite(r):
-            ax.semilogy(t, np.exp(-r * (t - t[0])), "k" + style, lw=1.6,
-                        label=f"{label}, {r:.4g} 1/s")  # fmt: skip
-    ax.set_ylim(max(floor, 1e-6), 2.0)
+            anchor = t[0] if r >= 0 else t[-1]  # the line is 1 where the envelope peaks
+            line = np.exp(-r * (t - anchor))
+            ax.semilogy(t, line, label=f"{label}, {r:.4g} 1/s", **kw)
+            lowest = min(lowest, float(np.min(line)))
+    ax.set_ylim(max(floor, 0.3 * lowest), 2.0)
+    ax.set_xlim(t[0], t[-1])
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("|q − q*| / max |q − q*| [-]")
-    ax.set_title(f"nonlinear simulation: {verdict}" if verdict else "nonlinear simulation")
+    ax.set_ylabel("peak |q − q*| / max |q − q*| [-]")
+    title = f"nonlinear simulation: {verdict}" if verdict else "nonlinear simulation"
+    if quiet:
+        left_out = "; ".join(f"{names[j]} ({r:.1g} of {names[k]})" for j, (k, r) in quiet.items())
+        note = f"{note} — not drawn, barely moved: {left_out}" if note else (
+            f"not drawn, barely moved: {left_out}")  # fmt: skip
+    if note:
+        title += "\n" + textwrap.fill(note, 80)
+    ax.set_title(title, fontsize="medium" if not note else "small")
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
     return fig
+
+
+def _quiet(names, scale) -> dict[int, tuple[int, float]]:
+    """Coordinates that barely move: ``{j: (k, scale_j / scale_k)}`` for a ratio < 1e-3.
+
+    ``k`` is the coordinate of the same unit (the ``[...]`` of its name) that moves
+    most; normalised by its own largest deviation, such a coordinate would draw its
+    round-off or second-order motion as if it mattered.
+    """
+    units = [n[n.rfind("[") :] if "[" in n else "" for n in names]
+    out = {}
+    for j, u in enumerate(units):
+        same = [k for k, v in enumerate(units) if v == u]
+        k = max(same, key=lambda i: scale[i])
+        if scale[k] > 0 and scale[j] < 1e-3 * scale[k]:
+            out[j] = (k, float(scale[j] / scale[k]))
+    return out
+
+
+_MARKERS = ("o", "s", "^", "v", "D", "x", "+", "*")  # one per coordinate: apart in grey print
+
+
+def _envelope_window(t: np.ndarray, period: float | None) -> int:
+    """Samples per envelope window: half a period, at least 10 and ``len(t)/60``."""
+    dt = (t[-1] - t[0]) / max(t.size - 1, 1)
+    half = 0.5 * period / dt if period is not None and math.isfinite(period) and dt > 0 else 0
+    return int(max(10, math.ceil(half) if half > 0 else 0, math.ceil(t.size / 60)))
+
+
+def _peaks(t: np.ndarray, y: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, y)`` at the largest ``y`` of each window of ``window`` samples."""
+    idx = [start + int(np.argmax(y[start : start + window]))
+           for start in range(0, y.size, window)]  # fmt: skip
+    return t[idx], y[idx]
 
 
 def plot_regions(

@@ -268,7 +268,39 @@ def test_simulation_plot_draws_each_coordinate_and_the_two_envelopes():
     assert labels[:2] == ["x [m]", "theta [rad]"]
     envelope = next(line for line in ax.get_lines() if line.get_label().startswith("eigen"))
     np.testing.assert_allclose(envelope.get_ydata()[-1], np.exp(-4.0 * 0.5), rtol=1e-12)
-    theta = ax.get_lines()[1].get_ydata()  # normalised by its own largest deviation
-    np.testing.assert_allclose(theta, np.exp(-4 * t), rtol=1e-12)
+    theta = ax.get_lines()[1]  # peak envelope, normalised by its own largest deviation
+    np.testing.assert_allclose(theta.get_ydata(), np.exp(-4 * theta.get_xdata()), rtol=1e-12)
+    fitted = next(line for line in ax.get_lines() if line.get_label().startswith("fitted"))
+    assert fitted.get_linestyle() != envelope.get_linestyle()  # both visible where they agree
+    assert fitted.get_zorder() > envelope.get_zorder() > ax.get_lines()[0].get_zorder()
+
+
+def test_simulation_plot_of_a_fast_oscillation_draws_its_envelope_not_a_band():
+    from codesign.plots import plot_simulation
+
+    # 2 kHz decaying at 0.2 1/s over 15 s, 2000 samples: ~15 periods per sample step
+    t = np.linspace(0.0, 15.0, 2000)
+    dev = 1e-8 * np.exp(-0.2 * t) * np.cos(2 * np.pi * 2003.3 * t)
+    fig = plot_simulation(t, dev[:, None], ["x [m]"], 0.2, 0.2, "decays", period=1 / 2003.3)
+    line = fig.axes[0].get_lines()[0]
+    x, y = line.get_xdata(), line.get_ydata()
+    assert len(x) <= 60  # one marker per window, not every sample
+    # the peaks follow exp(−σ t) within the sampling's phase scatter: no band down to zero
+    ratio = y / np.exp(-0.2 * x)
+    assert np.all(ratio > 0.8) and np.all(ratio < 1.05)
+
+
+def test_simulation_plot_names_an_inconclusive_reason_and_a_coordinate_that_barely_moved():
+    from codesign.plots import plot_simulation
+
+    t = np.linspace(0.0, 1.0, 200)
+    dev = np.column_stack([np.exp(-t), 1e-9 * np.sin(50 * t)])
+    fig = plot_simulation(t, dev, ["dx [m]", "dy [m]"], 1.0, 1.0, "inconclusive",
+                          note="1 s simulated of the 3 s needed")  # fmt: skip
+    ax = fig.axes[0]
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert labels[0] == "dx [m]" and "dy [m]" not in labels
+    title = ax.get_title()
+    assert "inconclusive" in title and "3 s needed" in title and "dy [m]" in title
     with pytest.raises(ArgumentError, match="plot_simulation"):
         plot_simulation(t, dev, ["x [m]"], 4.1, 4.0)

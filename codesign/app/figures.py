@@ -394,8 +394,14 @@ def write_figures(
                 units = ["m", "m", "rad", *("rad" if j.kind == "revolute" else "m"
                                             for j in model.topology.joints)]  # fmt: skip
                 names = [f"{n} [{u}]" for n, u in zip(d.coordinate_names, units, strict=True)]
-                fig = plots.plot_simulation(sim.t, np.asarray(sim.q) - np.asarray(d.q), names,
-                                            sim.rate, sim.predicted_rate, sim.verdict)  # fmt: skip
+                lam = np.asarray(d.eigenvalues)
+                lam = lam[np.argmax(lam.real)] if lam.size else 0j  # the least-damped mode
+                note = sim.reason if sim.verdict == "inconclusive" else ""
+                fig = plots.plot_simulation(
+                    sim.t, np.asarray(sim.q) - np.asarray(d.q), names, sim.rate,
+                    sim.predicted_rate, sim.verdict, note=note,
+                    period=2 * np.pi / abs(lam.imag) if lam.imag else None,
+                )  # fmt: skip
                 fig.suptitle(f"design {did}: nonlinear simulation from a perturbed equilibrium",
                              fontsize="medium")  # fmt: skip
                 written += _save(fig, out / f"design_{_safe(did)}_simulation", fmts, dpi)
