@@ -32,9 +32,9 @@ the linearisation, ``λ`` (largest ``Re λ``; its decay rate ``σ = −Re λ``),
 must last ``n_time_constants = 3`` time constants ``1/|σ|``; when that mode
 oscillates, also ``n_periods = 3`` of its periods ``2π/|Im λ|`` (unless they
 would take it below 1e-6 of its start). The cost limit is ``max_steps``
-integrator steps (:data:`MAX_STEPS`, 4·10⁶ by default: ~25–50 s of integration;
+integrator steps (:data:`MAX_STEPS`, 4·10⁶ by default: ~17–50 s of integration;
 the stiff aluminium grasp of ``studies/two_finger_trapezoid.toml``, σ = 0.18 1/s
-at 1.85·10⁴ rad/s, needs 16.7 s simulated, 2.05·10⁶ steps, 11–24 s). A run that
+at 1.85·10⁴ rad/s, needs 16.7 s simulated, 2.05·10⁶ steps, 9–24 s). A run that
 the limit (or a given ``max_time``, or a ``t_end`` below the needed horizon)
 stops short of the needed horizon is ``inconclusive``, as is one whose
 integrator fails; ``contact lost`` and ``slipped`` stand on any horizon (the
@@ -84,9 +84,10 @@ METHODS = ("adams", "bdf", "lsoda")
 MAX_STEPS = 4_000_000
 """Default cost limit of :meth:`Simulator.run`: CVODES steps of the default horizon [-].
 
-Measured (Adams, rtol 1e-9, one core): 6–12 µs per step; the trapezoid study's
-three time constants take 2.05·10⁶ steps (11–24 s), every other shipped study's
-designs under 10⁴ (under 0.2 s)."""
+Measured (Adams, rtol 1e-9, one core): 4–12 µs per step; the trapezoid study's
+three time constants take 2.05·10⁶ steps (9 s on an idle machine, 24 s beside two
+busy processes), the designs of every other shipped study under 3000 steps
+(under 0.2 s)."""
 
 
 @dataclass(frozen=True)
