@@ -192,7 +192,7 @@ def test_simulation_cut_short_by_cost_limit_is_inconclusive():
     sim = Simulator(model)
     full = sim.run(point)
     result = sim.run(point, max_steps=100)
-    assert 0 < result.t[-1] < 0.5 * full.t[-1]  # stopped within a chunk of the budget
+    assert 0 < result.t[-1] < 0.5 * full.t[-1]  # stopped before the budget ran out
     assert result.success  # the integrator did its part: the horizon is what is missing
     assert result.verdict == "inconclusive" and full.verdict == "decays"
     assert "needed" in result.reason and "max_steps" in result.reason

@@ -72,7 +72,14 @@ from codesign._util import cross, perp
 from codesign.errors import ModelError
 from codesign.model import GraspModel, GraspPoint
 
-__all__ = ["METHODS", "VERDICTS", "SimulationResult", "Simulator", "fit_exponential_rate"]
+__all__ = [
+    "MAX_STEPS",
+    "METHODS",
+    "VERDICTS",
+    "SimulationResult",
+    "Simulator",
+    "fit_exponential_rate",
+]
 
 VERDICTS = ("decays", "grows", "contact lost", "slipped", "inconclusive")
 """Verdicts of :meth:`Simulator.run` (see :class:`SimulationResult`); ``codesign.synthesis``
@@ -370,9 +377,9 @@ class Simulator:
         max_time : float, optional
             Cap of the default horizon [s] (none by default).
         max_steps : int
-            Cost limit of the default horizon: integrator steps (CVODES; checked
-            after each chunk of 100 samples, so a run stops within one chunk of it).
-            Not applied to a given ``t_end`` nor to ``method="lsoda"``.
+            Cost limit of the default horizon: integrator steps (CVODES; the run
+            stops before the sample whose steps, at the rate so far, would pass
+            it). Not applied to a given ``t_end`` nor to ``method="lsoda"``.
         samples : int
             Number of output samples (at least 4), evenly spaced; when they cannot
             resolve the fitted mode's oscillation their count is raised by up to
@@ -500,11 +507,11 @@ class Simulator:
         if method == "lsoda":
             t_out, z, success, message = self._lsoda(par_values, z0, t_eval, rtol, atol)
         else:
-            t_out, z, success, message, steps = self._cvodes(par_values, z0, t_eval, rtol, atol,
-                                                             method, budget)  # fmt: skip
-            if steps > budget:
-                cut = (f"the cost limit max_steps = {max_steps:g} integrator steps "
-                       f"({steps} taken)")  # fmt: skip
+            t_out, z, success, message, steps, stopped = self._cvodes(
+                par_values, z0, t_eval, rtol, atol, method, budget
+            )
+            if stopped:
+                cut = f"the cost limit max_steps = {max_steps:g} integrator steps ({steps} taken)"
         wall = time.perf_counter() - start
         if z.shape[0]:
             flags = self.contact_flags.map(z.shape[0])(z.T, *par_values)
@@ -571,22 +578,32 @@ class Simulator:
     def _cvodes(self, par_values, z0, t_eval, rtol, atol, method, max_steps):
         """CVODES (compiled, CasADi) on ``t_eval`` in chunks, within ``max_steps`` steps.
 
-        Returns ``(t, z, success, message, steps)``. The system is autonomous, so
-        one integrator over ``_CHUNK`` sample steps from 0 serves every chunk; the
-        run stops after the chunk that takes the steps past ``max_steps`` (the
-        samples so far are kept, ``steps > max_steps`` tells), and a chunk that
-        fails keeps the samples before it.
+        Returns ``(t, z, success, message, steps, stopped)``. The system is
+        autonomous, so one integrator over ``n`` sample steps from 0 serves every
+        chunk of ``n``; the first chunk is 10 samples, then up to ``_CHUNK`` and
+        no more than the steps per sample so far let the budget afford, and the
+        run stops (``stopped``, the samples so far kept) when not even one more
+        sample fits. A chunk that fails keeps the samples before it.
         """
         z_sym = ca.SX.sym("z", z0.size)
         dae = {"x": z_sym, "ode": self.rhs(z_sym, *par_values)}
         opts = {"abstol": atol, "reltol": rtol, "linear_multistep_method": method,
-                "max_num_steps": int(min(max(max_steps, 500), 10**9))}  # fmt: skip
+                "max_num_steps": int(min(max(max_steps, 500), 10**9)),
+                "disable_internal_warnings": True}  # fmt: skip
         dt = t_eval[1] - t_eval[0]
         built: dict[int, ca.Function] = {}
         out, z, done, steps = [z0[None, :]], z0, 0, 0
-        success, message = True, "CVODES reached the final time."
-        while done < t_eval.size - 1 and steps <= max_steps:
-            n = min(_CHUNK, t_eval.size - 1 - done)
+        success, stopped, message = True, False, "CVODES reached the final time."
+        while done < t_eval.size - 1:
+            n = min(10 if done == 0 else _CHUNK, t_eval.size - 1 - done)
+            if done:
+                affordable = (max_steps - steps) / max(steps / done, 1e-300)
+                n = next((c for c in (n, 10, 1) if c <= min(n, affordable)), 0)
+            if n == 0:
+                stopped = True
+                message = (f"CVODES stopped at t = {t_eval[done]:.4g} s: {steps} steps, the "
+                           f"next sample would pass max_steps = {max_steps:g}")  # fmt: skip
+                break
             if n not in built:
                 built[n] = ca.integrator("grasp", "cvodes", dae, 0.0, dt * np.arange(1, n + 1),
                                          opts)  # fmt: skip
@@ -594,6 +611,12 @@ class Simulator:
                 chunk = np.asarray(built[n](x0=z)["xf"]).T
             except RuntimeError as exc:
                 lines = [line for line in str(exc).splitlines() if line.strip()]
+                if "CV_TOO_MUCH_WORK" in str(exc) and np.isfinite(max_steps):
+                    stopped = True  # one sample alone would take more than the budget
+                    message = (f"CVODES stopped at t = {t_eval[done]:.4g} s: the next sample "
+                               f"takes more than max_steps = {max_steps:g} steps")  # fmt: skip
+                    steps += int(max_steps)
+                    break
                 success = False
                 message = f"CVODES failed after t = {t_eval[done]:.4g} s: {lines[-1].strip()}"
                 break
@@ -604,10 +627,8 @@ class Simulator:
                 break
             out.append(chunk)
             z, done = chunk[-1], done + n
-        if success and done < t_eval.size - 1:
-            message = f"CVODES stopped at t = {t_eval[done]:.4g} s: {steps} steps > max_steps"
         z_all = np.vstack(out)
-        return t_eval[: z_all.shape[0]], z_all, success, message, steps
+        return t_eval[: z_all.shape[0]], z_all, success, message, steps, stopped
 
     def _contact_change(self, point: GraspPoint, v) -> np.ndarray:
         """First-order change ``∂(δn, δt)/∂q · v`` (2k,) by central differences."""
