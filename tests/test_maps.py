@@ -451,6 +451,45 @@ def test_framed_ranges_fall_back_to_auto_range_where_no_edge_is_found():
         assert np.all(np.isfinite(r)) and r[0] < r[1]
 
 
+def test_framed_ends_that_reach_the_gain_bounds_end_a_tenth_of_their_width_past_them():
+    m, k, c, b = 1.0, 60.0, 30.0, 5.0
+    kps, kpas, kds = 10.0, -20.0, 1.0
+    aff = _toy(m, k, c, b, gains=(kps, kpas, kds, 0.0))
+    B, K = b + kds, k + kps
+    edges = -c + np.array([-1.0, 1.0]) * B * np.sqrt(K / m)  # closed form, as above
+    lo, hi = edges + np.array([-0.25, 0.25]) * (edges[1] - edges[0])  # the unbounded frame
+    # the lower end (−105.3) runs past the bound −60: it ends 10 % of the width (120) below
+    # it; the upper end (45.3) is inside the bounds and is kept
+    bounds = ((-60.0, 60.0), (-1.0, 1.0))
+    fr = framed_ranges(aff, None, ("kpas", "kdas"), which="stable", fill=0.0, bounds=bounds)
+    np.testing.assert_allclose(fr.ranges[0], (-60.0 - 12.0, hi), rtol=1e-9)
+    # along kdas the frame runs past both bounds: each end 10 % of the width (2) beyond
+    np.testing.assert_allclose(fr.ranges[1], (-1.2, 1.2), rtol=1e-12)
+    assert fr.clipped == (True, True) and fr.bounds == bounds and fr.bound_margin == 0.1
+    assert all("gain bounds" in text for text in fr.sources)
+    assert fr.robustness[0].value == kpas  # the design is inside every range
+    assert lo < -72.0 and hi < 60.0  # (so the lower end did move, the upper did not)
+    # bounds that contain the frame change nothing; an open end is never clipped
+    wide = framed_ranges(aff, None, ("kpas", "kdas"), which="stable", fill=0.0,
+                         bounds=((-1e3, 1e3), (-np.inf, np.inf)))  # fmt: skip
+    plain = framed_ranges(aff, None, ("kpas", "kdas"), which="stable", fill=0.0)
+    assert wide.ranges == plain.ranges and wide.clipped == (False, False)
+    # the section records its bounds, and the results file gets them as attributes
+    gmap = gain_section(aff, None, frame="stable", bounds=bounds, resolution=9)
+    assert gmap.bounds == bounds
+    attrs = gmap.to_arrays().attrs
+    np.testing.assert_array_equal(attrs["gain_bounds_kpas"], [-60.0, 60.0])
+    assert attrs["range_clipped_kdas"] and attrs["frame_which"] == "stable"
+    auto = gain_section(aff, None, frame="auto", bounds=bounds, resolution=9)
+    assert auto.bounds == bounds and auto.values[0][0] == auto_range(aff, "kpas")[0]
+    for bad, match in (([(1.0, -1.0), None], "lo < hi"), ([(0.0, 1.0)], "2 \\(lo, hi\\) pairs"),
+                       ([("a", 1.0), None], "bounds of gain 'kpas'")):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            framed_ranges(aff, None, bounds=bad)
+    with pytest.raises(ValueError, match="bound_margin"):
+        framed_ranges(aff, None, bounds=bounds, bound_margin=-0.1)
+
+
 def test_a_design_the_criterion_does_not_certify_is_framed_on_its_exactly_stable_region():
     # C = 30, E = 10: criterion 25·60 − 5·|C||E| − C² < 0, but the exact test
     # a1²a0 + a1 b1 b0 − b0² = 1500 + 1500 − 900 > 0 (same-sign skew parts help)
@@ -574,6 +613,43 @@ def test_stable_framing_of_the_seed000_demo_design_contains_the_eigenvalue_stabl
     assert wide.stable.mean() >= 0.25 and not wide.stable.all()
 
 
+def _study_bounds(path) -> dict[str, tuple[float, float]]:
+    """The ``[control]`` gain bounds of a scalar-PD study, read from its TOML (defaults 0)."""
+    import tomllib
+
+    with open(path, "rb") as fh:
+        c = tomllib.load(fh)["control"]
+    return {
+        "kps": (c.get("kp_min", 0.0), c["kp_max"]),
+        "kpas": (-c["kpas_max"], c["kpas_max"]),
+        "kds": (c.get("kd_min", 0.0), c["kd_max"]),
+        "kdas": (-c["kdas_max"], c["kdas_max"]),
+    }
+
+
+@pytest.mark.slow
+def test_stable_frames_of_the_demo_study_stay_within_a_tenth_beyond_its_gain_bounds(demo):
+    from pathlib import Path
+
+    model, point = demo
+    study = Path(__file__).resolve().parents[1] / "studies" / "whole_arm_ellipse.toml"
+    bounds = _study_bounds(study)
+    assert bounds["kpas"] == (-1e4, 1e4) and bounds["kds"] == (0.0, 100.0)
+    for axes in (("kpas", "kdas"), ("kps", "kds")):
+        b = [bounds[a] for a in axes]
+        for which in ("stable", "certified"):
+            fr = framed_ranges(model, point, axes, which=which, search=b, bounds=b)
+            for (lo, hi), (b_lo, b_hi), a in zip(fr.ranges, b, axes, strict=True):
+                room = 0.1 * (b_hi - b_lo)
+                assert b_lo - room - 1e-9 <= lo < hi <= b_hi + room + 1e-9, (axes, which, a)
+    # the exactly stable kpas interval runs past ±1e4 (the test above): its frame stops
+    # 10 % past the bounds instead of at auto_range's ±1.4e4
+    fr = framed_ranges(model, point, ("kpas", "kdas"), which="stable",
+                       search=[bounds["kpas"], bounds["kdas"]],
+                       bounds=[bounds["kpas"], bounds["kdas"]])  # fmt: skip
+    np.testing.assert_allclose(fr.ranges, [(-1.2e4, 1.2e4), (-120.0, 120.0)], rtol=1e-12)
+
+
 # ---------------------------------------------------------------------------
 # ranges, units, serialisation, bad input
 # ---------------------------------------------------------------------------
@@ -622,8 +698,10 @@ def test_to_arrays_names_every_array_with_units_and_axes():
     } | {"robustness_kpas_extent", "robustness_kdas_extent"}  # fmt: skip
     assert old <= set(bundle.attrs)
     added = set(bundle.attrs) - old
-    assert added == {"frame_region", "frame_fill"} | {
-        f"range_{k}_{g}" for k in ("source", "fallback", "crop") for g in ("kpas", "kdas")
+    assert added == {"frame_region", "frame_which", "frame_fill", "frame_margin"} | {
+        f"range_{k}_{g}"
+        for k in ("source", "fallback", "crop", "clipped")
+        for g in ("kpas", "kdas")
     }
     assert bundle.attrs["range_source_kpas"] == gmap.range_sources[0]
     assert bundle.attrs["frame_region"] == "certified"

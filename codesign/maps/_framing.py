@@ -44,6 +44,8 @@ _FILL = 0.3
 """Default least share of a 2-D frame the framed region should fill."""
 _CROPS = np.geomspace(1.0, 1e-3, 31)[1:]
 """Crop factors tried by :func:`framed_ranges`, largest first (each 0.79 of the last)."""
+_BOUND_MARGIN = 0.1
+"""Default room a framed range may have beyond the gain bounds, in units of their width."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +88,16 @@ class FramedRanges(Sequence):
     robustness : tuple of Robustness
         The 1-D sweeps through the design point the ranges come from, one per
         axis, over the search ranges.
+    bounds : tuple of (float, float) or None
+        Per axis, the gain bounds the range is held to (``±inf`` for an
+        open end) [``units``]; ``None`` where none were given (and ``()`` when
+        no bounds were given at all).
+    clipped : tuple of bool
+        Per axis: an end of the range was set to ``bound_margin`` beyond a
+        bound it reached.
+    bound_margin : float
+        How far past a bound it reached a clipped range ends, as a fraction
+        of the bounds' width [-].
     """
 
     axes: tuple[str, ...]
@@ -99,6 +111,9 @@ class FramedRanges(Sequence):
     fill: float
     margin: float
     robustness: tuple[Robustness, ...]
+    bounds: tuple[tuple[float, float] | None, ...] = ()
+    clipped: tuple[bool, ...] = ()
+    bound_margin: float = _BOUND_MARGIN
 
     def __len__(self) -> int:
         return len(self.ranges)
@@ -130,6 +145,34 @@ def _fmt(x: float) -> str:
 def _crop(rng: tuple[float, float], v: float, c: float) -> tuple[float, float]:
     """``rng`` shrunk by the factor ``c`` about ``v`` (``v`` inside ``rng``)."""
     return v - c * (v - rng[0]), v + c * (rng[1] - v)
+
+
+def _check_bounds(name: str, b: Any) -> tuple[float, float] | None:
+    """A gain's ``(lo, hi)`` bounds (``±inf`` allowed, ``lo < hi``), or None."""
+    if b is None:
+        return None
+    try:
+        lo, hi = (float(x) for x in b)
+    except (TypeError, ValueError):
+        raise ModelError(f"bounds of gain {name!r} must be a (lo, hi) pair, got {b!r}") from None
+    if math.isnan(lo) or math.isnan(hi) or not lo < hi:
+        raise ModelError(f"bounds of gain {name!r} must have lo < hi, got {b!r}")
+    return lo, hi
+
+
+def _clip(rng: tuple[float, float], bounds: tuple[float, float], v: float, room: float
+          ) -> tuple[float, float]:  # fmt: skip
+    """``rng`` with each end that reaches a finite bound put ``room`` × the bounds' width past it.
+
+    An end inside the bounds is kept; the result keeps ``v``. With an open end
+    the room is measured on the range's own width instead.
+    """
+    b_lo, b_hi = bounds
+    width = b_hi - b_lo if math.isfinite(b_hi - b_lo) else rng[1] - rng[0]
+    lo = b_lo - room * width if math.isfinite(b_lo) and rng[0] <= b_lo else rng[0]
+    hi = b_hi + room * width if math.isfinite(b_hi) and rng[1] >= b_hi else rng[1]
+    lo, hi = min(lo, v), max(hi, v)
+    return (lo, hi) if lo < hi else rng
 
 
 def _fill(aff, idx, rngs, region, sigma_tol, workers) -> float:
@@ -167,9 +210,15 @@ def _frame_axis(aff, rob, region, margin, span) -> tuple[tuple[float, float], st
 
 
 def _frame(aff, axes, explicit, which, margin, spans, search, search_span, fill, resolution,
-           sigma_tol, workers) -> FramedRanges:  # fmt: skip
+           sigma_tol, workers, bounds=None,
+           bound_margin=_BOUND_MARGIN) -> FramedRanges:  # fmt: skip
     """:func:`framed_ranges` with explicit ranges kept on the axes where ``explicit`` has one."""
     k = len(axes)
+    bounds = _axis_bounds(axes, bounds)
+    if isinstance(bound_margin, bool) or not (
+        isinstance(bound_margin, int | float) and math.isfinite(bound_margin) and bound_margin >= 0
+    ):
+        raise ModelError(f"bound_margin must be a finite number >= 0, got {bound_margin!r}")
     if which not in _FRAME_REGIONS:
         raise ModelError(f"which must be 'certified' or 'stable', got {which!r}")
     if isinstance(margin, bool) or not (
@@ -196,17 +245,27 @@ def _frame(aff, axes, explicit, which, margin, spans, search, search_span, fill,
         region = "stable"
     else:
         region = "none"
-    ranges, sources, fallback = [], [], []
-    for a, rob, sp, ex in zip(axes, robs, spans, explicit, strict=True):
+    ranges, sources, fallback, clipped = [], [], [], []
+    for a, rob, sp, ex, b in zip(axes, robs, spans, explicit, bounds or (None,) * k, strict=True):
+        cut = False
         if ex is not None:
             rng, text, fb = _check_range(a, ex), "explicit", False
         else:
             rng, text, fb = _frame_axis(aff, rob, region, float(margin), sp)
             if region != which:
                 text = f"the design is not {which}: {text}"
+            if b is not None:
+                new = _clip(rng, b, rob.value, float(bound_margin))
+                cut = new != rng
+                if cut:
+                    rng = new
+                    text += (f"; set to end {bound_margin:.0%} of their width beyond the "
+                             f"gain bounds [{_fmt(b[0])}, {_fmt(b[1])}] where it reaches "
+                             "them")  # fmt: skip
         ranges.append(rng)
         sources.append(text)
         fallback.append(fb)
+        clipped.append(cut)
     crop = [1.0] * k
     filled = math.nan
     if k == 2 and region != "none":
@@ -238,7 +297,19 @@ def _frame(aff, axes, explicit, which, margin, spans, search, search_span, fill,
         fill=filled,
         margin=float(margin),
         robustness=robs,
+        bounds=bounds,
+        clipped=tuple(clipped),
+        bound_margin=float(bound_margin),
     )
+
+
+def _axis_bounds(axes, bounds) -> tuple[tuple[float, float] | None, ...]:
+    """Checked per-axis gain bounds (``()`` for none)."""
+    if bounds is None:
+        return ()
+    if isinstance(bounds, str) or len(bounds) != len(axes):
+        raise ModelError(f"bounds must have {len(axes)} (lo, hi) pairs or None, got {bounds!r}")
+    return tuple(_check_bounds(a, b) for a, b in zip(axes, bounds, strict=True))
 
 
 def framed_ranges(
@@ -255,6 +326,8 @@ def framed_ranges(
     resolution: int = 1001,
     sigma_tol: float = 0.0,
     workers: int | None = 1,
+    bounds: Sequence[tuple[float, float] | None] | None = None,
+    bound_margin: float = _BOUND_MARGIN,
 ) -> FramedRanges:
     """Axis ranges that frame the certified (or the exactly stable) region of a design.
 
@@ -267,6 +340,13 @@ def framed_ranges(
     side, that end is :func:`auto_range`'s (or the search range's, if nearer)
     and :attr:`FramedRanges.fallback` says so; with no edge on either side the
     whole range is :func:`auto_range`'s. No range is ever infinite or NaN.
+
+    With gain ``bounds`` (e.g. the study's), each end of a range that reaches
+    a finite bound or runs past it is then set to ``bound_margin`` times the
+    bounds' width beyond that bound; ends inside the bounds are kept. So a
+    frame never dwarfs the design space, and a region that runs on past a
+    bound shows where the bound cuts it, with a modest strip beyond.
+    :attr:`FramedRanges.clipped` and the sources say where this happened.
 
     A 2-D region may be much thinner off the axes through the design than on
     them (the criterion region of the (kpas, kdas) section can be a cross: its
@@ -314,6 +394,12 @@ def framed_ranges(
         Exactly stable means ``σ > sigma_tol`` [1/s].
     workers : int or None
         Threads for the batched linear algebra.
+    bounds : sequence of (lo, hi) or None, optional
+        Per axis, the gain bounds to hold the range to [gain units]; ``±inf``
+        for an open end, ``None`` entries (or ``None``, default) for none.
+    bound_margin : float
+        How far an end that reaches a bound is put past it, in units of the
+        bounds' width [-], >= 0 (with an open end: of the range's width).
 
     Returns
     -------
@@ -324,11 +410,11 @@ def framed_ranges(
     Raises
     ------
     codesign.errors.ModelError
-        Unknown or repeated gain, bad ``which``, ``margin``, ``fill``, span or
-        search range.
+        Unknown or repeated gain, bad ``which``, ``margin``, ``fill``, span,
+        search range, bounds or ``bound_margin``.
     """
     aff = _as_affine(model, point)
     axes = _check_axes(aff, axes)
     k = len(axes)
     return _frame(aff, axes, (None,) * k, which, margin, _spans(span, k), search, search_span,
-                  fill, resolution, sigma_tol, workers)  # fmt: skip
+                  fill, resolution, sigma_tol, workers, bounds, bound_margin)  # fmt: skip

@@ -19,9 +19,11 @@ import numpy as np
 
 from codesign.errors import ModelError
 from codesign.maps._framing import (
+    _BOUND_MARGIN,
     _FILL,
     _SEARCH_SPAN,
     FramedRanges,
+    _axis_bounds,
     _check_axes,
     _frame,
 )
@@ -118,6 +120,12 @@ class GainMap:
         the criterion holds (rounding bounds straddle 0). They are not
         ``certified``; a results file records their count as the map's attribute
         ``indeterminate_points``. None for a map rebuilt from a file.
+    bounds : tuple of (float, float) or None
+        Per axis, the gain bounds of the design space (e.g. the study's)
+        [``units``], ``±inf`` for an open end, ``None`` where unknown; ``()``
+        when none were given. A framed range that reaches a bound ends a
+        modest margin past it (:func:`framed_ranges`); explicit and
+        ``"auto"`` ranges are kept as they are.
     """
 
     axes: tuple[str, ...]
@@ -139,6 +147,7 @@ class GainMap:
     range_sources: tuple[str, ...] = ()
     framing: FramedRanges | None = None
     indeterminate: np.ndarray | None = None
+    bounds: tuple[tuple[float, float] | None, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("gains", *_FIELDS):
@@ -198,13 +207,20 @@ class GainMap:
             attrs[f"robustness_{r.gain}_extent"] = np.array(r.extent)
         for a, text in zip(self.axes, self.range_sources, strict=False):
             attrs[f"range_source_{a}"] = text
+        for a, b in zip(self.axes, self.bounds, strict=False):
+            if b is not None:
+                attrs[f"gain_bounds_{a}"] = np.array(b, dtype=float)
         if self.framing is not None:
             f = self.framing
             attrs["frame_region"] = f.region
+            attrs["frame_which"] = f.which
             attrs["frame_fill"] = f.fill
+            attrs["frame_margin"] = f.margin
             for a, fb, c in zip(f.axes, f.fallback, f.crop, strict=True):
                 attrs[f"range_fallback_{a}"] = fb
                 attrs[f"range_crop_{a}"] = c
+            for a, cut in zip(f.axes, f.clipped, strict=False):
+                attrs[f"range_clipped_{a}"] = cut
         return ArrayBundle(tuple(arrays), types.MappingProxyType(attrs))
 
 
@@ -212,11 +228,12 @@ _FRAMES = ("certified", "stable", "auto")
 
 
 def _gain_map(aff, axes, ranges, resolution, span, robust_resolution, sigma_tol, workers,
-              frame, frame_margin):  # fmt: skip
+              frame, frame_margin, bounds=None):  # fmt: skip
     k = len(axes)
     res = _resolution(resolution, k)
     spans = _spans(span, k)
     axes = _check_axes(aff, axes)
+    bounds = _axis_bounds(axes, bounds)
     if frame not in _FRAMES:
         raise ModelError(f"frame must be one of {_FRAMES}, got {frame!r}")
     if isinstance(ranges, FramedRanges):
@@ -230,7 +247,10 @@ def _gain_map(aff, axes, ranges, resolution, span, robust_resolution, sigma_tol,
         framing = None
         if frame != "auto" and any(e is None for e in entries):
             framing = _frame(aff, axes, entries, frame, frame_margin, spans, None, _SEARCH_SPAN,
-                             _FILL, robust_resolution, sigma_tol, workers)  # fmt: skip
+                             _FILL, robust_resolution, sigma_tol, workers, bounds or None,
+                             _BOUND_MARGIN)  # fmt: skip
+    if not bounds and framing is not None:
+        bounds = framing.bounds
     idx = [aff.index(a) for a in axes]
     rngs = framing.ranges if framing is not None else entries
     per_axis = zip(axes, rngs, res, spans, strict=True)
@@ -256,6 +276,7 @@ def _gain_map(aff, axes, ranges, resolution, span, robust_resolution, sigma_tol,
         label=aff.label,
         range_sources=tuple(sources),
         framing=framing,
+        bounds=bounds,
         **out,
     )
 
@@ -273,6 +294,7 @@ def gain_section(
     robust_resolution: int = 1001,
     sigma_tol: float = 0.0,
     workers: int | None = 1,
+    bounds: Sequence[tuple[float, float] | None] | None = None,
 ) -> GainMap:
     """2-D cross-section of the gain space through the design's gains (Figure 2).
 
@@ -315,6 +337,12 @@ def gain_section(
         Exactly stable means ``σ > sigma_tol`` [1/s].
     workers : int or None
         Threads for the batched linear algebra (``None``: one per core).
+    bounds : ((lo, hi) or None, (lo, hi) or None), optional
+        The gain bounds of the axes [gain units] (``±inf`` for an open end):
+        a framed range that reaches one ends 10 % of their width past it
+        (:func:`framed_ranges`), and the map records them
+        (:attr:`GainMap.bounds`) for the figure to draw. A
+        :class:`FramedRanges` passed as ``ranges`` brings its own.
 
     Returns
     -------
@@ -332,7 +360,7 @@ def gain_section(
         raise ModelError(f"gain_section: axes must be two gain names, got {axes!r}")
     aff = _as_affine(model, point)
     return _gain_map(aff, tuple(axes), ranges, resolution, span, robust_resolution, sigma_tol,
-                     workers, frame, frame_margin)  # fmt: skip
+                     workers, frame, frame_margin, bounds)  # fmt: skip
 
 
 def gain_grid(
@@ -348,6 +376,7 @@ def gain_grid(
     robust_resolution: int = 1001,
     sigma_tol: float = 0.0,
     workers: int | None = 1,
+    bounds: Sequence[tuple[float, float] | None] | None = None,
 ) -> GainMap:
     """Full N-D grid over ``axes`` (default: every gain, 4-D for the scalar structure).
 
@@ -368,7 +397,7 @@ def gain_grid(
     if math.prod(res) > _MAX_POINTS:
         raise ModelError(f"gain_grid: {math.prod(res)} grid points exceed {_MAX_POINTS}")
     return _gain_map(aff, axes, ranges, res, span, robust_resolution, sigma_tol, workers, frame,
-                     frame_margin)  # fmt: skip
+                     frame_margin, bounds)  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
