@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import matplotlib
@@ -12,11 +13,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import LineCollection
+from matplotlib.collections import Collection, LineCollection, QuadMesh
 from matplotlib.contour import ContourSet
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch, Polygon, Rectangle, Wedge
 from matplotlib.quiver import Quiver
+from matplotlib.text import Text
 from matplotlib.transforms import Bbox
 from problems import RUBBER, random_grasp
 
@@ -84,7 +87,7 @@ def test_gain_section_plot_fills_outlines_and_marks_the_design(tmp_path):
     assert "kps = 0 N·m/rad" in ax.get_title()
     _saves(fig, tmp_path, "section")
     fig = plot_gain_section(gmap, margin_colorbar=True)
-    assert len(fig.axes) == 2 and "margin" in fig.axes[1].get_ylabel()
+    assert len(fig.axes) == 2 and "margin" in fig.axes[1].get_xlabel()  # the bar, below
     _saves(fig, tmp_path, "section_colorbar")
 
 
@@ -97,7 +100,7 @@ def test_gain_section_plot_draws_on_a_given_axes_and_rejects_other_input():
 
 
 def _bars(ax):
-    return [ln for ln in ax.get_lines() if ln.get_label() == "_certified edge distance"]
+    return [ln for ln in ax.get_lines() if ln.get_label() == "design's distance to certified edge"]
 
 
 def test_gain_section_plot_draws_bars_only_to_edges_found_inside_the_frame(tmp_path):
@@ -272,3 +275,191 @@ def test_simulation_plot_draws_each_coordinate_and_the_two_envelopes():
     np.testing.assert_allclose(theta, np.exp(-4 * t), rtol=1e-12)
     with pytest.raises(ArgumentError, match="plot_simulation"):
         plot_simulation(t, dev, ["x [m]"], 4.1, 4.0)
+
+
+# ---------------------------------------------------------------------------
+# gain-section frames: bounds, crops, legends, colour
+# ---------------------------------------------------------------------------
+
+
+def _data_points(ax, artist) -> np.ndarray:
+    """Points along what ``artist`` draws, in data coordinates (segments sampled finely)."""
+    if isinstance(artist, Line2D):
+        polylines = [np.asarray(artist.get_xydata(), dtype=float)]
+    elif isinstance(artist, Patch):  # its outline, from display back to data coordinates
+        polylines = [ax.transData.inverted().transform(artist.get_verts())]
+    else:
+        polylines = [p.vertices for p in artist.get_paths()]
+    points = []
+    for xy in polylines:
+        xy = xy[np.all(np.isfinite(xy), axis=1)]
+        points.append(xy)
+        if len(xy) > 1:
+            t = np.linspace(0.0, 1.0, 51)[:, None, None]
+            points.append(((1 - t) * xy[:-1] + t * xy[1:]).reshape(-1, 2))
+    return np.concatenate(points) if points else np.zeros((0, 2))
+
+
+def _visible(ax, artist) -> bool:
+    """Whether any point ``artist`` draws lies within the axes' limits."""
+    (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+    tx, ty = 1e-9 * (x1 - x0), 1e-9 * (y1 - y0)
+    p = _data_points(ax, artist)
+    inside = (
+        (x0 - tx <= p[:, 0]) & (p[:, 0] <= x1 + tx) & (y0 - ty <= p[:, 1]) & (p[:, 1] <= y1 + ty)
+    )
+    return bool(np.any(inside))
+
+
+def _drawn_labels(ax) -> list[str]:
+    """Labels of the labelled lines, collections and patches that show inside the axes."""
+    kinds = (Line2D, Collection, Patch)
+    return [a.get_label() for a in ax.get_children()
+            if isinstance(a, kinds) and a is not ax.patch and a.get_label()
+            and not a.get_label().startswith("_") and _visible(ax, a)]  # fmt: skip
+
+
+def _bounded_toy():
+    """The cross-shaped certified region of tests/test_maps.py: C = 10, B = 6, K = 70."""
+    return _toy(c=30.0, gains=(10.0, -20.0, 1.0, 0.0))
+
+
+def test_stable_frame_stays_within_gain_bounds_or_draws_them(tmp_path):
+    aff = _bounded_toy()
+    bounds = ((-60.0, 60.0), (-1.0, 1.0))  # [N·m/rad], [N·m·s/rad]
+    gmap = gain_section(aff, None, frame="stable", bounds=bounds, resolution=41)
+    fig = plot_gain_section(gmap)
+    ax = fig.axes[0]
+    # the frame ends within 10 % of the bounds' width beyond them
+    for (lo, hi), (b_lo, b_hi) in zip((ax.get_xlim(), ax.get_ylim()), bounds, strict=True):
+        room = 0.1 * (b_hi - b_lo)
+        assert b_lo - room - 1e-9 <= lo < hi <= b_hi + room + 1e-9
+    # it runs past them (on kpas below, on kdas both ways), so the bounds are drawn …
+    (box,) = [p for p in ax.patches if p.get_label() == "gain bounds"]
+    corners = ax.transData.inverted().transform(box.get_verts())
+    np.testing.assert_allclose(corners.min(axis=0), [-60.0, -1.0], atol=1e-9)
+    np.testing.assert_allclose(corners.max(axis=0), [60.0, 1.0], atol=1e-9)
+    assert box.get_linestyle() != "solid" and box.get_facecolor()[3] == 0.0  # dashed, unfilled
+    assert "gain bounds" in [t.get_text() for t in ax.get_legend().get_texts()]
+    # … and it is said
+    (note,) = [t.get_text() for t in fig.findobj(Text) if "extends beyond" in t.get_text()]
+    assert "gain bounds" in " ".join(note.split()) and "kpas" in note and "kdas" in note
+    _saves(fig, tmp_path, "section_bounds")
+    # bounds around the whole frame: no rectangle in view, no legend entry, no note
+    wide = gain_section(aff, None, frame="stable", bounds=((-1e3, 1e3), (-1e3, 1e3)),
+                        resolution=21)  # fmt: skip
+    ax = plot_gain_section(wide).axes[0]
+    assert "gain bounds" not in [t.get_text() for t in ax.get_legend().get_texts()]
+    assert not any("extends beyond" in t.get_text() for t in ax.figure.findobj(Text))
+
+
+def test_crop_is_stated_in_the_figure(tmp_path):
+    gmap = gain_section(_bounded_toy(), None, resolution=61)  # the default frame crops kdas
+    assert gmap.framing.crop[0] == 1.0 and gmap.framing.crop[1] < 1.0
+    fig = plot_gain_section(gmap)
+    ax = fig.axes[0]
+    (text,) = [t for t in fig.findobj(Text) if "cropped" in t.get_text()]
+    words = " ".join(text.get_text().split()).replace("−", "-")
+    lo, hi = (float(v) for v in re.search(r"kdas cropped to \[(\S+), (\S+)\]", words).groups())
+    np.testing.assert_allclose([lo, hi], ax.get_ylim(), rtol=1e-3)  # the axes' own limits
+    assert "N·m·s/rad" in words
+    share = float(re.search(r"the certified region fills (\d+)% of the frame", words).group(1))
+    assert abs(share / 100 - gmap.certified.mean()) < 0.05  # the share of the drawn grid
+    # why the uncropped range was so tall: the region's kdas edges through the design, which
+    # tests/test_maps.py has in closed form: ±(K B² − C²) / (B |C|)
+    K, B, C = 70.0, 6.0, 10.0
+    edge = (K * B**2 - C**2) / (B * abs(C))
+    edges = re.search(r"its edges along kdas are at (\S+) and (\S+), outside the frame", words)
+    np.testing.assert_allclose([float(v) for v in edges.groups()], [-edge, edge], rtol=1e-3)
+    renderer = _drawn(fig)
+    box, page = text.get_window_extent(renderer), fig.bbox
+    assert page.x0 <= box.x0 and box.x1 <= page.x1 and page.y0 <= box.y0 and box.y1 <= page.y1
+    _saves(fig, tmp_path, "section_crop")
+    uncropped = gain_section(_bounded_toy(), None, ranges=((-120.0, 40.0), (-5.0, 5.0)),
+                             resolution=21)  # fmt: skip
+    assert not any("cropped" in t.get_text() for t in plot_gain_section(uncropped).findobj(Text))
+
+
+_LEGEND_CASES = {
+    "framed": lambda: gain_section(_bounded_toy(), None, resolution=41),
+    # inside both regions: no edge crosses the frame, no bar reaches an edge
+    "inside": lambda: gain_section(
+        _toy(), None, ranges=((-60.0, -40.0), (-2.0, 2.0)), resolution=21
+    ),
+    # the design and the certified edges outside the frame
+    "off design": lambda: gain_section(
+        _toy(), None, ranges=((-30.0, 20.0), (5.0, 25.0)), resolution=21
+    ),
+    "bounds in view": lambda: gain_section(
+        _bounded_toy(), None, frame="stable", resolution=41, bounds=((-60.0, 60.0), (-1.0, 1.0))
+    ),
+    "bounds around": lambda: gain_section(
+        _bounded_toy(), None, frame="auto", resolution=21, bounds=((-1e4, 1e4), (-1e4, 1e4))
+    ),
+}
+
+
+@pytest.mark.parametrize("colour", ["region", "margin", "decay"])
+@pytest.mark.parametrize("case", list(_LEGEND_CASES))
+def test_legend_lists_only_drawn_artists(case, colour):
+    fig = plot_gain_section(_LEGEND_CASES[case](), colour=colour)
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert len(texts) == len(legend.legend_handles) == len(set(texts))
+    drawn = _drawn_labels(ax)
+    assert set(texts) == set(drawn), (texts, drawn)  # nothing listed undrawn, nothing left out
+    if case == "inside":
+        assert not any("edge" in t for t in texts) and "design" in texts
+    if case == "off design":
+        assert "design" not in texts
+    if case == "bounds in view":
+        assert "gain bounds" in texts
+    if case == "bounds around":
+        assert "gain bounds" not in texts and any(p.get_label() == "gain bounds"
+                                                  for p in ax.patches)  # fmt: skip
+
+
+def _toy_sigma_and_margin(c, gains, kpas, kdas):
+    """σ from numpy's eigenvalues of A and the criterion margin in closed form (D = I)."""
+    kps, _, kds, _ = gains
+    K, B = 60.0 + kps, 5.0 + kds
+    Kp = K * np.eye(2) + (c + kpas) * J
+    Kd = B * np.eye(2) + kdas * J
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Kp, -Kd]])
+    sigma = -np.max(np.linalg.eigvals(A).real)
+    gamma, delta = abs(c + kpas), abs(kdas)
+    return sigma, 1.0 - (gamma**2 + B * gamma * delta) / (K * B**2)
+
+
+def test_map_colours_the_decay_rate_with_a_labelled_colourbar(tmp_path):
+    c, gains = 50.0, (0.0, -50.0, 0.0, 0.0)
+    gmap = gain_section(_toy(c, gains), None, ranges=((-120.0, 20.0), (-25.0, 25.0)),
+                        resolution=(41, 31))  # fmt: skip
+    for colour, label in (("decay", "exact decay rate σ [1/s]"),
+                          ("margin", "criterion margin m [-], clipped to [−1, 1]")):  # fmt: skip
+        fig = plot_gain_section(gmap, colour=colour)
+        ax, bar = fig.axes
+        assert bar.get_xlabel() == label  # the colour bar, below the axes
+        (mesh,) = [a for a in ax.collections if isinstance(a, QuadMesh)]
+        shown = np.asarray(mesh.get_array()).reshape(31, 41)  # rows: kdas, columns: kpas
+        x, y = gmap.values
+        for i, j in ((0, 0), (20, 15), (40, 30), (7, 22)):
+            sigma, m = _toy_sigma_and_margin(c, gains, x[i], y[j])
+            if colour == "decay":
+                np.testing.assert_allclose(shown[j, i], sigma, rtol=1e-9, atol=1e-9)
+            else:
+                np.testing.assert_allclose(shown[j, i], np.clip(m, -1.0, 1.0), atol=1e-9)
+        assert mesh.get_cmap().name == "viridis"
+        if colour == "decay":  # both signs: zero sits mid-bar
+            assert shown.min() < 0.0 < shown.max() and mesh.norm(0.0) == pytest.approx(0.5)
+        # the region outlines stay on top of the image
+        lines = [a for a in ax.collections if isinstance(a, ContourSet) and not a.filled]
+        assert {tuple(cs.levels) for cs in lines} == {(0.0,)} and len(lines) == 2
+        assert all(cs.get_zorder() >= mesh.get_zorder() for cs in lines)
+        order = ax.get_children()
+        assert all(order.index(cs) > order.index(mesh) for cs in lines)
+        assert not any(isinstance(a, ContourSet) and a.filled for a in ax.collections)
+        _saves(fig, tmp_path, f"section_{colour}")
+    with pytest.raises(ArgumentError, match="colour must be one of region, margin, decay"):
+        plot_gain_section(gmap, colour="rainbow")
