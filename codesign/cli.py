@@ -363,6 +363,9 @@ def _map(args: argparse.Namespace) -> int:
     if len(axes) != 2:
         raise CodesignError(f"--axes must name two gains separated by a comma, got {args.axes!r}")
     if axes == ("s1", "s2"):
+        if args.colour is not None:
+            raise CodesignError("--colour colours a gain map; the grasp-region map of --axes "
+                                "s1,s2 has no margin or decay rate to colour")  # fmt: skip
         if args.res is not None and not 3 <= args.res <= MAX_REGION_SAMPLES:
             raise CodesignError(f"--res for --axes s1,s2 counts boundary samples (N² grasp "
                                 f"solves): must be in [3, {MAX_REGION_SAMPLES}], got "
@@ -373,7 +376,8 @@ def _map(args: argparse.Namespace) -> int:
         return EXIT_OK
     name = compute_map(args.results, args.design, axes=axes,
                        resolution=61 if args.res is None else args.res, span=args.span,
-                       frame=args.frame, overwrite=True)  # fmt: skip
+                       frame=args.frame, overwrite=True,
+                       colour=args.colour or "region")  # fmt: skip
     if not args.quiet:
         print(_printable(f"{args.results}: stored /maps/{name}"))
     return EXIT_OK
@@ -399,6 +403,9 @@ def _add_map(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--frame", choices=("certified", "stable", "auto"), default="certified",
                    help="frame the axes on the certified region (what the design "
                    "guarantees), the wider exactly-stable region, or the plain spans")  # fmt: skip
+    p.add_argument("--colour", choices=("region", "margin", "decay"), default=None,
+                   help="what the map's figure (codesign plot) colours: the regions (default), "
+                   "the criterion margin [-] or the exact decay rate [1/s]")  # fmt: skip
     p.add_argument("--span", type=_spans, default=2.0, metavar="S[,S]",
                    help="relative half-range of the axes where no region edge frames them, "
                    "one value or one per axis (default 2)")  # fmt: skip

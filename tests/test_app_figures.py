@@ -149,7 +149,10 @@ def test_compute_map_appends_a_map_that_reads_back_with_named_axes(
     ranges = [(-300.0, 300.0), (-80.0, 80.0)]
     name = app_maps.compute_map(path, "best", ("kpas", "kdas"), resolution=11, ranges=ranges)
     assert name == "best_kpas_kdas"
-    expected = gain_section(model, result.point, ("kpas", "kdas"), ranges=ranges, resolution=11)
+    # explicit ranges are kept as given; the map records the study's gain bounds of its axes
+    bounds = ((-1e4, 1e4), (-100.0, 100.0))  # [control] kpas_max, kdas_max of the study
+    expected = gain_section(model, result.point, ("kpas", "kdas"), ranges=ranges, resolution=11,
+                            bounds=bounds)  # fmt: skip
     with warnings.catch_warnings():
         warnings.simplefilter("error", results.IncompleteResultsWarning)
         res = results.open(path)  # the status is untouched: still complete
@@ -172,7 +175,9 @@ def test_compute_map_appends_a_map_that_reads_back_with_named_axes(
         out.write_map(name, expected, design="best")
         out.complete()
     with h5py.File(path) as a, h5py.File(reference) as b:
-        assert _tree(a["maps"][name]) == _tree(b["maps"][name])
+        stored, written = _tree(a["maps"][name]), _tree(b["maps"][name])
+    assert stored["attrs"].pop("colour") == "region"  # what its figure colours (the default)
+    assert stored == written
 
 
 def test_compute_map_refuses_to_replace_a_map_unless_told(tmp_path, results_file):

@@ -136,3 +136,64 @@ def test_check_warns_that_a_topology_module_runs(tmp_path, capsys):
     (line,) = err.splitlines()
     assert line.startswith(f"codesign check: warning: {study_path}: gripper.topology is the")
     assert "jaw.py" in line and "with your rights" in line
+
+
+@pytest.fixture(scope="module")
+def gain_results(tmp_path_factory) -> Path:
+    """A results file with one designed whole-arm grasp (as tests/test_app_figures.py writes it)."""
+    from test_app_figures import _write
+    from test_seed000 import CELL_HI, CELL_LO, _whole_arm
+
+    from codesign.nlp import NLPOptions, build_nlp
+
+    model, problem, comb = _whole_arm()
+    result = build_nlp(problem, NLPOptions(stability="criterion", omega0=900.0)).solve(
+        comb, CELL_LO, CELL_HI
+    )
+    assert result.success, result.message
+    return _write(tmp_path_factory.mktemp("cli_maps") / "whole_arm.h5", (model, comb, result))
+
+
+@pytest.mark.slow
+def test_map_colour_is_stored_for_the_figure_and_drawn_with_a_labelled_colourbar(
+    gain_results, tmp_path, capsys
+):
+    import tomllib
+
+    from codesign import plots, results
+    from codesign.app import figures
+
+    path = tmp_path / "copy.h5"
+    path.write_bytes(gain_results.read_bytes())
+    argv = ["map", str(path), "--design", "best", "--axes", "kpas,kdas", "--res", "21"]
+    assert main([*argv, "--colour", "decay", "--frame", "stable"]) == EXIT_OK
+    assert main(argv) == EXIT_OK  # the default: the regions, as before
+    with results.open(path) as res:
+        decay, plain = res.maps["best_kpas_kdas_stable"], res.maps["best_kpas_kdas"]
+        assert decay.attrs["colour"] == "decay" and plain.attrs["colour"] == "region"
+        assert figures.map_colour(res.maps["best_kps_kds"]) == "region"  # no attribute
+        gmap = figures.gain_map_from_view(decay)
+        fig = plots.plot_gain_section(gmap, colour=figures.map_colour(decay))
+    # the bounds the map records are the study's own [control] limits
+    with open(ROOT / "studies" / "whole_arm_ellipse.toml", "rb") as fh:
+        control = tomllib.load(fh)["control"]
+    kpas, kdas = control["kpas_max"], control["kdas_max"]
+    assert gmap.bounds == ((-kpas, kpas), (-kdas, kdas))
+    ax, bar = fig.axes
+    assert bar.get_xlabel() == "exact decay rate σ [1/s]"
+    # the frame ends at most a tenth of the bounds' width (2 kpas_max, 2 kdas_max) beyond them
+    assert ax.get_xlim()[1] <= 1.2 * kpas and ax.get_ylim()[1] <= 1.2 * kdas
+    with results.open(path) as res:
+        certified = figures.gain_map_from_view(res.maps["best_kpas_kdas"])
+    assert certified.framing is not None and certified.range_sources
+    assert certified.framing.crop[1] < 1.0  # this design's kdas is cropped: read back, it is
+    texts = [t.get_text() for t in plots.plot_gain_section(certified).axes[0].texts]
+    assert any("kdas cropped to" in t for t in texts)  # stated in the figure
+    capsys.readouterr()
+    assert main([*argv, "--colour", "rainbow"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "'region', 'margin', 'decay'" in err
+    argv = ["map", str(path), "--design", "best", "--axes", "s1,s2", "--colour", "margin"]
+    assert main(argv) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "--colour colours a gain map" in err

@@ -31,6 +31,7 @@ from codesign.app.stored import _design_point, load_study
 from codesign.errors import ModelError, ResultsError
 from codesign.maps import (
     EdgeDistance,
+    FramedRanges,
     GainMap,
     Robustness,
     affine_gains,
@@ -40,8 +41,8 @@ from codesign.maps import (
 )
 from codesign.model import is_antisymmetric
 
-__all__ = ["HEADLINE", "CellCoverage", "cell_coverage", "gain_map_from_view", "publish_headline",
-           "sweep_values", "write_figures"]  # fmt: skip
+__all__ = ["HEADLINE", "CellCoverage", "cell_coverage", "gain_map_from_view", "map_colour",
+           "publish_headline", "sweep_values", "write_figures"]  # fmt: skip
 
 HEADLINE = (
     "design_design0_grasp.png",
@@ -58,7 +59,9 @@ def gain_map_from_view(view: cres.MapView) -> GainMap:
     The robustness distances come from the map's ``robustness_*`` attributes; the
     number of samples of their sweeps is not stored, so
     :attr:`codesign.maps.Robustness.resolution` is 0. Maps without those
-    attributes get no robustness entries.
+    attributes get no robustness entries. The ranges' sources, the gain bounds
+    (``gain_bounds_<axis>``) and the framing (``frame_*``, ``range_*``) are read
+    back where stored, so the figure can draw the bounds and state a crop.
 
     Parameters
     ----------
@@ -109,6 +112,60 @@ def gain_map_from_view(view: cres.MapView) -> GainMap:
         robustness=tuple(rob),
         sigma_tol=float(a.get("sigma_tol", 0.0)),
         label=str(a.get("label", "")),
+        range_sources=tuple(str(a[f"range_source_{x}"]) for x in axes if f"range_source_{x}" in a),
+        framing=_stored_framing(view, tuple(rob)),
+        bounds=_stored_bounds(a, axes),
+    )
+
+
+def map_colour(view: cres.MapView) -> str:
+    """What a stored map's figure colours: its ``colour`` attribute (``codesign map --colour``).
+
+    Returns
+    -------
+    str
+        ``"region"`` (the default, also for maps without the attribute),
+        ``"margin"`` or ``"decay"``.
+    """
+    colour = str(view.attrs.get("colour", "region"))
+    if colour not in ("region", "margin", "decay"):
+        raise ResultsError(f"map {view.name!r}: attribute colour must be region, margin or "
+                           f"decay, got {colour!r}")  # fmt: skip
+    return colour
+
+
+def _stored_bounds(a, axes) -> tuple:
+    """Per axis, the stored ``gain_bounds_<axis>`` ``(lo, hi)`` or None; ``()`` without any."""
+    out = tuple(
+        tuple(float(x) for x in np.asarray(a[f"gain_bounds_{x}"]).reshape(-1))
+        if f"gain_bounds_{x}" in a else None
+        for x in axes
+    )  # fmt: skip
+    return out if any(b is not None for b in out) else ()
+
+
+def _stored_framing(view: cres.MapView, rob: tuple) -> FramedRanges | None:
+    """The stored map's framing (``frame_*``, ``range_*`` attributes), or None if it has none."""
+    a, axes = view.attrs, tuple(view.axes)
+    keys = ["frame_region", "frame_fill"]
+    keys += [f"range_{k}_{x}" for x in axes for k in ("source", "fallback", "crop")]
+    if not all(k in a for k in keys):
+        return None
+    names = tuple(a["gain_names"])
+    return FramedRanges(
+        axes=axes,
+        ranges=tuple((float(np.min(view.values[x])), float(np.max(view.values[x]))) for x in axes),
+        units=tuple(tuple(a["gain_units"])[names.index(x)] for x in axes),
+        which=str(a.get("frame_which", a["frame_region"])),
+        region=str(a["frame_region"]),
+        sources=tuple(str(a[f"range_source_{x}"]) for x in axes),
+        fallback=tuple(bool(a[f"range_fallback_{x}"]) for x in axes),
+        crop=tuple(float(a[f"range_crop_{x}"]) for x in axes),
+        fill=float(a["frame_fill"]),
+        margin=float(a.get("frame_margin", math.nan)),
+        robustness=rob,
+        bounds=_stored_bounds(a, axes),
+        clipped=tuple(bool(a.get(f"range_clipped_{x}", False)) for x in axes),
     )
 
 
@@ -328,7 +385,8 @@ def write_figures(
 
     Files (``<name>`` sanitised to ``[A-Za-z0-9._-]``), one per format each:
 
-    - ``map_<map>``: every 2-D map, Figure-2 style (:func:`codesign.plots.plot_gain_section`);
+    - ``map_<map>``: every 2-D map, Figure-2 style (:func:`codesign.plots.plot_gain_section`),
+      coloured as its ``colour`` attribute says (:func:`map_colour`);
     - ``design_<id>_grasp``: the grasp to scale (:func:`codesign.plots.plot_grasp`);
     - ``design_<id>_simulation``: the stored nonlinear simulation's decay against
       the eigenvalues (:func:`codesign.plots.plot_simulation`);
@@ -374,7 +432,7 @@ def write_figures(
             where = f"design {view.design}" if view.design else name
             title = f"{where}: {fixed}" if fixed else where
             fig = plots.plot_gain_section(gmap, show_robustness=len(gmap.robustness) == 2,
-                                          title=title)  # fmt: skip
+                                          title=title, colour=map_colour(view))  # fmt: skip
             written += _save(fig, out / f"map_{_safe(name)}", fmts, dpi)
         written += _write_region_maps(res, out, fmts, dpi)
         designs = res.designs

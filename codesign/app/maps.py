@@ -15,7 +15,9 @@ Import convention::
 
 from __future__ import annotations
 
+import types
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +32,7 @@ from codesign.planning import grasp_region_map
 from codesign.synthesis import solvers_for
 
 __all__ = [
+    "COLOURS",
     "MAP_SUFFIX",
     "compute_map",
     "compute_region_map",
@@ -40,6 +43,9 @@ __all__ = [
 MAP_SUFFIX = {"certified": "", "stable": "_stable", "auto": "_auto"}
 """Suffix of a map's name ``<design>_<a>_<b><suffix>`` by its framing."""
 
+COLOURS = ("region", "margin", "decay")
+"""What a map's figure colours (its ``colour`` attribute): regions, criterion margin, σ."""
+
 
 def section_through(model, point, study, axes, *, frame: str = "certified",
                     resolution: int = 61, span=2.0):  # fmt: skip
@@ -47,7 +53,10 @@ def section_through(model, point, study, axes, *, frame: str = "certified",
 
     The framing's 1-D edge searches (:func:`codesign.maps.framed_ranges`) stay
     inside the study's ``[control]`` gain bounds, so a ``"stable"`` map shows the
-    exactly stable region the design space can reach, not edges beyond it.
+    exactly stable region the design space can reach, not edges beyond it; a
+    framed range that reaches a bound ends 10 % of the bounds' width past it,
+    and the map records the bounds (:attr:`codesign.maps.GainMap.bounds`) for
+    its figure to draw.
 
     Parameters
     ----------
@@ -99,6 +108,7 @@ def compute_map(
     ranges: Sequence[tuple[float, float] | None] | None = None,
     overwrite: bool = False,
     study_dir=None,
+    colour: str = "region",
 ) -> str:
     """Compute a gain section through a stored design and store it under ``/maps/<name>``.
 
@@ -132,6 +142,10 @@ def compute_map(
         Replace an existing map of that name; otherwise it is an error.
     study_dir : path-like, optional
         See :func:`design_point`.
+    colour : {"region", "margin", "decay"}
+        What the map's figure (``codesign plot``) colours: the binary regions,
+        the criterion margin [-] or the exact decay rate [1/s]; stored as the
+        map's attribute ``colour``.
 
     Returns
     -------
@@ -155,6 +169,8 @@ def compute_map(
     design = _check_name("design_id", design_id)
     if frame not in MAP_SUFFIX:
         raise ModelError(f"compute_map: frame must be one of {list(MAP_SUFFIX)}, got {frame!r}")
+    if colour not in COLOURS:
+        raise ModelError(f"compute_map: colour must be one of {list(COLOURS)}, got {colour!r}")
     default = f"{design}_{axes[0]}_{axes[1]}{MAP_SUFFIX[frame]}"
     name = default if name is None else _check_name("name", name)
     with cres.open(path, warn=False) as res:
@@ -178,11 +194,25 @@ def compute_map(
             f"{', '.join(names)}; got {','.join(axes)}"
         )
     if ranges is not None:
-        gmap = gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span)
+        gmap = gain_section(model, point, axes, ranges=ranges, resolution=resolution, span=span,
+                            bounds=search_bounds(model, study, axes))  # fmt: skip
     else:
         gmap = section_through(model, point, study, axes, frame=frame, resolution=resolution,
                                span=span)  # fmt: skip
-    return _store(path, lambda: cres.append_map(path, name, gmap, design=design, overwrite=True))
+    stored = _Coloured(gmap, colour)
+    return _store(path, lambda: cres.append_map(path, name, stored, design=design, overwrite=True))
+
+
+class _Coloured:
+    """A gain map whose bundle also carries the figure's ``colour`` attribute."""
+
+    def __init__(self, gmap, colour: str) -> None:
+        self.gmap, self.colour = gmap, colour
+
+    def to_arrays(self):
+        bundle = self.gmap.to_arrays()
+        return replace(bundle, attrs=types.MappingProxyType({**bundle.attrs,
+                                                             "colour": self.colour}))  # fmt: skip
 
 
 def compute_region_map(path, design_id, samples: int | None = None, name=None, *,

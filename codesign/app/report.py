@@ -509,8 +509,8 @@ def _study_free_figures(path, out: Path) -> tuple[list[Path], list[str]]:
     def section(view, name: str):
         gmap = app_figures.gain_map_from_view(view)
         title = f"design {view.design}" if view.design else name
-        return plots.plot_gain_section(gmap, show_robustness=len(gmap.robustness) == 2,
-                                       title=title)  # fmt: skip
+        return plots.plot_gain_section(gmap, show_robustness=len(gmap.robustness) == 2, title=title,
+                                       colour=app_figures.map_colour(view))  # fmt: skip
 
     def region_map(view, name: str):
         fig = plots.plot_regions(view.s1, view.s2, view.feasible)
