@@ -11,7 +11,9 @@ grey levels and hatching, lines by style, and colour maps are ``viridis`` or
 - :func:`plot_simulation`: a stored simulation's decay against the eigenvalues;
 - :func:`plot_gain_section`: a :class:`codesign.maps.GainMap` section, Figure-2
   style (certified region filled, exactly stable region hatched and outlined at
-  ``σ = 0``, design point and its distances to the certified edges);
+  ``σ = 0``, design point and its distances to the certified edges, the gain
+  bounds dashed; or ``colour="margin" | "decay"``: the margin or decay rate as an
+  image under the outlines);
 - :func:`plot_grasp`: object, links, joints, pads, contact forces, friction
   cones and approach directions, to scale;
 - :func:`plot_sweep`: margin and decay rate along a gain (:class:`codesign.maps.GainSweep`);
