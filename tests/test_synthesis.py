@@ -276,3 +276,70 @@ def test_a_stop_request_ends_the_refinement_inside_its_ipopt_solve(study, monkey
         _interrupt.clear()
     assert info.value.signum == 15 and len(calls) == 3  # IPOPT stopped where it was asked
     assert result.refined.iterations > 3  # the uninterrupted refinement ran longer
+
+
+def _restarted(result, objective):
+    """The per-object tables with the candidates of the refined cell re-solved under
+    another objective: another feasible start for the refinement (a row whose solve
+    fails keeps its own; None if none is replaced)."""
+    from codesign.nlp import build_nlp
+    from codesign.synthesis import solvers_for
+
+    spec, cell = result.spec, result.best_cell
+    lower, upper = spec.cell_bounds()
+    nlp = build_nlp(solvers_for(spec).problem, replace(spec.options, objective=objective,
+                                                       ipopt=(("max_iter", 3000),)))  # fmt: skip
+    tables, replaced = [], 0
+    for st in result.studies:
+        arrays = {k: getattr(st, k).copy() for k in ("dims", "q_g", "gains", "dn", "slopes")}
+        for j in np.flatnonzero(st.feasible[:, cell]):
+            comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
+            res = nlp.solve(comb, lower[cell], upper[cell], dims0=st.dims[j, cell],
+                            q_g0=st.q_g[j, cell], gains0=st.gains[j, cell])  # fmt: skip
+            if not res.success:
+                continue
+            replaced += 1
+            v = res.verification
+            for key in arrays:
+                arrays[key][j, cell] = getattr(v, key)
+        tables.append(replace(st, **arrays))
+    return tuple(tables) if replaced else None
+
+
+@pytest.mark.slow
+def test_refined_design_is_the_same_from_every_feasible_start(study):
+    # the refinement's optimum is a point, not a plateau: started from the feasible
+    # solutions of other objectives (other dimensions, gains, squeeze), it returns
+    # the same design (the run's own start is the first)
+    from codesign.synthesis import refine
+
+    result, _ = study
+    base = result.refined
+    assert base.success and base.method.startswith("multi-scenario")
+    scale = np.maximum(np.abs(result.spec.gain_lower), np.abs(result.spec.gain_upper))
+    starts = 1
+    for objective in ("min_size", "min_torque", "min_gains", "max_margin"):
+        tables = _restarted(result, objective)
+        if tables is None:
+            continue
+        starts += 1
+        assert any(
+            not np.allclose(a.dims, b.dims) for a, b in zip(tables, result.studies, strict=True)
+        )
+        other = refine(result.spec, tables, result.best_cell, simulate=False,
+                       on_log=lambda _text: None)  # fmt: skip
+        assert other.method == base.method, objective
+        np.testing.assert_allclose(other.dims, base.dims, rtol=1e-5, atol=1e-9,
+                                   err_msg=objective)  # fmt: skip
+        np.testing.assert_allclose(other.scenarios[0].gains / scale,
+                                   base.scenarios[0].gains / scale, atol=1e-4,
+                                   err_msg=objective)  # fmt: skip
+    assert starts >= 4  # the claim rests on several independent starts
+
+
+def test_refined_design_states_its_objective_and_what_decides_it(study):
+    from codesign.synthesis._refine import OBJECTIVE
+
+    result, _ = study
+    assert result.refined.objective == OBJECTIVE
+    assert result.refined.active and "margin" in result.refined.active[0]

@@ -244,7 +244,8 @@ def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains, floor=Non
         ubg += [d.ubg, [0.0]]
         margins.append(-float(oracle(ca.DM(x0[r]), d.p)[0]))
         f_forces = forces(x, ca.DM(d.p))[0]  # Σ|F|² / (k f_min²) (+ its own regularizer)
-        second.append(f_forces + TIE_WEIGHT * mnlp.regularizer(x[sl.dims], x[sl.gains]))
+        term = f_forces + TIE_WEIGHT * mnlp.regularizer(x[sl.dims], x[sl.gains])
+        second.append(term)
         for part in shared if r else ():
             g.append(x[part.tolist()] - xs[0][part.tolist()])  # shared dimensions (and gains)
             n = part.size
@@ -269,7 +270,7 @@ REFINE_MAX_ITER = 3000
 """IPOPT iterations of one refinement stage."""
 
 
-def _solve_stage(solvers, prob: _MarginProblem, floor=None):
+def _solve_stage(solvers, prob: _MarginProblem, floor=None, n: int | None = None, extra=None):
     """Solve one stage (:func:`_margin_problem`): (status, iterations, time, x per scenario, t).
 
     Both use the exact Hessian (L-BFGS stalls on the second stage's weakly curved
@@ -297,7 +298,9 @@ def _solve_stage(solvers, prob: _MarginProblem, floor=None):
             bound_push=1e-8,
             bound_frac=1e-8,
             mu_init=1e-4,
+            nlp_scaling_method="none",
         )
+        ipopt.update(extra or {})
     guard = IterationGuard("refine_guard", prob.x.numel(), prob.g.numel(), 0)  # stop requests
     solver = ca.nlpsol("refine", "ipopt", {"x": prob.x, "f": prob.f, "g": prob.g},
                        {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
@@ -306,13 +309,52 @@ def _solve_stage(solvers, prob: _MarginProblem, floor=None):
     sol = solver(x0=prob.x0, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg, ubg=prob.ubg)
     raise_on_stop_request()
     stats, x = solver.stats(), np.asarray(sol["x"]).ravel()
-    n = mnlp.n_x
+    n = mnlp.n_x if n is None else n  # variables per scenario
     return (str(stats.get("return_status", "unknown")), int(stats.get("iter_count", -1)),
             time.perf_counter() - start, [x[r * n : (r + 1) * n] for r in range(len(x) // n)],
             float(x[-1]))  # fmt: skip
 
 
-def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
+def _canonical_starts(spec, solvers, combs, lo, hi):
+    """Starts that depend on nothing but the scenarios: the pads placed with the shared
+    dimensions nearest the topology's nominal ones (in the cell), gains mid-range.
+
+    None where the pads cannot reach a scenario so.
+    """
+    nominal = np.clip(spec.topology.dimension_nominal, lo, hi)
+    d_lo, d_hi = _with_placement(spec, nominal, lo, hi)
+    out = []
+    for comb in combs:
+        pts, nrm, outline = world_contacts(comb)
+        dn_lo, dn_hi = penetration_bounds(solvers.problem, 1 / np.maximum(
+            comb.geometry.curvature, 1e-12), pad_radii(solvers.model, nominal))  # fmt: skip
+        place = reach_solver(solvers.nlp).search(ReachTask(pts, nrm, d_lo, d_hi, nominal, comb.dn,
+                                                           dn_lo, dn_hi, outline))  # fmt: skip
+        if not (place.residual.size and place.residual[0] <= 0.05):
+            return None
+        out.append({"dims0": place.dims[0], "q_g0": place.q_g[0]})
+    return out
+
+
+def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains, base=None):
+    """The stages from ``starts``, and if they fail from :func:`_canonical_starts` (with
+    the forces of ``base``, the combinations at their force stage; default ``combs``).
+
+    Returns (status, iterations, time, x per scenario or None, worst-case margin).
+    """
+    out = _stages(spec, solvers, combs, starts, lo, hi, share_gains)
+    if out[3] is not None:
+        return out
+    base = combs if base is None else base
+    canonical = _canonical_starts(spec, solvers, base, lo, hi)
+    if canonical is None:
+        return out
+    again = _stages(spec, solvers, base, canonical, lo, hi, share_gains)
+    return (again[0] if again[3] is not None else f"{out[0]}; from nominal: {again[0]}",
+            out[1] + again[1], out[2] + again[2], again[3], again[4])  # fmt: skip
+
+
+def _stages(spec, solvers, combs, starts, lo, hi, share_gains):
     """Both stages: (status, iterations, time, x per scenario or None, worst-case margin).
 
     The second stage starts at the first one's solution; where every start is
@@ -328,6 +370,13 @@ def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
         if status not in _STAGE1_USABLE:
             return status, iters, elapsed, None, t
     floor = min(t, T_MAX) - FLOOR_SLACK
+    # the second stage without its margin and stability constraints first: where its
+    # optimum meets them, it is the second stage's optimum too (a relaxation's optimum
+    # that is feasible is optimal), and it has none of their free slack variables
+    status, it2, dt2, xs2 = _relaxed_stage(solvers, args, xs, floor)
+    iters, elapsed = iters + it2, elapsed + dt2
+    if xs2 is not None:
+        return status, iters, elapsed, xs2, t
     status, it2, dt2, xs2, _ = _solve_stage(solvers, _margin_problem(*args, floor, xs), floor)
     iters, elapsed = iters + it2, elapsed + dt2
     if status not in _CONVERGED:
@@ -335,9 +384,80 @@ def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains):
     return status, iters, elapsed, xs2, t
 
 
+RELAXED_SETTINGS = (
+    {"max_iter": 1000},
+    {"max_iter": 1000, "nlp_scaling_method": "gradient-based"},
+    {"max_iter": 1000, "mu_init": 0.1, "bound_push": 0.01, "bound_frac": 0.01},
+)
+"""IPOPT settings the relaxed second stage tries in turn (over the second stage's own).
+
+On a whole-arm grasp whose gripper base is free too, each of them failed from some
+feasible starts and converged from others, always to the same point (dimensions
+equal to 1e-6): the optimum is unique, IPOPT's path to it is not."""
+
+
+def _relaxed_stage(solvers, args, xs, floor):
+    """The second stage without the stability constraints: (status, iterations, time,
+    x per scenario or None).
+
+    The geometry NLP's variables lead the co-design NLP's in the same order, so its
+    solution decodes the same way. None unless it converged and every scenario's
+    numeric criterion margin at it is at least ``floor``.
+    """
+    spec, _, combs, starts, lo, hi, share_gains = args
+    geo = solvers.nlp.screen_nlp
+    sl = geo.layout
+    if xs is not None:  # start where the first stage ended
+        starts = [{"dims0": x[sl.dims], "q_g0": x[sl.q_g], "gains0": x[sl.gains] * sl.gain_scale}
+                  for x in xs]  # fmt: skip
+        combs = [replace(c, dn=x[sl.dn] * sl.dn_scale, slopes=x[sl.slopes])
+                 for c, x in zip(combs, xs, strict=True)]  # fmt: skip
+    data = [geo.solver_inputs(c, lo, hi, **st) for c, st in zip(combs, starts, strict=True)]
+    ys = [ca.SX.sym(f"y_{r}", geo.n_x) for r in range(len(combs))]
+    shared = _shared_entries(spec, sl, share_gains)
+    g, lbg, ubg, terms = [], [], [], []
+    y0 = [d.x0.copy() for d in data]
+    for part in shared:
+        mean = np.mean([y[part] for y in y0], axis=0)
+        for y in y0:
+            y[part] = mean
+    for r, (y, d) in enumerate(zip(ys, data, strict=True)):
+        f_r, g_r = geo.oracle(y, ca.DM(d.p))  # Σ|F|² / (k f_min²) and the geometry
+        terms.append(f_r + TIE_WEIGHT * geo.regularizer(y[sl.dims], y[sl.gains]))
+        g.append(g_r)
+        lbg.append(d.lbg)
+        ubg.append(d.ubg)
+        for part in shared if r else ():
+            g.append(y[part.tolist()] - ys[0][part.tolist()])  # shared dimensions (and gains)
+            lbg.append(np.zeros(part.size))
+            ubg.append(np.zeros(part.size))
+    prob = _MarginProblem(
+        ca.vertcat(*ys), sum(terms) / len(terms), ca.vertcat(*g),
+        np.concatenate([np.clip(y, d.lbx, d.ubx) for y, d in zip(y0, data, strict=True)]),
+        np.concatenate([d.lbx for d in data]), np.concatenate([d.ubx for d in data]),
+        np.concatenate(lbg), np.concatenate(ubg),
+    )  # fmt: skip
+    iters, elapsed = 0, 0.0
+    for extra in RELAXED_SETTINGS:  # the same optimum wherever one converges
+        status, it, dt, ys_out, _ = _solve_stage(solvers, prob, floor, n=geo.n_x, extra=extra)
+        iters, elapsed = iters + it, elapsed + dt
+        if status in _CONVERGED:
+            break
+    else:
+        return status, iters, elapsed, None
+    for c, y in zip(combs, ys_out, strict=True):
+        try:
+            margin = verify(solvers.problem, spec.options, geo.point(c, y)).margin
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
+            return status, iters, elapsed, None
+        if not margin >= floor:
+            return status, iters, elapsed, None
+    return status, iters, elapsed, ys_out
+
+
 def _checked(spec, solvers, pick, point) -> RefinedScenario:
     """A refined grasp re-verified from the model: its solution record."""
-    s, j, indices = pick
+    s, j, indices = pick[:3]
     try:
         record = verify(solvers.problem, spec.options, point)
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
@@ -362,10 +482,12 @@ _STAGE1_USABLE = (*_CONVERGED, "Maximum_Iterations_Exceeded", "Search_Direction_
 
 
 def _attempt(spec, solvers, picks, combs, starts, lo, hi, modes=None):
+    # a pick is (scenario, combination, indices[, the combination at its force stage])
+    base = [pk[3] if len(pk) > 3 else c for pk, c in zip(picks, combs, strict=True)]
     """Multi-scenario NLP (shared gains first if asked), verified; None if it fails."""
     mnlp, status, iters, elapsed = solvers.margin_nlp, "", 0, 0.0
     for share in modes or ([True, False] if spec.share_gains else [False]):
-        status, it, dt, xs, _ = _multi_scenario(spec, solvers, combs, starts, lo, hi, share)
+        status, it, dt, xs, _ = _multi_scenario(spec, solvers, combs, starts, lo, hi, share, base)
         iters, elapsed = iters + it, elapsed + dt
         if xs is not None:  # the second stage's optimum is the design; verify() checks it
             for x in xs:  # decode with exactly the shared values of scenario 0
@@ -472,7 +594,8 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
             comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
             start = {"dims0": st.dims[j, cell], "q_g0": st.q_g[j, cell],
                      "gains0": st.gains[j, cell]}  # fmt: skip
-            cands.append((rank, (s, int(j), st.combinations.indices[j]), comb, start))
+            pick = (s, int(j), st.combinations.indices[j], st.combination(spec, j))
+            cands.append((rank, pick, comb, start))
     if not cands:
         return RefinedDesign("none", "", f"cell {cell} has no feasible combination", False, cell,
                              np.full(len(lo), np.nan), math.nan, 0, 0.0, ())  # fmt: skip
