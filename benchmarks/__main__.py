@@ -7,7 +7,8 @@ so that ``make bench`` is one command. Benchmarks are never run by the tests.
 ``mutations`` (the mutation check of the physics tests, minutes of test runs) is
 not a measurement and runs only when named: ``python -m benchmarks mutations``.
 A ``main()`` that returns a non-zero int makes the runner exit with it (after the
-remaining benchmarks have run).
+remaining benchmarks have run). Options after the names (``python -m benchmarks
+policy --reference``) are left to the benchmarks, which read them from ``sys.argv``.
 """
 
 from __future__ import annotations
@@ -29,9 +30,9 @@ def main(argv: list[str] | None = None) -> int:
         for m in pkgutil.iter_modules(benchmarks.__path__)
         if m.name.startswith("bench_")
     )
-    wanted = list(argv if argv is not None else sys.argv[1:]) or [
-        n for n in names if n not in OPT_IN
-    ]
+    args = list(argv if argv is not None else sys.argv[1:])
+    # options (``--reference``) are the benchmarks' own: each reads them from sys.argv
+    wanted = [a for a in args if not a.startswith("-")] or [n for n in names if n not in OPT_IN]
     unknown = sorted(set(wanted) - set(names))
     if unknown:
         print(f"unknown benchmark(s) {unknown}; available: {names}", file=sys.stderr)

@@ -41,6 +41,8 @@ def test_default_policy_finds_the_feasible_pairs_and_design_of_one_attempt_of_30
     default, reference, _ = runs
     got, want = default.studies[0], reference.studies[0]
     assert want.feasible.any()  # the comparison has something to lose
+    lost = np.argwhere(want.feasible & ~got.feasible)
+    assert lost.size == 0, f"pairs (combination, cell) the reference finds, the default not: {lost}"
     np.testing.assert_array_equal(got.feasible, want.feasible)
     assert default.best_cell == reference.best_cell >= 0
     np.testing.assert_allclose(default.refined.dims, reference.refined.dims, rtol=1e-6,
@@ -73,3 +75,38 @@ def test_union_screen_rejects_only_pairs_no_cell_of_the_reference_solves(runs):
     np.testing.assert_array_equal(st.feasible, per_cell.studies[0].feasible)
     np.testing.assert_array_equal(union_run.refined.dims, per_cell.refined.dims)
     assert st.iterations.sum() < per_cell.studies[0].iterations.sum()
+
+
+def _unit_of(spec, combination: int):
+    """The work unit of one combination of ``spec``'s first object (its force stage's start)."""
+    from codesign.scenario import pad_radii
+    from codesign.synthesis import prepare, solvers_for
+    from codesign.synthesis._driver import _units
+
+    solvers = solvers_for(spec)
+    _, boundary, outline, combos, fs = prepare(spec)[0]
+    lower, upper = spec.cell_bounds()
+    units = _units(replace(spec, chunk_size=1), 0, boundary, combos, fs, outline, solvers.problem,
+                   pad_radii(solvers.model), lower, upper)  # fmt: skip
+    (unit,) = [u for u in units if list(u.combination_ids) == [combination]]
+    return solvers.nlp, unit
+
+
+@pytest.mark.slow
+def test_an_attempt_still_converging_at_its_limit_goes_on_and_finds_its_pair():
+    # demo study, 16 samples: pair (combination 197, cell 1) converges in 65 IPOPT
+    # iterations. With attempts of 50 iterations it is lost unless an attempt still
+    # promising at its limit goes on (as one that old default attempts of 200 cut did)
+    from codesign.synthesis import solve_unit
+
+    spec = synthesis_spec(study.load(DEMO, {"search.samples": 16}))
+    nlp, unit = _unit_of(spec, 197)
+    reference = solve_unit(nlp, replace(unit, policy=SolvePolicy.single(3000)))[1]
+    assert reference.success and reference.iterations > 50  # the independent check finds it
+    short = replace(unit.policy, max_iter=(50,), stall_window=40)
+    cut = solve_unit(nlp, replace(unit, policy=replace(short, extend_to=0)))[1]
+    assert not cut.success and cut.status == "Maximum_Iterations_Exceeded"
+    extended = solve_unit(nlp, replace(unit, policy=short))[1]
+    assert extended.success and extended.cell == 1
+    # the same iterates as the reference's: going on changes nothing but when it stops
+    np.testing.assert_allclose(extended.dims, reference.dims, rtol=1e-9, atol=1e-12)
