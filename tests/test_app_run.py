@@ -205,6 +205,33 @@ def test_region_map_of_a_design_contains_its_own_grasp(tiny_run, tmp_path):
     assert (tmp_path / "figs" / "regions_design0_regions.png").stat().st_size > 0
 
 
+def test_region_map_that_misses_the_designs_grasp_says_so(tiny_run, tmp_path, monkeypatch,
+                                                           capsys):  # fmt: skip
+    # a map whose every pair failed (as the design's own pair could under another
+    # policy): the map verb warns, naming the pair's status, and still stores the map
+    import dataclasses
+    import shutil
+
+    import codesign.app.maps as app_maps
+
+    real = app_maps.grasp_region_map
+
+    def failing(*args, **kwargs):
+        region = real(*args, **kwargs)
+        shape, status = region.feasible.shape, "Maximum_Iterations_Exceeded"
+        return dataclasses.replace(region, feasible=np.zeros(shape, dtype=bool),
+                                   status=np.full(shape, status))  # fmt: skip
+
+    monkeypatch.setattr(app_maps, "grasp_region_map", failing)
+    path = tmp_path / "missing.h5"
+    shutil.copy(tiny_run, path)
+    assert main(["map", str(path), "--design", "design0", "--axes", "s1,s2", "--res", "8",
+                 "--quiet"]) == 0  # fmt: skip
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("codesign map: warning: design0's own grasp")
+    assert "Maximum_Iterations_Exceeded" in line
+
+
 def _one_line_error(capsys) -> str:
     err = capsys.readouterr().err.strip()
     assert "Traceback" not in err and len(err.splitlines()) == 1, err

@@ -192,6 +192,16 @@ def test_region_plot_numbers_each_region_and_outlines_it(tmp_path):
         plot_regions(s, s[:5], mask)
 
 
+def test_region_plot_marks_a_designs_grasp_where_it_is(tmp_path):
+    s, mask = _region_mask()
+    fig = plot_regions(s, s, mask, marks=[(s[12], s[13], "design0's grasp")])
+    ax = fig.axes[0]
+    (star,) = [ln for ln in ax.lines if ln.get_marker() == "*"]
+    np.testing.assert_allclose([star.get_xdata()[0], star.get_ydata()[0]], [s[12], s[13]])
+    assert "design0's grasp" in [t.get_text() for t in ax.get_legend().get_texts()]
+    _saves(fig, tmp_path, "regions_marked")
+
+
 def _region_mask():
     mask = np.zeros((24, 24), dtype=bool)
     mask[10:16, 10:16] = True  # a 6 × 6 block

@@ -76,6 +76,9 @@ class NLPTask:
         Dimension bounds [m].
     staged : bool
         :attr:`PlanOptions.staged`.
+    screen, policy
+        :attr:`PlanOptions.screen` and :attr:`PlanOptions.policy`: the worker solves
+        as the planner in this process does.
     """
 
     row: int
@@ -86,6 +89,8 @@ class NLPTask:
     lower: np.ndarray
     upper: np.ndarray
     staged: bool
+    screen: bool = False
+    policy: object = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,7 +125,7 @@ def nlp_unit(state, tasks) -> list[NLPOutcome]:
     for t in tasks:
         count, clock = {"solves": 0}, {"nlp": 0.0}
         result = solve_from(nlp, t.comb, (t.dn, t.dims, t.q_g), t.lower, t.upper, t.staged,
-                            count, clock)  # fmt: skip
+                            count, clock, screen=t.screen, policy=t.policy)  # fmt: skip
         out.append(NLPOutcome(t.row, result, count["solves"], clock["nlp"]))
     return out
 
@@ -235,7 +240,8 @@ def _on_pool(planner, scenario, c, executor, setup, setup_args, count, clock) ->
                 done.append((int(j), None, *out))
                 continue
             tasks.append(NLPTask(int(j), comb, place.dn[:out], place.dims[:out],
-                                 place.q_g[:out], lo, hi, planner.options.staged))  # fmt: skip
+                                 place.q_g[:out], lo, hi, planner.options.staged,
+                                 planner.options.screen, planner.options.policy))  # fmt: skip
     units = [tasks[i : i + NLP_CHUNK] for i in range(0, len(tasks), NLP_CHUNK)]
     for outcomes in executor.map_units(nlp_unit, units, setup=setup, setup_args=setup_args):
         for o in outcomes:

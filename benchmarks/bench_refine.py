@@ -1,0 +1,94 @@
+"""The refined design from several feasible starts: ``python -m benchmarks refine``.
+
+On ``make demo``'s study (Algorithm 6.1, serial): the cell stage once, then the
+refinement from the run's own start and from the feasible solutions of four other
+objectives of the per-pair NLP (``min_size``, ``min_torque``, ``min_gains``,
+``max_margin``: other dimensions, gains and squeeze for the same combinations; a
+pair whose solve fails keeps its own start). Each row prints the refined
+dimensions, gains and objective terms, the largest relative difference of the
+dimensions from the first row and of the gains (over their bounds), and the
+refinement's time. The claim checked: one design, dimensions to 1e-5 relative and
+gains to 1e-4 of their bounds, whatever the start.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from codesign import study
+from codesign.app.compose import synthesis_spec
+from codesign.nlp import build_nlp
+from codesign.synthesis import refine, run_synthesis, solvers_for
+
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "studies" / "whole_arm_ellipse.toml"
+OBJECTIVES = ("min_size", "min_torque", "min_gains", "max_margin")
+
+
+def restarted(result, objective):
+    """The per-object tables with the refined cell's feasible pairs re-solved under
+    ``objective`` (a pair whose solve fails keeps its own row), and how many changed."""
+    spec, cell = result.spec, result.best_cell
+    lower, upper = spec.cell_bounds()
+    nlp = build_nlp(solvers_for(spec).problem, replace(spec.options, objective=objective,
+                                                       ipopt=(("max_iter", 3000),)))  # fmt: skip
+    tables, changed = [], 0
+    for st in result.studies:
+        arrays = {k: getattr(st, k).copy() for k in ("dims", "q_g", "gains", "dn", "slopes")}
+        for j in np.flatnonzero(st.feasible[:, cell]):
+            comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
+            res = nlp.solve(comb, lower[cell], upper[cell], dims0=st.dims[j, cell],
+                            q_g0=st.q_g[j, cell], gains0=st.gains[j, cell])  # fmt: skip
+            if res.success:
+                changed += 1
+                for key in arrays:
+                    arrays[key][j, cell] = getattr(res.verification, key)
+        tables.append(replace(st, **arrays))
+    return tuple(tables), changed
+
+
+def main(samples: int | None = None) -> int:
+    """Refine the demo study from five starts; 1 if the designs differ beyond tolerance."""
+    overrides = {} if samples is None else {"search.samples": samples}
+    spec = synthesis_spec(study.load(DEMO, overrides))
+    result = run_synthesis(replace(spec, refine=False))
+    print(f"{DEMO.name}: {spec.samples} samples, cell {result.best_cell}, serial "
+          f"(load average {os.getloadavg()[0]:.1f})")  # fmt: skip
+    scale = np.maximum(np.abs(spec.gain_lower), np.abs(spec.gain_upper))
+    names = spec.topology.dimension_names
+    print(f"  {'start':14s} {'pairs':>5s} {'method':34s} {'dims [m]':44s} {'gains':38s} "
+          f"{'d dims':>8s} {'d gains':>8s} {'s':>5s}")  # fmt: skip
+    first, worst = None, (0.0, 0.0)
+    starts = [("the run's", result.studies, 0)]
+    starts += [(name, *restarted(result, name)) for name in OBJECTIVES]
+    for label, tables, changed in starts:
+        t = time.perf_counter()
+        r = refine(spec, tables, result.best_cell, simulate=False, on_log=lambda _text: None)
+        elapsed = time.perf_counter() - t
+        gains = r.scenarios[0].gains if r.scenarios else np.full(len(scale), np.nan)
+        if first is None:
+            first = (r.dims, gains)
+        dd = float(np.max(np.abs(r.dims - first[0]) / np.maximum(np.abs(first[0]), 1e-9)))
+        dg = float(np.max(np.abs(gains - first[1]) / scale))
+        worst = (max(worst[0], dd), max(worst[1], dg))
+        free = [i for i, n in enumerate(names) if spec.dims_lower[i] < spec.dims_upper[i]]
+        dims = " ".join(f"{r.dims[i]:.6f}" for i in free)
+        print(
+            f"  {label:14s} {changed:5d} {r.method[:34]:34s} {dims:44s} "
+            f"{' '.join(f'{g:.5g}' for g in gains):38s} {dd:8.1e} {dg:8.1e} {elapsed:5.1f}"
+        )
+    print(f"  objective: {r.objective}")
+    print(f"  decided by: {'; '.join(r.active)}")
+    ok = worst[0] <= 1e-5 and worst[1] <= 1e-4
+    print(f"  largest differences: dims {worst[0]:.1e} (relative), gains {worst[1]:.1e} "
+          f"(of their bounds): {'one design' if ok else 'DESIGNS DIFFER'}")  # fmt: skip
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
