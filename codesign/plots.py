@@ -780,8 +780,8 @@ def plot_regions(
     title : str, optional
         Axes title.
     marks : sequence of (float, float, str)
-        Grasps to mark, ``(s1, s2, label)``: e.g. a design's own grasp (a red
-        star each, one legend entry per label).
+        Grasps to mark, ``(s1, s2, label)``: e.g. a design's own grasp (a hollow
+        red star each, one legend entry per label).
 
     Returns
     -------
@@ -860,8 +860,9 @@ def plot_regions(
     if outlined:
         handles.append(Patch(facecolor="none", edgecolor="k", lw=1.6, label="single-cell region"))
     for a, b, label in marks:
-        (star,) = ax.plot([a], [b], ls="none", marker="*", ms=14, mfc="tab:red", mec="k",
-                          mew=0.8, zorder=5, label=str(label))  # fmt: skip
+        # hollow, so that a region number on the same cell stays readable inside it
+        (star,) = ax.plot([a], [b], ls="none", marker="*", ms=22, mfc="none", mec="tab:red",
+                          mew=2.0, zorder=5, label=str(label))  # fmt: skip
         handles.append(star)
     ax.set_xlabel(f"{labels[0]} [arc-length fraction]")
     ax.set_ylabel(f"{labels[1]} [arc-length fraction]")

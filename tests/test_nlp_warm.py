@@ -41,8 +41,10 @@ def setup():
 
 
 def test_the_cold_solve_is_the_ordinary_solve_and_keeps_its_multipliers(setup):
-    _problem, nlp, comb, lo, hi, first = setup
-    plain = nlp.solve(comb, lo, hi)
+    # the ordinary solve without its gain pin (NLPOptions.pin_gains): the warm solver
+    # is the online path and keeps the gains IPOPT stopped at
+    problem, nlp, comb, lo, hi, first = setup
+    plain = build_nlp(problem, replace(nlp.options, pin_gains=False)).solve(comb, lo, hi)
     assert not first.warm and plain.iterations == first.result.iterations
     np.testing.assert_allclose(first.result.q_g, plain.q_g, rtol=0, atol=1e-12)
     np.testing.assert_allclose(first.result.gains, plain.gains, rtol=1e-12)

@@ -129,7 +129,10 @@ class WarmSolve:
 class WarmSolver:
     """The co-design NLP's warm-start twin: same expressions, IPOPT's warm-start options.
 
-    Build it with :func:`warm_solver` (once per NLP).
+    Build it with :func:`warm_solver` (once per NLP). Its results keep the gains
+    IPOPT stopped at: the gain pin of :meth:`CodesignNLP.solve`
+    (:attr:`NLPOptions.pin_gains`, a second small NLP) is not part of the online
+    re-plan, whose budget is milliseconds.
 
     Parameters
     ----------
