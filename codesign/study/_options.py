@@ -457,8 +457,9 @@ class SolverSpec:
     the last ``stall_window`` iterations) goes on up to this many iterations, in [0, 100000]
     (0 = never; :attr:`codesign.nlp.SolvePolicy.extend_to`). Going on changes no iterate, so
     the policy finds every pair the reference (one attempt of ``extend_to`` iterations, no
-    screen, no stall rule) finds unless a solve stops being promising on the way: measured
-    on the demo study at 12, 16, 24 and 32 samples, none is lost."""
+    screen, no stall rule) finds unless a solve stops being promising on the way (or the
+    screen rejects the pair): measured on the demo study at 12, 16, 24 and 32 samples, none
+    is lost; at 48 samples the screen rejects 2 of the reference's 250."""
     jit: bool = False
     """Evaluate the co-design NLPs as compiled C, compiled once per machine and NLP
     structure and cached on disk (``$CODESIGN_CACHE_DIR``, else ``~/.cache/codesign``;
