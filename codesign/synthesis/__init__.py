@@ -41,10 +41,17 @@ Conventions
   :class:`codesign.nlp.SolvePolicy`: per attempt (the next-best placement) the
   geometry screen (the NLP without its stability constraints, a relaxation that
   gives up on infeasible pairs in ~25 iterations), then the full NLP within the
-  attempt's iterations, stopped early when its constraint violation stalls; only
-  the statuses the policy names (out of iterations, stalled) earn another attempt.
-  On the demo study this finds the same feasible pairs and design as one attempt
-  of 3000 iterations, with ~20x fewer iterations.
+  attempt's iterations (going on while still promising, up to ``extend_to``),
+  stopped early when its constraint violation stalls; only the statuses the policy
+  names (out of iterations, stalled) earn another attempt
+  (:func:`codesign.nlp.solve_with_policy`). Against one attempt of 3000 iterations
+  (``python -m benchmarks policy --reference``) the demo study at 12–32 samples
+  loses no feasible pair, at 48 samples the geometry screen rejects 2 of 250, for
+  ~20x fewer iterations.
+- The refinement is the optimum of a lexicographic objective (:func:`refine`,
+  :data:`REFINE_OBJECTIVE`): the worst-case margin up to 0.999,
+  then the least squeeze and a tie-break toward the nominal dimensions and
+  mid-range gains.
 - Statuses in the matrix: IPOPT's return status, ``Stalled``,
   ``Screen_Infeasible``, ``Verification_Failed``, ``Unreachable``, or for
   combinations that never reached the NLP ``Preselect_Rejected`` /
@@ -77,10 +84,12 @@ from codesign.synthesis._driver import (
     prepare,
     run_synthesis,
 )
+from codesign.synthesis._refine import OBJECTIVE as REFINE_OBJECTIVE
 from codesign.synthesis._refine import RefinedDesign, RefinedScenario, refine
 from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
 
 __all__ = [
+    "REFINE_OBJECTIVE",
     "CellRecord",
     "DesignOutput",
     "Intersection",

@@ -565,6 +565,13 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
     fails, the fallback fixes common dimensions (each scenario's own, then the
     cell centre) and re-solves every scenario with them.
 
+    Each multi-scenario NLP is solved in two stages (:data:`OBJECTIVE`): first the
+    worst-case criterion margin up to :data:`T_MAX`; then, holding that margin, the
+    mean Σ|F|²/(k f_min²) plus ``TIE_WEIGHT`` times the tie-break
+    (:meth:`codesign.nlp.CodesignNLP.regularizer`), whose optimum is a point: the
+    design does not depend on the start, the worker count or the order units
+    finished in. The returned design records the objective and its active terms.
+
     Parameters
     ----------
     spec : SynthesisSpec
