@@ -14,7 +14,6 @@ Import convention::
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -103,7 +102,7 @@ def solve_with_policy(nlp: CodesignNLP, policy: SolvePolicy, comb: Combination, 
                 result = screen_rejection(screen)
                 break
         result = nlp.solve(start, lo, hi, dims0=dims[a], q_g0=q_g[a], gains0=gains0,
-                           staged=staged, max_iter=policy.max_iter[a] or math.inf,
+                           staged=staged, max_iter=policy.max_iter[a],
                            stall=policy)  # fmt: skip
         iterations, elapsed, solves = (iterations + result.iterations,
                                        elapsed + result.solve_time, solves + 1)  # fmt: skip

@@ -209,6 +209,24 @@ class _MarginProblem:
     ubg: np.ndarray
 
 
+def _shared_start(data, shared) -> list[np.ndarray]:
+    """The scenarios' starts with the shared entries replaced by their mean."""
+    x0 = [d.x0.copy() for d in data]
+    for part in shared:
+        mean = np.mean([x[part] for x in x0], axis=0)
+        for x in x0:
+            x[part] = mean
+    return x0
+
+
+def _add_sharing(g, lbg, ubg, x, first, shared) -> None:
+    """Append the equalities that tie a scenario's shared entries to scenario 0's."""
+    for part in shared:
+        g.append(x[part.tolist()] - first[part.tolist()])  # shared dimensions (and gains)
+        lbg.append(np.zeros(part.size))
+        ubg.append(np.zeros(part.size))
+
+
 def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains, floor=None,
                     x_start=None) -> _MarginProblem:  # fmt: skip
     """One stage of the refinement over scenarios with shared dims (and gains).
@@ -228,11 +246,7 @@ def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains, floor=Non
     t = ca.SX.sym("t")  # worst-case margin [-] (exact mode: minus the certificate's size)
     shared = _shared_entries(spec, sl, share_gains)
     g, lbg, ubg, second = [], [], [], []
-    x0 = [d.x0.copy() for d in data]
-    for part in shared:
-        mean = np.mean([x[part] for x in x0], axis=0)
-        for x in x0:
-            x[part] = mean
+    x0 = _shared_start(data, shared)
     if x_start is not None:  # the first stage's solution, slacks included
         x0 = [np.asarray(x, dtype=float).copy() for x in x_start]
     x0 = [np.clip(x, d.lbx, d.ubx) for x, d in zip(x0, data, strict=True)]
@@ -243,14 +257,11 @@ def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains, floor=Non
         lbg += [d.lbg, [-np.inf]]
         ubg += [d.ubg, [0.0]]
         margins.append(-float(oracle(ca.DM(x0[r]), d.p)[0]))
-        f_forces = forces(x, ca.DM(d.p))[0]  # Σ|F|² / (k f_min²) (+ its own regularizer)
-        term = f_forces + TIE_WEIGHT * mnlp.regularizer(x[sl.dims], x[sl.gains])
-        second.append(term)
-        for part in shared if r else ():
-            g.append(x[part.tolist()] - xs[0][part.tolist()])  # shared dimensions (and gains)
-            n = part.size
-            lbg.append(np.zeros(n))
-            ubg.append(np.zeros(n))
+        if floor is not None:  # Σ|F|² / (k f_min²) and the tie-break
+            second.append(forces(x, ca.DM(d.p))[0]
+                          + TIE_WEIGHT * mnlp.regularizer(x[sl.dims], x[sl.gains]))  # fmt: skip
+        if r:
+            _add_sharing(g, lbg, ubg, x, xs[0], shared)
     if floor is None:  # first stage: the worst-case margin, capped
         t0 = float(np.clip(min(margins), -1.0, 1.0)) if margins else 0.0
         f, t_lo, t_hi = -t, -10.0, T_MAX
@@ -322,18 +333,25 @@ def _canonical_starts(spec, solvers, combs, lo, hi):
     None where the pads cannot reach a scenario so.
     """
     nominal = np.clip(spec.topology.dimension_nominal, lo, hi)
-    d_lo, d_hi = _with_placement(spec, nominal, lo, hi)
     out = []
     for comb in combs:
-        pts, nrm, outline = world_contacts(comb)
-        dn_lo, dn_hi = penetration_bounds(solvers.problem, 1 / np.maximum(
-            comb.geometry.curvature, 1e-12), pad_radii(solvers.model, nominal))  # fmt: skip
-        place = reach_solver(solvers.nlp).search(ReachTask(pts, nrm, d_lo, d_hi, nominal, comb.dn,
-                                                           dn_lo, dn_hi, outline))  # fmt: skip
-        if not (place.residual.size and place.residual[0] <= 0.05):
+        place = _placed(spec, solvers, comb, nominal, lo, hi)
+        if place is None:
             return None
         out.append({"dims0": place.dims[0], "q_g0": place.q_g[0]})
     return out
+
+
+def _placed(spec, solvers, comb, dims, lo, hi):
+    """The reach search's placements of ``comb``'s pads with the shared dimensions at
+    ``dims`` (placement dimensions free in the cell), or None if none reaches it."""
+    pts, nrm, outline = world_contacts(comb)
+    dn_lo, dn_hi = penetration_bounds(solvers.problem, 1 / np.maximum(
+        comb.geometry.curvature, 1e-12), pad_radii(solvers.model, dims))  # fmt: skip
+    d_lo, d_hi = _with_placement(spec, dims, lo, hi)
+    place = reach_solver(solvers.nlp).search(ReachTask(pts, nrm, d_lo, d_hi, dims, comb.dn,
+                                                       dn_lo, dn_hi, outline))  # fmt: skip
+    return place if place.residual.size and place.residual[0] <= 0.05 else None
 
 
 def _multi_scenario(spec, solvers, combs, starts, lo, hi, share_gains, base=None):
@@ -416,21 +434,15 @@ def _relaxed_stage(solvers, args, xs, floor):
     ys = [ca.SX.sym(f"y_{r}", geo.n_x) for r in range(len(combs))]
     shared = _shared_entries(spec, sl, share_gains)
     g, lbg, ubg, terms = [], [], [], []
-    y0 = [d.x0.copy() for d in data]
-    for part in shared:
-        mean = np.mean([y[part] for y in y0], axis=0)
-        for y in y0:
-            y[part] = mean
+    y0 = _shared_start(data, shared)
     for r, (y, d) in enumerate(zip(ys, data, strict=True)):
         f_r, g_r = geo.oracle(y, ca.DM(d.p))  # Σ|F|² / (k f_min²) and the geometry
         terms.append(f_r + TIE_WEIGHT * geo.regularizer(y[sl.dims], y[sl.gains]))
         g.append(g_r)
         lbg.append(d.lbg)
         ubg.append(d.ubg)
-        for part in shared if r else ():
-            g.append(y[part.tolist()] - ys[0][part.tolist()])  # shared dimensions (and gains)
-            lbg.append(np.zeros(part.size))
-            ubg.append(np.zeros(part.size))
+        if r:
+            _add_sharing(g, lbg, ubg, y, ys[0], shared)
     prob = _MarginProblem(
         ca.vertcat(*ys), sum(terms) / len(terms), ca.vertcat(*g),
         np.concatenate([np.clip(y, d.lbx, d.ubx) for y, d in zip(y0, data, strict=True)]),
@@ -538,14 +550,9 @@ def trial_unit(solvers, trial: _Trial) -> _TrialOutput:
     spec, cand, dims, lo, hi = trial.spec, trial.candidate, trial.dims, trial.lo, trial.hi
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
-        pts, nrm, outline = world_contacts(cand[2])
-        dn_lo, dn_hi = penetration_bounds(solvers.problem, 1 / np.maximum(
-            cand[2].geometry.curvature, 1e-12), pad_radii(solvers.model, dims))  # fmt: skip
-        d_lo, d_hi = _with_placement(spec, dims, lo, hi)
-        place = reach_solver(solvers.nlp).search(ReachTask(pts, nrm, d_lo, d_hi, dims, cand[2].dn,
-                                                           dn_lo, dn_hi, outline))  # fmt: skip
+        place = _placed(spec, solvers, cand[2], dims, lo, hi)
         new = result = None
-        if place.residual.size and place.residual[0] <= 0.05:
+        if place is not None:
             new = (cand[0], cand[1], replace(cand[2], dn=place.dn[0]),
                    dict(cand[3], dims0=place.dims[0], q_g0=place.q_g[0]))  # fmt: skip
             columns = zip(*[c[1:] for c in [*trial.kept, new]], strict=True)
