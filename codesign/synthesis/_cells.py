@@ -140,7 +140,7 @@ def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _Unio
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
-SKEW_FLOOR = float(__import__("os").environ.get("SKF", "1e-4"))
+SKEW_FLOOR = 1e-4
 """Smoothing [-] of the refinement NLP's skew-norm bounds
 (:func:`codesign.stability.criterion_constraints`): its optimum presses the
 anti-symmetric damping to 0, where the unsmoothed bound has a corner."""
