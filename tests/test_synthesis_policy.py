@@ -110,3 +110,23 @@ def test_an_attempt_still_converging_at_its_limit_goes_on_and_finds_its_pair():
     assert extended.success and extended.cell == 1
     # the same iterates as the reference's: going on changes nothing but when it stops
     np.testing.assert_allclose(extended.dims, reference.dims, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("combination", [1601, 1645])
+def test_a_near_feasible_screen_rejection_is_decided_by_the_full_solve(combination):
+    # demo study, 48 samples: the geometry screen (a relaxation) finds pair
+    # (combination, cell 0) locally infeasible although the reference solve from the
+    # same start converges; the screen stopped within confirm_below of feasible, so a
+    # short full solve decides, and finds the pair
+    from codesign.synthesis import solve_unit
+
+    spec = synthesis_spec(study.load(DEMO, {"search.samples": 48}))
+    nlp, unit = _unit_of(spec, combination)
+    reference = solve_unit(nlp, replace(unit, policy=SolvePolicy.single(3000)))[0]
+    assert reference.success and reference.cell == 0  # the independent check finds it
+    eager = solve_unit(nlp, replace(unit, policy=replace(unit.policy, confirm_below=0.0)))[0]
+    assert eager.status == "Screen_Infeasible"  # the screen's local verdict alone loses it
+    assert "least violation" in eager.message
+    found = solve_unit(nlp, unit)[0]
+    assert found.success and found.cell == 0

@@ -67,7 +67,8 @@ def solve_policy(study) -> SolvePolicy:
     """The attempt policy of each (combination, cell) pair: ``[solver]``'s policy keys."""
     solver = study.solver
     return SolvePolicy(max_iter=solver.attempts, retry_on=solver.retry_on, screen=solver.screen,
-                       screen_iter=solver.screen_iter, screen_union=solver.screen_union,
+                       screen_iter=solver.screen_iter, confirm_below=solver.confirm_below,
+                       confirm_iter=solver.confirm_iter, screen_union=solver.screen_union,
                        stall_window=solver.stall_window,
                        stall_factor=solver.stall_factor,
                        extend_to=solver.extend_to)  # fmt: skip

@@ -53,6 +53,7 @@ from codesign.nlp._policy import (
     IterationGuard,
     SolvePolicy,
     raise_on_stop_request,
+    screen_is_final,
     screen_rejection,
 )
 from codesign.nlp._problem import (
@@ -113,6 +114,7 @@ __all__ = [
     "hermite_curve",
     "jit_compiler",
     "raise_on_stop_request",
+    "screen_is_final",
     "screen_rejection",
     "solve_with_policy",
     "verify",

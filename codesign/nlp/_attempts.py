@@ -20,7 +20,12 @@ import numpy as np
 
 from codesign.errors import ArgumentError
 from codesign.nlp._codesign import CodesignNLP
-from codesign.nlp._policy import STATUS_INFEASIBLE, SolvePolicy, screen_rejection
+from codesign.nlp._policy import (
+    STATUS_INFEASIBLE,
+    SolvePolicy,
+    screen_is_final,
+    screen_rejection,
+)
 from codesign.nlp._problem import CodesignResult, Combination
 
 __all__ = ["PolicyOutcome", "solve_with_policy"]
@@ -58,10 +63,13 @@ def solve_with_policy(nlp: CodesignNLP, policy: SolvePolicy, comb: Combination, 
     """Solve one pair from its starts as ``policy`` says.
 
     Per start (at most ``policy.attempts``): the geometry screen when the policy
-    asks for it (a start it finds locally infeasible ends the pair as
-    ``Screen_Infeasible``), then the full NLP within the attempt's iterations,
-    its stall rule and its extension (:class:`SolvePolicy`); the next start only
-    after a status the policy retries.
+    asks for it, then the full NLP within the attempt's iterations, its stall rule
+    and its extension (:class:`SolvePolicy`); the next start only after a status
+    the policy retries. A start the screen finds locally infeasible ends the pair
+    as ``Screen_Infeasible`` — at once when the screen stopped farther from
+    feasible than :attr:`SolvePolicy.confirm_below`, else after a full solve of
+    at most :attr:`SolvePolicy.confirm_iter` iterations (extended while
+    promising) that did not succeed.
 
     Parameters
     ----------
@@ -93,19 +101,27 @@ def solve_with_policy(nlp: CodesignNLP, policy: SolvePolicy, comb: Combination, 
     iterations, elapsed, solves, result, a = 0, 0.0, 0, None, 0
     for a in range(n_try):
         start = replace(comb, dn=dn[a])
+        screen = None
         if policy.screen and not (screened and a == 0):
             screen = nlp.screen(start, lo, hi, dims0=dims[a], q_g0=q_g[a],
                                 max_iter=policy.screen_iter)  # fmt: skip
             iterations, elapsed, solves = (iterations + screen.iterations,
                                            elapsed + screen.solve_time, solves + 1)  # fmt: skip
-            if screen.status == STATUS_INFEASIBLE:
+            if screen_is_final(screen, policy):
                 result = screen_rejection(screen)
                 break
+            if screen.status != STATUS_INFEASIBLE:
+                screen = None  # passed (or inconclusive): the attempt as usual
+        # a near-feasible rejection gets a short full solve (extended while promising)
+        limit = policy.max_iter[a] if screen is None else min(policy.max_iter[a],
+                                                              policy.confirm_iter)  # fmt: skip
         result = nlp.solve(start, lo, hi, dims0=dims[a], q_g0=q_g[a], gains0=gains0,
-                           staged=staged, max_iter=policy.max_iter[a],
-                           stall=policy)  # fmt: skip
+                           staged=staged, max_iter=limit, stall=policy)  # fmt: skip
         iterations, elapsed, solves = (iterations + result.iterations,
                                        elapsed + result.solve_time, solves + 1)  # fmt: skip
+        if screen is not None and not result.success:
+            result = screen_rejection(screen, confirmed=result)  # the screen's verdict stands
+            break
         if result.success or not policy.retries(result.status):
             break
     return PolicyOutcome(result, iterations, a + 1, elapsed, solves)

@@ -37,6 +37,10 @@ from codesign.nlp._problem import (
 )
 from codesign.stability import criterion_constraints, lyapunov_equation_constraints
 
+_TRACK_ONLY = SolvePolicy(stall_window=0, extend_to=0)
+"""Arms the guard of a screen to track the least constraint violation only (no stall
+rule, no extension)."""
+
 __all__ = ["STAGED_OMEGA0", "CodesignNLP", "ContactSymbols", "SolverInputs", "VariableLayout",
            "build_nlp"]  # fmt: skip
 
@@ -458,12 +462,17 @@ class CodesignNLP:
 
         Its feasible set contains this NLP's, so when IPOPT finds it locally
         infeasible (``Infeasible_Problem_Detected``) from this start, the full solve
-        would only confirm it more slowly (the same local verdict, without the
-        stability block's ~90 % of the variables): the pair is rejected without it.
-        Returns the geometry NLP's result.
+        would mostly confirm it more slowly (without the stability block's ~90 % of
+        the variables). A local verdict is not a proof, though: the result carries
+        the least constraint violation the screen reached (``least_violation``), by
+        which :class:`SolvePolicy` (``confirm_below``) lets the full solve decide
+        near-feasible rejections. Returns the geometry NLP's result.
         """
-        return self.screen_nlp.solve(comb, dims_lower, dims_upper, dims0=dims0, q_g0=q_g0,
-                                     max_iter=max_iter)  # fmt: skip
+        screen = self.screen_nlp
+        result = screen.solve(comb, dims_lower, dims_upper, dims0=dims0, q_g0=q_g0,
+                              max_iter=max_iter, stall=_TRACK_ONLY)  # fmt: skip
+        best = screen.guard.best
+        return replace(result, least_violation=float(best[-1]) if best else math.nan)
 
     def _cell(self, dims_lower, dims_upper) -> tuple[np.ndarray, np.ndarray]:
         topo = self.problem.model.topology

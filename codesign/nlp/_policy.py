@@ -35,6 +35,7 @@ __all__ = [
     "IterationGuard",
     "SolvePolicy",
     "raise_on_stop_request",
+    "screen_is_final",
     "screen_rejection",
 ]
 
@@ -53,7 +54,17 @@ relaxation) IPOPT found locally infeasible: the full NLP was not started."""
 RETRY_STATUSES = (STATUS_ITERATION_LIMIT, STATUS_STALLED)
 
 
-def screen_rejection(screen, where: str = ""):
+def screen_is_final(screen, policy: SolvePolicy) -> bool:
+    """Whether a screen's result rejects its pair under ``policy``.
+
+    Locally infeasible (:data:`STATUS_INFEASIBLE`) with a least constraint violation
+    above :attr:`SolvePolicy.confirm_below`; a NaN violation (untracked) counts as
+    near-feasible, so the full solve decides.
+    """
+    return screen.status == STATUS_INFEASIBLE and screen.least_violation > policy.confirm_below
+
+
+def screen_rejection(screen, where: str = "", confirmed=None):
     """The record of a pair the geometry screen rejected, from the screen's result.
 
     Parameters
@@ -63,6 +74,9 @@ def screen_rejection(screen, where: str = ""):
     where : str
         Where the screen ran, for the message (e.g. ``" over the union of the
         reached cells"``).
+    confirmed : CodesignResult, optional
+        The short full solve that confirmed a near-feasible rejection
+        (:attr:`SolvePolicy.confirm_below`), for the message.
 
     Returns
     -------
@@ -70,9 +84,17 @@ def screen_rejection(screen, where: str = ""):
         ``screen`` with status :data:`STATUS_SCREENED`, not a success, and the reason
         (its iterations and time are the screen's).
     """
+    least = screen.least_violation
+    least = f", least violation {least:.3g}" if math.isfinite(least) else ""
+    then = ""
+    if confirmed is not None:
+        then = (
+            f"; the full solve from the same start ended {confirmed.status} after "
+            f"{confirmed.iterations} iterations"
+        )
     return replace(screen, success=False, status=STATUS_SCREENED, message=(
         f"infeasible without the stability constraints{where} (geometry NLP: IPOPT "
-        "Infeasible_Problem_Detected)"))  # fmt: skip
+        f"Infeasible_Problem_Detected{least}){then}"))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -96,6 +118,19 @@ class SolvePolicy:
     screen_iter : int
         Iterations of the screen; one that runs out is inconclusive (the full solve
         follows), so this limit loses nothing.
+    confirm_below : float
+        A screen's local infeasibility is final only when the least constraint
+        violation it reached exceeds this [scaled constraint units]; at or below
+        it the pair is near-feasible and the full solve decides. Default 0.03:
+        on the demo study at 48 samples, of 776 rejections the two whose pairs the
+        reference solve finds feasible stopped at 1.7e-4 and 0.015 (the 1st and
+        58th least), the others at 6.8e-4 and above; 0.03 sends about one
+        rejection in six to a short full solve (``confirm_iter``).
+    confirm_iter : int
+        Iterations of the full solve that decides a near-feasible rejection
+        (extended while promising, like any attempt); if it does not succeed the
+        pair ends as ``Screen_Infeasible`` (no further attempt). Default 60: both
+        pairs above are near-feasible (violation ≤ 1e-3) within 60 iterations.
     screen_union : bool
         Screen a combination once over the box of all the cells its pads reach
         (a relaxation of every cell's screen) before the cells' own: when it is
@@ -136,6 +171,8 @@ class SolvePolicy:
     retry_on: tuple = RETRY_STATUSES
     screen: bool = True
     screen_iter: int = 100
+    confirm_below: float = 0.03
+    confirm_iter: int = 60
     screen_union: bool = False
     stall_window: int = 60
     stall_factor: float = 0.9
@@ -155,6 +192,12 @@ class SolvePolicy:
         if int(self.screen_iter) < 1:
             raise ModelError(f"SolvePolicy: screen_iter must be >= 1, got {self.screen_iter!r}")
         object.__setattr__(self, "screen_iter", int(self.screen_iter))
+        if not float(self.confirm_below) >= 0.0:
+            raise ModelError(f"SolvePolicy: confirm_below must be >= 0, got {self.confirm_below!r}")
+        object.__setattr__(self, "confirm_below", float(self.confirm_below))
+        if int(self.confirm_iter) < 1:
+            raise ModelError(f"SolvePolicy: confirm_iter must be >= 1, got {self.confirm_iter!r}")
+        object.__setattr__(self, "confirm_iter", int(self.confirm_iter))
         object.__setattr__(self, "screen_union", bool(self.screen_union))
         if int(self.stall_window) < 0:
             raise ModelError(f"SolvePolicy: stall_window must be >= 0, got {self.stall_window!r}")

@@ -388,6 +388,9 @@ class CodesignResult:
         (``dims``, ``q_g``, ``gains``, ``dn``, ``slopes``, ``f_n``, ``f_t``,
         ``forces``, ``tau_star``, ``alpha`` … ``margin``, ``certified``,
         ``decay_rate``, ``residual``, ``point``) read through as attributes.
+    least_violation : float
+        The least constraint violation of any iterate [scaled constraint units]
+        when the solve tracked it (:meth:`CodesignNLP.screen` does), else NaN.
     """
 
     success: bool
@@ -397,6 +400,7 @@ class CodesignResult:
     solve_time: float
     objective: float
     verification: Verification
+    least_violation: float = math.nan
 
     point = _through("point", "GraspPoint: the grasp, with ``tau_star`` set.")
     dims = _through("dims", "Design dimensions [m].")

@@ -25,10 +25,10 @@ import numpy as np
 from codesign._util import frozen
 from codesign.errors import ArgumentError
 from codesign.nlp import (
-    STATUS_INFEASIBLE,
     CodesignNLP,
     CodesignResult,
     SolvePolicy,
+    screen_is_final,
     screen_rejection,
     solve_with_policy,
 )
@@ -41,6 +41,8 @@ from codesign.scenario import (
 )
 
 __all__ = ["FORCE_CHUNK", "chunked_force_stage", "rank_grasps", "solve_from"]
+
+_DEFAULT_POLICY = SolvePolicy()  # its screen rule (confirm_below) for the policy-less path
 
 
 def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
@@ -96,7 +98,7 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
             found = nlp.screen(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a])
             if count is not None:
                 count["solves"] += 1
-            if found.status == STATUS_INFEASIBLE:
+            if screen_is_final(found, _DEFAULT_POLICY):
                 result = screen_rejection(found)
         if result is None:
             result = nlp.solve(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a], staged=staged)

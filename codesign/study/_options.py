@@ -408,7 +408,8 @@ class SolverSpec:
     ``casadi.nlpsol(..., "ipopt", options)``.
 
     The bare keys ``attempts``, ``retry_on``, ``screen``, ``screen_iter``,
-    ``screen_union``, ``stall_window``, ``stall_factor`` and ``extend_to`` set how each
+    ``confirm_below``, ``confirm_iter``, ``screen_union``, ``stall_window``,
+    ``stall_factor`` and ``extend_to`` set how each
     (combination, cell) pair is solved (:class:`codesign.nlp.SolvePolicy`; the
     fields below); ``jit`` compiles the NLPs (below). Every other key is an
     ``nlpsol`` option.
@@ -442,6 +443,13 @@ class SolverSpec:
     pair it finds infeasible as ``Screen_Infeasible``."""
     screen_iter: int = 100
     """IPOPT iterations of the screen, in [1, 100000] (one that runs out is inconclusive)."""
+    confirm_below: float = 0.03
+    """A screen's local infeasibility is final only when its least constraint violation
+    exceeds this, ≥ 0 [scaled constraint units]; a nearer rejection is decided by a full
+    solve of ``confirm_iter`` iterations (:attr:`codesign.nlp.SolvePolicy.confirm_below`)."""
+    confirm_iter: int = 60
+    """IPOPT iterations of that deciding full solve, in [1, 100000] (extended while
+    promising, like any attempt)."""
     screen_union: bool = False
     """Screen each combination once over the box of all the cells its pads reach before
     screening cell by cell: infeasible there, it is ``Screen_Infeasible`` in every cell.
@@ -458,8 +466,9 @@ class SolverSpec:
     (0 = never; :attr:`codesign.nlp.SolvePolicy.extend_to`). Going on changes no iterate, so
     the policy finds every pair the reference (one attempt of ``extend_to`` iterations, no
     screen, no stall rule) finds unless a solve stops being promising on the way (or the
-    screen rejects the pair): measured on the demo study at 12, 16, 24 and 32 samples, none
-    is lost; at 48 samples the screen rejects 2 of the reference's 250."""
+    screen rejects the pair): measured on the demo study at 12, 16, 24, 32 and 48 samples
+    and on every shipped synthesis study at its test size, none is lost
+    (``python -m benchmarks policy --reference``)."""
     jit: bool = False
     """Evaluate the co-design NLPs as compiled C, compiled once per machine and NLP
     structure and cached on disk (``$CODESIGN_CACHE_DIR``, else ``~/.cache/codesign``;
@@ -508,6 +517,9 @@ class SolverSpec:
         put("retry_on", tuple(retry))
         put("screen", _boolean("solver.screen", self.screen))
         put("screen_iter", _integer("solver.screen_iter", self.screen_iter, 1, maximum=100_000))
+        put("confirm_below", _nonnegative("solver.confirm_below", self.confirm_below, "-"))
+        put("confirm_iter", _integer("solver.confirm_iter", self.confirm_iter, 1,
+                                     maximum=100_000))  # fmt: skip
         put("screen_union", _boolean("solver.screen_union", self.screen_union))
         put("stall_window", _integer("solver.stall_window", self.stall_window, 0,
                                      maximum=100_000))  # fmt: skip
@@ -525,8 +537,8 @@ class SolverSpec:
                 raise InvalidStudyKey("solver.jit", True, str(exc)) from None
 
 
-POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "screen_union", "stall_window",
-               "stall_factor", "extend_to", "jit")  # fmt: skip
+POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "confirm_below", "confirm_iter",
+               "screen_union", "stall_window", "stall_factor", "extend_to", "jit")  # fmt: skip
 """``[solver]`` keys of codesign's own — the attempt policy (:class:`codesign.nlp.SolvePolicy`)
 and ``jit`` — not ``nlpsol``'s."""
 

@@ -46,8 +46,9 @@ Conventions
   names (out of iterations, stalled) earn another attempt
   (:func:`codesign.nlp.solve_with_policy`). Against one attempt of 3000 iterations
   (``python -m benchmarks policy --reference``) the demo study at 12–32 samples
-  loses no feasible pair, at 48 samples the geometry screen rejects 2 of 250, for
-  ~20x fewer iterations.
+  at 12–48 samples loses no feasible pair (a screen rejection near feasible is
+  decided by a short full solve), for 14–19x fewer IPOPT iterations (56 and 69
+  per pair at 16 and 48 samples, against 1044 and 966).
 - The refinement is the optimum of a lexicographic objective (:func:`refine`,
   :data:`REFINE_OBJECTIVE`): the worst-case margin up to 0.999,
   then the least squeeze and a tie-break toward the nominal dimensions and

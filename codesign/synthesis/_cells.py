@@ -20,10 +20,10 @@ import numpy as np
 from codesign._util import frozen
 from codesign.model import GraspModel
 from codesign.nlp import (
-    STATUS_INFEASIBLE,
     CodesignNLP,
     GraspProblem,
     build_nlp,
+    screen_is_final,
     screen_rejection,
     solve_with_policy,
 )
@@ -126,7 +126,7 @@ def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _Unio
     lo, hi = lower[reached].min(axis=0), upper[reached].max(axis=0)
     screen = nlp.screen(replace(comb, dn=found.dn[0]), lo, hi, dims0=found.dims[0],
                         q_g0=found.q_g[0], max_iter=policy.screen_iter)  # fmt: skip
-    if screen.status == STATUS_INFEASIBLE:
+    if screen_is_final(screen, policy):
         result = screen_rejection(screen, " over the union of the reached cells")
         return _UnionScreen(True, result, ())
     cells = ()
