@@ -50,7 +50,9 @@ class PlanOutcome:
     text : str
         One paragraph per object (what ``codesign plan`` prints).
     designs : tuple of str
-        The design ids of the best grasps stored.
+        The design ids of the best grasps stored (``design0``, ``design1``, … in object
+        order, as `codesign run` names its designs; each design's ``scenario`` names its
+        object).
     wall_time : float
         Seconds [s].
     """
@@ -120,7 +122,7 @@ def _plan(study, path: Path, stop) -> PlanOutcome:
                     sim = simulator.run(res.point)
                 except (RuntimeError, ValueError):  # recorded as no simulation, not fatal
                     sim = None
-                design = scen.name
+                design = f"design{len(designs)}"  # the ids `codesign run` uses too
                 writer.write_design(design, res, model, sim, scenario=scen.name,
                                     combination=plan.best.combination)  # fmt: skip
                 designs.append(design)
