@@ -19,7 +19,7 @@ import numpy as np
 
 from codesign.errors import ModelError
 
-__all__ = ["cross", "frozen", "perp", "positive", "rotation", "rotation_sx", "vector"]
+__all__ = ["counted", "cross", "frozen", "perp", "positive", "rotation", "rotation_sx", "vector"]
 
 
 def frozen(value: Any, dtype: Any = float) -> np.ndarray:
@@ -86,3 +86,8 @@ def cross(a: Any, b: Any) -> Any:
 def perp(v: Any) -> Any:
     """``Ĵ v``: the planar vector rotated by +90° (CasADi)."""
     return ca.vertcat(-v[1], v[0])
+
+
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """``"1 pair"``, ``"2 pairs"``: a count with its noun in the right number."""
+    return f"{n} {noun if n == 1 else (plural or noun + 's')}"

@@ -50,6 +50,7 @@ from typing import TYPE_CHECKING
 
 import codesign
 from codesign._signals import StopOnSignals, active, stopping
+from codesign._util import counted
 from codesign.errors import CodesignError, RunInterrupted
 
 if TYPE_CHECKING:  # imported when a verb needs it: signals are handled from main's start
@@ -252,8 +253,9 @@ def _run(args: argparse.Namespace) -> int:
                             force_resume=args.force_resume,
                             progress=None if args.quiet else bars, output=args.output)  # fmt: skip
     if not args.quiet:
-        print(_printable(f"{Path(outcome.path).resolve()}: {len(outcome.designs)} design(s) "
-                         f"{', '.join(outcome.designs)}; {outcome.n_units} work units"
+        designs, pairs = counted(len(outcome.designs), "design"), counted(outcome.n_pairs, "pair")
+        print(_printable(f"{Path(outcome.path).resolve()}: {designs} {', '.join(outcome.designs)}; "
+                         f"{pairs} in {counted(outcome.n_units, 'work unit')}"
                          f" ({outcome.n_resumed} resumed) in {outcome.wall_time:.1f} s"
                          + (f"; {outcome.message}" if outcome.message else "")))  # fmt: skip
     return EXIT_OK if outcome.success else EXIT_INFEASIBLE
@@ -321,8 +323,9 @@ def _plan(args: argparse.Namespace) -> int:
     outcome = plan_study(s, output=args.output)
     if not args.quiet:
         print("\n".join(_printable(line) for line in str(outcome.text).splitlines()))
-        print(_printable(f"{Path(outcome.path).resolve()}: {len(outcome.designs)} grasp(s) "
-                         f"stored in {outcome.wall_time:.1f} s"))  # fmt: skip
+        grasps = counted(len(outcome.designs), "grasp")
+        print(_printable(f"{Path(outcome.path).resolve()}: {grasps} stored in "
+                         f"{outcome.wall_time:.1f} s"))  # fmt: skip
     return EXIT_OK if outcome.success else EXIT_INFEASIBLE
 
 

@@ -131,6 +131,11 @@ def test_show_names_the_study_its_status_and_every_design(run, capsys):
         for n in d.gain_names:
             assert re.search(rf"{n} = \S+ N\S*/(rad|m)\b", one), (n, one)
         assert "decay rate" in one and "1/s" in one, one
+        # pads are numbered from 1, as in the CSV's pad1, pad2 and the figures
+        k = len(d.contacts.f_n)
+        assert all(f"pad {i}: f_n = " in one for i in range(1, k + 1)) and "pad 0" not in one
+    # run and plan name their designs alike, so `--design design0` works on every file
+    assert all(re.fullmatch(r"design\d+", i) for i in _designs(path)), list(_designs(path))
 
 
 @pytest.mark.slow

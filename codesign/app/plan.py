@@ -26,6 +26,7 @@ import numpy as np
 
 from codesign import results as results_io
 from codesign._signals import stopping
+from codesign._util import counted
 from codesign.app.compose import plan_options, synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, section_through
 from codesign.errors import StudyError
@@ -158,8 +159,9 @@ def _paragraph(name: str, plan, model) -> str:
         for i, (j, v) in enumerate(zip(model.topology.joints, res.q_g, strict=True))
     )
     return (
-        f"{name}: best grasp at boundary fractions s = ({where}), total force "
-        f"{best.total_force:.4g} N^2, criterion margin {res.margin:.4g}, decay rate "
-        f"{res.decay_rate:.4g} 1/s; {plan.n_solves} NLP solves, {len(plan.ranking)} stable "
-        f"grasps ranked\n  gains: {gains}\n  joints: {joints}"
+        f"{name}: best grasp at boundary fractions s = ({where}), Σ|F|² = "
+        f"{best.total_force:.4g} N², criterion margin {res.margin:.4g}, decay rate "
+        f"{res.decay_rate:.4g} 1/s; {counted(plan.n_solves, 'NLP solve')}, "
+        f"{counted(len(plan.ranking), 'stable grasp')} ranked\n  gains: {gains}\n"
+        f"  joints: {joints}"
     )

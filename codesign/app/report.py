@@ -299,7 +299,7 @@ def _designs_section(res, checks, complete: bool) -> str:
         parts.append(_p("These designs have no controller gains."))
     parts.append(_p("Criterion margin: the dimensionless margin of the sufficient stability "
                     "criterion (> 0: certified). Decay rate: −max Re λ(A) of the linearised "
-                    "grasp (> 0: asymptotically stable). Combination and cell: the work unit "
+                    "grasp (> 0: asymptotically stable). Combination and cell: the pair "
                     "the design was refined from.", cls="note"))  # fmt: skip
     return _section("designs", "Designs", "\n".join(parts))
 
@@ -358,7 +358,7 @@ def _feasibility_section(res) -> str:
     feas = res.feasibility
     combos = res.combinations
     if feas is None or not feas.tables:
-        body = _p("No feasibility stage was started: there are no work units.", cls="empty")
+        body = _p("No feasibility stage was started: there are no pairs.", cls="empty")
         if combos:
             rows = [[n, _int(len(c.indices)), _int(np.sum(c.preselected)),
                      _int(np.sum(c.force_feasible))] for n, c in combos.items()]  # fmt: skip
@@ -366,7 +366,7 @@ def _feasibility_section(res) -> str:
         return _section("feasibility", "Feasibility", body)
     n_cells = feas.n_cells
     headers = ["object", "combinations × cells", "preselected", "force-feasible",
-               "work units stored", "feasible", "certified", _head("NLP solve time, total", "s"),
+               "pairs stored", "feasible", "certified", _head("NLP solve time, total", "s"),
                "solver status of the stored units"]  # fmt: skip
     rows = []
     for name, t in feas.tables.items():
@@ -384,7 +384,8 @@ def _feasibility_section(res) -> str:
             _status_counts(np.asarray(t.status)[done]),
         ])  # fmt: skip
     body = _table(headers, rows)
-    body += _p("A work unit is one (combination, dimension cell) pair: one co-design NLP. "
+    body += _p("A pair is one (combination, dimension cell): one co-design NLP. A work unit "
+               "is the batch of pairs one worker solves and the file stores at once. "
                "Preselected and force-feasible count combinations.", cls="note")  # fmt: skip
     body += _cells_table(feas)
     return _section("feasibility", "Feasibility", body)
@@ -659,7 +660,7 @@ def _header(path: Path, res, n_designs: int) -> str:
         parts.append(
             f"<div class=banner role=alert>Incomplete results: the status of this file is "
             f"“{_e(status)}” — {_e(what)}. Every table and figure below shows only what the "
-            "file stored so far; missing work units are not counted as infeasible.</div>"
+            "file stored so far; missing pairs are not counted as infeasible.</div>"
         )
     feas = res.feasibility
     units = "–"
@@ -671,7 +672,7 @@ def _header(path: Path, res, n_designs: int) -> str:
         ("results file", path.name),
         ("objects", ", ".join(res.objects) or "–"),
         ("designs", str(n_designs)),
-        ("work units", units),
+        ("(combination, cell) pairs", units),
         ("maps", str(len(res.maps) + len(res.regions))),
         ("written by", f"codesign {res.version} (git {res.git_hash}), file format "
                        f"{res.format_version}"),

@@ -95,10 +95,14 @@ class RunOutcome:
     designs : tuple of str
         Ids of the designs stored.
     n_units : int
-        Work units of the run; ``n_resumed`` of them were read back from the file.
+        Work units of the run (the batches of pairs a worker solves and the file stores
+        at once); ``n_resumed`` of them were read back from the file.
     n_resumed : int
     wall_time : float
         Seconds [s].
+    n_pairs : int
+        (combination, dimension cell) pairs that reached the NLP stage (one co-design
+        NLP each), as the progress bar counts them.
     """
 
     path: Path
@@ -108,6 +112,7 @@ class RunOutcome:
     n_units: int
     n_resumed: int
     wall_time: float
+    n_pairs: int = 0
 
 
 def run_study(
@@ -231,7 +236,8 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
             )  # fmt: skip
             writer.complete()
     return RunOutcome(path, bool(result.success and designs), result.message, designs,
-                      counts["units"], counts["resumed"], time.perf_counter() - start)  # fmt: skip
+                      counts["units"], counts["resumed"], time.perf_counter() - start,
+                      result.n_solves)  # fmt: skip
 
 
 @contextlib.contextmanager

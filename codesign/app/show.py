@@ -170,6 +170,28 @@ def _units(res, d):
             ["m", "m", "rad", *joints], study.control)  # fmt: skip
 
 
+NOISE = 1e-12
+"""Relative size [-] below which a shown value is rounding noise of its scale, shown as 0."""
+
+
+def _denoised(values, scale=None) -> np.ndarray:
+    """``values`` with entries within :data:`NOISE` of ``scale`` (default: their largest
+    magnitude) set to 0, for display: ``1.1e-20 m`` beside ``0.6 m`` is a rounded 0."""
+    v = np.asarray(values, dtype=float)
+    ref = np.nanmax(np.abs(v), initial=0.0) if scale is None else abs(float(scale))
+    return np.where(np.abs(v) <= NOISE * ref, 0.0, v)
+
+
+def _gains_shown(gains, units) -> np.ndarray:
+    """The gains for display, each denoised against the gains of its own unit."""
+    g, units = np.asarray(gains, dtype=float), np.asarray(units, dtype=object)
+    out = g.copy()
+    for unit in set(units.tolist()):
+        same = units == unit
+        out[same] = _denoised(g[same])
+    return out
+
+
 def _certificate(d, control) -> str:
     """How the design is certified, in the words of its stability mode."""
     if control.stability == "exact":
@@ -178,10 +200,12 @@ def _certificate(d, control) -> str:
             f"{d.decay_rate:.4g} 1/s >= sigma_min = {control.sigma_min:.4g} 1/s"
         )
     verdict = "certified" if d.certified else "NOT certified"
+    alpha, gamma = _denoised([d.alpha, d.gamma])  # 1/s²: rounding noise of their scale is 0
+    beta, delta = _denoised([d.beta, d.delta])  # 1/s
     return (
         f"{verdict} by the criterion α β² − β γ δ − γ² > 0: margin m = {d.margin:.4g} "
-        f"(>= margin_min {control.margin_min:.3g}); α = {d.alpha:.4g} 1/s², β = "
-        f"{d.beta:.4g} 1/s, γ = {d.gamma:.4g} 1/s², δ = {d.delta:.4g} 1/s"
+        f"(>= margin_min {control.margin_min:.3g}); α = {alpha:.4g} 1/s², β = "
+        f"{beta:.4g} 1/s, γ = {gamma:.4g} 1/s², δ = {delta:.4g} 1/s"
     )
 
 
@@ -196,15 +220,15 @@ def design_summary(path, design_id: str) -> str:
         lines = [f"{design_id} of {f.study_name!r}{obj} ({d.status}): "
                  f"{'verified' if d.success else 'NOT verified'}"]  # fmt: skip
         lines.append("  dimensions: " + ", ".join(
-            f"{n} = {v:.4g} {u}" for n, v, u in zip(d.dimension_names, d.dims, dim_units,
-                                                   strict=True)))  # fmt: skip
+            f"{n} = {v:.4g} {u}" for n, v, u in zip(d.dimension_names, _denoised(d.dims),
+                                                   dim_units, strict=True)))  # fmt: skip
         if len(d.gains):
             lines.append("  gains: " + ", ".join(
-                f"{n} = {v:.4g} {u}" for n, v, u in zip(d.gain_names, d.gains, gain_u,
-                                                       strict=True)))  # fmt: skip
+                f"{n} = {v:.4g} {u}" for n, v, u in zip(d.gain_names, _gains_shown(d.gains, gain_u),
+                                                       gain_u, strict=True)))  # fmt: skip
         lines.append("  configuration q*: " + ", ".join(
-            f"{n} = {v:.5g} {u}" for n, v, u in zip(d.coordinate_names, d.q, q_units,
-                                                   strict=True)))  # fmt: skip
+            f"{n} = {v:.5g} {u}" for n, v, u in zip(d.coordinate_names, _denoised(d.q),
+                                                   q_units, strict=True)))  # fmt: skip
         lines.append("  " + _certificate(d, control))
         lines.append(f"  eigenvalues: decay rate −max Re λ = {d.decay_rate:.4g} 1/s "
                      f"({len(d.eigenvalues)} eigenvalues of the state matrix)")  # fmt: skip
@@ -213,8 +237,10 @@ def design_summary(path, design_id: str) -> str:
             lines.append(f"  grasp quality: force closure {closure}, Ferrari–Canny ε = "
                          f"{d.epsilon:.4g} (per unit total normal force)")  # fmt: skip
         c = d.contacts
+        scale = np.nanmax(np.abs(np.concatenate([c.f_n, c.f_t])), initial=0.0)
+        f_n, f_t = _denoised(c.f_n, scale), _denoised(c.f_t, scale)
         for i in range(len(c.f_n)):
-            lines.append(f"  contact {i}: f_n = {c.f_n[i]:.4g} N, f_t = {c.f_t[i]:.4g} N, "
+            lines.append(f"  pad {i + 1}: f_n = {f_n[i]:.4g} N, f_t = {f_t[i]:.4g} N, "
                          f"overlap δn = {c.dn[i] * 1e3:.4g} mm")  # fmt: skip
         if d.simulation is not None:
             s = d.simulation

@@ -308,7 +308,7 @@ def reach_screen(reach: ChainReach, scenario, boundary, outline, idx, lo, hi, dn
     # one message per (sample, pad) that misses: rows take theirs by index, no per-row format
     words = np.full((n, k), "", dtype=object)
     for j, i in zip(*np.nonzero(~(res_t <= tol)), strict=True):
-        words[j, i] = (f"pad {i} misses sample {j} by {res_t[j, i] * 1e3:.3g} mm (closest "
+        words[j, i] = (f"pad {i + 1} misses sample {j} by {res_t[j, i] * 1e3:.3g} mm (closest "
                        "placement of its chain)")  # fmt: skip
     rows = np.flatnonzero(unreachable)
     message[rows] = words[idx[rows, worst[rows]], worst[rows]]
