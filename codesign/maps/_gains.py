@@ -204,7 +204,7 @@ def affine_gains(model, point) -> AffineGains:
     n, m = model.n, ctrl.n_gains
     Kp_basis, Kd_basis = np.zeros((m, n, n)), np.zeros((m, n, n))
     for j in range(m):
-        kp_c, kd_c = ctrl.matrices(np.eye(m)[j], model.S)
+        kp_c, kd_c = ctrl.matrices(np.eye(m)[j])
         Kp_basis[j, 3:, 3:], Kd_basis[j, 3:, 3:] = kp_c, kd_c
     return AffineGains(
         D=lin.D,

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from codesign._util import frozen
+from codesign._util import frozen, rotation_sx
 from codesign.errors import ModelError
 from codesign.model import GraspPoint
 from codesign.nlp._compiled import compiled_oracle, nlp_function
@@ -167,8 +167,7 @@ class CodesignNLP:
         )
 
         q_star = ca.vertcat(pose, q_g)
-        c, s = ca.cos(pose[2]), ca.sin(pose[2])
-        rot = ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
+        rot = rotation_sx(pose[2])
         geo = {"points": points, "normals": normals, "curvature": contact.curvature}
         fk = model.kinematics.forward(q_g=q_g, dims=dims)
         state = model.contact_state(
@@ -258,7 +257,6 @@ class CodesignNLP:
             J = ca.sumsqr(gains_hat)
 
         x_own = ca.vertcat(dims, q_g, gains_hat, dn_hat, slopes, contact.x)
-        self._n_own = x_own.numel()
         sizes = np.cumsum([0, nd, n_g, ng, k, k, contact.x.numel(), block.x.numel()])
         self.layout = VariableLayout(
             *(slice(int(a), int(b)) for a, b in itertools.pairwise(sizes)),

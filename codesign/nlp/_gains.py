@@ -96,7 +96,7 @@ class GainsNLP:
         gains_hat = ca.SX.sym("gains_hat", model.controller.n_gains)  # gains / bound [-]
         # ---- parameters: the grasp linearised with zero gains ----
         D, Kp0, Kd0 = (ca.SX.sym(name, n, n) for name in ("D", "Kp0", "Kd0"))
-        kp_c, kd_c = model.controller.matrices(gains_hat * self._scale, model.S)
+        kp_c, kd_c = model.controller.matrices(gains_hat * self._scale)
         pad = ca.SX.zeros(3, 3)
         Kp = Kp0 + ca.diagcat(pad, kp_c) if n_g else Kp0
         Kd = Kd0 + ca.diagcat(pad, kd_c) if n_g else Kd0
@@ -143,7 +143,7 @@ class GainsNLP:
             lo, hi = np.where(mask, fixed, lo), np.where(mask, fixed, hi)
         g0 = 0.5 * (lo + hi) if gains0 is None else np.asarray(gains0, float) / self._scale
         g0 = np.clip(g0, lo, hi)
-        kp_c, kd_c = self.model.controller.matrices(g0 * self._scale, self.model.S)
+        kp_c, kd_c = self.model.controller.matrices(g0 * self._scale)
         n_g = self.model.n_g
         Kp_init, Kd_init = np.array(Kp0, dtype=float), np.array(Kd0, dtype=float)
         if n_g:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from codesign._util import positive
+from codesign._util import positive, rotation
 from codesign.errors import ModelError
 from codesign.objects._numerics import _FLAT_TOL, KINDS, _shaped
 
@@ -168,8 +168,7 @@ class Boundary:
             raise ModelError(f"Boundary.in_world: pose must be 3 finite numbers, got {pose!r}")
         if o.shape != (2,) or not np.all(np.isfinite(o)):
             raise ModelError(f"Boundary.in_world: origin must be 2 finite numbers, got {origin!r}")
-        c, s = math.cos(q[2]), math.sin(q[2])
-        rot = np.array([[c, -s], [s, c]])
+        rot = rotation(q[2])
         return Boundary(
             self.s,
             (self.points - o) @ rot.T + q[:2],

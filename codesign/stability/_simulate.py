@@ -15,6 +15,12 @@ with the contact law switched as the contacts really behave:
   (elastic–perfectly-plastic tangential spring);
 - **control**: PD + feed-forward exactly as in :mod:`codesign.model`.
 
+The contact kinematics, the generalised force of each contact force and the
+applied force (loads, gravity, the controller's torque) are the model package's
+(:func:`~codesign.model.contact_kinematics`,
+:func:`~codesign.model.contact_generalized_force`,
+:func:`~codesign.model.applied_force`): one copy of the physics.
+
 The tangential elastic displacement of each contact is a state ``s_i`` whose
 rate, while sticking, is the relative tangential velocity of the pad-fixed and
 object-fixed material points at the contact, ``t_iᵀ(v_Y − v_X)`` — the time
@@ -68,9 +74,16 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from codesign._util import cross, perp
+from codesign._util import perp
 from codesign.errors import ModelError
-from codesign.model import GraspModel, GraspPoint
+from codesign.model import (
+    GraspModel,
+    GraspPoint,
+    applied_force,
+    contact_generalized_force,
+    contact_kinematics,
+    grasp_symbols,
+)
 
 __all__ = [
     "MAX_STEPS",
@@ -250,17 +263,13 @@ class Simulator:
         m = self.model
         law = m.contact_law
         n, k = m.n, m.k
-        q, qd, s = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("s", k)
-        q_star = ca.SX.sym("q_star", n)
-        dims = ca.SX.sym("dims", len(m.topology.dimensions))
-        gains = ca.SX.sym("gains", m.controller.n_gains)
-        tau_star = ca.SX.sym("tau_star", m.n_g)
-        points, normals = ca.SX.sym("points", 2, k), ca.SX.sym("normals", 2, k)
-        curvature = ca.SX.sym("curvature", k)
-        wrench, gravity = ca.SX.sym("wrench", 3), ca.SX.sym("gravity", 2)
-        mass, inertia = ca.SX.sym("mass"), ca.SX.sym("inertia")
+        sym = grasp_symbols(m)
+        q, qd, s = sym["q"], sym["qd"], ca.SX.sym("s", k)
+        q_star, dims, gains, tau_star = sym["q_star"], sym["dims"], sym["gains"], sym["tau_star"]
+        points, normals, curvature = sym["points"], sym["normals"], sym["curvature"]
+        wrench, gravity, mass, inertia = sym["wrench"], sym["gravity"], sym["mass"], sym["inertia"]
 
-        geo = m.contact_kinematics(q, dims, points, normals, curvature)
+        geo = contact_kinematics(m.kinematics, q, dims, points, normals, curvature)
         dn_dot = ca.jtimes(geo.dn, q, qd)
         Q = ca.SX.zeros(n)
         s_dot, slipping = [], []
@@ -287,15 +296,11 @@ class Simulator:
             f_t = ca.fmin(ca.fmax(f_t_trial, -cap), cap)
             slipping.append(ca.if_else(ca.logic_and(in_contact, slip), 1, 0))
             s_dot.append(ca.if_else(ca.logic_and(in_contact, slip), 0, v_t))
-            F = f_n * n_i + f_t * t_i
-            Q = Q + ca.vertcat(F, cross(x_i - q[:2], F), -geo.pad_jacobians[i].T @ F)
+            _, q_i = contact_generalized_force(q, f_n, f_t, n_i, x_i, geo.pad_jacobians[i])
+            Q = Q + q_i
 
-        kp_c, kd_c = m.controller.matrices(gains, m.S)
-        tau = tau_star
-        if m.n_g:
-            tau = tau - kp_c @ (q[3:] - q_star[3:]) - kd_c @ qd[3:]
-        tau = tau + m.kinematics.gravity_force(q_g=q[3:], dims=dims, gravity=gravity)["tau_g"]
-        Q = Q + ca.vertcat(wrench[:2] + mass * gravity, wrench[2], tau)
+        tau = m.controller.torque(gains, q[3:], qd[3:], q_star[3:], tau_star)
+        Q = Q + applied_force(m.kinematics, q, dims, wrench, gravity, mass, joint_torque=tau)
 
         D = m.mass_matrix(q=q, dims=dims, mass=mass, inertia=inertia)["D"]
         # Coriolis and centrifugal terms C(q, q') q' from the mass matrix

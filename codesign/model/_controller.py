@@ -2,7 +2,8 @@
 :mod:`codesign.model`).
 
 MODEL.md §5: the controller's structures (``scalar``, ``diagonal``, ``full``),
-its gains vector, their bounds, and what each gain is, read from its name.
+its gains vector, their bounds, what each gain is, read from its name, and the
+joint torque it applies (with the topology's own skew matrix ``S``).
 
 Import convention::
 
@@ -14,7 +15,7 @@ Import convention::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -104,10 +105,14 @@ class Controller:
     structure : {"scalar", "diagonal", "full"}
     n_joints : int
         Number of gripper joints n_g.
+    S : array_like, shape (n_g, n_g), optional
+        Skew matrix of the topology (``Topology.S``), used by ``scalar``; None: no
+        skew matrix (then :meth:`matrices` needs one passed).
     """
 
     structure: str
     n_joints: int
+    S: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         if self.structure not in CONTROLLER_STRUCTURES:
@@ -117,6 +122,10 @@ class Controller:
             )
         if self.n_joints < 0:
             raise ModelError(f"Controller: n_joints must be >= 0, got {self.n_joints}")
+        if self.S is not None:
+            S = np.array(self.S, dtype=float).reshape(self.n_joints, self.n_joints)
+            S.flags.writeable = False
+            object.__setattr__(self, "S", S)
 
     @property
     def gain_names(self) -> tuple[str, ...]:
@@ -182,16 +191,20 @@ class Controller:
             upper.append(hi)
         return np.array(lower, dtype=float), np.array(upper, dtype=float)
 
-    def matrices(self, gains, S):
+    def matrices(self, gains, S=None):
         """Controller matrices ``(Kp_c, Kd_c)`` from a gains vector (CasADi or numpy).
 
         Parameters
         ----------
         gains : casadi.SX, casadi.MX or array_like, shape (n_gains,)
-        S : array_like, shape (n_g, n_g)
-            Skew matrix of the topology (used by ``scalar``).
+        S : array_like, shape (n_g, n_g), optional
+            Skew matrix used by ``scalar``; None: the controller's own :attr:`S`.
         """
         n = self.n_joints
+        if S is None:
+            S = self.S
+        if S is None and self.structure == "scalar" and n:
+            raise ModelError("Controller: a scalar controller needs the topology's skew matrix S")
         symbolic = isinstance(gains, ca.SX | ca.MX)
         g = gains if symbolic else ca.DM(np.asarray(gains, dtype=float).reshape(-1, 1))
         if g.numel() != self.n_gains:
@@ -210,6 +223,23 @@ class Controller:
         if symbolic:
             return kp, kd
         return np.array(ca.DM(kp)), np.array(ca.DM(kd))
+
+    def torque(self, gains, q_g, qd_g, q_g_star, tau_star):
+        """Joint torque ``τ_ctrl = τ* − Kp_c (q_g − q_g*) − Kd_c q_g'`` (CasADi).
+
+        Parameters
+        ----------
+        gains : casadi.SX, shape (n_gains,)
+        q_g, qd_g, q_g_star : casadi.SX, shape (n_g,)
+            Joint positions, velocities and their equilibrium values [rad or m, /s].
+        tau_star : casadi.SX, shape (n_g,)
+            Feed-forward joint torques [N·m or N].
+        """
+        kp_c, kd_c = self.matrices(gains)
+        tau = tau_star
+        if self.n_joints:
+            tau = tau - kp_c @ (q_g - q_g_star) - kd_c @ qd_g
+        return tau
 
     @staticmethod
     def _sym_plus_skew(g, n):
