@@ -35,7 +35,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from codesign import _selftest
+from codesign._runtime import selftest as _selftest
 from codesign.parallel import available_cores, make_executor
 
 __all__ = ["ChainResult", "ChainSolver", "build_chain_solver", "main", "solve_chain"]

@@ -22,7 +22,7 @@ import time
 from dataclasses import replace
 
 import codesign as cds
-from codesign import _selftest
+from codesign._runtime import selftest as _selftest
 from codesign.app.compose import synthesis_spec
 from codesign.app.maps import search_bounds
 from codesign.parallel import make_executor

@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import io
 import math
 import signal
 import sys
@@ -49,7 +48,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import codesign
-from codesign._signals import StopOnSignals, active, stopping
+from codesign._runtime.capture import captured
+from codesign._runtime.signals import StopOnSignals, active, stopping
 from codesign.errors import CodesignError, RunInterrupted
 
 if TYPE_CHECKING:  # imported when a verb needs it: signals are handled from main's start
@@ -600,14 +600,13 @@ def _silenced(quiet: bool) -> Iterator[None]:
     if not quiet:
         yield
         return
-    sink = io.StringIO()
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+    with captured():
         yield
 
 
 WRITING_VERBS = ("run", "plan", "map")
 """Verbs that write results files: SIGINT and SIGTERM stop them at a safe point
-(:mod:`codesign._signals`), from :func:`main`'s start on; the other verbs keep the
+(:mod:`codesign._runtime.signals`), from :func:`main`'s start on; the other verbs keep the
 default handlers (Ctrl-C interrupts them at once)."""
 
 _REBUILDING_VERBS = ("simulate", "map", "plot", "report")
@@ -643,7 +642,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Notes
     -----
-    SIGINT and SIGTERM are handled from the first line on (:mod:`codesign._signals`):
+    SIGINT and SIGTERM are handled from the first line on (:mod:`codesign._runtime.signals`):
     for :data:`WRITING_VERBS` a signal is a stop at the verb's next safe point (one
     line, 128 + signal, the file untouched or resumable); the other verbs get the
     default handlers back once the arguments are parsed. With ``argv`` None (the

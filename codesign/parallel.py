@@ -68,7 +68,7 @@ request and closes the results journals it inherited, so the journal's lock
 stays the parent's alone (:mod:`codesign.results`).
 
 **Memory allocator.** Before the first unit of every process (this one for
-the serial executor, each pool or Dask worker) :func:`codesign._malloc.tune`
+the serial executor, each pool or Dask worker) :func:`codesign._runtime.malloc.tune`
 sets glibc's malloc thresholds so that IPOPT's and MUMPS's work arrays are
 reused from the heap instead of mapped anew in every solve. This matters most
 on Dask: its nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which
@@ -112,7 +112,8 @@ from collections.abc import Callable, Iterable
 from typing import Any
 from urllib.parse import urlsplit
 
-from codesign import _interrupt, _malloc
+from codesign._runtime import interrupt as _interrupt
+from codesign._runtime import malloc as _malloc
 from codesign.errors import ArgumentError, RunInterrupted
 
 __all__ = [

@@ -19,8 +19,9 @@ import pytest
 from matplotlib.image import imread
 from test_seed000 import CELL_HI, CELL_LO, _whole_arm
 
-from codesign import _interrupt, results
-from codesign._signals import StopOnSignals
+from codesign import results
+from codesign._runtime import interrupt as _interrupt
+from codesign._runtime.signals import StopOnSignals
 from codesign.app import figures, stored
 from codesign.app import maps as app_maps
 from codesign.errors import ModelError, RunInterrupted

@@ -18,8 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from codesign import _interrupt, study
-from codesign._signals import StopOnSignals
+from codesign import study
+from codesign._runtime import interrupt as _interrupt
+from codesign._runtime.signals import StopOnSignals
 from codesign.app import plan_study
 from codesign.errors import RunInterrupted
 

@@ -37,7 +37,8 @@ import test_results as T
 from test_app_run import TINY, _assert_same, _tables
 from test_results_explore import _RegionStub
 
-from codesign import _selftest, results
+from codesign import results
+from codesign._runtime import selftest as _selftest
 from codesign.cli import main
 from codesign.errors import ResultsError, RunInterrupted
 from codesign.parallel import ProcessExecutor, SerialExecutor
@@ -416,7 +417,8 @@ def test_workers_forked_while_a_journal_is_open_leave_its_lock_to_the_writer(tmp
     child = (
         "import json, sys\n"
         "from codesign.errors import ResultsError\n"
-        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
+        "from codesign._runtime import selftest as _selftest\n"
+        "from codesign.parallel import ProcessExecutor\n"
         "from codesign.results import _storage as S\n"
         "path = sys.argv[1]\n"
         "journal = S.Journal.acquire(path)\n"
@@ -439,7 +441,8 @@ def test_workers_forked_while_a_journal_is_open_leave_its_lock_to_the_writer(tmp
 def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
     child = (
         "import json, os, signal, time\n"
-        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
+        "from codesign._runtime import selftest as _selftest\n"
+        "from codesign.parallel import ProcessExecutor\n"
         "got = []\n"
         "signal.signal(signal.SIGINT, lambda *_: got.append(1))\n"
         "with ProcessExecutor(2) as ex:\n"
@@ -459,7 +462,8 @@ def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
 def test_sigkill_of_a_pool_owner_leaves_no_worker_or_open_pipe(tmp_path):
     tag = uuid.uuid4().hex
     child = (
-        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
+        "from codesign._runtime import selftest as _selftest\n"
+        "from codesign.parallel import ProcessExecutor\n"
         "with ProcessExecutor(2) as ex:\n"
         "    ex.map_units(_selftest.sleep, [0.1, 0.1])\n"
         "    print('started', flush=True)\n"
@@ -631,9 +635,9 @@ def test_a_stop_request_inside_ipopts_loop_drops_the_unit_and_resumes_identical(
     tiny_reference, tmp_path, monkeypatch
 ):
     # the request arrives at IPOPT's second iteration of the run's first solve, as a
-    # signal handler would make it (codesign._signals): the solve must stop there, not
+    # signal handler would make it (codesign._runtime.signals): the solve must stop there, not
     # finish its unit, so the file holds no unit at all
-    from codesign import _interrupt
+    from codesign._runtime import interrupt as _interrupt
     from codesign.app import run_study
     from codesign.nlp import IterationGuard
     from codesign.study import load

@@ -1,4 +1,4 @@
-"""Tests of codesign._malloc: a study's processes keep IPOPT-sized work arrays on the heap.
+"""Tests of codesign._runtime.malloc: a study's processes keep IPOPT-sized work arrays on the heap.
 
 The claim is checked by what glibc itself reports, not by the code's own flags:
 whether a 4 MiB array allocated a second time is an ``mmap``-ed block
@@ -17,7 +17,8 @@ import sys
 
 import pytest
 
-from codesign import _malloc, _selftest
+from codesign._runtime import malloc as _malloc
+from codesign._runtime import selftest as _selftest
 from codesign.parallel import ProcessExecutor
 
 pytestmark = pytest.mark.skipif(
@@ -28,7 +29,8 @@ DASK_NANNY = {"MALLOC_TRIM_THRESHOLD_": "65536"}
 
 _PROBE = """
 import json
-from codesign import _malloc, _selftest
+from codesign._runtime import malloc as _malloc
+from codesign._runtime import selftest as _selftest
 before, _ = _selftest.mapped(None, 4)
 tuned = _malloc.tune()
 after, _ = _selftest.mapped(None, 4)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from problems import whole_arm_ellipse
 
-from codesign import _interrupt
+from codesign._runtime import interrupt as _interrupt
 from codesign.errors import ModelError, RunInterrupted
 from codesign.nlp import (
     STATUS_ITERATION_LIMIT,

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from problems import assert_within_limits, whole_arm_ellipse
 
-from codesign import _interrupt
+from codesign._runtime import interrupt as _interrupt
 from codesign.errors import ModelError, RunInterrupted
 from codesign.nlp import (
     NLPOptions,

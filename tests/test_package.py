@@ -36,9 +36,14 @@ def test_every_error_of_the_family_is_a_value_error_for_stdlib_callers():
 
 
 def _imports(path: Path):
+    """``(module, names)`` of every import of codesign in ``path``, also inside functions."""
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("codesign"):
             yield node.module, [a.name for a in node.names]
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.startswith("codesign"):
+                    yield alias.name, []
 
 
 def test_no_module_raises_a_bare_value_error_on_purpose():
@@ -58,6 +63,20 @@ def test_only_the_results_package_uses_h5py():
     assert users and all(u.startswith("results/") for u in users), users
 
 
+SHARED_PRIVATE = ("_runtime", "_util")
+"""The top-level private modules every floor may import: helpers and the process's runtime."""
+
+
+def test_the_top_level_private_modules_are_the_shared_homes_only():
+    found = sorted(
+        p.name.removesuffix(".py")
+        for p in PACKAGE.iterdir()
+        if p.name.startswith("_") and not p.name.startswith("__")
+        and (p.suffix == ".py" or (p / "__init__.py").exists())
+    )  # fmt: skip
+    assert found == sorted(SHARED_PRIVATE)
+
+
 def test_no_package_imports_another_packages_private_names():
     bad = []
     for path in PACKAGE.rglob("*.py"):
@@ -66,14 +85,86 @@ def test_no_package_imports_another_packages_private_names():
         for module, names in _imports(path):
             parts = module.split(".")
             other = parts[1] if len(parts) > 1 else ""
-            if other in (own, "_util", "errors", ""):
+            if other == "":  # from codesign import x: a top-level private module is a name
+                private = any(
+                    n.startswith("_") and not n.startswith("__") and n not in SHARED_PRIVATE
+                    for n in names
+                )
+            elif other in (own, "errors", *SHARED_PRIVATE):
                 continue
-            private = any(p.startswith("_") for p in parts[2:]) or any(
-                n.startswith("_") for n in names
-            )
+            else:
+                private = (
+                    other.startswith("_")
+                    or any(p.startswith("_") for p in parts[2:])
+                    or any(n.startswith("_") for n in names)
+                )
             if private:
                 bad.append(f"{rel}: from {module} import {', '.join(names)}")
     assert not bad, bad
+
+
+def test_the_layering_check_sees_a_top_level_private_import(tmp_path):
+    probe = tmp_path / "probe.py"
+    probe.write_text("from codesign import _signals\nimport codesign._controller\n")
+    seen = list(_imports(probe))
+    assert seen == [("codesign", ["_signals"]), ("codesign._controller", [])]
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """Module → the codesign modules it imports (at the top or inside functions)."""
+    modules = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
+    graph = {}
+    for name, path in modules.items():
+        edges = set()
+        for module, names in _imports(path):
+            for target in [f"{module}.{n}" for n in names] or [module]:
+                while target not in modules and "." in target:
+                    target = target.rsplit(".", 1)[0]
+                edges.add(target)
+        graph[name] = edges - {name}
+    return graph
+
+
+def _circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, found = {}, {}, [], []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while component[-1:] != [v]:
+                component.append(stack.pop())
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_circle_among_the_packages_modules():
+    graph = _import_graph()
+    assert "codesign.app.stored" in graph["codesign.app.show"]  # the walk sees lazy imports
+    assert _circles(graph) == []
+
+
+def test_the_circle_search_finds_a_circle():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert _circles(graph) == [["a", "b", "c"]]
 
 
 LOWER = ("contact", "kinematics", "objects", "model", "stability", "forces", "nlp", "scenario",

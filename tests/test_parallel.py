@@ -4,7 +4,7 @@ The work units solve min_x (x − p)² + x⁴ with an IPOPT ``nlpsol`` built onc
 worker process by ``setup``; the answer is checked against the real root of the
 stationarity cubic 2x³ + x − p = 0 (numpy.roots), and every executor must return
 bit-identical results in unit order. The toy functions live in
-``codesign._selftest`` so that any worker can import them,
+``codesign._runtime.selftest`` so that any worker can import them,
 whatever pytest's import mode; one test checks separately that a function from a
 module the parent put on ``sys.path`` also runs on spawned workers.
 
@@ -25,7 +25,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from codesign import _selftest
+from codesign._runtime import selftest as _selftest
 from codesign.errors import RunInterrupted
 from codesign.parallel import (
     START_METHODS,
@@ -178,7 +178,8 @@ def test_pool_workers_see_the_parent_sys_path(pool):
 _START_PROBE = textwrap.dedent(
     """
     import json, os, signal, threading
-    from codesign import _interrupt, _selftest
+    from codesign._runtime import interrupt as _interrupt
+    from codesign._runtime import selftest as _selftest
     from codesign.parallel import ProcessExecutor, process_state
 
     def probe(state, unit):

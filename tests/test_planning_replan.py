@@ -17,7 +17,7 @@ import pytest
 from problems import assert_within_limits
 
 import gripper_topologies
-from codesign import _interrupt
+from codesign._runtime import interrupt as _interrupt
 from codesign.contact import rubber_like
 from codesign.errors import ModelError, RunInterrupted
 from codesign.model import GraspModel

@@ -1,4 +1,4 @@
-"""codesign._signals: SIGINT and SIGTERM become a stop request, checked at safe points.
+"""codesign._runtime.signals: SIGINT and SIGTERM become a stop request, checked at safe points.
 
 Real signals are sent to this process (the first one) and to a small child (the
 second one, which ends the process at once). The command line's use of the
@@ -21,8 +21,8 @@ from pathlib import Path
 
 import pytest
 
-from codesign import _interrupt
-from codesign._signals import StopOnSignals, active, stopping
+from codesign._runtime import interrupt as _interrupt
+from codesign._runtime.signals import StopOnSignals, active, stopping
 from codesign.errors import RunInterrupted
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,7 +65,7 @@ def test_a_nested_stopping_keeps_a_request_made_before_it_and_a_new_handler_clea
 def test_a_second_signal_ends_the_process_at_once_with_one_line():
     child = (
         "import os, signal, time\n"
-        "from codesign._signals import StopOnSignals\n"
+        "from codesign._runtime.signals import StopOnSignals\n"
         "with StopOnSignals('run', 'x.h5 is resumable with --resume'):\n"
         "    os.kill(os.getpid(), signal.SIGINT)\n"
         "    time.sleep(0.05)\n"

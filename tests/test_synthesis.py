@@ -254,7 +254,7 @@ def test_refinement_on_a_pool_tries_combinations_in_parallel_with_the_serial_out
 
 
 def test_a_stop_request_ends_the_refinement_inside_its_ipopt_solve(study, monkeypatch):
-    from codesign import _interrupt
+    from codesign._runtime import interrupt as _interrupt
     from codesign.errors import RunInterrupted
     from codesign.nlp import IterationGuard
     from codesign.synthesis import refine

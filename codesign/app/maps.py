@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from codesign import results as cres
-from codesign._signals import stopping
+from codesign._runtime.signals import stopping
 from codesign.app.compose import gain_bounds, solve_policy, synthesis_spec
 from codesign.app.stored import design_point, load_study
 from codesign.errors import ModelError, ResultsError

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from codesign import results as results_io
-from codesign._signals import stopping
+from codesign._runtime.signals import stopping
 from codesign.app.compose import plan_options, synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, section_through
 from codesign.errors import StudyError
@@ -76,7 +76,7 @@ def plan_study(study, *, output: Path | None = None) -> PlanOutcome:
     StudyError
         If the results file exists.
     codesign.errors.RunInterrupted
-        SIGINT or SIGTERM stopped it (:mod:`codesign._signals`): before the file
+        SIGINT or SIGTERM stopped it (:mod:`codesign._runtime.signals`): before the file
         was created, or between objects, plans and maps (the file's status is
         then ``interrupted``).
     """

@@ -22,7 +22,7 @@ Progress is reported in stages, each counted once: ``solve`` ((combination,
 cell) pairs), ``refine``, ``simulate`` and ``maps`` (designs and maps done).
 
 **Signals.** While a run is in progress (in the main thread), SIGINT and SIGTERM
-do not kill it (:mod:`codesign._signals`; the ``codesign`` command line installs
+do not kill it (:mod:`codesign._runtime.signals`; the ``codesign`` command line installs
 the handlers at its start, so a signal while the study loads stops it too,
 before the file is touched; called from Python, :func:`run_study` installs them
 for the run): the first one asks it to stop at once — serially inside the
@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import io
 import itertools
 import time
 import tomllib
@@ -55,7 +54,8 @@ from pathlib import Path
 import numpy as np
 
 from codesign import results as results_io
-from codesign._signals import stopping
+from codesign._runtime.capture import captured
+from codesign._runtime.signals import stopping
 from codesign.app.compose import synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, search_bounds
 from codesign.errors import RunInterrupted, StudyError
@@ -237,13 +237,13 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
 @contextlib.contextmanager
 def _captured(writer):
     """Send what the solvers print in this process to the results file's ``/log``."""
-    buffer = io.StringIO()
+    out = None
     try:
-        with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+        with captured() as out:
             yield
     finally:
-        if buffer.getvalue():
-            writer.append_log(buffer.getvalue())
+        if out is not None and out.text:
+            writer.append_log(out.text)
 
 
 def _changed_keys(stored: str, current: str) -> list[str]:

@@ -19,42 +19,10 @@ import types
 import numpy as np
 
 from codesign import results as results_io
+from codesign.app._text import printable
 from codesign.errors import ResultsError
 
 __all__ = ["design_summary", "printable", "simulation_report", "summary"]
-
-
-def printable(text: object) -> str:
-    """``text`` with every non-printable character escaped, safe to print to a terminal.
-
-    Control characters (ESC of ANSI sequences, CR, LF, BEL, backspace, the C1
-    controls), format characters (bidirectional overrides, zero-width marks) and
-    line separators become ``\\xNN``/``\\uNNNN`` escapes, so a string read from
-    a file can neither move the cursor, recolour the terminal nor forge lines.
-    Everything :meth:`str.isprintable` accepts (letters, ``·``, ``³``, ``α``, the
-    space) is kept.
-
-    Parameters
-    ----------
-    text : object
-        Converted with :class:`str` first.
-
-    Returns
-    -------
-    str
-        One line.
-    """
-    s = str(text)
-    if s.isprintable():
-        return s
-    return "".join(c if c.isprintable() else _escaped(c) for c in s)
-
-
-def _escaped(c: str) -> str:
-    code = ord(c)
-    if code < 0x100:
-        return f"\\x{code:02x}"
-    return f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
 
 
 def _lines(lines) -> str:

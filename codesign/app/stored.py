@@ -37,7 +37,7 @@ import numpy as np
 import gripper_topologies
 from codesign import results as cres
 from codesign import study as cstudy
-from codesign.app.show import printable
+from codesign.app._text import printable
 from codesign.errors import ResultsError, VerificationError
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
 from codesign.stability import Simulator

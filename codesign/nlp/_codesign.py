@@ -419,7 +419,7 @@ class CodesignNLP:
         Raises
         ------
         codesign.errors.RunInterrupted
-            A stop was requested (:mod:`codesign._interrupt`) during the solve.
+            A stop was requested (:mod:`codesign._runtime.interrupt`) during the solve.
         """
         lo, hi = self._cell(dims_lower, dims_upper)
         inputs = self.solver_inputs(comb, lo, hi, dims0=dims0, q_g0=q_g0, gains0=gains0,
@@ -535,7 +535,7 @@ class CodesignNLP:
 
         ``max_iter`` limits this call's iterations (below IPOPT's own ``max_iter``);
         ``stall`` is a :class:`SolvePolicy` whose stall rule applies. A stop request
-        (:mod:`codesign._interrupt`) ends the solve inside IPOPT's loop and raises
+        (:mod:`codesign._runtime.interrupt`) ends the solve inside IPOPT's loop and raises
         :class:`~codesign.errors.RunInterrupted`: a truncated solve is never a result.
         """
         if stall is None:

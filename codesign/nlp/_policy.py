@@ -6,7 +6,7 @@ that fail. :class:`SolvePolicy` says how many starts a (combination, cell) pair
 gets, how many iterations each, which outcomes earn another start, whether a
 cheap geometry screen runs first, and when a solve counts as stalled.
 :class:`IterationGuard` is the IPOPT iteration callback that enforces the
-per-attempt limits, the stall rule and a stop request (:mod:`codesign._interrupt`)
+per-attempt limits, the stall rule and a stop request (:mod:`codesign._runtime.interrupt`)
 inside IPOPT's loop.
 
 Import convention::
@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from codesign import _interrupt
+from codesign._runtime import interrupt as _interrupt
 from codesign.errors import ModelError, RunInterrupted
 
 __all__ = [
@@ -292,7 +292,7 @@ def raise_on_stop_request() -> None:
     """Raise :class:`~codesign.errors.RunInterrupted` if a stop was requested.
 
     Called after an IPOPT solve whose :class:`IterationGuard` may have ended it on
-    a request (:mod:`codesign._interrupt`): a truncated solve is never a result.
+    a request (:mod:`codesign._runtime.interrupt`): a truncated solve is never a result.
     """
     if _interrupt.requested():
         signum = _interrupt.signal_number() or signal.SIGINT

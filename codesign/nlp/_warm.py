@@ -23,7 +23,7 @@ re-verification from the model (the criterion certified after rounding, every
 limit), not by the last digits of the optimum. On the whole-arm benchmark a 0.1 N
 load step then takes 2 iterations instead of 6 and a 0.1 mm pose step 4 instead of
 5, with Σ|F|² within 2.3e-7 N² of the 1e-8 solve and the same grasp as a cold plan.
-Without the callback a stop request (:mod:`codesign._interrupt`) cannot end a warm
+Without the callback a stop request (:mod:`codesign._runtime.interrupt`) cannot end a warm
 solve inside IPOPT's loop; it is checked before and right after the solve instead,
 which raises :class:`~codesign.errors.RunInterrupted` (a solve that saw a request is
 never a result). The cold :meth:`WarmSolver.solve` is the NLP's own solver, callback

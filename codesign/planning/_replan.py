@@ -182,7 +182,7 @@ class Replanner:
         ModelError
             If nothing was planned before (call :meth:`plan` first).
         codesign.errors.RunInterrupted
-            A stop was requested (:mod:`codesign._interrupt`) before or during the
+            A stop was requested (:mod:`codesign._runtime.interrupt`) before or during the
             re-plan; :attr:`state` is left as it was. The warm solve has no
             iteration callback (:class:`~codesign.nlp.WarmSolver`): a request
             that arrives during it is seen right after it, a few ms later.

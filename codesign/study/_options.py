@@ -8,9 +8,7 @@ Import convention::
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import io
 import json
 import math
 import os
@@ -18,12 +16,12 @@ import re
 import signal
 import subprocess
 import sys
-import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from codesign._runtime.capture import captured
 from codesign.model import CONTROLLER_STRUCTURES
 from codesign.study._bounds import MAX_RESOLUTION, MAX_SAMPLES
 from codesign.study._checks import (
@@ -215,50 +213,22 @@ class SearchSpec:
         put(self, "seed", _integer(f"{k}.seed", self.seed, 0, maximum=2**32 - 1))
 
 
-@contextlib.contextmanager
-def _captured_output() -> Iterator[list[str]]:
-    """Capture what a solver prints, through Python's streams and the C file descriptors.
-
-    CasADi sends IPOPT's messages to ``sys.stdout``; other native code writes to the
-    descriptors 1 and 2 directly. Yields a list filled with the printed lines on exit.
-    """
-    lines: list[str] = []
-    text = io.StringIO()
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        try:
-            saved = [os.dup(1), os.dup(2)]
-        except OSError:  # no file descriptors to redirect
-            saved = []
-        try:
-            with contextlib.redirect_stdout(text), contextlib.redirect_stderr(text):
-                for fd in (1, 2)[: len(saved)]:
-                    os.dup2(tmp.fileno(), fd)
-                yield lines
-        finally:
-            for fd, old in zip((1, 2), saved, strict=False):
-                os.dup2(old, fd)
-                os.close(old)
-            tmp.seek(0)
-            lines += tmp.read().decode(errors="replace").splitlines()
-            lines += text.getvalue().splitlines()
-
-
 def _probe_nlpsol(options: dict[str, Any]) -> str | None:
     """Build a one-variable IPOPT solver with ``options``; the error text, or None if accepted."""
     import casadi as ca
 
     x = ca.SX.sym("x")
-    with _captured_output() as printed:
+    with captured(descriptors=True) as printed:
         try:
             ca.nlpsol("study_check", "ipopt", {"x": x, "f": x**2}, options)
             return None
         except RuntimeError as exc:
             error = str(exc).strip().splitlines()[-1]
     error = re.sub(r"^.*?\.cpp:\d+: ", "", error)
-    for line in printed:  # IPOPT explains a bad setting on stdout
+    for line in printed.lines:  # IPOPT explains a bad setting on stdout
         if line.startswith("Setting: "):
             error = line.removeprefix("Setting: ").replace(" Check the option documentation.", "")
-            ranges = [s.strip() for s in printed if re.match(r"^\s*\S+ <=? \(.*\) <=? ", s)]
+            ranges = [s.strip() for s in printed.lines if re.match(r"^\s*\S+ <=? \(.*\) <=? ", s)]
             error += f" (valid: {ranges[0]}, default in parentheses)" if ranges else ""
             break
     return error

@@ -9,14 +9,13 @@ Import convention::
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from codesign._runtime.capture import captured
 from codesign._util import frozen
 from codesign.model import GraspModel
 from codesign.nlp import (
@@ -217,10 +216,9 @@ class UnitOutput:
 
 def unit_task(solvers: _Solvers, unit: SynthesisUnit) -> UnitOutput:
     """Executor entry point: :func:`solve_unit` with the worker's cached solvers."""
-    buffer = io.StringIO()
-    with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+    with captured() as out:
         records = solve_unit(solvers.nlp, unit)
-    return UnitOutput(records, buffer.getvalue())
+    return UnitOutput(records, out.text)
 
 
 def run_unit(spec: SynthesisSpec, unit: SynthesisUnit) -> list[CellRecord]:

@@ -20,11 +20,10 @@ Import convention::
 
 from __future__ import annotations
 
-import contextlib
-import io
 from dataclasses import dataclass
 from typing import Any
 
+from codesign._runtime.capture import captured
 from codesign.maps import framed_section
 from codesign.model import GraspPoint
 
@@ -107,8 +106,8 @@ def design_unit(solvers, unit: SimulationUnit | MapUnit) -> DesignOutput:
         A simulation that raises ``RuntimeError`` or ``ValueError`` is recorded,
         not fatal; a map that raises propagates (as a failed unit).
     """
-    buffer, value, error = io.StringIO(), None, ""
-    with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+    value, error = None, ""
+    with captured() as out:
         if isinstance(unit, SimulationUnit):
             try:
                 value = solvers.simulator.run(unit.point)
@@ -118,4 +117,4 @@ def design_unit(solvers, unit: SimulationUnit | MapUnit) -> DesignOutput:
             value = framed_section(solvers.model, unit.point, unit.axes, frame=unit.frame,
                                    resolution=unit.resolution, span=unit.span,
                                    search=unit.search)  # fmt: skip
-    return DesignOutput(value, error, buffer.getvalue())
+    return DesignOutput(value, error, out.text)

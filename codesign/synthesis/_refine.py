@@ -9,8 +9,6 @@ Import convention::
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 import sys
 import time
@@ -19,6 +17,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from codesign._runtime.capture import captured
 from codesign._util import frozen
 from codesign.nlp import IterationGuard, Verification, raise_on_stop_request, verify
 from codesign.scenario import (
@@ -548,8 +547,7 @@ def trial_unit(solvers, trial: _Trial) -> _TrialOutput:
     (:func:`_attempt`, the kept sharing mode only).
     """
     spec, cand, dims, lo, hi = trial.spec, trial.candidate, trial.dims, trial.lo, trial.hi
-    buffer = io.StringIO()
-    with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+    with captured() as out:
         place = _placed(spec, solvers, cand[2], dims, lo, hi)
         new = result = None
         if place is not None:
@@ -557,7 +555,7 @@ def trial_unit(solvers, trial: _Trial) -> _TrialOutput:
                    dict(cand[3], dims0=place.dims[0], q_g0=place.q_g[0]))  # fmt: skip
             columns = zip(*[c[1:] for c in [*trial.kept, new]], strict=True)
             result = _attempt(spec, solvers, *columns, lo, hi, modes=[trial.share])
-    return _TrialOutput(new, result, buffer.getvalue())
+    return _TrialOutput(new, result, out.text)
 
 
 def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = None,

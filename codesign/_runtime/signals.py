@@ -7,7 +7,7 @@ verbs get the default handlers back. :func:`codesign.app.run_study` and
 :func:`codesign.app.plan_study` use the installed one (:func:`stopping`) or, called
 from Python, install their own for the run.
 
-The first signal only records a stop request (:func:`codesign._interrupt.request`,
+The first signal only records a stop request (:func:`codesign._runtime.interrupt.request`,
 polled by IPOPT's iteration callback, and :meth:`StopOnSignals.check`, called at
 the safe points of the verbs): a handler never raises, since it also runs inside
 CasADi's interrupt check, where an exception would end a solve early and be
@@ -26,7 +26,7 @@ still gives one line and exit 128 + signal).
 
 Import convention::
 
-    from codesign._signals import StopOnSignals, stopping
+    from codesign._runtime.signals import StopOnSignals, stopping
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ import signal
 import threading
 from collections.abc import Iterator
 
-from codesign import _interrupt
+from codesign._runtime import interrupt as _interrupt
 from codesign.errors import RunInterrupted
 
 __all__ = ["StopOnSignals", "active", "stopping"]

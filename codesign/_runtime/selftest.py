@@ -1,4 +1,4 @@
-"""Self-test work units of :mod:`codesign.parallel` and :mod:`codesign._malloc` (tests and
+"""Self-test work units of :mod:`codesign.parallel` and :mod:`codesign._runtime.malloc` (tests and
 benchmarks use them).
 
 They live in the package, not in a test module, so that any worker that can
@@ -6,7 +6,7 @@ import codesign can run them: spawned pool workers, ``LocalCluster`` workers
 and remote Dask workers alike, whatever pytest's import mode. They also
 smoke-test a real cluster::
 
-    from codesign import _selftest
+    from codesign._runtime import selftest as _selftest
     from codesign.parallel import make_executor
 
     with make_executor(scheduler="tcp://HOST:8786") as executor:
@@ -112,7 +112,7 @@ def mapped(state: Any, megabytes: int) -> tuple[bool, int]:
 
     Allocates and frees the array twice and reports the second allocation, as a
     solve's work arrays are allocated again in every solve: a process that keeps
-    freed work arrays on its heap (:mod:`codesign._malloc`, or glibc's default
+    freed work arrays on its heap (:mod:`codesign._runtime.malloc`, or glibc's default
     dynamic threshold once it has grown) returns False, one started with Dask's
     ``MALLOC_TRIM_THRESHOLD_`` True. Needs glibc >= 2.33 (``mallinfo2``).
     """
