@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import re
 import select
@@ -15,6 +14,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from harness import compare
 
 from codesign import results as results_io
 from codesign import study
@@ -54,15 +54,6 @@ WHOLE_ARM = Path(__file__).resolve().parents[1] / "studies" / "whole_arm_ellipse
 SMALL_WHOLE_ARM = ("search.samples=4", "gripper.dimensions.link1_length.cells=1",
                    "maps.resolution=7", "search.refine_per_object=1")  # fmt: skip
 """The demo study cut to seconds: one cell, 4 samples; still a design and its 4 maps."""
-
-
-def _compare_results():
-    spec = importlib.util.spec_from_file_location(
-        "codesign_compare_results", Path(__file__).resolve().parents[1] / "benchmarks"
-        / "compare_results.py")  # fmt: skip
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.compare
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +158,6 @@ def test_serial_process_pool_and_dask_give_identical_results(tiny_run, tmp_path)
         dask = tmp_path / "dask.h5"
         run_study(s, scheduler=cluster, output=dask)
     _assert_same(_tables(tiny_run), _tables(dask))
-    compare = _compare_results()
     assert compare(tiny_run, pool) == [] and compare(tiny_run, dask) == []  # the whole files
 
 
@@ -182,7 +172,7 @@ def test_simulations_and_maps_on_a_pool_write_the_same_file_as_serially(tmp_path
         assert sorted(f.maps) == ["design0_kpas_kdas", "design0_kpas_kdas_stable",
                                   "design0_kps_kds", "design0_kps_kds_stable"]  # fmt: skip
         assert f.designs["design0"].simulation is not None
-    assert _compare_results()(paths[1], paths[2]) == []  # every dataset and attribute
+    assert compare(paths[1], paths[2]) == []  # every dataset and attribute
 
 
 def test_region_map_of_a_design_contains_its_own_grasp(tiny_run, tmp_path):

@@ -1,10 +1,11 @@
 """Crash safety: a results file survives any death of its writer and resumes identically.
 
 Deaths are injected deterministically (the fault-injection hooks of
-``benchmarks/bench_kills.py``: the child process dies with ``os._exit`` right
-after the n-th write call of codesign — h5py writes, attributes, groups,
-flushes, and the ``os.write``/``fsync``/``replace``/``link``/``unlink`` of the
-writer's own commits and journal — or half-way through an ``os.write``), and
+``tests/harness.py``, shared with ``benchmarks/bench_kills.py``: the child
+process dies with ``os._exit`` right after the n-th write call of codesign —
+h5py writes, attributes, groups, flushes, and the ``os.write``/``fsync``/
+``replace``/``link``/``unlink`` of the writer's own commits and journal — or
+half-way through an ``os.write``), and
 real SIGKILL, SIGTERM and SIGINT are sent to real runs. Every killed file is
 resumed and compared with an uninterrupted one: the synthetic writer run of
 ``tests/test_results.py`` file against file, and the tiny study's feasibility
@@ -20,7 +21,6 @@ Import convention::
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import signal
@@ -31,6 +31,7 @@ import uuid
 from pathlib import Path
 
 import h5py
+import harness as H
 import numpy as np
 import pytest
 import test_results as T
@@ -48,18 +49,6 @@ from codesign.results import _storage as S
 ROOT = Path(__file__).resolve().parents[1]
 TESTS = ROOT / "tests"
 
-
-def _load_harness():
-    spec = importlib.util.spec_from_file_location(
-        "codesign_bench_kills", ROOT / "benchmarks" / "bench_kills.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-H = _load_harness()
 
 # the synthetic writer run of tests/test_results.py, in a child with the hooks;
 # argv: the file, and "eager" to commit at every change instead of every 10 s
