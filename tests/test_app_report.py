@@ -361,9 +361,46 @@ def test_gains_and_maps_are_reported_with_their_units(arm_report):
     assert "<td>best_kps_kds</td><td>best</td><td>kps [N·m/rad], kds [N·m·s/rad]</td>" in text
     assert 'class="badge ok">verified</span>' in text
     alts = [a["alt"] for t, a in _tags(text) if t == "img"]
-    assert alts == ["stability map: best_kps_kds", "design best: the grasp to scale",
-                    "design best: criterion margin and exact decay rate along kpas",
-                    "grasp regions: ellipse", "coverage: ellipse"]  # fmt: skip
+    assert alts[0].startswith("design best: kpas = ") and "N·m/rad" in alts[0]
+    assert alts[1].startswith("design best: criterion margin m = ")
+    assert alts[2:] == ["design best: criterion and exact decay rate along kpas",
+                        "ellipse: feasible grasps in the best cell; link1_length ∈ [0.45, 0.625] m",
+                        "coverage: ellipse"]  # fmt: skip
+
+
+def _plot_titles(results: Path, out: Path, monkeypatch) -> dict[str, list[str]]:
+    """The texts each figure of ``codesign plot`` shows as a title, read off the figure."""
+    from matplotlib.figure import Figure
+
+    from codesign.app import write_figures
+
+    titles: dict[str, list[str]] = {}
+    save = Figure.savefig
+
+    def recording(fig, fname, *args, **kwargs):
+        texts = [fig._suptitle.get_text()] if fig._suptitle is not None else []
+        texts += [ax.get_title() for ax in fig.axes]
+        titles[Path(fname).stem] = ["; ".join(t.splitlines()) for t in texts if t]
+        return save(fig, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", recording)
+    write_figures(results, out, formats=("png",))
+    return titles
+
+
+@pytest.mark.parametrize("report", ["tiny_report", "arm_report"])
+def test_the_reports_figures_are_codesign_plots_figures_captioned_with_their_titles(
+    report, request, tmp_path, monkeypatch
+):
+    page = request.getfixturevalue(report)
+    (results,) = [p for p in page.parent.glob("*.h5")]
+    titles = _plot_titles(results, tmp_path, monkeypatch)
+    alts = [a["alt"] for t, a in _tags(page.read_text(encoding="utf-8")) if t == "img"]
+    groups = ("map", "design", "regions", "coverage")  # the report's sections, in order
+    stems = [s for g in groups for s in titles if s.split("_", 1)[0] == g]
+    assert len(alts) == len(stems) == len(titles) > 0
+    for alt, stem in zip(alts, stems, strict=True):
+        assert alt in titles[stem], (stem, alt, titles[stem])
 
 
 @needs_chromium
@@ -465,7 +502,8 @@ def test_a_design_that_no_longer_rebuilds_is_reported_failed_and_the_other_figur
     assert "Kp rebuilt from the file differs from the stored Kp" in text
     assert "The figures of the designs could not be drawn" in text
     alts = [a["alt"] for t, a in _tags(text) if t == "img"]
-    assert alts == ["grasp regions: ellipse", "coverage: ellipse"]
+    assert [a.split(";")[0] for a in alts] == ["ellipse: feasible grasps in the best cell",
+                                               "coverage: ellipse"]  # fmt: skip
     assert "decay rate from the stored D, Kp, Kd" in text  # still recomputed from the matrices
 
 

@@ -29,7 +29,7 @@ from codesign import plots
 from codesign import results as cres
 from codesign.app.maps import design_grasp
 from codesign.app.stored import _design_point, load_study
-from codesign.errors import ModelError, ResultsError
+from codesign.errors import CodesignError, ModelError, ResultsError
 from codesign.maps import (
     EdgeDistance,
     FramedRanges,
@@ -42,8 +42,9 @@ from codesign.maps import (
 )
 from codesign.model import is_antisymmetric
 
-__all__ = ["HEADLINE", "CellCoverage", "cell_coverage", "gain_map_from_view", "map_colour",
-           "publish_headline", "sweep_values", "write_figures"]  # fmt: skip
+__all__ = ["HEADLINE", "CellCoverage", "FigureItem", "cell_coverage", "draw_figures",
+           "figure_items", "gain_map_from_view", "map_colour", "publish_headline", "sweep_values",
+           "write_figures"]  # fmt: skip
 
 HEADLINE = (
     "design_design0_grasp.png",
@@ -345,7 +346,7 @@ def _coverage_figure(cov: CellCoverage, title: str) -> Figure | None:
     return fig
 
 
-def _regions_figure(res, feasibility, scenario: str) -> Figure | None:
+def _regions_figure(res, feasibility, scenario: str) -> tuple[Figure, str] | None:
     combos = res.combinations.get(scenario)
     table = feasibility.tables[scenario]
     if combos is None or combos.indices.ndim != 2 or combos.indices.shape[1] != 2:
@@ -364,7 +365,7 @@ def _regions_figure(res, feasibility, scenario: str) -> Figure | None:
              if res.designs[d].scenario == scenario and (own := design_grasp(res, d))]  # fmt: skip
     fig = plots.plot_regions(obj.s, obj.s, mask, labels=("s₁: pad 1", "s₂: pad 2"), marks=marks)
     parts = [
-        f"{d} ∈ [{lo:.3g}, {hi:.3g}] {u}"
+        f"{d} ∈ [{lo:.3g}, {hi:.3g}] {plots.unit_text(u)}"
         for d, u, n, lo, hi in zip(
             cov.dimension_names,
             cov.dimension_units,
@@ -376,9 +377,211 @@ def _regions_figure(res, feasibility, scenario: str) -> Figure | None:
         if n > 1
     ]  # fmt: skip (only the dimensions that tell the cells apart)
     lines = [", ".join(parts[i : i + 2]) for i in range(0, len(parts), 2)] or ["the only cell"]
-    fig.suptitle("\n".join([f"{scenario}: feasible grasps in the best cell", *lines]),
-                 fontsize="medium")  # fmt: skip
-    return fig
+    title = "\n".join([f"{scenario}: feasible grasps in the best cell", *lines])
+    fig.suptitle(title, fontsize="medium")
+    return fig, title
+
+
+@dataclass(frozen=True)
+class FigureItem:
+    """One figure of the list :func:`write_figures` and the report draw.
+
+    Attributes
+    ----------
+    stem : str
+        File name without the format's suffix (``map_<map>``, ``design_<id>_grasp``, …).
+    what : str
+        What it shows, for a message when it cannot be drawn.
+    draw : callable
+        ``draw() -> (Figure, title) | None``: the figure with its title (the report's
+        caption), or None when there is nothing to draw.
+    """
+
+    stem: str
+    what: str
+    draw: object
+
+
+def _titled(fig: Figure, title: str, *, axes: bool = False) -> tuple[Figure, str]:
+    """``fig`` with ``title`` on its first axes (``axes``) or as its suptitle."""
+    if axes:
+        fig.axes[0].set_title(title, fontsize="medium")
+    else:
+        fig.suptitle(title, fontsize="medium")
+    return fig, title
+
+
+def _map_item(name: str, view) -> FigureItem:
+    def draw():
+        gmap = gain_map_from_view(view)
+        fixed = ", ".join(f"{n} = {v:.4g} {plots.unit_text(u)}" for n, v, u in gmap.fixed_gains)
+        where = f"design {view.design}" if view.design else name
+        title = f"{where}: {fixed}" if fixed else where
+        fig = plots.plot_gain_section(gmap, show_robustness=len(gmap.robustness) == 2,
+                                      title=title, colour=map_colour(view))  # fmt: skip
+        return fig, title
+
+    return FigureItem(f"map_{_safe(name)}", f"map {name}", draw)
+
+
+def _region_map_item(res, name: str, view) -> FigureItem:
+    def draw():
+        design = name.removesuffix("_regions")
+        own = design_grasp(res, design) if design in res.designs else None
+        marks = [(*own, f"{design}'s grasp")] if own else []
+        fig = plots.plot_regions(view.s1, view.s2, view.feasible, marks=marks)
+        return _titled(fig, f"grasp regions: {name}", axes=True)
+
+    return FigureItem(f"regions_{_safe(name)}", f"region map {name}", draw)
+
+
+def _design_items(res, did: str, d, built) -> list[FigureItem]:
+    """The grasp, the simulation and the gain sweep of one design (``built()``: its model)."""
+
+    def grasp():
+        model, point, shape = built()
+        title = (f"design {did}: criterion margin m = {d.margin:.4g}, decay rate σ = "
+                 f"{d.decay_rate:.3g} 1/s")  # fmt: skip
+        return _titled(plots.plot_grasp(model, point, shape), title, axes=True)
+
+    def simulation():
+        sim = d.simulation
+        if sim is None or len(sim.t) < 2:
+            return None
+        model, _, _ = built()
+        units = ["m", "m", "rad", *("rad" if j.kind == "revolute" else "m"
+                                    for j in model.topology.joints)]  # fmt: skip
+        names = [f"{n} [{u}]" for n, u in zip(d.coordinate_names, units, strict=True)]
+        lam = np.asarray(d.eigenvalues)
+        lam = lam[np.argmax(lam.real)] if lam.size else 0j  # the least-damped mode
+        note = sim.reason if sim.verdict == "inconclusive" else ""
+        fig = plots.plot_simulation(
+            sim.t, np.asarray(sim.q) - np.asarray(d.q), names, sim.rate,
+            sim.predicted_rate, sim.verdict, note=note,
+            period=2 * np.pi / abs(lam.imag) if lam.imag else None,
+        )  # fmt: skip
+        return _titled(fig, f"design {did}: nonlinear simulation from a perturbed equilibrium")
+
+    items = [FigureItem(f"design_{_safe(did)}_grasp", f"design {did}'s grasp", grasp),
+             FigureItem(f"design_{_safe(did)}_simulation", f"design {did}'s simulation",
+                        simulation)]  # fmt: skip
+    model, _, _ = built()
+    if model.controller.n_gains:
+        gain = _sweep_gain(model.controller.gain_names)
+
+        def gain_sweep():
+            model, point, _ = built()
+            aff = affine_gains(model, point)
+            fig = plots.plot_sweep(sweep(aff, None, gain, sweep_values(aff, None, gain)))
+            return _titled(fig, f"design {did}: criterion and exact decay rate along {gain}")
+
+        items.append(FigureItem(f"design_{_safe(did)}_sweep_{gain}",
+                                f"design {did}'s sweep along {gain}", gain_sweep))  # fmt: skip
+    return items
+
+
+def _coverage_item(feas, scenario: str | None) -> FigureItem:
+    title = f"coverage: {scenario}" if scenario else "coverage: all objects"
+
+    def draw():
+        fig = _coverage_figure(cell_coverage(feas, scenario), title)
+        return None if fig is None else (fig, title)
+
+    stem = f"coverage_{_safe(scenario)}" if scenario else "coverage_all_objects"
+    return FigureItem(stem, f"coverage of {scenario or 'all objects'}", draw)
+
+
+def figure_items(res, study_dir=None, *, designs: bool = True):
+    """The list of figures of an open results file, in the order they are written.
+
+    Maps, grasp-region maps, then (``designs``) each design's grasp, simulation
+    and gain sweep, then the coverage of the dimension cells per object and over
+    all objects, then the feasible grasps of the best cell per object. The one
+    list of :func:`write_figures` (``codesign plot``) and the report.
+
+    Parameters
+    ----------
+    res : codesign.results.ResultsFile
+        The open file.
+    study_dir : path-like, optional
+        See :func:`codesign.app.stored.design_point`.
+    designs : bool
+        Include the figures of the designs (they rebuild each design's model from
+        the stored study, which can fail where the study changed).
+
+    Yields
+    ------
+    FigureItem
+    """
+    for name, view in res.maps.items():
+        if len(view.axes) == 2:  # an N-D grid has no single section to draw
+            yield _map_item(name, view)
+    for name, view in res.regions.items():
+        yield _region_map_item(res, name, view)
+    if designs and res.designs:
+        study = load_study(res, study_dir)
+        models: dict = {}
+        for did, d in res.designs.items():
+            point = []
+
+            def built(did=did, point=point):
+                if not point:
+                    point.append(_design_point(res, did, study, models, check=True))
+                return point[0]
+
+            yield from _design_items(res, did, d, built)
+    feas = res.feasibility
+    if feas is not None and feas.tables:
+        for scenario in feas.tables:
+            yield _coverage_item(feas, scenario)
+        if len(feas.tables) > 1:
+            yield _coverage_item(feas, None)
+        for scenario in feas.tables:
+            yield FigureItem(f"regions_{_safe(scenario)}", f"grasp regions of {scenario}",
+                             lambda sc=scenario: _regions_figure(res, feas, sc))  # fmt: skip
+
+
+def draw_figures(path, out_dir, formats: Sequence[str] = ("png", "pdf"), *, dpi: int = 150,
+                 study_dir=None, designs: bool = True, skipped: list | None = None,
+                 warn: bool = True) -> list[tuple[Path, str]]:  # fmt: skip
+    """Draw :func:`figure_items` of a results file to image files, with their titles.
+
+    Parameters
+    ----------
+    path, out_dir, formats, dpi, study_dir
+        As for :func:`write_figures`.
+    designs : bool
+        Include the figures of the designs.
+    skipped : list, optional
+        When given, a figure that cannot be drawn (a :class:`~codesign.errors.CodesignError`)
+        is skipped and ``"<what>: <why>"`` appended here; else the error propagates.
+    warn : bool
+        Warn when the file is partial.
+
+    Returns
+    -------
+    list of (Path, str)
+        Each file written with its figure's title.
+    """
+    fmts = _formats(formats)
+    if isinstance(dpi, bool) or not isinstance(dpi, int | float) or not dpi > 0:
+        raise ModelError(f"write_figures: dpi must be > 0 [dots per inch], got {dpi!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[tuple[Path, str]] = []
+    with cres.open(path, warn=warn) as res:
+        for item in figure_items(res, study_dir, designs=designs):
+            try:
+                drawn = item.draw()
+            except (CodesignError, ValueError) as exc:
+                if skipped is None:
+                    raise
+                skipped.append(f"{item.what}: {' '.join(str(exc).split())}")
+                continue
+            if drawn is not None:
+                fig, title = drawn
+                written += [(p, title) for p in _save(fig, out / item.stem, fmts, dpi)]
+    return written
 
 
 def write_figures(
@@ -386,10 +589,12 @@ def write_figures(
 ) -> list[Path]:
     """Render every stored map, design, coverage and grasp-region map to image files.
 
-    Files (``<name>`` sanitised to ``[A-Za-z0-9._-]``), one per format each:
+    Files (``<name>`` sanitised to ``[A-Za-z0-9._-]``), one per format each, in
+    the order of :func:`figure_items` (the list the report draws too):
 
     - ``map_<map>``: every 2-D map, Figure-2 style (:func:`codesign.plots.plot_gain_section`),
       coloured as its ``colour`` attribute says (:func:`map_colour`);
+    - ``regions_<map>``: every stored grasp-region map;
     - ``design_<id>_grasp``: the grasp to scale (:func:`codesign.plots.plot_grasp`);
     - ``design_<id>_simulation``: the stored nonlinear simulation's decay against
       the eigenvalues (:func:`codesign.plots.plot_simulation`);
@@ -418,89 +623,8 @@ def write_figures(
     list of Path
         The files written, in the order above.
     """
-    fmts = _formats(formats)
-    if isinstance(dpi, bool) or not isinstance(dpi, int | float) or not dpi > 0:
-        raise ModelError(f"write_figures: dpi must be > 0 [dots per inch], got {dpi!r}")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written: list[Path] = []
-    with cres.open(path) as res:
-        for name, view in res.maps.items():
-            if len(view.axes) != 2:
-                continue  # an N-D grid has no single section to draw
-            gmap = gain_map_from_view(view)
-            fixed = ", ".join(
-                f"{n} = {v:.4g} {u.replace('*', '·')}" for n, v, u in gmap.fixed_gains
-            )
-            where = f"design {view.design}" if view.design else name
-            title = f"{where}: {fixed}" if fixed else where
-            fig = plots.plot_gain_section(gmap, show_robustness=len(gmap.robustness) == 2,
-                                          title=title, colour=map_colour(view))  # fmt: skip
-            written += _save(fig, out / f"map_{_safe(name)}", fmts, dpi)
-        written += _write_region_maps(res, out, fmts, dpi)
-        designs = res.designs
-        study = load_study(res, study_dir) if designs else None
-        models: dict = {}
-        for did, d in designs.items():
-            model, point, shape = _design_point(res, did, study, models, check=True)
-            fig = plots.plot_grasp(model, point, shape)
-            fig.axes[0].set_title(
-                f"design {did}: criterion margin m = {d.margin:.4g}, decay rate σ = "
-                f"{d.decay_rate:.3g} 1/s",
-                fontsize="medium",
-            )
-            written += _save(fig, out / f"design_{_safe(did)}_grasp", fmts, dpi)
-            sim = d.simulation
-            if sim is not None and len(sim.t) >= 2:
-                units = ["m", "m", "rad", *("rad" if j.kind == "revolute" else "m"
-                                            for j in model.topology.joints)]  # fmt: skip
-                names = [f"{n} [{u}]" for n, u in zip(d.coordinate_names, units, strict=True)]
-                lam = np.asarray(d.eigenvalues)
-                lam = lam[np.argmax(lam.real)] if lam.size else 0j  # the least-damped mode
-                note = sim.reason if sim.verdict == "inconclusive" else ""
-                fig = plots.plot_simulation(
-                    sim.t, np.asarray(sim.q) - np.asarray(d.q), names, sim.rate,
-                    sim.predicted_rate, sim.verdict, note=note,
-                    period=2 * np.pi / abs(lam.imag) if lam.imag else None,
-                )  # fmt: skip
-                fig.suptitle(f"design {did}: nonlinear simulation from a perturbed equilibrium",
-                             fontsize="medium")  # fmt: skip
-                written += _save(fig, out / f"design_{_safe(did)}_simulation", fmts, dpi)
-            if model.controller.n_gains:
-                gain = _sweep_gain(model.controller.gain_names)
-                aff = affine_gains(model, point)
-                fig = plots.plot_sweep(sweep(aff, None, gain, sweep_values(aff, None, gain)))
-                fig.suptitle(f"design {did}: criterion and exact decay rate along {gain}",
-                             fontsize="medium")  # fmt: skip
-                written += _save(fig, out / f"design_{_safe(did)}_sweep_{gain}", fmts, dpi)
-        feas = res.feasibility
-        if feas is not None and feas.tables:
-            for scenario in feas.tables:
-                fig = _coverage_figure(cell_coverage(feas, scenario), f"coverage: {scenario}")
-                if fig is not None:
-                    written += _save(fig, out / f"coverage_{_safe(scenario)}", fmts, dpi)
-            if len(feas.tables) > 1:
-                fig = _coverage_figure(cell_coverage(feas), "coverage: all objects")
-                if fig is not None:
-                    written += _save(fig, out / "coverage_all_objects", fmts, dpi)
-            for scenario in feas.tables:
-                fig = _regions_figure(res, feas, scenario)
-                if fig is not None:
-                    written += _save(fig, out / f"regions_{_safe(scenario)}", fmts, dpi)
-    return written
-
-
-def _write_region_maps(res, out, fmts, dpi) -> list[Path]:
-    """Figures of the stored grasp-region maps (``/regions/<name>``)."""
-    written: list[Path] = []
-    for name, view in res.regions.items():
-        design = name.removesuffix("_regions")
-        own = design_grasp(res, design) if design in res.designs else None
-        marks = [(*own, f"{design}'s grasp")] if own else []
-        fig = plots.plot_regions(view.s1, view.s2, view.feasible, marks=marks)
-        fig.axes[0].set_title(f"grasp regions: {name}")
-        written += _save(fig, out / f"regions_{_safe(name)}", fmts, dpi)
-    return written
+    drawn = draw_figures(path, out_dir, formats, dpi=dpi, study_dir=study_dir)
+    return [p for p, _ in drawn]
 
 
 def publish_headline(figures_dir, out_dir, names: Sequence[str] = HEADLINE) -> Path:

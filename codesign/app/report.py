@@ -38,7 +38,6 @@ import datetime
 import html
 import math
 import os
-import re
 import struct
 import tempfile
 import warnings
@@ -127,7 +126,7 @@ def _unit(unit: str) -> str:
     An empty unit is one the file does not tell (a design whose model could not be
     rebuilt and that no map describes): ``?``.
     """
-    text = str(unit).replace("*", "·").replace("^2", "²").replace("^3", "³")
+    text = plots.unit_text(unit)
     return "-" if text == "1" else (text or "?")
 
 
@@ -477,72 +476,6 @@ _GROUPS = (
 )
 
 
-def _caption(stem: str) -> str:
-    if m := re.fullmatch(r"design_(.+)_sweep_(.+)", stem):
-        return f"design {m[1]}: criterion margin and exact decay rate along {m[2]}"
-    if m := re.fullmatch(r"design_(.+)_grasp", stem):
-        return f"design {m[1]}: the grasp to scale"
-    for prefix, what in (("map_", "stability map"), ("coverage_", "coverage"),
-                         ("regions_", "grasp regions")):  # fmt: skip
-        if stem.startswith(prefix):
-            return f"{what}: {stem[len(prefix) :]}"
-    return stem
-
-
-def _study_free_figures(path, out: Path) -> tuple[list[Path], list[str]]:
-    """The figures that need no rebuilt design, each on its own (when a design fails).
-
-    The same figures and file names as :func:`codesign.app.figures.write_figures`
-    draws for the maps, the grasp-region maps and the dimension cells; one that
-    cannot be drawn is skipped with its reason.
-    """
-    files: list[Path] = []
-    skipped: list[str] = []
-    safe = app_figures._safe
-
-    def draw(what: str, stem: str, make) -> None:
-        try:
-            fig = make()
-        except _CHECK_ERRORS as exc:
-            skipped.append(f"{what}: {' '.join(str(exc).split())}")
-            return
-        if fig is not None:
-            files.extend(app_figures._save(fig, out / stem, ("png",), _DPI))
-
-    def section(view, name: str):
-        gmap = app_figures.gain_map_from_view(view)
-        title = f"design {view.design}" if view.design else name
-        return plots.plot_gain_section(gmap, show_robustness=len(gmap.robustness) == 2, title=title,
-                                       colour=app_figures.map_colour(view))  # fmt: skip
-
-    def region_map(view, name: str):
-        fig = plots.plot_regions(view.s1, view.s2, view.feasible)
-        fig.axes[0].set_title(f"grasp regions: {name}")
-        return fig
-
-    with cres.open(path, warn=False) as res:
-        for name, view in res.maps.items():
-            if len(view.axes) == 2:
-                draw(f"map {name}", f"map_{safe(name)}", lambda v=view, n=name: section(v, n))
-        for name, view in res.regions.items():
-            draw(f"region map {name}", f"regions_{safe(name)}",
-                 lambda v=view, n=name: region_map(v, n))  # fmt: skip
-        feas = res.feasibility
-        scenarios = list(feas.tables) if feas is not None else []
-        for sc in scenarios:
-            draw(f"coverage of {sc}", f"coverage_{safe(sc)}",
-                 lambda sc=sc: app_figures._coverage_figure(app_figures.cell_coverage(feas, sc),
-                                                            f"coverage: {sc}"))  # fmt: skip
-        if len(scenarios) > 1:
-            draw("coverage of all objects", "coverage_all_objects",
-                 lambda: app_figures._coverage_figure(app_figures.cell_coverage(feas),
-                                                      "coverage: all objects"))  # fmt: skip
-        for sc in scenarios:
-            draw(f"grasp regions of {sc}", f"regions_{safe(sc)}",
-                 lambda sc=sc: app_figures._regions_figure(res, feas, sc))  # fmt: skip
-    return files, skipped
-
-
 def _png_size(data: bytes) -> tuple[int, int] | None:
     if data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
         return None
@@ -550,26 +483,35 @@ def _png_size(data: bytes) -> tuple[int, int] | None:
 
 
 def _figures_section(path, res, study_dir) -> str:
+    """The figures of :func:`codesign.app.figures.figure_items`, captioned with their titles.
+
+    When a design's figures cannot be drawn (its model cannot be rebuilt), the
+    figures that need no design are drawn instead, each skipped with its reason
+    when it cannot be drawn either.
+    """
     notes: list[str] = []
     with tempfile.TemporaryDirectory(prefix="codesign-report-") as tmp:
         out = Path(tmp)
         try:
-            files = app_figures.write_figures(path, out, formats=("png",), dpi=_DPI,
-                                              study_dir=study_dir)  # fmt: skip
+            files = app_figures.draw_figures(path, out, formats=("png",), dpi=_DPI,
+                                             study_dir=study_dir)  # fmt: skip
         except _CHECK_ERRORS as exc:
             for old in out.iterdir():
                 old.unlink()
             notes.append("The figures of the designs could not be drawn: "
                          + " ".join(str(exc).split()))  # fmt: skip
-            files, skipped = _study_free_figures(path, out)
+            skipped: list[str] = []
+            files = app_figures.draw_figures(path, out, formats=("png",), dpi=_DPI,
+                                             designs=False, skipped=skipped,
+                                             warn=False)  # fmt: skip
             notes += [f"Not drawn: {s}" for s in skipped]
-        blobs = [(f.stem, f.read_bytes()) for f in files]
+        blobs = [(f.stem, title, f.read_bytes()) for f, title in files]
     groups: dict[str, list[str]] = {prefix: [] for prefix, _ in _GROUPS}
-    for stem, data in blobs:
+    for stem, title, data in blobs:
         size = _png_size(data)
         wh = f' width="{size[0]}" height="{size[1]}"' if size else ""
         uri = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
-        caption = _caption(stem)
+        caption = "; ".join(title.splitlines())
         prefix = stem.split("_", 1)[0]
         groups.setdefault(prefix, []).append(
             f'<figure><img src="{uri}" alt="{_e(caption)}"{wh}>'

@@ -40,6 +40,7 @@ import casadi as ca
 import numpy as np
 
 import gripper_topologies
+from codesign import plots
 from codesign._util import positive
 from codesign.contact import ContactLaw
 from codesign.errors import ModelError
@@ -424,13 +425,7 @@ def threshold_curves(
 
 
 def plot_threshold_curves(curves: ThresholdCurves, ax=None):
-    """Exact and criterion thresholds against the aspect ratio, one colour per contact height.
-
-    Solid lines with dots: the exact (eigenvalue) thresholds; dotted lines with
-    crosses: the criterion thresholds; a gap is a geometry that stays stable
-    (certified) over the whole φ grid. The angle axis is logarithmic, because the
-    criterion thresholds are thousands of times smaller than the exact ones. The
-    seed's 12.68° is drawn dashed as a reference. ``rcParams`` are not touched.
+    """:func:`codesign.plots.plot_threshold_curves` with seed 001's threshold as the reference.
 
     Parameters
     ----------
@@ -445,28 +440,7 @@ def plot_threshold_curves(curves: ThresholdCurves, ax=None):
     """
     if not isinstance(curves, ThresholdCurves):
         raise ModelError(f"plot_threshold_curves: curves must be ThresholdCurves, got {curves!r}")
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    else:
-        fig = ax.figure
-    colors = plt.get_cmap("viridis")(np.linspace(0.0, 0.85, curves.contact_heights.size))
-    x = curves.aspect_ratios
-    for h, (s, color) in enumerate(zip(curves.contact_heights, colors, strict=True)):
-        ax.plot(x, curves.exact_threshold_deg[:, h], "o-", color=color,
-                label=f"exact, contact at {s:.2f} h")  # fmt: skip
-        ax.plot(x, curves.criterion_threshold_deg[:, h], "x:", color=color,
-                label=f"criterion, contact at {s:.2f} h")  # fmt: skip
-    ax.axhline(SEED_001_THRESHOLD_DEG, color="0.3", linestyle="--",
-               label="seed 001 (not reproducible)")  # fmt: skip
-    ax.axhline(curves.friction_angle_deg, color="0.6", linestyle="-.", label="friction cone atan μ")
-    ax.set_yscale("log")
-    ax.set_xlabel("aspect ratio height / bottom width [-]")
-    ax.set_ylabel("threshold force angle φ [deg]")
-    ax.set_title("Trapezoid grasp: stability thresholds in φ")
-    ax.legend(fontsize="small")
-    return fig
+    return plots.plot_threshold_curves(curves, ax, reference_deg=SEED_001_THRESHOLD_DEG)
 
 
 def _trapezoid_sides(vertices) -> tuple[float, float, float]:
