@@ -32,7 +32,7 @@ from codesign.errors import StudyError
 from codesign.planning import Planner
 from codesign.scenario import body_boundary
 from codesign.stability import Simulator
-from codesign.synthesis import solvers_for
+from codesign.synthesis import design_record, solvers_for
 
 __all__ = ["PlanOutcome", "plan_study"]
 
@@ -122,7 +122,8 @@ def _plan(study, path: Path, stop) -> PlanOutcome:
                     sim = None
                 design = scen.name
                 writer.write_design(design, res, model, sim, scenario=scen.name,
-                                    combination=plan.best.combination)  # fmt: skip
+                                    combination=plan.best.combination,
+                                    record=design_record(res, model))  # fmt: skip
                 designs.append(design)
                 for axes, frame in itertools.product(study.maps.sections, study.maps.frames):
                     stop.check()

@@ -68,6 +68,7 @@ from codesign.synthesis import (
     MapUnit,
     SimulationUnit,
     build_solvers,
+    design_record,
     design_unit,
     prepare,
     run_synthesis,
@@ -354,7 +355,8 @@ def _write_designs(writer, spec, study, result, progress,
             )  # fmt: skip
             writer.write_design(ids[n], design, model, out.value, scenario=case.scenario,
                                 combination=case.combination, cell=refined.cell,
-                                objective_units="N^2")  # fmt: skip
+                                objective_units="N^2",
+                                record=design_record(design, model))  # fmt: skip
         else:
             design_id, axes, frame, _ = maps[n - len(cases)]
             name = f"{design_id}_{axes[0]}_{axes[1]}{MAP_SUFFIX[frame]}"

@@ -203,7 +203,9 @@ def _object_spec(study: cstudy.Study, scenario: str):
     return study.objects[0] if len(study.objects) == 1 else None
 
 
-def _design_point(res, design_id, study, model_cache: dict, check: bool):
+def _design_point(res, design_id, study, model_cache: dict | None, check: bool):
+    """The design's model, point and shape; ``model_cache`` (controller → model) is shared
+    by the figures of one file, None builds the model."""
     key = str(design_id)
     designs = res.designs
     if key not in designs:
@@ -306,9 +308,9 @@ def design_point(results_file, design_id, *, study_dir=None, check: bool = True,
     """
     if isinstance(results_file, cres.ResultsFile):
         study = load_study(results_file, study_dir, trust=trust)
-        return _design_point(results_file, design_id, study, {}, check)
+        return _design_point(results_file, design_id, study, None, check)
     with cres.open(results_file, warn=False) as res:
-        return _design_point(res, design_id, load_study(res, study_dir, trust=trust), {}, check)
+        return _design_point(res, design_id, load_study(res, study_dir, trust=trust), None, check)
 
 
 def simulate_design(path, design_id: str, perturbation: float = 0.01, *,

@@ -1,12 +1,12 @@
 """Contents of ``/designs/<id>`` and ``/maps/<name>``: what a design and a map store.
 
-Private module of :mod:`codesign.results`. :func:`design_record` recomputes the
-linearisation, eigenvalues, contact state and pad placement of a design from its
-:class:`~codesign.model.GraspPoint`; :func:`fill_design` writes them with the
-per-contact data that rebuild the object block of Kp without codesign
-(``results/README.md``) and the classical grasp quality (force closure,
-Ferrari–Canny ε); :func:`fill_bundle` writes a map with its axes as HDF5
-dimension scales and NeXus ``NXdata`` attributes.
+Private module of :mod:`codesign.results`, I/O only: :func:`fill_design` writes
+a design's :class:`codesign.synthesis.DesignRecord` (its linearisation,
+eigenvalues, contact state, pad placement, the per-contact data that rebuild
+the object block of Kp without codesign (``results/README.md``) and the
+classical grasp quality, all computed by :func:`codesign.synthesis.design_record`);
+:func:`fill_bundle` writes a map with its axes as HDF5 dimension scales and
+NeXus ``NXdata`` attributes.
 
 Import convention::
 
@@ -16,55 +16,15 @@ Import convention::
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Any
 
 import h5py
 import numpy as np
 
-from codesign._util import rotation
-from codesign.errors import CodesignError, ResultsError
+from codesign.errors import ResultsError
 from codesign.results import _layout as L
 
-__all__ = ["DesignRecord", "check_bundle", "design_record", "fill_bundle", "fill_design"]
-
-
-@dataclass(frozen=True, eq=False)
-class DesignRecord:
-    """What the model says about a design (internal).
-
-    ``D, Kp, Kd, A`` and ``residual`` of the linearisation, the
-    :class:`~codesign.model.ContactState` at ``q*``, pad centres (k, 2) [m] and
-    radii (k,) [m], the feed-forward torques and the gain units.
-    """
-
-    D: np.ndarray
-    Kp: np.ndarray
-    Kd: np.ndarray
-    A: np.ndarray
-    residual: np.ndarray
-    state: object
-    pad_centres: np.ndarray
-    pad_radii: np.ndarray
-    tau_star: np.ndarray
-    gain_units: tuple[str, ...]
-
-
-def design_record(result, model) -> DesignRecord:
-    """Linearise the design's grasp point and evaluate its contacts and pads."""
-    from codesign.maps import gain_units
-
-    point = result.point
-    lin = model.linearize(point)
-    fk = model.kinematics.forward(q_g=point.q[3:], dims=point.dims)
-    return DesignRecord(
-        D=lin.D, Kp=lin.Kp, Kd=lin.Kd, A=lin.A, residual=lin.residual,
-        state=model.contacts(point, point.q),
-        pad_centres=np.array(fk["pad_centres"], dtype=float).reshape(2, model.k).T,
-        pad_radii=np.array(fk["pad_radii"], dtype=float).reshape(-1),
-        tau_star=model.balanced_tau(point), gain_units=gain_units(model),
-    )  # fmt: skip
+__all__ = ["check_bundle", "fill_bundle", "fill_design"]
 
 
 _SCALAR_UNITS = (
@@ -86,7 +46,7 @@ def _residual_units(residual: np.ndarray, f_units) -> str:
     return f_units[int(np.nanargmax(r))]
 
 
-def fill_design(g: h5py.Group, rec: DesignRecord, result, model, simulation, scenario: str,
+def fill_design(g: h5py.Group, rec, result, model, simulation, scenario: str,
                 combination: int, cell: int, objective_units: str = "1") -> None:  # fmt: skip
     """Write a design into the empty group ``g``."""
     topo, point = model.topology, result.point
@@ -118,7 +78,7 @@ def fill_design(g: h5py.Group, rec: DesignRecord, result, model, simulation, sce
     matrix = ("generalised_force", "coordinate")
     for key, value, factor in (("D", rec.D, "s^2"), ("Kp", rec.Kp, ""), ("Kd", rec.Kd, "s")):
         L.put(g, key, value, L.matrix_units(f_units, q_units, factor), dims=matrix, **rows)
-    L.put(g, "eigenvalues", np.linalg.eigvals(rec.A), "1/s", dims=("mode",))
+    L.put(g, "eigenvalues", rec.eigenvalues, "1/s", dims=("mode",))
     L.put(g, "equilibrium_residual", rec.residual, f_units, dims=("generalised_force",),
           components=names)  # fmt: skip
     for key, unit in _SCALAR_UNITS:
@@ -127,39 +87,24 @@ def fill_design(g: h5py.Group, rec: DesignRecord, result, model, simulation, sce
     L.put(g, "objective", float(result.objective), objective_units)
     L.put(g, "certified", bool(result.success and result.certified), "1")  # a verdict
     L.put(g, "iterations", int(result.iterations), "1")
-    points, normals = _fill_contacts(g.create_group("contacts"), rec, point, model)
-    _fill_quality(g, points, normals, model.contact_law)
+    _fill_contacts(g.create_group("contacts"), rec, point, model)
+    _fill_quality(g, rec)
     if simulation is not None:
         _fill_simulation(g.create_group("simulation"), simulation, names, q_units, topo.pad_names)
 
 
-def _fill_quality(g: h5py.Group, points: np.ndarray, normals: np.ndarray, law) -> None:
+def _fill_quality(g: h5py.Group, rec) -> None:
     """Force closure and the Ferrari–Canny ε of the stored contacts (body frame, law's μ)."""
-    from codesign.forces import grasp_quality
-
-    mu = float(getattr(law, "mu", math.nan))
-    try:
-        quality = grasp_quality(points, normals, mu)
-        closure, epsilon, length = quality.force_closure, quality.epsilon, quality.torque_scale
-        note = ""
-    except CodesignError as exc:  # e.g. no finite contact state: not evaluated
-        closure, epsilon, length, note = False, math.nan, math.nan, str(exc)
-    L.put(g, "force_closure", bool(closure), "1", mu=mu, message=note)
-    L.put(g, "epsilon", float(epsilon), "1", mu=mu, message=note)
-    L.put(g, "epsilon_torque_scale", float(length), "m")
+    mu, note = rec.mu, rec.quality_note
+    L.put(g, "force_closure", bool(rec.force_closure), "1", mu=mu, message=note)
+    L.put(g, "epsilon", float(rec.epsilon), "1", mu=mu, message=note)
+    L.put(g, "epsilon_torque_scale", float(rec.epsilon_torque_scale), "m")
 
 
-def _fill_contacts(g: h5py.Group, rec: DesignRecord, point, model):
-    """Write the per-contact table; returns the body-frame points and outward normals."""
-    state, radii = rec.state, rec.pad_radii
-    rot, d = rotation(float(point.q[2])), point.q[:2]
-    kappa = np.asarray(point.geometry.curvature, dtype=float)
-    rho = np.full(kappa.shape, np.inf)
-    rho[kappa > 0] = 1.0 / kappa[kappa > 0]
-    r_eff = radii / (1.0 + radii * kappa)
+def _fill_contacts(g: h5py.Group, rec, point, model) -> None:
+    """Write the per-contact table."""
+    state = rec.state
     law = model.contact_law
-    per_contact = zip(r_eff, state.dn, point.slopes, strict=True)
-    stiffness = np.array([law.stiffness(R, dn, c) for R, dn, c in per_contact], dtype=float)
     g.attrs["pad_names"] = list(model.topology.pad_names)
     for key, value in law.describe().items():
         g.attrs["law" if key == "law" else f"law_{key}"] = value
@@ -170,16 +115,14 @@ def _fill_contacts(g: h5py.Group, rec: DesignRecord, point, model):
     L.scale(g, "force_component", ("f_t", "f_n"), "")
     L.scale(g, "displacement_component", ("dt", "dn"), "")
     per, vec = ("contact",), ("contact", "xy")
-    points = (state.object_points - d) @ rot  # row-wise Rᵀ(x − d)
-    normals = (-state.normals) @ rot  # outward: minus the pad → object normal
-    L.put(g, "point", points, "m", dims=vec)
-    L.put(g, "normal", normals, "1", dims=vec)
+    L.put(g, "point", rec.points, "m", dims=vec)
+    L.put(g, "normal", rec.normals, "1", dims=vec)
     L.put(g, "sample_point", point.geometry.points, "m", dims=vec)
     L.put(g, "sample_normal", point.geometry.normals, "1", dims=vec)
-    L.put(g, "curvature", kappa, "1/m", dims=per)
-    L.put(g, "radius_of_curvature", rho, "m", dims=per)
-    L.put(g, "pad_radius", radii, "m", dims=per)
-    L.put(g, "effective_radius", r_eff, "m", dims=per)
+    L.put(g, "curvature", rec.curvature, "1/m", dims=per)
+    L.put(g, "radius_of_curvature", rec.radius_of_curvature, "m", dims=per)
+    L.put(g, "pad_radius", rec.pad_radii, "m", dims=per)
+    L.put(g, "effective_radius", rec.effective_radius, "m", dims=per)
     L.put(g, "pad_centre", rec.pad_centres, "m", dims=vec)
     L.put(g, "dn", state.dn, "m", dims=per)
     L.put(g, "dt", state.dt, "m", dims=per)
@@ -189,9 +132,8 @@ def _fill_contacts(g: h5py.Group, rec: DesignRecord, point, model):
     L.put(g, "force", state.forces, "N", dims=vec)
     L.put(g, "contact_normal", state.normals, "1", dims=vec)
     L.put(g, "tangent", state.tangents, "1", dims=vec)
-    L.put(g, "stiffness", stiffness, "N/m", rows="f_t, f_n", columns="dt, dn",
+    L.put(g, "stiffness", rec.stiffness, "N/m", rows="f_t, f_n", columns="dt, dn",
           dims=("contact", "force_component", "displacement_component"))  # fmt: skip
-    return np.asarray(points, dtype=float), np.asarray(normals, dtype=float)
 
 
 def _fill_simulation(g: h5py.Group, sim, names, q_units, pad_names) -> None:

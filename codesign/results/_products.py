@@ -21,7 +21,7 @@ import numpy as np
 
 from codesign.errors import ResultsError
 from codesign.results import _layout as L
-from codesign.results._design import check_bundle, design_record, fill_bundle, fill_design
+from codesign.results._design import check_bundle, fill_bundle, fill_design
 from codesign.results._units import single_line
 
 __all__ = ["Products"]
@@ -44,12 +44,13 @@ class Products:
 
     def write_design(
         self, design_id, result, model, simulation=None, *, scenario=None,
-        combination: int = -1, cell: int = -1, objective_units: str = "1",
+        combination: int = -1, cell: int = -1, objective_units: str = "1", record=None,
     ) -> None:  # fmt: skip
         """Store a design and everything needed to check it: ``/designs/<id>``.
 
-        The linearisation, eigenvalues and contact state are recomputed from
-        ``result.point`` with ``model``; the per-contact data (object-frame point
+        The linearisation, eigenvalues, contact state and grasp quality come from
+        ``record`` (:func:`codesign.synthesis.design_record` of ``result`` and
+        ``model``, computed here when not given); the per-contact data (object-frame point
         and normal, curvature, pad radius, δn, δt, c, forces, stiffness, and the
         contact law's parameters) suffice to rebuild the object block of Kp
         without codesign (see ``results/README.md``).
@@ -70,6 +71,8 @@ class Products:
             Its combination and cell (-1: none).
         objective_units : str
             Units of ``result.objective`` (see :meth:`start_feasibility`).
+        record : codesign.synthesis.DesignRecord, optional
+            The model's account of the design; None: ``design_record(result, model)``.
 
         Notes
         -----
@@ -81,7 +84,10 @@ class Products:
         name = L.check_name("write_design", "design_id", design_id)
         if result.point is None:
             raise ResultsError(f"write_design: result.point of design {name!r} is None")
-        record = design_record(result, model)  # computed before anything is replaced
+        if record is None:  # computed before anything is replaced
+            from codesign.synthesis import design_record
+
+            record = design_record(result, model)
         scen = "" if scenario is None else self._scenario(scenario)
         g = self._replace("designs", name)
         try:

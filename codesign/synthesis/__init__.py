@@ -84,6 +84,7 @@ from codesign.synthesis._driver import (
     prepare,
     run_synthesis,
 )
+from codesign.synthesis._record import DesignRecord, design_record
 from codesign.synthesis._refine import OBJECTIVE as REFINE_OBJECTIVE
 from codesign.synthesis._refine import RefinedDesign, RefinedScenario, refine
 from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
@@ -92,6 +93,7 @@ __all__ = [
     "REFINE_OBJECTIVE",
     "CellRecord",
     "DesignOutput",
+    "DesignRecord",
     "Intersection",
     "MapUnit",
     "RefinedDesign",
@@ -104,6 +106,7 @@ __all__ = [
     "SynthesisUnit",
     "UnitOutput",
     "build_solvers",
+    "design_record",
     "design_unit",
     "intersect",
     "prepare",
