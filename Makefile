@@ -5,7 +5,7 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test test-fast bench lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -31,9 +31,16 @@ demo: $(STAMP)
 	@echo "results: results/$(DEMO).h5 (layout: results/README.md), figures: results/$(DEMO)_figures/"
 	@echo "report: results/$(DEMO)_report.html"
 
+# Every test, on two workers: a module's tests stay on one worker unless they are
+# marked with an xdist_group (the long modules are split that way to balance them).
 test: $(STAMP)
 	$(PYC)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
+
+# The inner loop: every test but those marked slow (under a minute on two cores).
+test-fast: $(STAMP)
+	$(PYC)
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m "not slow"
 
 bench: $(STAMP)
 	$(PYC)

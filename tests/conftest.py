@@ -2,9 +2,25 @@
 
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
 from problems import whole_arm_ellipse
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under ``--dist loadgroup`` a test file stays on one worker (as ``--dist loadfile``:
+    its module fixtures are built once) unless its tests name their own ``xdist_group``
+    (how ``make test`` splits the long files across the two workers)."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+
+
+TINY = Path(__file__).parent / "data" / "tiny_fixture.toml"
+"""The tiny study (about 5 s): one design, two dimension cells."""
 
 # the dimension cell of seed 000's whole-arm design (see tests/test_seed000.py):
 # link1_length, link2_length, pad1_along, pad2_along, base_x, base_y [m]
@@ -25,3 +41,24 @@ def whole_arm_design():
     result = nlp.solve(comb, WHOLE_ARM_CELL_LO, WHOLE_ARM_CELL_HI)
     assert result.success, result.message
     return model, problem, comb, result
+
+
+@pytest.fixture(scope="session")
+def tiny_results_file(tmp_path_factory) -> Path:
+    """The tiny study run once per test process (``codesign run``, serial, quiet).
+
+    Shared by every module that reads a small complete results file: treat it as
+    read-only and take a copy (:func:`tiny_results_copy`) to change it.
+    """
+    from codesign.cli import main
+
+    path = tmp_path_factory.mktemp("tiny-session") / "tiny.h5"
+    assert main(["run", str(TINY), "--workers", "1", "--quiet", "--output", str(path)]) == 0
+    return path
+
+
+def tiny_results_copy(tiny_results_file: Path, folder: Path) -> Path:
+    """A copy of the shared tiny results file in ``folder``, free to change."""
+    path = Path(folder) / "tiny.h5"
+    shutil.copy(tiny_results_file, path)
+    return path

@@ -32,6 +32,7 @@ matplotlib.use("Agg")
 import h5py
 import numpy as np
 import pytest
+from conftest import tiny_results_copy
 from matplotlib.image import imread
 from problems import RUBBER
 from test_app_figures import _write as write_whole_arm
@@ -225,12 +226,9 @@ def _painted(grey: np.ndarray) -> bool:
 
 
 @pytest.fixture(scope="module")
-def tiny_results(tmp_path_factory) -> Path:
-    """The tiny study run end to end (one design, two dimension cells)."""
-    path = tmp_path_factory.mktemp("report") / "tiny.h5"
-    code = main(["run", str(TINY), "--workers", "1", "--quiet", "--output", str(path)])
-    assert code == EXIT_OK
-    return path
+def tiny_results(tiny_results_file, tmp_path_factory) -> Path:
+    """The tiny study run end to end (one design, two dimension cells): the session's, copied."""
+    return tiny_results_copy(tiny_results_file, tmp_path_factory.mktemp("report"))
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import tiny_results_copy
 from harness import compare
 
 from codesign import results as results_io
@@ -57,10 +58,9 @@ SMALL_WHOLE_ARM = ("search.samples=4", "gripper.dimensions.link1_length.cells=1"
 
 
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    path = tmp_path_factory.mktemp("run") / "tiny.h5"
-    assert main(["run", str(TINY), "--workers", "1", "--quiet", "--output", str(path)]) == 0
-    return path
+def tiny_run(tiny_results_file, tmp_path_factory):
+    """This module's copy of the session's tiny run (its tests resume into it)."""
+    return tiny_results_copy(tiny_results_file, tmp_path_factory.mktemp("run"))
 
 
 def test_run_writes_a_complete_self_describing_file(tiny_run):

@@ -477,10 +477,8 @@ def test_sigkill_of_a_pool_owner_leaves_no_worker_or_open_pipe(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def tiny_reference(tmp_path_factory):
-    path = tmp_path_factory.mktemp("tiny") / "tiny.h5"
-    assert main(["run", str(TINY), "--workers", "1", "--quiet", "--output", str(path)]) == 0
-    return _tables(path)
+def tiny_reference(tiny_results_file):
+    return _tables(tiny_results_file)
 
 
 @pytest.fixture(scope="module")
@@ -500,11 +498,10 @@ def _resume_tiny(path: Path) -> dict:
 @pytest.mark.parametrize(
     ("workers", "label", "occurrence"),
     [
-        # (python -m benchmarks kills runs 100 such kills; these are the distinct kinds)
-        (1, "write@append_feasibility", 0),  # the first unit's record, torn
-        (1, "create_dataset@write_design", 5),
-        (1, "write@complete", 0),  # the final commit, torn
-        (2, "fsync@append_feasibility", 1),  # pool workers must die too
+        # python -m benchmarks kills runs 100 such kills, aimed at every writer method
+        # (write_design, complete, ...) and uniformly; these two are the distinct kinds:
+        (1, "write@append_feasibility", 0),  # a unit's record, torn half-way
+        (2, "fsync@append_feasibility", 1),  # a commit, and the pool workers must die too
     ],
 )
 def test_the_tiny_study_killed_at_an_injected_write_resumes_identical(
@@ -536,7 +533,9 @@ def _wait_for_units(path: Path, n: int, proc, timeout: float = 180.0) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("signame", "workers"), [("SIGTERM", 1), ("SIGINT", 2), ("SIGKILL", 2)])
+@pytest.mark.parametrize(  # SIGKILL is the benchmark's (and the injected deaths' above)
+    ("signame", "workers"), [("SIGTERM", 1), ("SIGINT", 2)]
+)
 def test_a_signalled_run_stops_cleanly_leaves_no_process_and_resumes_identical(
     signame, workers, tiny_reference, tmp_path
 ):
@@ -562,15 +561,13 @@ def test_a_signalled_run_stops_cleanly_leaves_no_process_and_resumes_identical(
         proc.stderr.close()
     assert closed, "a process of the run still holds its stderr"
     assert H.processes_tagged(tag) == []
-    if signame == "SIGKILL":
-        assert proc.returncode == -signal.SIGKILL
-    else:  # a clean stop: one line naming the signal and --resume, a committed file
-        lines = err.decode().strip().splitlines()
-        assert proc.returncode == 128 + signum, lines
-        assert len(lines) == 1 and signame in lines[0] and "--resume" in lines[0], lines
-        with results.open(path, warn=False) as res:
-            assert res.status == "interrupted"
-        assert _sidecars(path) == [], "a clean stop commits everything"
+    # a clean stop: one line naming the signal and --resume, a committed file
+    lines = err.decode().strip().splitlines()
+    assert proc.returncode == 128 + signum, lines
+    assert len(lines) == 1 and signame in lines[0] and "--resume" in lines[0], lines
+    with results.open(path, warn=False) as res:
+        assert res.status == "interrupted"
+    assert _sidecars(path) == [], "a clean stop commits everything"
     _assert_same(tiny_reference, _resume_tiny(path))
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import tiny_results_copy
 from test_study import MINIMAL
 
 import gripper_topologies
@@ -315,12 +316,9 @@ def test_run_warns_about_the_study_output_path_but_not_an_explicit_output(
 
 
 @pytest.fixture(scope="module")
-def results_file(tmp_path_factory) -> Path:
-    """A small complete results file (the tiny fixture study, about 5 s)."""
-    path = tmp_path_factory.mktemp("tiny") / "tiny.h5"
-    argv = ["run", str(TINY), "--workers", "1", "--quiet", "--output", str(path)]
-    assert main(argv) == EXIT_OK
-    return path
+def results_file(tiny_results_file, tmp_path_factory) -> Path:
+    """A small complete results file (the tiny fixture study): the session's, copied."""
+    return tiny_results_copy(tiny_results_file, tmp_path_factory.mktemp("tiny"))
 
 
 def _h5(edit):

@@ -52,7 +52,10 @@ def _sets(name: str) -> list[str]:
     return [a for s in REDUCED[name] for a in ("--set", s)]
 
 
-@pytest.fixture(scope="module", params=sorted(REDUCED))
+@pytest.fixture(  # each study's tests on one worker, the studies spread over the workers
+    scope="module",
+    params=[pytest.param(n, marks=pytest.mark.xdist_group(f"study_{n}")) for n in sorted(REDUCED)],
+)
 def run(request, tmp_path_factory):
     name = request.param
     out = tmp_path_factory.mktemp(name) / f"{name}.h5"
