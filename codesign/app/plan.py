@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from codesign import results as results_io
-from codesign._signals import stopping
+from codesign._runtime.signals import stopping
 from codesign._util import counted
 from codesign.app.compose import plan_options, synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, section_through
@@ -33,7 +33,7 @@ from codesign.errors import StudyError
 from codesign.planning import Planner
 from codesign.scenario import body_boundary
 from codesign.stability import Simulator
-from codesign.synthesis import solvers_for
+from codesign.synthesis import design_record, solvers_for
 
 __all__ = ["PlanOutcome", "plan_study"]
 
@@ -79,7 +79,7 @@ def plan_study(study, *, output: Path | None = None) -> PlanOutcome:
     StudyError
         If the results file exists.
     codesign.errors.RunInterrupted
-        SIGINT or SIGTERM stopped it (:mod:`codesign._signals`): before the file
+        SIGINT or SIGTERM stopped it (:mod:`codesign._runtime.signals`): before the file
         was created, or between objects, plans and maps (the file's status is
         then ``interrupted``).
     """
@@ -125,7 +125,8 @@ def _plan(study, path: Path, stop) -> PlanOutcome:
                     sim = None
                 design = f"design{len(designs)}"  # the ids `codesign run` uses too
                 writer.write_design(design, res, model, sim, scenario=scen.name,
-                                    combination=plan.best.combination)  # fmt: skip
+                                    combination=plan.best.combination,
+                                    record=design_record(res, model))  # fmt: skip
                 designs.append(design)
                 for axes, frame in itertools.product(study.maps.sections, study.maps.frames):
                     stop.check()

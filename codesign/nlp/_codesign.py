@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from codesign._util import frozen
+from codesign._util import frozen, rotation_sx
 from codesign.errors import ModelError
 from codesign.model import GraspPoint
 from codesign.nlp._compiled import compiled_oracle, nlp_function
@@ -171,8 +171,7 @@ class CodesignNLP:
         )
 
         q_star = ca.vertcat(pose, q_g)
-        c, s = ca.cos(pose[2]), ca.sin(pose[2])
-        rot = ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
+        rot = rotation_sx(pose[2])
         geo = {"points": points, "normals": normals, "curvature": contact.curvature}
         fk = model.kinematics.forward(q_g=q_g, dims=dims)
         state = model.contact_state(
@@ -262,7 +261,6 @@ class CodesignNLP:
             J = ca.sumsqr(gains_hat)
 
         x_own = ca.vertcat(dims, q_g, gains_hat, dn_hat, slopes, contact.x)
-        self._n_own = x_own.numel()
         sizes = np.cumsum([0, nd, n_g, ng, k, k, contact.x.numel(), block.x.numel()])
         self.layout = VariableLayout(
             *(slice(int(a), int(b)) for a, b in itertools.pairwise(sizes)),
@@ -425,7 +423,7 @@ class CodesignNLP:
         Raises
         ------
         codesign.errors.RunInterrupted
-            A stop was requested (:mod:`codesign._interrupt`) during the solve.
+            A stop was requested (:mod:`codesign._runtime.interrupt`) during the solve.
         """
         lo, hi = self._cell(dims_lower, dims_upper)
         inputs = self.solver_inputs(comb, lo, hi, dims0=dims0, q_g0=q_g0, gains0=gains0,
@@ -546,7 +544,7 @@ class CodesignNLP:
 
         ``max_iter`` limits this call's iterations (below IPOPT's own ``max_iter``);
         ``stall`` is a :class:`SolvePolicy` whose stall rule applies. A stop request
-        (:mod:`codesign._interrupt`) ends the solve inside IPOPT's loop and raises
+        (:mod:`codesign._runtime.interrupt`) ends the solve inside IPOPT's loop and raises
         :class:`~codesign.errors.RunInterrupted`: a truncated solve is never a result.
         """
         if stall is None:

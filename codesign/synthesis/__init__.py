@@ -85,6 +85,7 @@ from codesign.synthesis._driver import (
     prepare,
     run_synthesis,
 )
+from codesign.synthesis._record import DesignRecord, design_record
 from codesign.synthesis._refine import OBJECTIVE as REFINE_OBJECTIVE
 from codesign.synthesis._refine import RefinedDesign, RefinedScenario, refine
 from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
@@ -93,6 +94,7 @@ __all__ = [
     "REFINE_OBJECTIVE",
     "CellRecord",
     "DesignOutput",
+    "DesignRecord",
     "Intersection",
     "MapUnit",
     "RefinedDesign",
@@ -105,6 +107,7 @@ __all__ = [
     "SynthesisUnit",
     "UnitOutput",
     "build_solvers",
+    "design_record",
     "design_unit",
     "intersect",
     "prepare",
