@@ -72,6 +72,7 @@ from codesign.study._bounds import (
     PLAUSIBLE_RANGES,
 )
 from codesign.study._checks import InvalidStudyKey
+from codesign.study._family import MAX_FAMILY, FamilySpec
 from codesign.study._options import (
     SEARCH_MODES,
     STABILITY_MODES,
@@ -88,6 +89,7 @@ from codesign.study._tables import LAWS, SHAPES, ContactSpec, DimensionSpec, Gri
 __all__ = [
     "LAWS",
     "MAX_CELLS",
+    "MAX_FAMILY",
     "MAX_MAP_POINTS",
     "MAX_RESOLUTION",
     "MAX_SAMPLES",
@@ -99,6 +101,7 @@ __all__ = [
     "ContactSpec",
     "ControlSpec",
     "DimensionSpec",
+    "FamilySpec",
     "GripperSpec",
     "InvalidStudyKey",
     "LoadsSpec",

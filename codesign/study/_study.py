@@ -31,6 +31,7 @@ from codesign.study._checks import (
     _toml_key,
     _toml_value,
 )
+from codesign.study._family import family_members
 from codesign.study._options import (
     ControlSpec,
     LoadsSpec,
@@ -204,11 +205,12 @@ def _default_sections(gains: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
 # loading
 # ---------------------------------------------------------------------------
 
-_REQUIRED_TABLES = ("object", "contact", "gripper")
+_REQUIRED_TABLES = ("object", "contact", "gripper")  # [object] or [family]
 _TOP_KEYS = (
     "name",
     "description",
     "object",
+    "family",
     "contact",
     "gripper",
     "control",
@@ -280,15 +282,18 @@ def _relative(base_dir: Path, value: Any) -> Any:
     return value
 
 
-def _objects(raw: Any, base_dir: Path) -> tuple[ObjectSpec, ...]:
+def _objects(raw: Any, base_dir: Path, family: Any = None) -> tuple[ObjectSpec, ...]:
+    """The ``[object]`` / ``[[object]]`` entries, then every ``[[family]]``'s members."""
+    entries = []
     if isinstance(raw, Mapping):
         entries = [("object", raw, "object")]
     elif isinstance(raw, list) and raw:
         entries = [(f"object[{i}]", t, f"object{i}") for i, t in enumerate(raw)]
-    else:
+    elif raw is not None or family is None:
         raise InvalidStudyKey(
             "object", raw, "must be a table [object] or a non-empty array of tables [[object]]"
         )
+    members = () if family is None else family_members(family)
     out = []
     for prefix, table, default_name in entries:
         table = _as_table(table, prefix)
@@ -299,6 +304,14 @@ def _objects(raw: Any, base_dir: Path) -> tuple[ObjectSpec, ...]:
             out.append(_spec(ObjectSpec, table, "object"))
         except InvalidStudyKey as exc:
             raise exc.located(None, "object", prefix) from None
+    for prefix, table in members:
+        if "csv" in table:
+            table["csv"] = _relative(base_dir, table["csv"])
+        try:
+            out.append(_spec(ObjectSpec, table, "object"))
+        except InvalidStudyKey as exc:  # a base key, as drawn for this member
+            raise InvalidStudyKey(exc.key.replace("object", f"{prefix}.base", 1), exc.value,
+                                  f"{exc.reason} (member {table['name']})") from None  # fmt: skip
     return tuple(out)
 
 
@@ -326,12 +339,13 @@ def _gripper(raw: Any, base_dir: Path) -> GripperSpec:
 
 def _build(data: dict[str, Any], text: str, path: Path | None, base_dir: Path) -> Study:
     _check_keys(data, "", _TOP_KEYS)
-    missing = [t for t in _REQUIRED_TABLES if t not in data]
+    missing = [t for t in _REQUIRED_TABLES if t not in data
+               and not (t == "object" and "family" in data)]  # fmt: skip
     if missing:
         also = f" (also missing: {', '.join(f'[{t}]' for t in missing[1:])})" if missing[1:] else ""
         raise InvalidStudyKey(missing[0], None, f"missing required table [{missing[0]}]{also}")
     specs: dict[str, Any] = {
-        "objects": _objects(data["object"], base_dir),
+        "objects": _objects(data.get("object"), base_dir, data.get("family")),
         "contact": _spec(ContactSpec, _as_table(data["contact"], "contact"), "contact"),
         "gripper": _gripper(data["gripper"], base_dir),
     }
