@@ -103,6 +103,7 @@ def test_running_over_an_existing_file_without_resume_is_refused(tiny_run, capsy
     assert "--resume" in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_plot_writes_figures(tiny_run, tmp_path, capsys):
     assert main(["plot", str(tiny_run), "--out", str(tmp_path / "figs")]) == 0
     files = list((tmp_path / "figs").iterdir())
@@ -146,6 +147,7 @@ def test_killed_run_shows_and_resumes_to_the_uninterrupted_result(tiny_run, tmp_
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("app_run_dask")
 def test_serial_process_pool_and_dask_give_identical_results(tiny_run, tmp_path):
     from dask.distributed import LocalCluster
 
@@ -161,6 +163,8 @@ def test_serial_process_pool_and_dask_give_identical_results(tiny_run, tmp_path)
     assert compare(tiny_run, pool) == [] and compare(tiny_run, dask) == []  # the whole files
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("app_run_pool")
 def test_simulations_and_maps_on_a_pool_write_the_same_file_as_serially(tmp_path):
     sets = [a for s in SMALL_WHOLE_ARM for a in ("--set", s)]
     paths = {n: tmp_path / f"workers{n}.h5" for n in (1, 2)}
@@ -175,6 +179,7 @@ def test_simulations_and_maps_on_a_pool_write_the_same_file_as_serially(tmp_path
     assert compare(paths[1], paths[2]) == []  # every dataset and attribute
 
 
+@pytest.mark.slow
 def test_region_map_of_a_design_contains_its_own_grasp(tiny_run, tmp_path):
     """Seed 004's grasp regions for the stored gripper: with its pads fixed, the grasp
     the design was made for must be in a stable region (and stored with named axes)."""

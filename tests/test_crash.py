@@ -148,6 +148,7 @@ INJECTED = [
 
 
 @pytest.mark.parametrize(("label", "occurrence", "mode"), INJECTED)
+@pytest.mark.slow
 def test_a_writer_killed_at_a_write_resumes_to_the_uninterrupted_file(
     label, occurrence, mode, reference, writer_calls, tmp_path
 ):
@@ -162,7 +163,10 @@ def test_a_writer_killed_at_a_write_resumes_to_the_uninterrupted_file(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", ["rare", "eager"])
+@pytest.mark.parametrize(  # the two sweeps are the file's longest tests: one group each
+    "mode",
+    [pytest.param(m, marks=pytest.mark.xdist_group(f"crash_sweep_{m}")) for m in ("rare", "eager")],
+)
 def test_a_writer_killed_at_every_seventeenth_write_resumes_identically(
     mode, reference, writer_calls, tmp_path
 ):
@@ -171,6 +175,7 @@ def test_a_writer_killed_at_every_seventeenth_write_resumes_identically(
         T._assert_same_files(reference, path)
 
 
+@pytest.mark.slow
 def test_a_torn_or_missing_journal_only_costs_the_units_it_held(reference, tmp_path):
     path = tmp_path / "torn.h5"
     child = WRITER_CHILD.replace(
@@ -201,6 +206,7 @@ def test_a_torn_or_missing_journal_only_costs_the_units_it_held(reference, tmp_p
         T._assert_same_files(reference, p)
 
 
+@pytest.mark.slow
 def test_a_journal_of_another_run_is_ignored(reference, tmp_path):
     first, second = tmp_path / "a.h5", tmp_path / "b.h5"
     T._start_and_stop(first, n_chunks=2)
@@ -222,6 +228,7 @@ def test_a_complete_file_has_no_journal_and_no_bookkeeping_attributes(reference)
         assert "run_id" not in f.attrs and "journal_seq" not in f.attrs
 
 
+@pytest.mark.slow
 def test_a_file_behind_a_symbolic_link_is_committed_behind_it(reference, tmp_path):
     target, link = tmp_path / "store" / "run.h5", tmp_path / "run.h5"
     target.parent.mkdir()
@@ -232,6 +239,7 @@ def test_a_file_behind_a_symbolic_link_is_committed_behind_it(reference, tmp_pat
     T._assert_same_files(reference, target)
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_is_marked_interrupted_and_resumes(reference, tmp_path):
     path = tmp_path / "interrupted.h5"
     with pytest.raises(RunInterrupted):
@@ -310,6 +318,7 @@ def _append_child(tmp: Path) -> list[str]:
     return [sys.executable, "-c", APPEND_CHILD, "", str(tmp / "map.npz"), spec]
 
 
+@pytest.mark.slow
 def test_a_map_append_killed_at_any_write_leaves_the_old_file_or_the_whole_new_map(
     reference, tmp_path
 ):
@@ -504,6 +513,7 @@ def _resume_tiny(path: Path) -> dict:
         (2, "fsync@append_feasibility", 1),  # a commit, and the pool workers must die too
     ],
 )
+@pytest.mark.xdist_group("crash_tiny_study")
 def test_the_tiny_study_killed_at_an_injected_write_resumes_identical(
     workers, label, occurrence, tiny_reference, tiny_calls, tmp_path
 ):
@@ -536,6 +546,7 @@ def _wait_for_units(path: Path, n: int, proc, timeout: float = 180.0) -> None:
 @pytest.mark.parametrize(  # SIGKILL is the benchmark's (and the injected deaths' above)
     ("signame", "workers"), [("SIGTERM", 1), ("SIGINT", 2)]
 )
+@pytest.mark.xdist_group("crash_tiny_study")
 def test_a_signalled_run_stops_cleanly_leaves_no_process_and_resumes_identical(
     signame, workers, tiny_reference, tmp_path
 ):
@@ -582,6 +593,7 @@ def _catches(pid: int, signum: int) -> bool:
 
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux /proc")
 @pytest.mark.parametrize(("signame", "delay"), [("SIGTERM", 0.0), ("SIGINT", 0.3)])
+@pytest.mark.xdist_group("crash_tiny_study")
 def test_a_run_signalled_while_it_starts_up_stops_with_one_line_and_writes_nothing(
     signame, delay, tmp_path
 ):
@@ -617,6 +629,8 @@ def test_a_run_signalled_while_it_starts_up_stops_with_one_line_and_writes_nothi
     assert list(tmp_path.iterdir()) == [], "no results file, journal or temporary file"
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("crash_tiny_study")
 def test_a_stop_request_inside_ipopts_loop_drops_the_unit_and_resumes_identical(
     tiny_reference, tmp_path, monkeypatch
 ):
