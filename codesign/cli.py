@@ -497,9 +497,16 @@ def _add_report(subparsers: argparse._SubParsersAction, common: argparse.Argumen
 
 # ---- export ----
 def _export(args: argparse.Namespace) -> int:
-    from codesign.app import export_tables
+    from codesign.app.export import export_linear, export_tables
 
-    files = export_tables(args.results, args.csv)
+    if args.csv is None and args.linear is None:
+        raise CodesignError("give --csv DIR (the tables) or --linear FILE --design ID "
+                            "(a design's linear model), or both")  # fmt: skip
+    if args.linear is not None and args.design is None:
+        raise CodesignError("--linear FILE needs --design ID (e.g. --design design0)")
+    files = [] if args.csv is None else list(export_tables(args.results, args.csv))
+    if args.linear is not None:
+        files.append(export_linear(args.results, args.design, args.linear))
     if not args.quiet:
         print("\n".join(_printable(f) for f in files))
     return EXIT_OK
@@ -507,12 +514,22 @@ def _export(args: argparse.Namespace) -> int:
 
 def _add_export(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     p = subparsers.add_parser(
-        "export", parents=[common], help="write a results file's tables as CSV",
+        "export", parents=[common], help="write a results file's tables as CSV, or a design's "
+        "linear model (.npz, .mat)",
         description="Write the feasibility table(s) (one row per object, combination and "
-        "cell) and the designs (one row each) as CSV files, units in the headers.",
+        "cell) and the designs (one row each) as CSV files, units in the headers; and/or one "
+        "design's linearised dynamics for python-control or MATLAB: M, Kp, Kd, the "
+        "closed-loop A, the open-loop A_open and B (joint torques in) and the PD gain K "
+        "(A = A_open - B K), with names and units.",
     )  # fmt: skip
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
-    p.add_argument("--csv", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--csv", type=Path, default=None, metavar="DIR", help="output folder")
+    p.add_argument("--linear", type=Path, default=None, metavar="FILE",
+                   help="write the design's linear model to FILE.npz (numpy) or FILE.mat "
+                   "(MATLAB); needs --design")  # fmt: skip
+    p.add_argument("--design", type=_name, default=None, metavar="ID",
+                   help="the design of --linear, e.g. design0")  # fmt: skip
+    _add_trust(p)
     p.set_defaults(handler=_export)
 
 
@@ -548,6 +565,47 @@ def _add_thresholds(
     p.set_defaults(handler=_thresholds)
 
 
+# ---- studies, init ----
+def _studies(args: argparse.Namespace) -> int:
+    from codesign.app.studies import listing
+
+    print("\n".join(_printable(line) for line in listing().splitlines()))
+    return EXIT_OK
+
+
+def _add_studies(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "studies", parents=[common], help="list the studies and topologies shipped with codesign",
+        description="List the study files and gripper topologies that come with codesign, "
+        "one line each; codesign init NAME copies one into the current folder.",
+    )  # fmt: skip
+    p.set_defaults(handler=_studies)
+
+
+def _init(args: argparse.Namespace) -> int:
+    from codesign.app.studies import init
+
+    path = init(args.name, args.out, force=args.force)
+    if not args.quiet:
+        print(_printable(f"wrote {path}"))
+    return EXIT_OK
+
+
+def _add_init(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "init", parents=[common], help="copy a shipped study (or topology) to edit and run",
+        description="Copy a shipped study to NAME.toml (a topology module to NAME.py) in the "
+        "current folder, to edit and run: codesign init whole_arm_ellipse; codesign run "
+        "whole_arm_ellipse.toml. Refuses to replace an existing file unless --force.",
+    )  # fmt: skip
+    p.add_argument("name", metavar="NAME", help="a name that codesign studies lists")
+    p.add_argument("--out", type=Path, default=None, metavar="PATH",
+                   help="file to write, or an existing folder (default: the current "
+                   "folder)")  # fmt: skip
+    p.add_argument("--force", action="store_true", help="replace an existing file")
+    p.set_defaults(handler=_init)
+
+
 # ---- the parser ----
 
 VERBS: tuple[Callable[[argparse._SubParsersAction, argparse.ArgumentParser], None], ...] = (
@@ -561,6 +619,8 @@ VERBS: tuple[Callable[[argparse._SubParsersAction, argparse.ArgumentParser], Non
     _add_report,
     _add_thresholds,
     _add_check,
+    _add_studies,
+    _add_init,
 )
 """The ``_add_<verb>`` functions, in the order ``--help`` lists them."""
 

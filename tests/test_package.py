@@ -93,3 +93,63 @@ def test_no_lower_floor_imports_the_application_or_the_cli():
                 if module.startswith(("codesign.app", "codesign.cli")):
                     bad.append(f"{path.relative_to(PACKAGE)}: {module}")
     assert not bad, bad
+
+
+def _pyproject() -> dict:
+    import tomllib
+
+    with open(PACKAGE.parent / "pyproject.toml", "rb") as fh:
+        return tomllib.load(fh)
+
+
+def test_pyproject_lists_every_package_and_ships_the_studies_folder_as_package_data():
+    tool = _pyproject()["tool"]["setuptools"]
+    root = PACKAGE.parent
+    on_disk = {
+        ".".join(p.parent.relative_to(root).parts)
+        for top in ("codesign", "gripper_topologies")
+        for p in (root / top).rglob("__init__.py")
+    }
+    assert set(tool["packages"]) == on_disk | {"codesign.studies_data"}
+    assert tool["package-dir"] == {"codesign.studies_data": "studies"}
+    assert tool["package-data"]["codesign.studies_data"] == ["*.toml"]
+    from importlib import resources
+
+    shipped = sorted(e.name for e in resources.files("codesign.studies_data").iterdir()
+                     if e.name.endswith(".toml"))  # fmt: skip
+    assert shipped == sorted(p.name for p in (root / "studies").glob("*.toml")) and shipped
+
+
+def test_the_licence_is_one_osi_licence_named_alike_everywhere():
+    project = _pyproject()["project"]
+    root = PACKAGE.parent
+    assert project["license"] == "BSD-3-Clause" and project["license-files"] == ["LICENSE"]
+    text = (root / "LICENSE").read_text(encoding="utf-8")
+    assert text.startswith("BSD 3-Clause License") and "the codesign developers" in text
+    assert project["authors"] == [{"name": "the codesign developers"}]
+    assert set(project["urls"]) >= {"Homepage", "Documentation", "Source", "Issues"}
+    assert "Intended Audience :: Science/Research" in project["classifiers"]
+
+
+def test_citation_cff_is_valid_cff_1_2_0_and_cites_each_source_work_with_a_title():
+    import json
+
+    import jsonschema
+    import yaml
+
+    root = PACKAGE.parent
+    schema = json.loads((root / "tests" / "data" / "citation_cff_1.2.0_schema.json").read_text())
+    data = yaml.safe_load((root / "CITATION.cff").read_text(encoding="utf-8"))
+    validator = jsonschema.Draft7Validator(schema, format_checker=jsonschema.FormatChecker())
+    errors_found = [f"{list(e.path)}: {e.message}" for e in validator.iter_errors(data)]
+    assert not errors_found, errors_found
+    assert data["cff-version"] == "1.2.0" and data["license"] == _pyproject()["project"]["license"]
+    assert data["version"] == _pyproject()["project"]["version"]
+    refs = data["references"]
+    assert len(refs) == 5
+    for ref in refs:
+        assert ref["title"].strip() and ref["authors"], ref
+    titles = [r["title"] for r in refs]
+    assert "Model-Based Automatic Generation of Grasping Regions" in titles
+    assert "Grasp planning for a reconfigurable parallel robot with an underactuated arm " \
+        "structure" in titles  # fmt: skip

@@ -28,6 +28,7 @@ from codesign import results as results_io
 from codesign._signals import stopping
 from codesign.app.compose import plan_options, synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, section_through
+from codesign.app.stored import topology_record
 from codesign.errors import StudyError
 from codesign.planning import Planner
 from codesign.scenario import body_boundary
@@ -103,7 +104,8 @@ def _plan(study, path: Path, stop) -> PlanOutcome:
     lines, designs, ok_all = [], [], True
     path.parent.mkdir(parents=True, exist_ok=True)
     stop.check()
-    with results_io.ResultsWriter(path, study.source_text, study.name) as writer:
+    with results_io.ResultsWriter(path, study.source_text, study.name,
+                                  topology=topology_record(study)) as writer:  # fmt: skip
         stop.hint = f"{path} is incomplete (status interrupted): remove it to plan again"
         for scen in spec.scenarios:
             stop.check()  # the safe points: between objects, plans and maps

@@ -58,6 +58,7 @@ from codesign import results as results_io
 from codesign._signals import stopping
 from codesign.app.compose import synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, search_bounds
+from codesign.app.stored import topology_record
 from codesign.errors import RunInterrupted, StudyError
 from codesign.nlp import CodesignResult
 from codesign.parallel import make_executor
@@ -174,6 +175,9 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
     if resume and started:
         with results_io.open(path, warn=False) as done_file:
             changed = _changed_keys(done_file.study_toml, study.source_text)
+            record = topology_record(study)
+            if record is not None and done_file.topology_source not in (None, record[1]):
+                changed.append(f"the source of the topology module {record[0]}")
             if changed and not force_resume:
                 raise StudyError(
                     f"{path}: the study changed since this file was written ({', '.join(changed)});"
@@ -190,7 +194,7 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
     else:
         path.parent.mkdir(parents=True, exist_ok=True)
         open_writer = functools.partial(results_io.ResultsWriter, path, study.source_text,
-                                        study.name)  # fmt: skip
+                                        study.name, topology=topology_record(study))  # fmt: skip
     spec = synthesis_spec(study)
     counts = {"units": 0, "resumed": 0}
     with make_executor(workers, scheduler) as executor:

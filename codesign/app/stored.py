@@ -18,6 +18,12 @@ file; one that names a topology *module* by path — or sets solver options that
 load libraries or files — is refused (:class:`~codesign.errors.ResultsError`)
 unless ``trust=True`` or inside :func:`trusting` (the CLI's ``--trust``).
 
+A run stores the text of a topology module given by path in its file
+(:func:`topology_record`; root attributes ``topology_path``, ``topology_source``),
+so a trusted file rebuilds its designs on a machine where that path does not
+exist: :func:`load_study` then imports the stored copy (written to a private
+temporary folder) instead.
+
 Import convention::
 
     import codesign as cds
@@ -26,8 +32,12 @@ Import convention::
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import contextvars
+import hashlib
+import shutil
+import tempfile
 import tomllib
 from collections.abc import Iterator
 from pathlib import Path
@@ -38,7 +48,7 @@ import gripper_topologies
 from codesign import results as cres
 from codesign import study as cstudy
 from codesign.app.show import printable
-from codesign.errors import ResultsError, VerificationError
+from codesign.errors import ResultsError, StudyError, VerificationError
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
 from codesign.stability import Simulator
 
@@ -47,6 +57,7 @@ __all__ = [
     "design_point",
     "load_study",
     "simulate_design",
+    "topology_record",
     "trusting",
     "untrusted_code",
 ]
@@ -104,6 +115,67 @@ def untrusted_code(text: str) -> str | None:
     return None
 
 
+def topology_record(study: cstudy.Study) -> tuple[str, str] | None:
+    """``(path, source)`` of the study's topology module given by path, or None.
+
+    What a run stores in its results file (:class:`codesign.results.ResultsWriter`'s
+    ``topology``): the module's absolute path and its text, read as UTF-8.
+
+    Raises
+    ------
+    codesign.errors.StudyError
+        The module cannot be read (it was loaded a moment ago: it moved or changed).
+    """
+    module = study.topology_module
+    if module is None:
+        return None
+    try:
+        return str(module), module.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StudyError(f"{study.path}: gripper.topology = {str(module)!r}: cannot read the "
+                         f"module to store it in the results file: {exc}") from None  # fmt: skip
+
+
+_STORED_COPIES: dict[tuple[str, str], Path] = {}
+"""The stored topology sources written out by this process: (name, sha256) -> file."""
+
+
+def _stored_copy(name: str, source: str) -> Path:
+    """A file holding ``source`` under ``name``, in a private folder removed at exit."""
+    key = (name, hashlib.sha256(source.encode("utf-8")).hexdigest())
+    path = _STORED_COPIES.get(key)
+    if path is None or not path.is_file():
+        folder = Path(tempfile.mkdtemp(prefix="codesign-topology-"))  # mode 0700
+        atexit.register(shutil.rmtree, folder, ignore_errors=True)
+        path = folder / name
+        path.write_text(source, encoding="utf-8")
+        _STORED_COPIES[key] = path
+    return path
+
+
+def _stored_topology(res: cres.ResultsFile, text: str, base: Path) -> Path | None:
+    """The stored copy of the study's topology module when its path does not exist, or None."""
+    source = res.topology_source
+    if source is None:
+        return None
+    try:
+        named = tomllib.loads(text).get("gripper", {}).get("topology")
+    except (tomllib.TOMLDecodeError, AttributeError):
+        return None
+    if not (isinstance(named, str) and gripper_topologies.is_path(named)):
+        return None
+    if (base / named).is_file():  # an absolute path stays itself
+        return None
+    name = Path(named).name if named.endswith(".py") else "topology.py"
+    return _stored_copy(name, source)
+
+
+def _refusal(res: cres.ResultsFile, why: str) -> ResultsError:
+    stored = " (the file stores its source)" if res.topology_source is not None else ""
+    return ResultsError(f"{res.path}: {why}{stored}; pass --trust (trust=True) only if you "
+                        "trust this file and that code")  # fmt: skip
+
+
 def check_trust(path, *, trust: bool | None = None) -> None:
     """Refuse (ResultsError) a results file whose study would run code, unless trusted.
 
@@ -115,10 +187,8 @@ def check_trust(path, *, trust: bool | None = None) -> None:
         return
     with cres.open(path, warn=False) as res:
         why = untrusted_code(res.study_toml)
-    if why is not None:
-        raise ResultsError(
-            f"{path}: {why}; pass --trust (trust=True) only if you trust this file and that code"
-        )
+        if why is not None:
+            raise _refusal(res, why)
 
 
 def load_study(res: cres.ResultsFile, study_dir=None, *, trust: bool | None = None) -> cstudy.Study:
@@ -134,7 +204,9 @@ def load_study(res: cres.ResultsFile, study_dir=None, *, trust: bool | None = No
         Allow a study that would run code named in the file (:func:`untrusted_code`:
         a topology module given by path, library-loading solver options). Default: as
         set by :func:`trusting` (off unless the CLI's ``--trust`` was given). A
-        study naming its topology by name never needs it.
+        study naming its topology by name never needs it. A trusted study whose
+        topology module's path does not exist (resolved at ``study_dir``) imports
+        the copy of it stored in the file, if the file has one.
 
     Raises
     ------
@@ -151,12 +223,11 @@ def load_study(res: cres.ResultsFile, study_dir=None, *, trust: bool | None = No
     if not (_TRUST.get() if trust is None else trust):
         why = untrusted_code(text)
         if why is not None:
-            raise ResultsError(
-                f"{res.path}: {why}; pass --trust (trust=True) only if you trust this file and "
-                "that code"
-            )
+            raise _refusal(res, why)
     base = Path.cwd() if study_dir is None else Path(study_dir)
-    return cstudy.loads(text, source=f"{res.path} (study_toml)", base_dir=base)
+    copy = _stored_topology(res, text, base)
+    source = f"{res.path} (study_toml)" + (", the topology module stored in it" if copy else "")
+    return cstudy.loads(text, source=source, base_dir=base, topology_file=copy)
 
 
 def _model_for(study: cstudy.Study, controller: str, cache: dict | None = None) -> GraspModel:

@@ -34,6 +34,7 @@ _SAFE_FILTERS = {1: "deflate", 2: "shuffle", 3: "fletcher32", 4: "szip", 5: "nbi
                  6: "scaleoffset", 32000: "lzf"}  # fmt: skip
 _ROOT_TEXT = ("format_version", "status", "study_toml", "study_name", "codesign_version",
               "created")  # fmt: skip
+_ROOT_OPTIONAL_TEXT = ("topology_path", "topology_source")
 _GROUPS = ("object", "combinations", "feasibility", "designs", "maps", "timings")
 
 _F, _I, _B, _S, _C = "float", "int", "bool", "str", "complex"
@@ -197,6 +198,10 @@ def _check_file(f: h5py.File, path: Path) -> None:
         if not isinstance(value, str):
             shown = "is missing" if value is None else f"is {type(value).__name__}, not text"
             raise _bad(path, f"the root attribute {key} {shown}")
+    for key in _ROOT_OPTIONAL_TEXT:
+        value = L.read_attr(f, key)
+        if value is not None and not isinstance(value, str):
+            raise _bad(path, f"the root attribute {key} is {type(value).__name__}, not text")
     _check_storage(path, f)
     for name in _GROUPS:
         if name not in f or not isinstance(f[name], h5py.Group):

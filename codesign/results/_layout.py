@@ -57,7 +57,7 @@ __all__ = [
     "utc_now",
 ]
 
-FORMAT_VERSION = "1.2"
+FORMAT_VERSION = "1.3"
 """Layout version written to the root attribute ``format_version`` (major.minor).
 
 1.1 added named dimensions (HDF5 dimension scales) to every dataset, per-entry
@@ -67,6 +67,9 @@ designs' classical quality measures; readers of 1.x open 1.0 files too.
 ``run_id`` and ``journal_seq`` while a run is not complete, and the sidecar
 journal ``<file>.journal`` (see ``results/README.md``); a complete 1.2 file has
 the groups, datasets and attributes of a 1.1 file.
+1.3 stores the source of a topology module given by path (root attributes
+``topology_path`` and ``topology_source``), so a file rebuilds its designs where
+that path does not exist (with trust); nothing else changed.
 """
 
 NEXUS_KEYS = ("NX_class", "signal", "auxiliary_signals", "default")

@@ -141,6 +141,23 @@ class ResultsFile:
         return self._root("study_toml")
 
     @property
+    def topology_path(self) -> str | None:
+        """The topology module's path when the study gave one (absolute), else None."""
+        value = self._root("topology_path")
+        return value if isinstance(value, str) else None
+
+    @property
+    def topology_source(self) -> str | None:
+        """The text of the study's topology module given by path (layout 1.3), else None.
+
+        Stored so that the file's designs can be rebuilt where :attr:`topology_path`
+        does not exist; it is Python code, which codesign runs only when trusted
+        (:func:`codesign.app.stored.load_study`).
+        """
+        value = self._root("topology_source")
+        return value if isinstance(value, str) else None
+
+    @property
     def study_name(self) -> str:
         """The study's name."""
         return self._root("study_name")

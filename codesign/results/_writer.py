@@ -109,19 +109,32 @@ class ResultsWriter(Declarations, Products):
         Study name (root attribute ``study_name``).
     overwrite : bool
         Replace an existing file; otherwise an existing file is an error.
+    topology : tuple of (str, str), optional
+        ``(path, source)`` of the topology module the study gives by path: its
+        absolute path and its text, stored as the root attributes
+        ``topology_path`` and ``topology_source`` so that the file rebuilds its
+        designs where that path does not exist (never without trust:
+        :func:`codesign.app.stored.load_study`).
 
     Raises
     ------
     FileExistsError
         ``path`` exists and ``overwrite`` is False.
     codesign.errors.ResultsError
-        ``study_text`` or ``name`` is not a str, or another run is writing ``path``.
+        ``study_text``, ``name`` or a ``topology`` entry is not a str, or another run
+        is writing ``path``.
     """
 
-    def __init__(self, path, study_text: str, name: str, *, overwrite: bool = False):
+    def __init__(self, path, study_text: str, name: str, *, overwrite: bool = False,
+                 topology: tuple[str, str] | None = None):  # fmt: skip
         path = Path(path)
         if not isinstance(study_text, str):
             raise ResultsError(f"ResultsWriter: study_text must be a str, got {type(study_text)}")
+        if topology is not None and not (
+            len(topology) == 2 and all(isinstance(x, str) for x in topology)
+        ):
+            raise ResultsError(f"ResultsWriter: topology must be (path, source) text, got "
+                               f"{type(topology).__name__}")  # fmt: skip
         if not isinstance(name, str) or not name:
             raise ResultsError(f"ResultsWriter: name must be a non-empty str, got {name!r}")
 
@@ -150,6 +163,8 @@ class ResultsWriter(Declarations, Products):
             f.attrs["git_hash"] = L.git_hash()
             f.attrs["study_toml"] = study_text
             f.attrs["study_name"] = name
+            if topology is not None:
+                f.attrs["topology_path"], f.attrs["topology_source"] = topology
             f.attrs["created"] = L.utc_now()
             f.attrs["resumed_at"] = ""
             f.attrs["finished"] = ""
@@ -382,7 +397,8 @@ class ResultsWriter(Declarations, Products):
     def note(self, key: str, text: str) -> None:
         """Record a root attribute about the run itself (e.g. ``forced_resume``)."""
         key = L.check_name("note", "key", key)
-        if key in ("status", "study_toml", "format_version", "created", "finished"):
+        if key in ("status", "study_toml", "format_version", "created", "finished",
+                   "topology_path", "topology_source"):  # fmt: skip
             raise ResultsError(f"note: {key!r} is managed by the writer")
         self._writable().attrs[key] = single_line(text, 2000)
         self._changed()

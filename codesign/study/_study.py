@@ -352,7 +352,8 @@ def _build(data: dict[str, Any], text: str, path: Path | None, base_dir: Path) -
     return Study(**specs, path=path, source_text=text)
 
 
-def loads(text: str, source: str = "<string>", base_dir: str | os.PathLike | None = None) -> Study:
+def loads(text: str, source: str = "<string>", base_dir: str | os.PathLike | None = None, *,
+          topology_file: str | os.PathLike | None = None) -> Study:  # fmt: skip
     """Parse and validate a study from TOML text.
 
     Parameters
@@ -364,6 +365,11 @@ def loads(text: str, source: str = "<string>", base_dir: str | os.PathLike | Non
     base_dir : path-like, optional
         Directory that relative input paths (``object.csv``, a topology module)
         are resolved against; default the current directory.
+    topology_file : path-like, optional
+        A ``.py`` file to load the topology module from instead of the one
+        ``gripper.topology`` names, when that names a module by path (a results
+        file's stored copy of it: :func:`codesign.app.stored.load_study`); ignored
+        for a topology named by name. The module runs like the named one would.
 
     Returns
     -------
@@ -375,7 +381,8 @@ def loads(text: str, source: str = "<string>", base_dir: str | os.PathLike | Non
         Invalid TOML (with tomllib's line and column) or an invalid study
         (:class:`InvalidStudyKey`: the source, the dotted key, the value, the reason).
     """
-    return _parse(text, source, None, Path.cwd() if base_dir is None else Path(base_dir))
+    base = Path.cwd() if base_dir is None else Path(base_dir)
+    return _parse(text, source, None, base, topology_file)
 
 
 def load(path: str | os.PathLike, overrides: Mapping[str, Any] | None = None) -> Study:
@@ -441,11 +448,17 @@ def load(path: str | os.PathLike, overrides: Mapping[str, Any] | None = None) ->
     return dataclasses.replace(built, source_text=effective)
 
 
-def _parse(text: str, source: str, path: Path | None, base_dir: Path) -> Study:
+def _parse(text: str, source: str, path: Path | None, base_dir: Path,
+           topology_file: str | os.PathLike | None = None) -> Study:  # fmt: skip
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyError(f"{source}: invalid TOML: {exc}") from None
+    gripper = data.get("gripper")
+    if topology_file is not None and isinstance(gripper, dict):
+        named = gripper.get("topology")
+        if isinstance(named, str) and _is_topology_path(named):
+            gripper["topology"] = str(Path(topology_file).resolve())
     try:
         return _build(data, text, path, base_dir)
     except InvalidStudyKey as exc:
