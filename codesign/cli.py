@@ -24,7 +24,8 @@ directory, a study that runs a topology module — are one line each on stderr,
 ``codesign <verb>: warning: ...``, also with ``--quiet``; ``--quiet`` silences
 everything else but errors (progress, summaries, and what CasADi and IPOPT print
 through Python's streams). The read verbs (``show``, ``plot``, ``map``,
-``simulate``, ``report``) never import code a results file names unless given
+``simulate``, ``report``, ``export``) never import code a results file names (a
+topology module by path, or its source stored in the file) unless given
 ``--trust`` (:func:`codesign.app.stored.load_study`).
 
 Import convention::

@@ -27,6 +27,8 @@ PLAN = ROOT / "studies" / "plan_parallel_jaw.toml"
 TINY = Path(__file__).parent / "data" / "tiny_fixture.toml"
 UREG = pint.UnitRegistry()
 
+pytestmark = pytest.mark.slow  # each module runs or plans a small study (seconds)
+
 
 @pytest.fixture(scope="module")
 def plan_file(tmp_path_factory):

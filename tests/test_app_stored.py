@@ -25,6 +25,8 @@ TINY = Path(__file__).parent / "data" / "tiny_fixture.toml"
 FIXTURE = Path(gripper_topologies.__file__).parent / "fixture.py"
 MARK = "# a user's copy of the fixture topology\n"
 
+pytestmark = pytest.mark.slow  # each module runs or plans a small study (seconds)
+
 
 def _study_with_module(folder: Path) -> Path:
     """The tiny study with ``gripper.topology`` a module of its own folder (a relative path)."""

@@ -15,7 +15,10 @@ dispatches. One module per job:
 - :mod:`~codesign.app.maps`: ``codesign map`` (a gain section or a grasp-region
   map through a stored design, appended to its file);
 - :mod:`~codesign.app.figures`: ``codesign plot``; :mod:`~codesign.app.report`:
-  ``codesign report`` (one HTML page); :mod:`~codesign.app.export`: ``codesign export``;
+  ``codesign report`` (one HTML page); :mod:`~codesign.app.export`: ``codesign export``
+  (CSV tables, a design's linear model as ``.npz``/``.mat``);
+- :mod:`~codesign.app.studies`: ``codesign studies`` and ``codesign init`` (the
+  shipped studies and topologies, listed and copied);
 - :mod:`~codesign.app.thresholds`: seed 001's trapezoid threshold study;
 - :mod:`~codesign.app.demo`: the numerical core's report (``python -m codesign.app.demo``).
 
@@ -36,6 +39,7 @@ _HOME = {
     "compute_region_map": "maps",
     "design_point": "stored",
     "design_summary": "show",
+    "export_linear": "export",
     "export_tables": "export",
     "plan_study": "plan",
     "run_study": "run",
@@ -55,6 +59,7 @@ __all__ = [
     "compute_region_map",
     "design_point",
     "design_summary",
+    "export_linear",
     "export_tables",
     "plan_study",
     "run_study",

@@ -193,7 +193,11 @@ def main(argv: list[str] | None = None) -> int:
     _bounds_report()
     _criterion_report()
     status = _whole_arm_report()
-    print("\n(next: `codesign run studies/whole_arm_ellipse.toml` runs the full design study)")
+    print(
+        "\n(next: `codesign init whole_arm_ellipse` copies the full design study here and "
+        "`codesign run whole_arm_ellipse.toml` runs it; in a source checkout it is "
+        "studies/whole_arm_ellipse.toml)"
+    )
     return status
 
 
