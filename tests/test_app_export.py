@@ -193,3 +193,41 @@ def test_the_cli_writes_csv_and_the_linear_model_in_one_call(plan_file, tmp_path
     printed = capsys.readouterr().out.splitlines()
     assert str(tmp_path / "lin" / "d.mat") in printed
     assert any(p.endswith("_designs.csv") for p in printed)
+
+
+def _python_blocks(page: Path) -> list[str]:
+    """The ``.. code-block:: python`` blocks of a reStructuredText page, dedented."""
+    import textwrap
+
+    blocks, lines = [], page.read_text(encoding="utf-8").splitlines()
+    for i, line in enumerate(lines):
+        if line.strip() == ".. code-block:: python":
+            body = []
+            for nxt in lines[i + 1 :]:
+                if nxt.strip() and not nxt.startswith("   "):
+                    break
+                body.append(nxt)
+            blocks.append(textwrap.dedent("\n".join(body)).strip() + "\n")
+    return blocks
+
+
+def test_the_sharing_pages_python_control_example_runs_and_finds_the_stored_decay_rate(
+    plan_file, tmp_path, monkeypatch, capsys
+):
+    path, design = plan_file
+    (block,) = [b for b in _python_blocks(ROOT / "docs" / "guide" / "sharing.rst")
+                if "control.feedback" in b]  # fmt: skip
+    export_linear(path, design, tmp_path / "design0.npz")
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(block, "sharing.rst", "exec"), namespace)
+    with results.open(path) as res:
+        stored_rate = float(res.designs[design].decay_rate)
+    assert namespace["sigma"] == pytest.approx(stored_rate, rel=1e-8)
+    compliance = np.asarray(namespace["compliance"])
+    kp = namespace["z"]["Kp"]  # at rest the second-order system says Kp Δq = E u
+    n, ng = kp.shape[0], len(namespace["z"]["input_names"])
+    expected = np.linalg.solve(kp, np.vstack([np.zeros((3, ng)), np.eye(ng)]))
+    assert compliance.shape == (n, ng)
+    np.testing.assert_allclose(compliance, expected, rtol=1e-8, atol=1e-12 * np.abs(expected).max())
+    assert "decay rate" in capsys.readouterr().out
