@@ -52,8 +52,10 @@ def moved_run(tmp_path_factory):
     return out, source
 
 
-def test_a_run_stores_the_topology_modules_path_and_source(moved_run):
+def test_a_run_stores_the_topology_modules_path_and_source(moved_run, capsys):
     out, source = moved_run
+    assert main(["show", str(out)]) == EXIT_OK  # show rebuilds nothing: no trust needed
+    assert "my_fixture.py': its source is stored in the file" in capsys.readouterr().out
     with results.open(out) as res:
         assert res.topology_source == source and res.topology_source.startswith(MARK)
         assert res.topology_path.endswith("my_fixture.py") and Path(res.topology_path).is_absolute()
@@ -69,11 +71,13 @@ def test_a_study_naming_its_topology_stores_no_source(tmp_path):
         assert "topology_source" not in f.attrs
 
 
-@pytest.mark.parametrize("verb", ["plot", "report", "simulate"])
+@pytest.mark.parametrize("verb", ["plot", "report", "simulate", "export"])
 def test_read_verbs_refuse_the_stored_module_without_trust_in_one_line(moved_run, tmp_path,
                                                                        capsys, verb):  # fmt: skip
     out, _ = moved_run
-    extra = ["--design", "design0"] if verb == "simulate" else ["--out", str(tmp_path / "x")]
+    extra = {"simulate": ["--design", "design0"],
+             "export": ["--linear", str(tmp_path / "x" / "d.npz"), "--design", "design0"]}.get(
+        verb, ["--out", str(tmp_path / "x")])  # fmt: skip
     assert main([verb, str(out), *extra]) == EXIT_BAD_INPUT
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1

@@ -75,6 +75,10 @@ def summary(path) -> str:
     lines = []
     with results_io.open(path, warn=False) as f:
         lines.append(f"{path}: study {f.study_name!r}, status {f.status}, codesign {f.version}")
+        if f.topology_source is not None:
+            lines.append(f"  topology module {printable(repr(f.topology_path))}: its source is "
+                         "stored in the file (plot, report, simulate, map and export --linear "
+                         "run it only with --trust)")  # fmt: skip
         feas = f.feasibility
         for name in f.objects:
             if feas is None:
