@@ -162,6 +162,9 @@ def test_a_fixture_design_exports_no_inputs(fixture_file, tmp_path):
     z = np.load(export_linear(path, design, tmp_path / "f.npz"))
     n = z["M"].shape[0]
     assert n == 3 and z["B"].shape == (6, 0) and z["K"].shape == (0, 6)
+    system = linear_system(path, design)
+    for name in LinearSystem.MATRICES:
+        assert system.units[name].shape == getattr(system, name).shape, name
     np.testing.assert_array_equal(z["A_open"], z["A"])
 
 

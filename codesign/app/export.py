@@ -144,7 +144,9 @@ def _unit(num: str, den: str = "1", per_s: int = 0) -> str:
 
 
 def _grid(rows: int, cols: int, unit) -> np.ndarray:
-    return np.array([[unit(i, j) for j in range(cols)] for i in range(rows)], dtype=str)
+    """The (rows, cols) array of ``unit(i, j)`` (empty ones keep their shape)."""
+    cells = [unit(i, j) for i in range(rows) for j in range(cols)]
+    return np.array(cells, dtype=str).reshape(rows, cols)
 
 
 def _stored_units(res, name: str, n: int) -> np.ndarray:
