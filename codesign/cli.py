@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import io
 import math
 import signal
 import sys
@@ -50,7 +49,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import codesign
-from codesign._signals import StopOnSignals, active, stopping
+from codesign._runtime.capture import captured
+from codesign._runtime.signals import StopOnSignals, active, stopping
+from codesign._util import counted
 from codesign.errors import CodesignError, RunInterrupted
 
 if TYPE_CHECKING:  # imported when a verb needs it: signals are handled from main's start
@@ -253,8 +254,9 @@ def _run(args: argparse.Namespace) -> int:
                             force_resume=args.force_resume,
                             progress=None if args.quiet else bars, output=args.output)  # fmt: skip
     if not args.quiet:
-        print(_printable(f"{Path(outcome.path).resolve()}: {len(outcome.designs)} design(s) "
-                         f"{', '.join(outcome.designs)}; {outcome.n_units} work units"
+        designs, pairs = counted(len(outcome.designs), "design"), counted(outcome.n_pairs, "pair")
+        print(_printable(f"{Path(outcome.path).resolve()}: {designs} {', '.join(outcome.designs)}; "
+                         f"{pairs} in {counted(outcome.n_units, 'work unit')}"
                          f" ({outcome.n_resumed} resumed) in {outcome.wall_time:.1f} s"
                          + (f"; {outcome.message}" if outcome.message else "")))  # fmt: skip
     return EXIT_OK if outcome.success else EXIT_INFEASIBLE
@@ -322,8 +324,9 @@ def _plan(args: argparse.Namespace) -> int:
     outcome = plan_study(s, output=args.output)
     if not args.quiet:
         print("\n".join(_printable(line) for line in str(outcome.text).splitlines()))
-        print(_printable(f"{Path(outcome.path).resolve()}: {len(outcome.designs)} grasp(s) "
-                         f"stored in {outcome.wall_time:.1f} s"))  # fmt: skip
+        grasps = counted(len(outcome.designs), "grasp")
+        print(_printable(f"{Path(outcome.path).resolve()}: {grasps} stored in "
+                         f"{outcome.wall_time:.1f} s"))  # fmt: skip
     return EXIT_OK if outcome.success else EXIT_INFEASIBLE
 
 
@@ -661,14 +664,13 @@ def _silenced(quiet: bool) -> Iterator[None]:
     if not quiet:
         yield
         return
-    sink = io.StringIO()
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+    with captured():
         yield
 
 
 WRITING_VERBS = ("run", "plan", "map")
 """Verbs that write results files: SIGINT and SIGTERM stop them at a safe point
-(:mod:`codesign._signals`), from :func:`main`'s start on; the other verbs keep the
+(:mod:`codesign._runtime.signals`), from :func:`main`'s start on; the other verbs keep the
 default handlers (Ctrl-C interrupts them at once)."""
 
 _REBUILDING_VERBS = ("simulate", "map", "plot", "report")
@@ -704,7 +706,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Notes
     -----
-    SIGINT and SIGTERM are handled from the first line on (:mod:`codesign._signals`):
+    SIGINT and SIGTERM are handled from the first line on (:mod:`codesign._runtime.signals`):
     for :data:`WRITING_VERBS` a signal is a stop at the verb's next safe point (one
     line, 128 + signal, the file untouched or resumable); the other verbs get the
     default handlers back once the arguments are parsed. With ``argv`` None (the

@@ -1,10 +1,11 @@
 """Crash safety: a results file survives any death of its writer and resumes identically.
 
 Deaths are injected deterministically (the fault-injection hooks of
-``benchmarks/bench_kills.py``: the child process dies with ``os._exit`` right
-after the n-th write call of codesign — h5py writes, attributes, groups,
-flushes, and the ``os.write``/``fsync``/``replace``/``link``/``unlink`` of the
-writer's own commits and journal — or half-way through an ``os.write``), and
+``tests/harness.py``, shared with ``benchmarks/bench_kills.py``: the child
+process dies with ``os._exit`` right after the n-th write call of codesign —
+h5py writes, attributes, groups, flushes, and the ``os.write``/``fsync``/
+``replace``/``link``/``unlink`` of the writer's own commits and journal — or
+half-way through an ``os.write``), and
 real SIGKILL, SIGTERM and SIGINT are sent to real runs. Every killed file is
 resumed and compared with an uninterrupted one: the synthetic writer run of
 ``tests/test_results.py`` file against file, and the tiny study's feasibility
@@ -20,7 +21,6 @@ Import convention::
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import signal
@@ -31,13 +31,15 @@ import uuid
 from pathlib import Path
 
 import h5py
+import harness as H
 import numpy as np
 import pytest
 import test_results as T
 from test_app_run import TINY, _assert_same, _tables
 from test_results_explore import _RegionStub
 
-from codesign import _selftest, results
+from codesign import results
+from codesign._runtime import selftest as _selftest
 from codesign.cli import main
 from codesign.errors import ResultsError, RunInterrupted
 from codesign.parallel import ProcessExecutor, SerialExecutor
@@ -47,18 +49,6 @@ from codesign.results import _storage as S
 ROOT = Path(__file__).resolve().parents[1]
 TESTS = ROOT / "tests"
 
-
-def _load_harness():
-    spec = importlib.util.spec_from_file_location(
-        "codesign_bench_kills", ROOT / "benchmarks" / "bench_kills.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-H = _load_harness()
 
 # the synthetic writer run of tests/test_results.py, in a child with the hooks;
 # argv: the file, and "eager" to commit at every change instead of every 10 s
@@ -416,7 +406,8 @@ def test_workers_forked_while_a_journal_is_open_leave_its_lock_to_the_writer(tmp
     child = (
         "import json, sys\n"
         "from codesign.errors import ResultsError\n"
-        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
+        "from codesign._runtime import selftest as _selftest\n"
+        "from codesign.parallel import ProcessExecutor\n"
         "from codesign.results import _storage as S\n"
         "path = sys.argv[1]\n"
         "journal = S.Journal.acquire(path)\n"
@@ -439,7 +430,8 @@ def test_workers_forked_while_a_journal_is_open_leave_its_lock_to_the_writer(tmp
 def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
     child = (
         "import json, os, signal, time\n"
-        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
+        "from codesign._runtime import selftest as _selftest\n"
+        "from codesign.parallel import ProcessExecutor\n"
         "got = []\n"
         "signal.signal(signal.SIGINT, lambda *_: got.append(1))\n"
         "with ProcessExecutor(2) as ex:\n"
@@ -459,7 +451,8 @@ def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
 def test_sigkill_of_a_pool_owner_leaves_no_worker_or_open_pipe(tmp_path):
     tag = uuid.uuid4().hex
     child = (
-        "from codesign import _selftest\nfrom codesign.parallel import ProcessExecutor\n"
+        "from codesign._runtime import selftest as _selftest\n"
+        "from codesign.parallel import ProcessExecutor\n"
         "with ProcessExecutor(2) as ex:\n"
         "    ex.map_units(_selftest.sleep, [0.1, 0.1])\n"
         "    print('started', flush=True)\n"
@@ -484,10 +477,8 @@ def test_sigkill_of_a_pool_owner_leaves_no_worker_or_open_pipe(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def tiny_reference(tmp_path_factory):
-    path = tmp_path_factory.mktemp("tiny") / "tiny.h5"
-    assert main(["run", str(TINY), "--workers", "1", "--quiet", "--output", str(path)]) == 0
-    return _tables(path)
+def tiny_reference(tiny_results_file):
+    return _tables(tiny_results_file)
 
 
 @pytest.fixture(scope="module")
@@ -507,11 +498,10 @@ def _resume_tiny(path: Path) -> dict:
 @pytest.mark.parametrize(
     ("workers", "label", "occurrence"),
     [
-        # (python -m benchmarks kills runs 100 such kills; these are the distinct kinds)
-        (1, "write@append_feasibility", 0),  # the first unit's record, torn
-        (1, "create_dataset@write_design", 5),
-        (1, "write@complete", 0),  # the final commit, torn
-        (2, "fsync@append_feasibility", 1),  # pool workers must die too
+        # python -m benchmarks kills runs 100 such kills, aimed at every writer method
+        # (write_design, complete, ...) and uniformly; these two are the distinct kinds:
+        (1, "write@append_feasibility", 0),  # a unit's record, torn half-way
+        (2, "fsync@append_feasibility", 1),  # a commit, and the pool workers must die too
     ],
 )
 def test_the_tiny_study_killed_at_an_injected_write_resumes_identical(
@@ -543,7 +533,9 @@ def _wait_for_units(path: Path, n: int, proc, timeout: float = 180.0) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("signame", "workers"), [("SIGTERM", 1), ("SIGINT", 2), ("SIGKILL", 2)])
+@pytest.mark.parametrize(  # SIGKILL is the benchmark's (and the injected deaths' above)
+    ("signame", "workers"), [("SIGTERM", 1), ("SIGINT", 2)]
+)
 def test_a_signalled_run_stops_cleanly_leaves_no_process_and_resumes_identical(
     signame, workers, tiny_reference, tmp_path
 ):
@@ -569,15 +561,13 @@ def test_a_signalled_run_stops_cleanly_leaves_no_process_and_resumes_identical(
         proc.stderr.close()
     assert closed, "a process of the run still holds its stderr"
     assert H.processes_tagged(tag) == []
-    if signame == "SIGKILL":
-        assert proc.returncode == -signal.SIGKILL
-    else:  # a clean stop: one line naming the signal and --resume, a committed file
-        lines = err.decode().strip().splitlines()
-        assert proc.returncode == 128 + signum, lines
-        assert len(lines) == 1 and signame in lines[0] and "--resume" in lines[0], lines
-        with results.open(path, warn=False) as res:
-            assert res.status == "interrupted"
-        assert _sidecars(path) == [], "a clean stop commits everything"
+    # a clean stop: one line naming the signal and --resume, a committed file
+    lines = err.decode().strip().splitlines()
+    assert proc.returncode == 128 + signum, lines
+    assert len(lines) == 1 and signame in lines[0] and "--resume" in lines[0], lines
+    with results.open(path, warn=False) as res:
+        assert res.status == "interrupted"
+    assert _sidecars(path) == [], "a clean stop commits everything"
     _assert_same(tiny_reference, _resume_tiny(path))
 
 
@@ -631,9 +621,9 @@ def test_a_stop_request_inside_ipopts_loop_drops_the_unit_and_resumes_identical(
     tiny_reference, tmp_path, monkeypatch
 ):
     # the request arrives at IPOPT's second iteration of the run's first solve, as a
-    # signal handler would make it (codesign._signals): the solve must stop there, not
+    # signal handler would make it (codesign._runtime.signals): the solve must stop there, not
     # finish its unit, so the file holds no unit at all
-    from codesign import _interrupt
+    from codesign._runtime import interrupt as _interrupt
     from codesign.app import run_study
     from codesign.nlp import IterationGuard
     from codesign.study import load

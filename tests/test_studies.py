@@ -52,7 +52,10 @@ def _sets(name: str) -> list[str]:
     return [a for s in REDUCED[name] for a in ("--set", s)]
 
 
-@pytest.fixture(scope="module", params=sorted(REDUCED))
+@pytest.fixture(  # each study's tests on one worker, the studies spread over the workers
+    scope="module",
+    params=[pytest.param(n, marks=pytest.mark.xdist_group(f"study_{n}")) for n in sorted(REDUCED)],
+)
 def run(request, tmp_path_factory):
     name = request.param
     out = tmp_path_factory.mktemp(name) / f"{name}.h5"
@@ -131,6 +134,11 @@ def test_show_names_the_study_its_status_and_every_design(run, capsys):
         for n in d.gain_names:
             assert re.search(rf"{n} = \S+ N\S*/(rad|m)\b", one), (n, one)
         assert "decay rate" in one and "1/s" in one, one
+        # pads are numbered from 1, as in the CSV's pad1, pad2 and the figures
+        k = len(d.contacts.f_n)
+        assert all(f"pad {i}: f_n = " in one for i in range(1, k + 1)) and "pad 0" not in one
+    # run and plan name their designs alike, so `--design design0` works on every file
+    assert all(re.fullmatch(r"design\d+", i) for i in _designs(path)), list(_designs(path))
 
 
 @pytest.mark.slow

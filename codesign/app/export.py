@@ -192,7 +192,7 @@ def linear_system(path, design_id: str, *, trust: bool | None = None) -> LinearS
         eigenvalues, decay_rate = np.array(d.eigenvalues), float(d.decay_rate)
         names = tuple(str(x) for x in d.coordinate_names)
     ng = n - 3
-    kp_c, kd_c = model.controller.matrices(point.gains, model.S)
+    kp_c, kd_c = model.controller.matrices(point.gains)  # with the topology's skew matrix
     kp_c, kd_c = np.asarray(kp_c, dtype=float).reshape(ng, ng), np.asarray(kd_c, float)
     kd_c = kd_c.reshape(ng, ng)
     E = np.vstack([np.zeros((3, ng)), np.eye(ng)])

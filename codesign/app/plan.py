@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from codesign import results as results_io
-from codesign._signals import stopping
+from codesign._runtime.signals import stopping
+from codesign._util import counted
 from codesign.app.compose import plan_options, synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, section_through
 from codesign.app.stored import topology_record
@@ -33,7 +34,7 @@ from codesign.errors import StudyError
 from codesign.planning import Planner
 from codesign.scenario import body_boundary
 from codesign.stability import Simulator
-from codesign.synthesis import solvers_for
+from codesign.synthesis import design_record, solvers_for
 
 __all__ = ["PlanOutcome", "plan_study"]
 
@@ -51,7 +52,9 @@ class PlanOutcome:
     text : str
         One paragraph per object (what ``codesign plan`` prints).
     designs : tuple of str
-        The design ids of the best grasps stored.
+        The design ids of the best grasps stored (``design0``, ``design1``, … in object
+        order, as `codesign run` names its designs; each design's ``scenario`` names its
+        object).
     wall_time : float
         Seconds [s].
     """
@@ -77,7 +80,7 @@ def plan_study(study, *, output: Path | None = None) -> PlanOutcome:
     StudyError
         If the results file exists.
     codesign.errors.RunInterrupted
-        SIGINT or SIGTERM stopped it (:mod:`codesign._signals`): before the file
+        SIGINT or SIGTERM stopped it (:mod:`codesign._runtime.signals`): before the file
         was created, or between objects, plans and maps (the file's status is
         then ``interrupted``).
     """
@@ -122,9 +125,10 @@ def _plan(study, path: Path, stop) -> PlanOutcome:
                     sim = simulator.run(res.point)
                 except (RuntimeError, ValueError):  # recorded as no simulation, not fatal
                     sim = None
-                design = scen.name
+                design = f"design{len(designs)}"  # the ids `codesign run` uses too
                 writer.write_design(design, res, model, sim, scenario=scen.name,
-                                    combination=plan.best.combination)  # fmt: skip
+                                    combination=plan.best.combination,
+                                    record=design_record(res, model))  # fmt: skip
                 designs.append(design)
                 for axes, frame in itertools.product(study.maps.sections, study.maps.frames):
                     stop.check()
@@ -158,8 +162,9 @@ def _paragraph(name: str, plan, model) -> str:
         for i, (j, v) in enumerate(zip(model.topology.joints, res.q_g, strict=True))
     )
     return (
-        f"{name}: best grasp at boundary fractions s = ({where}), total force "
-        f"{best.total_force:.4g} N^2, criterion margin {res.margin:.4g}, decay rate "
-        f"{res.decay_rate:.4g} 1/s; {plan.n_solves} NLP solves, {len(plan.ranking)} stable "
-        f"grasps ranked\n  gains: {gains}\n  joints: {joints}"
+        f"{name}: best grasp at boundary fractions s = ({where}), Σ|F|² = "
+        f"{best.total_force:.4g} N², criterion margin {res.margin:.4g}, decay rate "
+        f"{res.decay_rate:.4g} 1/s; {counted(plan.n_solves, 'NLP solve')}, "
+        f"{counted(len(plan.ranking), 'stable grasp')} ranked\n  gains: {gains}\n"
+        f"  joints: {joints}"
     )

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from codesign._util import frozen
+from codesign._util import frozen, rotation_sx
 from codesign.errors import ModelError
 from codesign.model import GraspPoint
 from codesign.nlp._compiled import compiled_oracle, nlp_function
@@ -36,6 +36,10 @@ from codesign.nlp._problem import (
     verify,
 )
 from codesign.stability import criterion_constraints, lyapunov_equation_constraints
+
+_TRACK_ONLY = SolvePolicy(stall_window=0, extend_to=0)
+"""Arms the guard of a screen to track the least constraint violation only (no stall
+rule, no extension)."""
 
 __all__ = ["STAGED_OMEGA0", "CodesignNLP", "ContactSymbols", "SolverInputs", "VariableLayout",
            "build_nlp"]  # fmt: skip
@@ -167,8 +171,7 @@ class CodesignNLP:
         )
 
         q_star = ca.vertcat(pose, q_g)
-        c, s = ca.cos(pose[2]), ca.sin(pose[2])
-        rot = ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
+        rot = rotation_sx(pose[2])
         geo = {"points": points, "normals": normals, "curvature": contact.curvature}
         fk = model.kinematics.forward(q_g=q_g, dims=dims)
         state = model.contact_state(
@@ -258,7 +261,6 @@ class CodesignNLP:
             J = ca.sumsqr(gains_hat)
 
         x_own = ca.vertcat(dims, q_g, gains_hat, dn_hat, slopes, contact.x)
-        self._n_own = x_own.numel()
         sizes = np.cumsum([0, nd, n_g, ng, k, k, contact.x.numel(), block.x.numel()])
         self.layout = VariableLayout(
             *(slice(int(a), int(b)) for a, b in itertools.pairwise(sizes)),
@@ -421,7 +423,7 @@ class CodesignNLP:
         Raises
         ------
         codesign.errors.RunInterrupted
-            A stop was requested (:mod:`codesign._interrupt`) during the solve.
+            A stop was requested (:mod:`codesign._runtime.interrupt`) during the solve.
         """
         lo, hi = self._cell(dims_lower, dims_upper)
         inputs = self.solver_inputs(comb, lo, hi, dims0=dims0, q_g0=q_g0, gains0=gains0,
@@ -458,12 +460,17 @@ class CodesignNLP:
 
         Its feasible set contains this NLP's, so when IPOPT finds it locally
         infeasible (``Infeasible_Problem_Detected``) from this start, the full solve
-        would only confirm it more slowly (the same local verdict, without the
-        stability block's ~90 % of the variables): the pair is rejected without it.
-        Returns the geometry NLP's result.
+        would mostly confirm it more slowly (without the stability block's ~90 % of
+        the variables). A local verdict is not a proof, though: the result carries
+        the least constraint violation the screen reached (``least_violation``), by
+        which :class:`SolvePolicy` (``confirm_below``) lets the full solve decide
+        near-feasible rejections. Returns the geometry NLP's result.
         """
-        return self.screen_nlp.solve(comb, dims_lower, dims_upper, dims0=dims0, q_g0=q_g0,
-                                     max_iter=max_iter)  # fmt: skip
+        screen = self.screen_nlp
+        result = screen.solve(comb, dims_lower, dims_upper, dims0=dims0, q_g0=q_g0,
+                              max_iter=max_iter, stall=_TRACK_ONLY)  # fmt: skip
+        best = screen.guard.best
+        return replace(result, least_violation=float(best[-1]) if best else math.nan)
 
     def _cell(self, dims_lower, dims_upper) -> tuple[np.ndarray, np.ndarray]:
         topo = self.problem.model.topology
@@ -537,7 +544,7 @@ class CodesignNLP:
 
         ``max_iter`` limits this call's iterations (below IPOPT's own ``max_iter``);
         ``stall`` is a :class:`SolvePolicy` whose stall rule applies. A stop request
-        (:mod:`codesign._interrupt`) ends the solve inside IPOPT's loop and raises
+        (:mod:`codesign._runtime.interrupt`) ends the solve inside IPOPT's loop and raises
         :class:`~codesign.errors.RunInterrupted`: a truncated solve is never a result.
         """
         if stall is None:

@@ -8,9 +8,7 @@ Import convention::
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import io
 import json
 import math
 import os
@@ -18,12 +16,12 @@ import re
 import signal
 import subprocess
 import sys
-import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from codesign._runtime.capture import captured
 from codesign.model import CONTROLLER_STRUCTURES
 from codesign.study._bounds import MAX_RESOLUTION, MAX_SAMPLES
 from codesign.study._checks import (
@@ -215,50 +213,22 @@ class SearchSpec:
         put(self, "seed", _integer(f"{k}.seed", self.seed, 0, maximum=2**32 - 1))
 
 
-@contextlib.contextmanager
-def _captured_output() -> Iterator[list[str]]:
-    """Capture what a solver prints, through Python's streams and the C file descriptors.
-
-    CasADi sends IPOPT's messages to ``sys.stdout``; other native code writes to the
-    descriptors 1 and 2 directly. Yields a list filled with the printed lines on exit.
-    """
-    lines: list[str] = []
-    text = io.StringIO()
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        try:
-            saved = [os.dup(1), os.dup(2)]
-        except OSError:  # no file descriptors to redirect
-            saved = []
-        try:
-            with contextlib.redirect_stdout(text), contextlib.redirect_stderr(text):
-                for fd in (1, 2)[: len(saved)]:
-                    os.dup2(tmp.fileno(), fd)
-                yield lines
-        finally:
-            for fd, old in zip((1, 2), saved, strict=False):
-                os.dup2(old, fd)
-                os.close(old)
-            tmp.seek(0)
-            lines += tmp.read().decode(errors="replace").splitlines()
-            lines += text.getvalue().splitlines()
-
-
 def _probe_nlpsol(options: dict[str, Any]) -> str | None:
     """Build a one-variable IPOPT solver with ``options``; the error text, or None if accepted."""
     import casadi as ca
 
     x = ca.SX.sym("x")
-    with _captured_output() as printed:
+    with captured(descriptors=True) as printed:
         try:
             ca.nlpsol("study_check", "ipopt", {"x": x, "f": x**2}, options)
             return None
         except RuntimeError as exc:
             error = str(exc).strip().splitlines()[-1]
     error = re.sub(r"^.*?\.cpp:\d+: ", "", error)
-    for line in printed:  # IPOPT explains a bad setting on stdout
+    for line in printed.lines:  # IPOPT explains a bad setting on stdout
         if line.startswith("Setting: "):
             error = line.removeprefix("Setting: ").replace(" Check the option documentation.", "")
-            ranges = [s.strip() for s in printed if re.match(r"^\s*\S+ <=? \(.*\) <=? ", s)]
+            ranges = [s.strip() for s in printed.lines if re.match(r"^\s*\S+ <=? \(.*\) <=? ", s)]
             error += f" (valid: {ranges[0]}, default in parentheses)" if ranges else ""
             break
     return error
@@ -408,7 +378,8 @@ class SolverSpec:
     ``casadi.nlpsol(..., "ipopt", options)``.
 
     The bare keys ``attempts``, ``retry_on``, ``screen``, ``screen_iter``,
-    ``screen_union``, ``stall_window``, ``stall_factor`` and ``extend_to`` set how each
+    ``confirm_below``, ``confirm_iter``, ``screen_union``, ``stall_window``,
+    ``stall_factor`` and ``extend_to`` set how each
     (combination, cell) pair is solved (:class:`codesign.nlp.SolvePolicy`; the
     fields below); ``jit`` compiles the NLPs (below). Every other key is an
     ``nlpsol`` option.
@@ -442,6 +413,13 @@ class SolverSpec:
     pair it finds infeasible as ``Screen_Infeasible``."""
     screen_iter: int = 100
     """IPOPT iterations of the screen, in [1, 100000] (one that runs out is inconclusive)."""
+    confirm_below: float = 0.03
+    """A screen's local infeasibility is final only when its least constraint violation
+    exceeds this, ≥ 0 [scaled constraint units]; a nearer rejection is decided by a full
+    solve of ``confirm_iter`` iterations (:attr:`codesign.nlp.SolvePolicy.confirm_below`)."""
+    confirm_iter: int = 60
+    """IPOPT iterations of that deciding full solve, in [1, 100000] (extended while
+    promising, like any attempt)."""
     screen_union: bool = False
     """Screen each combination once over the box of all the cells its pads reach before
     screening cell by cell: infeasible there, it is ``Screen_Infeasible`` in every cell.
@@ -458,8 +436,9 @@ class SolverSpec:
     (0 = never; :attr:`codesign.nlp.SolvePolicy.extend_to`). Going on changes no iterate, so
     the policy finds every pair the reference (one attempt of ``extend_to`` iterations, no
     screen, no stall rule) finds unless a solve stops being promising on the way (or the
-    screen rejects the pair): measured on the demo study at 12, 16, 24 and 32 samples, none
-    is lost; at 48 samples the screen rejects 2 of the reference's 250."""
+    screen rejects the pair): measured on the demo study at 12, 16, 24, 32 and 48 samples
+    and on every shipped synthesis study at its test size, none is lost
+    (``python -m benchmarks policy --reference``)."""
     jit: bool = False
     """Evaluate the co-design NLPs as compiled C, compiled once per machine and NLP
     structure and cached on disk (``$CODESIGN_CACHE_DIR``, else ``~/.cache/codesign``;
@@ -508,6 +487,9 @@ class SolverSpec:
         put("retry_on", tuple(retry))
         put("screen", _boolean("solver.screen", self.screen))
         put("screen_iter", _integer("solver.screen_iter", self.screen_iter, 1, maximum=100_000))
+        put("confirm_below", _nonnegative("solver.confirm_below", self.confirm_below, "-"))
+        put("confirm_iter", _integer("solver.confirm_iter", self.confirm_iter, 1,
+                                     maximum=100_000))  # fmt: skip
         put("screen_union", _boolean("solver.screen_union", self.screen_union))
         put("stall_window", _integer("solver.stall_window", self.stall_window, 0,
                                      maximum=100_000))  # fmt: skip
@@ -525,8 +507,8 @@ class SolverSpec:
                 raise InvalidStudyKey("solver.jit", True, str(exc)) from None
 
 
-POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "screen_union", "stall_window",
-               "stall_factor", "extend_to", "jit")  # fmt: skip
+POLICY_KEYS = ("attempts", "retry_on", "screen", "screen_iter", "confirm_below", "confirm_iter",
+               "screen_union", "stall_window", "stall_factor", "extend_to", "jit")  # fmt: skip
 """``[solver]`` keys of codesign's own — the attempt policy (:class:`codesign.nlp.SolvePolicy`)
 and ``jit`` — not ``nlpsol``'s."""
 

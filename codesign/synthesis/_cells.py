@@ -9,21 +9,20 @@ Import convention::
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from codesign._runtime.capture import captured
 from codesign._util import frozen
 from codesign.model import GraspModel
 from codesign.nlp import (
-    STATUS_INFEASIBLE,
     CodesignNLP,
     GraspProblem,
     build_nlp,
+    screen_is_final,
     screen_rejection,
     solve_with_policy,
 )
@@ -126,7 +125,7 @@ def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _Unio
     lo, hi = lower[reached].min(axis=0), upper[reached].max(axis=0)
     screen = nlp.screen(replace(comb, dn=found.dn[0]), lo, hi, dims0=found.dims[0],
                         q_g0=found.q_g[0], max_iter=policy.screen_iter)  # fmt: skip
-    if screen.status == STATUS_INFEASIBLE:
+    if screen_is_final(screen, policy):
         result = screen_rejection(screen, " over the union of the reached cells")
         return _UnionScreen(True, result, ())
     cells = ()
@@ -140,7 +139,7 @@ def _union_screen(nlp, policy, comb, placements, reached, lower, upper) -> _Unio
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
-SKEW_FLOOR = float(__import__("os").environ.get("SKF", "1e-4"))
+SKEW_FLOOR = 1e-4
 """Smoothing [-] of the refinement NLP's skew-norm bounds
 (:func:`codesign.stability.criterion_constraints`): its optimum presses the
 anti-symmetric damping to 0, where the unsmoothed bound has a corner."""
@@ -217,10 +216,9 @@ class UnitOutput:
 
 def unit_task(solvers: _Solvers, unit: SynthesisUnit) -> UnitOutput:
     """Executor entry point: :func:`solve_unit` with the worker's cached solvers."""
-    buffer = io.StringIO()
-    with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+    with captured() as out:
         records = solve_unit(solvers.nlp, unit)
-    return UnitOutput(records, buffer.getvalue())
+    return UnitOutput(records, out.text)
 
 
 def run_unit(spec: SynthesisSpec, unit: SynthesisUnit) -> list[CellRecord]:
