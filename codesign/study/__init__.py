@@ -82,7 +82,7 @@ from codesign.study._options import (
     SearchSpec,
     SolverSpec,
 )
-from codesign.study._study import Study, dumps, load, loads
+from codesign.study._study import Study, canonical, dumps, load, loads
 from codesign.study._tables import LAWS, SHAPES, ContactSpec, DimensionSpec, GripperSpec, ObjectSpec
 
 __all__ = [
@@ -108,6 +108,7 @@ __all__ = [
     "SearchSpec",
     "SolverSpec",
     "Study",
+    "canonical",
     "dumps",
     "load",
     "loads",

@@ -21,7 +21,28 @@ import numpy as np
 
 from codesign.errors import StudyError
 
-__all__ = ["InvalidStudyKey"]
+__all__ = [
+    "MAX_MAGNITUDE",
+    "MAX_NAME_LENGTH",
+    "MAX_NESTING",
+    "MAX_STRING_LENGTH",
+    "MAX_STUDY_BYTES",
+    "MIN_MAGNITUDE",
+    "InvalidStudyKey",
+]
+
+MAX_MAGNITUDE = 1e15
+"""Largest magnitude of a real number of a study (SI units; IPOPT's [solver] options aside)."""
+MIN_MAGNITUDE = 1e-30
+"""Smallest value of a study's positive quantities (the mass properties take r⁴)."""
+MAX_NESTING = 16
+"""Deepest nesting of arrays and tables in a study file."""
+MAX_STRING_LENGTH = 10_000
+"""Longest string (value or key) in a study file [characters]."""
+MAX_NAME_LENGTH = 200
+"""Longest study or object name [characters] (they name HDF5 groups and files)."""
+MAX_STUDY_BYTES = 16_000_000
+"""Largest study file [bytes]."""
 
 # ---------------------------------------------------------------------------
 # errors and value checks
@@ -104,16 +125,25 @@ def _real(key: str, v: Any, unit: str, ok=None, rule: str = "", allow_inf: bool 
     """``v`` as a float; ``ok(x)`` must hold, else the reason is ``rule``."""
     if not _is_number(v):
         raise InvalidStudyKey(key, v, f"must be a number [{unit}], got {_kind(v)}")
-    x = float(v)
+    try:
+        x = float(v)
+    except OverflowError:  # an integer beyond a double
+        x = math.inf if v > 0 else -math.inf
+        allow_inf = False
     if math.isnan(x) or (math.isinf(x) and not allow_inf):
         raise InvalidStudyKey(key, v, f"must be finite [{unit}]")
+    if math.isfinite(x) and abs(x) > MAX_MAGNITUDE:
+        raise InvalidStudyKey(key, v, f"must have a magnitude <= {MAX_MAGNITUDE:g} [{unit}]")
     if ok is not None and not ok(x):
         raise InvalidStudyKey(key, v, f"{rule} [{unit}]")
     return x
 
 
 def _positive(key: str, v: Any, unit: str, what: str = "must", allow_inf: bool = False):
-    return _real(key, v, unit, lambda x: x > 0, f"{what} be > 0".strip(), allow_inf)
+    x = _real(key, v, unit, lambda x: x > 0, f"{what} be > 0".strip(), allow_inf)
+    if x < MIN_MAGNITUDE:
+        raise InvalidStudyKey(key, v, f"must be >= {MIN_MAGNITUDE:g} [{unit}]")
+    return x
 
 
 def _nonnegative(key: str, v: Any, unit: str, what: str = "must"):
@@ -148,6 +178,67 @@ def _text(key: str, v: Any, what: str = "a string") -> str:
     if not isinstance(v, str):
         raise InvalidStudyKey(key, v, f"must be {what}, got {_kind(v)}")
     return v
+
+
+def _label(key: str, v: Any) -> str:
+    """A study or object name: non-empty, short, no '/', no control character, not '.'/'..'."""
+    _text(key, v)
+    if not v or "/" in v or v in (".", ".."):
+        raise InvalidStudyKey(key, v, "must be a non-empty name without '/' (and not '.' or '..')")
+    if len(v) > MAX_NAME_LENGTH:
+        raise InvalidStudyKey(key, v, f"must be at most {MAX_NAME_LENGTH} characters, got {len(v)}")
+    bad = _control(v)
+    if bad is not None:
+        raise InvalidStudyKey(key, v, f"must not contain control characters, got {bad!r}")
+    return v
+
+
+def _control(text: str, allowed: str = "") -> str | None:
+    """The first control character of ``text`` (Unicode Cc, Cf, Zl, Zp) not in ``allowed``."""
+    import unicodedata
+
+    for ch in text:
+        if ch not in allowed and unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp"):
+            return ch
+    return None
+
+
+def _free_text(key: str, v: Any) -> str:
+    """Free text (a description): a string without control characters but newlines and tabs."""
+    _text(key, v)
+    bad = _control(v, "\n\t")
+    if bad is not None:
+        raise InvalidStudyKey(key, v, f"must not contain control characters, got {bad!r}")
+    return v
+
+
+def check_document(data: Any) -> None:
+    """Refuse a parsed study nested deeper than :data:`MAX_NESTING` or with over-long strings.
+
+    Walks ``data`` without recursion; the error names the dotted key.
+    """
+    stack: list[tuple[str, Any, int]] = [("", data, 0)]
+    while stack:
+        key, value, depth = stack.pop()
+        if depth > MAX_NESTING:
+            raise InvalidStudyKey(
+                key or "(top)", None, f"arrays and tables nest deeper than {MAX_NESTING} levels"
+            )
+        if isinstance(value, str) and len(value) > MAX_STRING_LENGTH:
+            raise InvalidStudyKey(
+                key, value, f"strings are at most {MAX_STRING_LENGTH} characters, got {len(value)}"
+            )
+        if isinstance(value, Mapping):
+            for k, v in value.items():
+                name = f"{key}.{_toml_key(k)}" if key else _toml_key(k)
+                if len(k) > MAX_STRING_LENGTH:
+                    raise InvalidStudyKey(
+                        name[:100] + "...", None,
+                        f"keys are at most {MAX_STRING_LENGTH} characters, got {len(k)}",
+                    )  # fmt: skip
+                stack.append((name, v, depth + 1))
+        elif isinstance(value, list):
+            stack.extend((f"{key}[{i}]", v, depth + 1) for i, v in enumerate(value))
 
 
 def _choice(key: str, v: Any, choices: tuple[str, ...]) -> str:

@@ -19,17 +19,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from codesign.errors import StudyError
 from codesign.kinematics import Topology
 from codesign.model import Controller
 from codesign.study._bounds import check_work, output_warnings, plausibility
 from codesign.study._checks import (
+    MAX_NESTING,
+    MAX_STUDY_BYTES,
     InvalidStudyKey,
+    _free_text,
     _kind,
+    _label,
     _suggest,
-    _text,
     _toml_key,
     _toml_value,
+    check_document,
 )
 from codesign.study._options import (
     ControlSpec,
@@ -47,7 +53,7 @@ from codesign.study._tables import (
     _is_topology_path,
 )
 
-__all__ = ["Study", "dumps", "load", "loads"]
+__all__ = ["Study", "canonical", "dumps", "load", "loads"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -114,11 +120,11 @@ class Study:
         name = self.name
         if name is None:
             name = self.path.stem if self.path is not None else "study"
-        _text("name", name)
-        if not name or "/" in name or os.sep in name:
+        _label("name", name)
+        if os.sep in name:
             raise InvalidStudyKey("name", name, "must be a non-empty name without '/'")
         put(self, "name", name)
-        _text("description", self.description)
+        _free_text("description", self.description)
         topo = self.gripper.model
         k = topo.n_pads if self.search.k is None else self.search.k
         if k != topo.n_pads:
@@ -414,10 +420,7 @@ def load(path: str | os.PathLike, overrides: Mapping[str, Any] | None = None) ->
         raise StudyError(f"{p}: cannot read the study file: {exc}") from None
     if not overrides:
         return _parse(text, str(p), p, p.resolve().parent)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"{p}: invalid TOML: {exc}") from None
+    data = _toml(text, str(p))
     for key, value in overrides.items():
         *tables, leaf = str(key).split(".")
         node: Any = data
@@ -433,23 +436,87 @@ def load(path: str | os.PathLike, overrides: Mapping[str, Any] | None = None) ->
             )
         node[leaf] = value
     try:
-        built = _build(data, text, p, p.resolve().parent)
+        check_document(data)
     except InvalidStudyKey as exc:
         raise exc.located(f"{p} (with overrides)") from None
+    built = _checked_build(data, text, p, p.resolve().parent, f"{p} (with overrides)")
     told = ", ".join(f"{k} = {_toml_value(v)}" for k, v in overrides.items())
     effective = f"# {p.name} with the overrides {told}\n" + dumps(built)
     return dataclasses.replace(built, source_text=effective)
 
 
-def _parse(text: str, source: str, path: Path | None, base_dir: Path) -> Study:
+def _toml(text: str, source: str) -> dict[str, Any]:
+    """``tomllib.loads`` with the study's size, nesting and string limits (one-line errors)."""
+    if len(text) > MAX_STUDY_BYTES:
+        raise StudyError(
+            f"{source}: a study file is at most {MAX_STUDY_BYTES} bytes, got {len(text)} characters"
+        )
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyError(f"{source}: invalid TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses per level of nesting
+        raise StudyError(
+            f"{source}: arrays and tables nest deeper than {MAX_NESTING} levels"
+        ) from None
     try:
-        return _build(data, text, path, base_dir)
+        check_document(data)
     except InvalidStudyKey as exc:
         raise exc.located(source) from None
+    return data
+
+
+def _checked_build(data: dict[str, Any], text: str, path: Path | None, base_dir: Path,
+                   source: str) -> Study:  # fmt: skip
+    """:func:`_build` with numpy's overflow, division and invalid operations as study errors.
+
+    The values are bounded (:data:`MAX_MAGNITUDE`), so an arithmetic fault while the
+    study's objects and gripper are built means values that do not fit together; the
+    message names the file and the fault instead of printing numpy's warnings.
+    """
+    try:
+        with np.errstate(over="raise", divide="raise", invalid="raise"):
+            return _build(data, text, path, base_dir)
+    except InvalidStudyKey as exc:
+        raise exc.located(source) from None
+    except (ArithmeticError, RecursionError) as exc:
+        raise StudyError(
+            f"{source}: the study's values overflow or vanish in floating point while it is "
+            f"built ({type(exc).__name__}: {exc}); check the magnitudes and units (SI)"
+        ) from None
+
+
+def _parse(text: str, source: str, path: Path | None, base_dir: Path) -> Study:
+    return _checked_build(_toml(text, source), text, path, base_dir, source)
+
+
+def canonical(text: str, path: str | os.PathLike | None = None) -> str:
+    """The effective study of a TOML text in canonical form (:func:`dumps`).
+
+    Two texts of the same effective study — a file, or the same file with
+    ``--set`` overrides of values it already has, or a results file's stored
+    effective study — give the same canonical text, key by key.
+
+    Parameters
+    ----------
+    text : str
+        A study TOML text (a file's text or a stored effective study).
+    path : path-like, optional
+        The study file the text belongs to: its directory resolves relative
+        paths and its stem is the default name.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    StudyError
+        If the text is not a valid study.
+    """
+    p = None if path is None else Path(path)
+    base = Path.cwd() if p is None else p.resolve().parent
+    return dumps(_parse(text, str(p) if p is not None else "<string>", p, base))
 
 
 def _table_lines(header: str, spec: Any, skip: tuple[str, ...] = ()) -> list[str]:

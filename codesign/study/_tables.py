@@ -37,6 +37,7 @@ from codesign.study._checks import (
     InvalidStudyKey,
     _choice,
     _integer,
+    _label,
     _model_error,
     _nonnegative,
     _pairs,
@@ -123,9 +124,7 @@ class ObjectSpec:
     def __post_init__(self) -> None:
         k = "object"
         put = object.__setattr__
-        _text(f"{k}.name", self.name)
-        if not self.name:
-            raise InvalidStudyKey(f"{k}.name", self.name, "must not be empty")
+        _label(f"{k}.name", self.name)
         _choice(f"{k}.shape", self.shape, SHAPES)
         own = _SHAPE_KEYS[self.shape]
         for other in ("r", "a", "b", "p", "vertices", "corner_radius", "points", "csv"):
