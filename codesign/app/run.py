@@ -48,6 +48,7 @@ import io
 import itertools
 import time
 import tomllib
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,6 +59,7 @@ from codesign import results as results_io
 from codesign._signals import stopping
 from codesign.app.compose import synthesis_spec
 from codesign.app.maps import MAP_SUFFIX, search_bounds
+from codesign.app.terminal import CasadiWarning, casadi_warnings
 from codesign.errors import RunInterrupted, StudyError
 from codesign.nlp import CodesignResult
 from codesign.parallel import make_executor
@@ -173,7 +175,7 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
                          "or remove it to start again")  # fmt: skip
     if resume and started:
         with results_io.open(path, warn=False) as done_file:
-            changed = _changed_keys(done_file.study_toml, study.source_text)
+            changed = _changed_keys(done_file.study_toml, study)
             if changed and not force_resume:
                 raise StudyError(
                     f"{path}: the study changed since this file was written ({', '.join(changed)});"
@@ -198,7 +200,13 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
         # the solvers first, then the workers: forked workers inherit them (codesign.parallel)
         solvers_for(spec)
         executor.start()
-        writer = open_writer()  # after the workers started: they never hold its lock
+        try:
+            writer = open_writer()  # after the workers started: they never hold its lock
+        except FileExistsError:  # another run created the file since the check above
+            raise StudyError(
+                f"{path}: another run created this results file as this one started; use "
+                "--resume to continue it (once that run stopped) or remove it to start again"
+            ) from None
         stop.hint = f"{path} is resumable with --resume"
 
         def stored(unit) -> list[CellRecord] | None:
@@ -217,7 +225,7 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
                 try:
                     result = run_synthesis(spec, progress=report, executor=executor,
                                            stored=stored, on_unit=writer.append_feasibility,
-                                           on_log=writer.append_log)  # fmt: skip
+                                           on_log=_logged(writer.append_log))  # fmt: skip
                     _write_rejected(writer, result)
                     designs, t_sim, t_maps = _write_designs(writer, spec, study, result, report,
                                                             executor)  # fmt: skip
@@ -236,18 +244,46 @@ def _run(study, path, workers, scheduler, resume, progress, force_resume, stop) 
 
 @contextlib.contextmanager
 def _captured(writer):
-    """Send what the solvers print in this process to the results file's ``/log``."""
+    """Send what the solvers print in this process to the results file's ``/log``.
+
+    CasADi's warnings in it are also issued as :class:`~codesign.app.terminal.CasadiWarning`
+    (the CLI shows each once, in one line).
+    """
     buffer = io.StringIO()
     try:
         with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
             yield
     finally:
         if buffer.getvalue():
-            writer.append_log(buffer.getvalue())
+            _logged(writer.append_log)(buffer.getvalue())
 
 
-def _changed_keys(stored: str, current: str) -> list[str]:
-    """Dotted keys whose values differ between two study TOML texts (comments ignored)."""
+def _logged(append_log):
+    """``append_log`` that also re-issues the CasADi warnings of the text it stores."""
+
+    def append(text: str):
+        for message in casadi_warnings(text):
+            warnings.warn(f"CasADi: {message}", CasadiWarning, stacklevel=2)
+        return append_log(text)
+
+    return append
+
+
+def _changed_keys(stored: str, current) -> list[str]:
+    """Dotted keys whose values differ between the stored and the current effective study.
+
+    Both sides are compared in canonical form (:func:`codesign.study.canonical`,
+    :func:`codesign.study.dumps`): a file with ``--set`` overrides is the same study as
+    a file already holding those values, and defaults written out equal defaults left
+    out. A stored text that no longer loads is compared as written.
+    """
+    from codesign import study as study_mod
+
+    try:
+        stored = study_mod.canonical(stored, current.path)
+    except (StudyError, OSError):
+        pass
+    current = study_mod.dumps(current)
 
     def flat(text: str) -> dict:
         try:
