@@ -51,6 +51,7 @@ import numpy as np
 from codesign import plots
 from codesign import results as cres
 from codesign.app import figures as app_figures
+from codesign.app.show import printable
 from codesign.app.stored import design_point
 from codesign.errors import CodesignError
 from codesign.maps import gain_units
@@ -82,9 +83,29 @@ class _Num(_Html):
     """An escaped number, right-aligned in a table cell."""
 
 
-def _e(value) -> _Html:
-    """``value`` as HTML: escaped unless it already is HTML."""
-    return value if isinstance(value, _Html) else _Html(html.escape(str(value), quote=True))
+MAX_HTML_TEXT = 2000
+"""Longest string from the file a report shows in one place [characters] (then cut)."""
+MAX_HTML_STUDY = 200_000
+"""Longest study TOML a report shows [characters] (then cut)."""
+
+
+def _e(value, limit: int = MAX_HTML_TEXT) -> _Html:
+    """``value`` as HTML: escaped unless it already is HTML.
+
+    Control characters become visible escapes (``\\x1b``, as the terminal shows them:
+    :func:`codesign.app.show.printable`) and the text is cut at ``limit`` characters.
+    """
+    if isinstance(value, _Html):
+        return value
+    return _Html(html.escape(printable(value, limit), quote=True))
+
+
+def _e_lines(text: str, limit: int) -> _Html:
+    """Multi-line text as HTML: each line as :func:`_e`, the whole cut at ``limit``."""
+    more = max(0, len(text) - limit)
+    lines = [printable(line, None) for line in text[:limit].split("\n")]
+    tail = f"\n... [{more} more characters]" if more else ""
+    return _Html(html.escape("\n".join(lines) + tail, quote=True))
 
 
 def _num(value, fmt: str = ".4g") -> _Num:
@@ -460,7 +481,7 @@ def _timings_section(res) -> str:
 def _study_section(res) -> str:
     text = res.study_toml
     text = text if isinstance(text, str) else ""
-    body = (f"<pre class=toml>{_e(text)}</pre>" if text.strip()
+    body = (f"<pre class=toml>{_e_lines(text, MAX_HTML_STUDY)}</pre>" if text.strip()
             else _p("The file stores no study TOML.", cls="empty"))  # fmt: skip
     return _section("study", "Study file (verbatim, as stored in the results file)", body)
 

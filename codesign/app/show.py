@@ -24,7 +24,11 @@ from codesign.errors import ResultsError
 __all__ = ["design_summary", "printable", "simulation_report", "summary"]
 
 
-def printable(text: object) -> str:
+MAX_SHOWN = 1000
+"""Longest string (or line) :func:`printable` shows [characters]; longer ones are cut."""
+
+
+def printable(text: object, limit: int | None = MAX_SHOWN) -> str:
     """``text`` with every non-printable character escaped, safe to print to a terminal.
 
     Control characters (ESC of ANSI sequences, CR, LF, BEL, backspace, the C1
@@ -38,6 +42,9 @@ def printable(text: object) -> str:
     ----------
     text : object
         Converted with :class:`str` first.
+    limit : int or None, optional
+        Show at most this many characters (default :data:`MAX_SHOWN`); a longer
+        text is cut and ends in ``... [N more characters]``. None: no limit.
 
     Returns
     -------
@@ -45,9 +52,12 @@ def printable(text: object) -> str:
         One line.
     """
     s = str(text)
-    if s.isprintable():
-        return s
-    return "".join(c if c.isprintable() else _escaped(c) for c in s)
+    more = 0
+    if limit is not None and len(s) > limit:
+        s, more = s[:limit], len(s) - limit
+    if not s.isprintable():
+        s = "".join(c if c.isprintable() else _escaped(c) for c in s)
+    return s + (f"... [{more} more characters]" if more else "")
 
 
 def _escaped(c: str) -> str:
@@ -74,7 +84,10 @@ def summary(path) -> str:
     """A text summary of a results file: study, status, counts, best designs, timings."""
     lines = []
     with results_io.open(path, warn=False) as f:
-        lines.append(f"{path}: study {f.study_name!r}, status {f.status}, codesign {f.version}")
+        lines.append(
+            f"{path}: study {printable(repr(f.study_name), 200)}, status "
+            f"{printable(f.status, 200)}, codesign {printable(f.version, 200)}"
+        )
         feas = f.feasibility
         for name in f.objects:
             if feas is None:
@@ -112,6 +125,8 @@ def summary(path) -> str:
                 lines.append(f"    decided by: {printable(str(ref.attrs['active_terms']))}")
         if f.maps:
             lines.append("  maps: " + ", ".join(f.maps))
+        if f.regions:
+            lines.append("  region maps: " + ", ".join(f.regions))
         if f.timings:
             lines.append(
                 "  timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())

@@ -43,7 +43,9 @@ def _append(path, parent: str, name: str, bundle, overwrite: bool, owner: str, *
     name = L.check_name(owner, "name", name)
     check_bundle(bundle, owner)
     if not os.access(path, os.R_OK | os.W_OK):  # the commit's rename would not ask
-        why = "permission denied" if path.exists() else "no such file"
+        why = "no such file"
+        if path.exists():
+            why = "read-only file system" if _read_only(path) else "permission denied"
         raise ResultsError(f"{owner}: cannot open {path} for writing: {why}")
     journal = S.Journal.acquire(path)  # ResultsError: a run is writing the file
     ours = journal.empty  # created for the lock: removed again
@@ -68,6 +70,14 @@ def _append(path, parent: str, name: str, bundle, overwrite: bool, owner: str, *
     finally:
         journal.release(remove=ours)
     return name
+
+
+def _read_only(path: Path) -> bool:
+    """Whether ``path`` lies on a file system mounted read-only."""
+    try:
+        return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
+    except (OSError, AttributeError):
+        return False
 
 
 def append_map(path, name: str, gain_map, *, design: str = "", overwrite: bool = False) -> str:

@@ -30,8 +30,23 @@ from codesign.results import _layout as L
 # external links, external storage, virtual datasets, filters other than HDF5's own, and
 # datasets of the wrong kind or shape where a view reads them.
 
-_SAFE_FILTERS = {1: "deflate", 2: "shuffle", 3: "fletcher32", 4: "szip", 5: "nbit",
-                 6: "scaleoffset", 32000: "lzf"}  # fmt: skip
+_SAFE_FILTERS = {1: "deflate", 2: "shuffle", 3: "fletcher32", 32000: "lzf"}
+"""The filters a results file may use: HDF5's lossless ones whose expansion on reading is
+bounded (deflate inflates at most 1032:1); never a plugin, nbit, scaleoffset or szip."""
+
+MAX_DATASET_BYTES = 64 * 2**20
+"""Largest dataset a reader reads [bytes] (declared shape × item size): 64 MiB, eight times
+the largest column of a feasibility table of :data:`codesign.study.MAX_SOLVES` units."""
+MAX_DECLARED_BYTES = 64 * 2**20
+"""Declared bytes a file may hold beyond :data:`MAX_EXPANSION` times its own size [bytes]."""
+MAX_EXPANSION = 32
+"""Largest ratio of a file's declared data (the sum over its datasets) to its size on disk,
+beyond :data:`MAX_DECLARED_BYTES`: a small file cannot declare gigabytes of (unwritten or
+highly compressed) data. Written results files stay below 1 (tested on every shipped study)."""
+MAX_TRACE_SAMPLES = 1_000_000
+"""Most time samples of a stored simulation trace."""
+MAX_TABLE_WIDTH = 256
+"""Most columns of one feasibility-table field (dimensions, gains, coordinates, contacts)."""
 _ROOT_TEXT = ("format_version", "status", "study_toml", "study_name", "codesign_version",
               "created")  # fmt: skip
 _GROUPS = ("object", "combinations", "feasibility", "designs", "maps", "timings")
@@ -144,8 +159,19 @@ def _shape(path: Path, g: h5py.Group, name: str, shape: tuple[int, ...]) -> None
         raise _bad(path, f"{g.name}/{name} has shape {g[name].shape}, expected {shape}")
 
 
+def _declared(ds: h5py.Dataset) -> int:
+    """Bytes ``ds`` takes in memory once read, by its declared shape (strings: the pointers)."""
+    return int(np.prod(ds.shape, dtype=object)) * int(ds.dtype.itemsize) if ds.shape else 0
+
+
 def _check_storage(path: Path, f: h5py.File) -> None:
-    """No external links, external storage, virtual datasets or unknown filters anywhere."""
+    """No external links, external storage, virtual datasets or unknown filters anywhere.
+
+    And the sizes: no dataset declares more than :data:`MAX_DATASET_BYTES`, and all
+    together no more than :data:`MAX_DECLARED_BYTES` + :data:`MAX_EXPANSION` × the
+    file's size, so every read of a file is bounded by what its size allows.
+    """
+    total = [0]
 
     def visit(name: str, obj: Any) -> None:
         if isinstance(obj, h5py.Group):
@@ -169,9 +195,25 @@ def _check_storage(path: Path, f: h5py.File) -> None:
         kind = _kind_of(obj)
         if kind.startswith("dtype"):  # compound, reference, opaque, enum, vlen: not ours
             raise _bad(path, f"{obj.name} holds data of {kind}, which this layout never writes")
+        size = _declared(obj)
+        if size > MAX_DATASET_BYTES:
+            raise _bad(path, f"{obj.name} declares shape {obj.shape} of {obj.dtype}, "
+                       f"{_mib(size)}; a reader reads at most {_mib(MAX_DATASET_BYTES)} "
+                       "a dataset")  # fmt: skip
+        total[0] += size
 
     visit("/", f)
     f.visititems(visit)
+    on_disk = path.stat().st_size if path.exists() else 0
+    allowed = MAX_DECLARED_BYTES + MAX_EXPANSION * on_disk
+    if total[0] > allowed:
+        raise _bad(path, f"its datasets declare {_mib(total[0])} in a file of {_mib(on_disk)}; "
+                   f"a reader reads at most {_mib(MAX_DECLARED_BYTES)} + {MAX_EXPANSION} x "
+                   "the file's size")  # fmt: skip
+
+
+def _mib(n: int) -> str:
+    return f"{n / 2**20:.3g} MiB"
 
 
 def _check_file(f: h5py.File, path: Path) -> None:
@@ -218,6 +260,13 @@ def _check_file(f: h5py.File, path: Path) -> None:
         for key, g in feas.items():
             if isinstance(g, h5py.Group) and key != "edges":
                 _check_members(path, g, _TABLE)
+                _check_rows(path, g, tuple(_TABLE), g["done"].shape[:2], MAX_TABLE_WIDTH)
+                combos = f["combinations"].get(key)
+                if isinstance(combos, h5py.Group) and "indices" in combos:
+                    m = combos["indices"].shape[:1]
+                    if g["done"].shape[:1] != m:
+                        raise _bad(path, f"{g.name}/done has shape {g['done'].shape}, not one "
+                                   f"row per combination of /combinations/{key} {m}")  # fmt: skip
     for _, g in _groups(path, f["designs"]):
         _check_design(path, g)
     for _, g in _groups(path, f["maps"]):
@@ -263,5 +312,27 @@ def _check_design(path: Path, g: h5py.Group) -> None:
             raise _bad(path, f"{c.name}/{name} has shape {c[name].shape}, not one row per "
                        f"contact ({k})")  # fmt: skip
     if "simulation" in g:
-        _check_members(path, g["simulation"], {**_SIMULATION, **_SIMULATION_OPTIONAL},
+        sim = g["simulation"]
+        _check_members(path, sim, {**_SIMULATION, **_SIMULATION_OPTIONAL},
                        optional=_SIMULATION_OPTIONAL, scalars=True)  # fmt: skip
+        n_t = sim["t"].shape[0] if sim["t"].ndim == 1 else -1
+        if not 0 <= n_t <= MAX_TRACE_SAMPLES:
+            raise _bad(path, f"{sim.name}/t has shape {sim['t'].shape}, not at most "
+                       f"{MAX_TRACE_SAMPLES} time samples")  # fmt: skip
+        for name, shape in (("q", (n_t, n)), ("qd", (n_t, n)), ("dn", (n_t, k)),
+                            ("slipping", (n_t, k)), ("perturbation", (n,))):  # fmt: skip
+            _shape(path, sim, name, shape)
+
+
+def _check_rows(path: Path, g: h5py.Group, names, rows: tuple[int, ...], width: int) -> None:
+    """Every field of a table has the table's leading shape ``rows``, and at most one more
+    axis of at most ``width`` entries."""
+    for name in names:
+        shape = g[name].shape
+        if (
+            shape[: len(rows)] != rows
+            or len(shape) > len(rows) + 1
+            or any(n > width for n in shape[len(rows) :])
+        ):
+            raise _bad(path, f"{g.name}/{name} has shape {shape}, not the table's rows "
+                       f"{rows} with at most one more axis of at most {width}")  # fmt: skip

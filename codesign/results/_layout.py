@@ -57,7 +57,7 @@ __all__ = [
     "utc_now",
 ]
 
-FORMAT_VERSION = "1.2"
+FORMAT_VERSION = "1.3"
 """Layout version written to the root attribute ``format_version`` (major.minor).
 
 1.1 added named dimensions (HDF5 dimension scales) to every dataset, per-entry
@@ -67,6 +67,9 @@ designs' classical quality measures; readers of 1.x open 1.0 files too.
 ``run_id`` and ``journal_seq`` while a run is not complete, and the sidecar
 journal ``<file>.journal`` (see ``results/README.md``); a complete 1.2 file has
 the groups, datasets and attributes of a 1.1 file.
+
+1.3 stores per-entry units as the string-array attribute ``entry_units`` (and no
+``units``), so every ``units`` attribute is one unit string.
 """
 
 NEXUS_KEYS = ("NX_class", "signal", "auxiliary_signals", "default")
@@ -229,12 +232,22 @@ def units_attr(units) -> str | np.ndarray:
 
 
 def set_units(obj: h5py.HLObject, units) -> None:
-    """Write the ``units`` attribute of ``obj`` (see :func:`units_attr`)."""
+    """Write the units of ``obj`` (see :func:`units_attr`).
+
+    One unit: the string attribute ``units``. Entries of different units (layout
+    1.3): the string-array attribute ``entry_units`` over the trailing axes and no
+    ``units`` — so every ``units`` attribute is one unit string a units library
+    (pint, pint-xarray's ``quantify``) reads as it is.
+    """
     value = units_attr(units)
     if isinstance(value, str):
         obj.attrs["units"] = value
+        if "entry_units" in obj.attrs:
+            del obj.attrs["entry_units"]
     else:
-        obj.attrs.create("units", value, dtype=_STR)
+        obj.attrs.create("entry_units", value, dtype=_STR)
+        if "units" in obj.attrs:
+            del obj.attrs["units"]
 
 
 def _over(numerator: str, denominator: str) -> str:
@@ -260,11 +273,15 @@ def entry_units(ds: h5py.Dataset) -> str | tuple:
 
     Returns the single unit (str) when every entry shares it; otherwise a tuple
     of units along the last axis (nested tuples for a matrix's (rows, columns)).
-    Reads the 1.1 string-array attribute and the 1.0 conventions: a comma-
+    Reads the 1.3 ``entry_units`` attribute, the 1.1/1.2 string-array ``units``
+    attribute and the 1.0 conventions: a comma-
     separated list (one unit per entry of the last axis) and
     ``SI: row_units…/column_units`` with ``row_units``/``column_units`` attributes.
     A dataset without a ``units`` attribute is an error.
     """
+    if "entry_units" in ds.attrs:  # 1.3: one unit per entry of the trailing axes
+        value = read_attr(ds, "entry_units")
+        return value if isinstance(value, tuple) else str(value)
     if "units" not in ds.attrs:
         raise ResultsError(f"{ds.name} has no units attribute")
     value = read_attr(ds, "units")

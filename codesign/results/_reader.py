@@ -277,7 +277,7 @@ class ResultsFile:
                 design=L.read_attr(g, "design", ""),
                 axes=axes,
                 values=types.MappingProxyType({a: L.read(g[a]) for a in axes}),
-                units=types.MappingProxyType({k: L.read_attr(g[k], "units") for k in g}),
+                units=types.MappingProxyType({k: L.entry_units(g[k]) for k in g}),
                 attrs=types.MappingProxyType(
                     {k: v for k, v in _attrs(g).items() if k not in ("axes", "design")}
                 ),

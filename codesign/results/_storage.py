@@ -98,6 +98,16 @@ def remove_temporaries(path: Path) -> None:
             pass
 
 
+def named(exc: OSError, path: Path) -> OSError:
+    """``exc`` with ``path`` as its file name when it has none (``os.write``'s errors do not).
+
+    ``[Errno 28] No space left on device`` then says which file it was writing.
+    """
+    if exc.filename is not None or exc.errno is None:
+        return exc
+    return type(exc)(exc.errno, exc.strerror or str(exc), str(path))
+
+
 def commit_image(f: h5py.File, path: Path, *, create: bool = False) -> None:
     """Store the in-memory file ``f`` as ``path``, atomically: the old file or the new one.
 
@@ -124,6 +134,10 @@ def commit_image(f: h5py.File, path: Path, *, create: bool = False) -> None:
         while image:
             image = image[os.write(fd, image) :]
         os.fsync(fd)
+    except OSError as exc:
+        os.close(fd)
+        os.unlink(tmp)
+        raise named(exc, path) from None
     except BaseException:
         os.close(fd)
         os.unlink(tmp)
@@ -301,11 +315,13 @@ class Journal:
             while frame:
                 frame = frame[os.write(self._fd, frame) :]
             os.fsync(self._fd)
-        except BaseException:
+        except BaseException as exc:
             try:  # never leave a torn record in front of later ones
                 os.ftruncate(self._fd, self._end)
             except OSError:  # pragma: no cover
                 pass
+            if isinstance(exc, OSError):
+                raise named(exc, self.path) from None
             raise
         self._end += _HEAD + len(payload)
 
