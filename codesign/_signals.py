@@ -40,7 +40,7 @@ from collections.abc import Iterator
 from codesign import _interrupt
 from codesign.errors import RunInterrupted
 
-__all__ = ["StopOnSignals", "active", "stopping"]
+__all__ = ["StopOnSignals", "active", "exit_at_last", "stopping", "until_exit"]
 
 _installed: list[StopOnSignals] = []
 
@@ -133,3 +133,62 @@ def stopping(verb: str, hint: str = "") -> Iterator[StopOnSignals]:
         return
     with StopOnSignals(verb, hint) as stop:
         yield stop
+
+
+# ---- the process's end: a signal after the command's last check still gets its line ----
+
+_ending: dict = {}
+
+
+def until_exit() -> None:
+    """Register :func:`_last` as the process's last exit hook (call first thing in main).
+
+    Registered before the verbs import anything, it runs after every other exit hook
+    (they run in reverse order of registration).
+    """
+    if not _ending.get("registered"):
+        import atexit
+
+        atexit.register(_last)
+        _ending["registered"] = True
+
+
+def exit_at_last(code: int) -> None:
+    """Record the command's exit code and hold SIGINT and SIGTERM until the process ends.
+
+    From here on the signals are blocked in the main thread (pending, not lost) and
+    recorded if another thread takes them; :func:`_last`, the last exit hook, then
+    reports one that came — one line, exit 128 + its number — and ends the process
+    with ``os._exit`` (nothing of the interpreter's own finalization is left to
+    interrupt). Without :func:`until_exit` before, the signals are only recorded.
+    """
+    _ending["code"] = int(code)
+    for signum in StopOnSignals.SIGNALS:
+        signal.signal(signum, _record)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, StopOnSignals.SIGNALS)
+
+
+def _record(signum: int, _frame) -> None:
+    _ending.setdefault("late", signum)
+
+
+def _last() -> None:
+    if "code" not in _ending:
+        return
+    code = _ending["code"]
+    late = _ending.get("late")
+    if late is None and hasattr(signal, "sigpending"):
+        pending = sorted(set(signal.sigpending()) & set(StopOnSignals.SIGNALS))
+        late = pending[0] if pending else None
+    import sys
+
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    if late is not None and code != 128 + late:
+        with contextlib.suppress(OSError):
+            os.write(2, f"codesign: {signal.Signals(late).name} came as the command ended; its "
+                        "work is done and what it wrote is complete\n".encode())  # fmt: skip
+        code = 128 + late
+    os._exit(code)

@@ -12,16 +12,19 @@ usage error or a bad argument value (``--res 0``, ``--span -1``,
 ``--perturbation nan``), any error codesign raises on purpose
 (:class:`~codesign.errors.CodesignError`: a bad study, argument or results
 file), an unreadable input file (:class:`OSError`) or running out of memory —
-reported as one line on stderr, never a traceback; 128 + the signal's number
+reported as one line on stderr, never a traceback; :data:`EXIT_BROKEN_PIPE` (141,
+silent) when the reader of stdout left (``codesign show FILE | head``); 128 + the signal's number
 for a run stopped by a signal (130 Ctrl-C, 143 SIGTERM); :data:`EXIT_INTERNAL`
 (3) an internal fault (a bug): one line asking to report it, and the traceback
 with ``--debug``.
 
 Every string that came from a file (a study, a results file) is printed through
 :func:`codesign.app.show.printable`, so control characters reach the terminal
-escaped. Warnings — implausible study values, output paths outside the working
-directory, a study that runs a topology module — are one line each on stderr,
-``codesign <verb>: warning: ...``, also with ``--quiet``; ``--quiet`` silences
+escaped (and long strings cut). Warnings — implausible study values, output paths
+outside the working directory, a study that runs a topology module, and every
+Python and CasADi warning (:func:`codesign.app.terminal.warning_channel`: numpy's
+``RuntimeWarning``, excluded boundary samples, "NLP is overconstrained") — are one
+line each on stderr, ``codesign <verb>: warning: ...``, also with ``--quiet``; ``--quiet`` silences
 everything else but errors (progress, summaries, and what CasADi and IPOPT print
 through Python's streams). The read verbs (``show``, ``plot``, ``map``,
 ``simulate``, ``report``) never import code a results file names unless given
@@ -49,14 +52,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import codesign
-from codesign._signals import StopOnSignals, active, stopping
+from codesign._signals import StopOnSignals, active, exit_at_last, stopping, until_exit
 from codesign.errors import CodesignError, RunInterrupted
 
 if TYPE_CHECKING:  # imported when a verb needs it: signals are handled from main's start
     from codesign import study
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK",
-           "VERBS", "build_parser", "main"]  # fmt: skip
+__all__ = ["EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_INFEASIBLE", "EXIT_INTERNAL",
+           "EXIT_INTERRUPTED", "EXIT_OK", "VERBS", "build_parser", "main"]  # fmt: skip
 
 EXIT_OK = 0
 """Success."""
@@ -68,6 +71,8 @@ EXIT_INTERNAL = 3
 """An internal fault of codesign (a bug to report)."""
 EXIT_INTERRUPTED = 130
 """Interrupted by the user (Ctrl-C); a signal ends a run with 128 + its number (SIGTERM: 143)."""
+EXIT_BROKEN_PIPE = 141
+"""The reader of stdout went away (``codesign show FILE | head``): 128 + SIGPIPE, no message."""
 
 MAX_MAP_RESOLUTION = 1000
 """Largest ``map --res`` for a gain map: 10⁶ points (:data:`codesign.study.MAX_RESOLUTION`)."""
@@ -388,15 +393,17 @@ def _map(args: argparse.Namespace) -> int:
             raise CodesignError(f"--res for --axes s1,s2 counts boundary samples (N² grasp "
                                 f"solves): must be in [3, {MAX_REGION_SAMPLES}], got "
                                 f"{args.res}")  # fmt: skip
-        name = compute_region_map(args.results, args.design, samples=args.res, overwrite=True,
+        name = compute_region_map(args.results, args.design, samples=args.res,
+                                  overwrite=args.replace,
                                   warn=lambda message: _warn(args, message))  # fmt: skip
         if not args.quiet:
             print(_printable(f"{args.results}: stored /regions/{name}"))
         return EXIT_OK
     name = compute_map(args.results, args.design, axes=axes,
                        resolution=61 if args.res is None else args.res, span=args.span,
-                       frame=args.frame, overwrite=True,
-                       colour=args.colour or "region")  # fmt: skip
+                       frame=args.frame, overwrite=args.replace,
+                       colour=args.colour or "region",
+                       warn=lambda message: _warn(args, message))  # fmt: skip
     if not args.quiet:
         print(_printable(f"{args.results}: stored /maps/{name}"))
     return EXIT_OK
@@ -428,6 +435,9 @@ def _add_map(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--span", type=_spans, default=2.0, metavar="S[,S]",
                    help="relative half-range of the axes where no region edge frames them, "
                    "one value or one per axis (default 2)")  # fmt: skip
+    p.add_argument("--replace", action="store_true",
+                   help="replace a stored map of the same name (a warning names it); "
+                   "without it such a map is kept and the command exits 2")  # fmt: skip
     _add_trust(p)
     p.set_defaults(handler=_map)
 
@@ -651,18 +661,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     signals are ignored while the interpreter exits.
     """
     process = argv is None  # the process's own command line (the console script, -m codesign)
-    if process and active() is None:
-        StopOnSignals().__enter__()  # kept until the process exits
+    if process:
+        until_exit()  # the last exit hook: reports a signal that comes after the return
+        if active() is None:
+            StopOnSignals().__enter__()  # kept until the process exits
     with stopping("codesign") as stop:  # first thing: a signal from here on is a clean stop
         code = _parse_and_dispatch(argv, stop)
-    if process:  # done and reported: the interpreter's finalization resets handlers to the
-        for signum in StopOnSignals.SIGNALS:  # default, but leaves "ignore", so a late
-            signal.signal(signum, signal.SIG_IGN)  # signal cannot kill the exit
-        late = stop.signum
+    if process:  # done and reported: from here a signal is held until the last exit hook,
+        late = stop.signum  # which reports it (one line, 128 + signal) and ends the process
         if late is not None and code != 128 + late:  # after the verb's last check
             print(f"codesign: {signal.Signals(late).name} came as the command ended; its work "
                   "is done and what it wrote is complete", file=sys.stderr)  # fmt: skip
             code = 128 + late
+        exit_at_last(code)
     return code
 
 
@@ -678,6 +689,14 @@ def _parse_and_dispatch(argv: Sequence[str] | None, stop: StopOnSignals) -> int:
     return _dispatch(args, stop)
 
 
+def _drop_stdout() -> None:
+    """Point stdout at /dev/null: the interpreter's final flush must not fail on the pipe."""
+    import os
+
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
 def _dispatch(args: argparse.Namespace, stop: StopOnSignals) -> int:
     """Run the verb and map what it raised to an exit code and one line on stderr."""
     err = sys.stderr
@@ -686,7 +705,9 @@ def _dispatch(args: argparse.Namespace, stop: StopOnSignals) -> int:
         stop.hint = "nothing was written"
         stop.check()  # a signal while starting up
         stop.hint = ""
-        with _silenced(args.quiet):
+        from codesign.app.terminal import warning_channel
+
+        with _silenced(args.quiet), warning_channel(lambda message: _warn(args, message)):
             code = _verb(args)
         if stop.signum is not None:  # after the verb's last safe point: its work is done
             stop.hint = "it came after the work was done; what was written is complete"
@@ -695,6 +716,9 @@ def _dispatch(args: argparse.Namespace, stop: StopOnSignals) -> int:
     except RunInterrupted as exc:
         _error(args.verb, exc, err)
         return 128 + exc.signum
+    except BrokenPipeError:  # the reader of stdout left (codesign show FILE | head): quietly
+        _drop_stdout()
+        return EXIT_BROKEN_PIPE
     except (CodesignError, OSError) as exc:
         _error(args.verb, exc, err)
         return EXIT_BAD_INPUT

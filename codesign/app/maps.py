@@ -111,6 +111,7 @@ def compute_map(
     overwrite: bool = False,
     study_dir=None,
     colour: str = "region",
+    warn: Callable[[str], None] | None = None,
 ) -> str:
     """Compute a gain section through a stored design and store it under ``/maps/<name>``.
 
@@ -148,6 +149,8 @@ def compute_map(
         What the map's figure (``codesign plot``) colours: the binary regions,
         the criterion margin [-] or the exact decay rate [1/s]; stored as the
         map's attribute ``colour``.
+    warn : callable, optional
+        Told which map was replaced (with ``overwrite``); default :func:`warnings.warn`.
 
     Returns
     -------
@@ -157,7 +160,8 @@ def compute_map(
     Raises
     ------
     codesign.errors.ResultsError
-        Unknown design, an existing map without ``overwrite``, or a file that
+        Unknown design, an existing map without ``overwrite`` (checked before any
+        work; the stored map is kept), or a file that
         cannot be opened for writing (e.g. a run still holds it).
     codesign.errors.ModelError
         Unknown gain or a design without gains, bad resolution/range.
@@ -176,13 +180,14 @@ def compute_map(
     default = f"{design}_{axes[0]}_{axes[1]}{MAP_SUFFIX[frame]}"
     name = default if name is None else _check_name("name", name)
     with cres.open(path, warn=False) as res:
+        old = _described(res.maps.get(name), "/maps/", name)
+        if old is not None and not overwrite:
+            raise ResultsError(
+                f"{path} already has {old}; it is kept (replace it with overwrite=True, "
+                "codesign map --replace)"
+            )
         model, point, _ = design_point(res, design, study_dir=study_dir)
         study = load_study(res, study_dir)
-        exists = name in res.maps
-    if exists and not overwrite:
-        raise ResultsError(
-            f"compute_map: {path} already has a map {name!r}; pass overwrite=True to replace it"
-        )
     names = model.controller.gain_names
     if not names:
         raise ModelError(
@@ -202,7 +207,24 @@ def compute_map(
         gmap = section_through(model, point, study, axes, frame=frame, resolution=resolution,
                                span=span)  # fmt: skip
     stored = _Coloured(gmap, colour)
-    return _store(path, lambda: cres.append_map(path, name, stored, design=design, overwrite=True))
+    stored_name = _store(path, lambda: cres.append_map(path, name, stored, design=design,
+                                                       overwrite=True))  # fmt: skip
+    if old is not None:
+        _say(warn, f"{path}: replaced {old} by a {' x '.join(map(str, gmap.margin.shape))} map")
+    return stored_name
+
+
+def _described(view, group: str, name: str) -> str | None:
+    """``"/maps/<name> (61 x 61, kpas x kdas)"`` for a stored map view, or None."""
+    if view is None:
+        return None
+    shape = " x ".join(str(n) for n in np.shape(getattr(view, "margin", getattr(view, "feasible",
+                                                                                 ()))))  # fmt: skip
+    return f"{group}{name} ({shape})"
+
+
+def _say(warn: Callable[[str], None] | None, message: str) -> None:
+    (warn or (lambda text: warnings.warn(text, stacklevel=3)))(message)
 
 
 class _Coloured:
@@ -268,7 +290,14 @@ def compute_region_map(path, design_id, samples: int | None = None, name=None, *
     str
         The name the map was stored under (default ``<design>_regions``).
     """
+    name = f"{design_id}_regions" if name is None else _check_name("name", name)
     with cres.open(path, warn=False) as res:
+        old = _described(res.regions.get(name), "/regions/", name)
+        if old is not None and not overwrite:
+            raise ResultsError(
+                f"{path} already has {old}; it is kept (replace it with overwrite=True, "
+                "codesign map --replace)"
+            )
         study = load_study(res, study_dir)
         if str(design_id) not in res.designs:
             raise ResultsError(f"{path}: no design {design_id!r}; stored: {list(res.designs)}")
@@ -281,7 +310,6 @@ def compute_region_map(path, design_id, samples: int | None = None, name=None, *
     samples = study.search.samples if samples is None else samples
     region = grasp_region_map(nlp, scenario, np.asarray(design.dims, dtype=float), samples=samples,
                               policy=solve_policy(study))  # fmt: skip
-    name = f"{design_id}_regions" if name is None else str(name)
     if own is not None:
         i, j = _own_cell(region, own)
         if not region.feasible[i, j]:
@@ -289,8 +317,12 @@ def compute_region_map(path, design_id, samples: int | None = None, name=None, *
             message = (f"{design_id}'s own grasp (s1 = {own[0]:.4g}, s2 = {own[1]:.4g}) is not "
                        f"in its region map {name!r}: the pair there ended "
                        f"{region.status[i, j]}{why}")  # fmt: skip
-            (warn or (lambda text: warnings.warn(text, stacklevel=3)))(message)
-    return _store(path, lambda: cres.append_region_map(path, name, region, overwrite=overwrite))
+            _say(warn, message)
+    stored_name = _store(path, lambda: cres.append_region_map(path, name, region,
+                                                              overwrite=overwrite))  # fmt: skip
+    if old is not None:
+        _say(warn, f"{path}: replaced {old} by a {' x '.join(map(str, region.feasible.shape))} map")
+    return stored_name
 
 
 def _store(path, append: Callable[[], str]) -> str:
