@@ -81,7 +81,7 @@ def test_run_writes_a_complete_self_describing_file(tiny_run):
         missing = []
 
         def check(name, obj):
-            if isinstance(obj, h5py.Dataset) and "units" not in obj.attrs:
+            if isinstance(obj, h5py.Dataset) and not {"units", "entry_units"} & set(obj.attrs):
                 missing.append(name)
 
         f.visititems(check)

@@ -691,7 +691,9 @@ def test_every_exception_maps_to_its_exit_code(exc, code, phrase, results_file, 
     assert len(err.splitlines()) == 1 and phrase in err
 
 
-def test_quiet_silences_casadi_warnings_but_not_errors(results_file, monkeypatch, capsys):
+def test_quiet_silences_solver_output_but_casadi_warnings_stay_one_line(
+    results_file, monkeypatch, capsys
+):
     import casadi as ca
 
     def noisy(path):
@@ -703,9 +705,11 @@ def test_quiet_silences_casadi_warnings_but_not_errors(results_file, monkeypatch
     _patch_summary(monkeypatch, noisy)
     assert main(["show", str(results_file)]) == EXIT_OK
     out, err = capsys.readouterr()
-    assert "Ipopt" in out and "WARNING" in err
+    line = "codesign show: warning: CasADi: Nlpsol: The initial guess does not satisfy LBX"
+    assert "Ipopt" in out and err.startswith(line) and len(err.splitlines()) == 1, err
     assert main(["show", "--quiet", str(results_file)]) == EXIT_OK
-    assert capsys.readouterr() == ("", "")
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith(line) and len(err.splitlines()) == 1, err
     monkeypatch.undo()
     assert main(["show", "--quiet", str(results_file) + ".absent"]) == EXIT_BAD_INPUT
     assert "error" in capsys.readouterr().err

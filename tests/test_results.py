@@ -387,14 +387,18 @@ def test_every_dataset_carries_a_units_attribute(run_file):
 
     def visit(name, obj):
         if isinstance(obj, h5py.Dataset):
-            assert "units" in obj.attrs, name
-            unit = obj.attrs["units"]
+            # one unit string, or (layout 1.3) per-entry units instead of it
+            assert ("units" in obj.attrs) != ("entry_units" in obj.attrs), name
             is_text = h5py.check_string_dtype(obj.dtype) is not None
-            if isinstance(unit, np.ndarray):  # one unit per entry of the trailing axes
+            if "entry_units" in obj.attrs:  # one unit per entry of the trailing axes
+                unit = obj.attrs["entry_units"]
+                assert isinstance(unit, np.ndarray), name
                 assert not is_text and unit.ndim >= 1 and all(unit.flat), name
                 assert obj.shape[obj.ndim - unit.ndim :] == unit.shape, name
                 assert len(set(unit.flat)) > 1, name  # a shared unit is one string
             else:
+                unit = obj.attrs["units"]
+                assert isinstance(unit, str), name  # every units attribute is one string
                 assert (unit == "") == is_text, name  # "" marks labels and strings, only them
             seen.append((name, unit))
 
@@ -402,7 +406,7 @@ def test_every_dataset_carries_a_units_attribute(run_file):
         f.visititems(visit)
         assert f["maps/arm_kpas_kdas/margin"].attrs["units"] == "1"  # dimensionless is "1"
         assert f["designs/arm/decay_rate"].attrs["units"] == "1/s"
-        q_units = f["designs/arm/q"].attrs["units"]  # one per entry
+        q_units = f["designs/arm/q"].attrs["entry_units"]  # one per entry
         assert q_units.tolist() == ["m", "m", "rad", "rad", "rad"]
         assert f["feasibility/ellipse/solve_time"].attrs["units"] == "s"
         assert f["timings/total"].attrs["units"] == "s"

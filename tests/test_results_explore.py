@@ -180,7 +180,7 @@ def _every_units(path: Path):
 
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset):
-                unit = obj.attrs["units"]
+                unit = obj.attrs.get("entry_units", obj.attrs.get("units"))
                 if isinstance(unit, np.ndarray):
                     unit = np.broadcast_to(np.array([str(u) for u in unit.flat],
                                                     dtype=object).reshape(unit.shape),
@@ -238,7 +238,8 @@ def test_units_read_back_per_entry_and_through_xarray(run_file):
         with pytest.raises(ValueError, match="no dataset"):
             res.units("designs/arm/nope")
     ds = _open(run_file, "designs/arm")
-    assert list(ds["q"].attrs["units"]) == ["m", "m", "rad", "rad", "rad"]
+    assert list(ds["q"].attrs["entry_units"]) == ["m", "m", "rad", "rad", "rad"]
+    assert "units" not in ds["q"].attrs  # every units attribute is one string (layout 1.3)
     assert ds["decay_rate"].attrs["units"] == "1/s"
 
 
@@ -500,7 +501,10 @@ def _to_layout_1_0(path: Path) -> None:
             for key in ("DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME"):
                 if key in ds.attrs:
                     del ds.attrs[key]
-            unit = ds.attrs["units"]
+            unit = ds.attrs["entry_units"] if "entry_units" in ds.attrs else ds.attrs["units"]
+            if "entry_units" in ds.attrs:
+                del ds.attrs["entry_units"]
+                ds.attrs["units"] = unit
             if top == "designs" and base in _OLD_MATRIX and name.count("/") == 2:
                 ds.attrs["units"] = _OLD_MATRIX[base]
             elif top == "designs" and base == "residual":
@@ -574,3 +578,27 @@ def test_resume_refuses_a_file_of_another_layout_version(tmp_path):
         f.attrs["format_version"] = "1.0"
     with pytest.raises(ValueError, match=r"format_version '1\.0'.*another layout"):
         ResultsWriter.resume(path)
+
+
+def test_a_file_of_the_1_2_layout_reads_its_per_entry_units(run_file, tmp_path):
+    path = tmp_path / "v12.h5"
+    path.write_bytes(run_file.read_bytes())
+    with h5py.File(path, "r+") as f:  # 1.2 stored the per-entry array as `units`
+        f.attrs["format_version"] = "1.2"
+        moved = []
+
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset) and "entry_units" in obj.attrs:
+                moved.append(name)
+
+        f.visititems(visit)
+        for name in moved:
+            unit = f[name].attrs["entry_units"]
+            del f[name].attrs["entry_units"]
+            f[name].attrs.create("units", unit, dtype=h5py.string_dtype())
+    assert "designs/arm/q" in moved and "designs/arm/Kp" in moved
+    with results.open(path) as old, results.open(run_file) as new:
+        assert old.format_version == "1.2"
+        for name in moved:
+            assert old.units(name) == new.units(name), name
+        assert old.units("designs/arm/q") == ("m", "m", "rad", "rad", "rad")

@@ -222,3 +222,35 @@ def test_every_stored_grasp_holds_its_object_and_table1_touches_three_sides_of_t
         (d,) = designs.values()
         assert objects["cube"].mass == pytest.approx(1.0, rel=1e-12)  # [kg] seed 003
         assert np.all(np.linalg.norm(d.contacts.force, axis=1) <= 30.0 * (1 + 1e-6))  # f_max
+
+
+def _groups(path) -> list[str]:
+    import h5py
+
+    names = ["/"]
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda n, o: names.append(f"/{n}") if isinstance(o, h5py.Group) else None)
+    return names
+
+
+@pytest.mark.slow
+def test_pint_xarray_quantifies_every_group_of_the_file(run):
+    import pint_xarray  # noqa: F401  (registers the .pint accessor)
+    import xarray as xr
+
+    _, path, _ = run
+    groups = _groups(path)
+    assert "/designs" in groups and len(groups) > 8
+    quantified = 0
+    for group in groups:
+        with xr.open_dataset(path, group=group, engine="h5netcdf") as ds:
+            q = ds.pint.quantify()  # raised TypeError on per-entry unit arrays (layout 1.2)
+            for name, var in ds.data_vars.items():
+                units = var.attrs.get("units")
+                if units not in (None, "") and var.dtype.kind == "f":
+                    assert str(q[name].pint.units) != "None", (group, name)
+                    quantified += 1
+                if units is None:  # mixed units: per entry, broadcast over trailing axes
+                    entry = np.asarray(var.attrs["entry_units"])
+                    assert np.broadcast_shapes(entry.shape, var.shape) == var.shape
+    assert quantified > 20
