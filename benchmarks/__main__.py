@@ -4,8 +4,10 @@ Each ``benchmarks/bench_<name>.py`` module has a ``main()`` that measures and
 prints; this runner imports them in alphabetical order (or only the names given)
 so that ``make bench`` is one command. Benchmarks are never run by the tests.
 
-``mutations`` (the mutation check of the physics tests, minutes of test runs) is
-not a measurement and runs only when named: ``python -m benchmarks mutations``.
+``mutations`` (the mutation check of the physics tests, minutes of test runs) and
+``fuzz`` (hostile studies and results files, and the read verbs' memory bound) are
+not measurements of speed and run only when named: ``python -m benchmarks mutations``,
+``python -m benchmarks fuzz``.
 A ``main()`` that returns a non-zero int makes the runner exit with it (after the
 remaining benchmarks have run). Options after the names (``python -m benchmarks
 policy --reference``) are left to the benchmarks, which read them from ``sys.argv``.
@@ -20,7 +22,7 @@ import time
 
 import benchmarks
 
-OPT_IN = frozenset({"mutations"})  # run only when named
+OPT_IN = frozenset({"fuzz", "mutations"})  # run only when named
 
 
 def main(argv: list[str] | None = None) -> int:

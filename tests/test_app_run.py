@@ -227,7 +227,9 @@ def test_region_map_that_misses_the_designs_grasp_says_so(tiny_run, tmp_path, mo
     shutil.copy(tiny_run, path)
     assert main(["map", str(path), "--design", "design0", "--axes", "s1,s2", "--res", "8",
                  "--quiet"]) == 0  # fmt: skip
-    (line,) = capsys.readouterr().err.splitlines()
+    lines = capsys.readouterr().err.splitlines()  # with CasADi's warnings, one line each
+    assert all(line.startswith("codesign map: warning: ") for line in lines), lines
+    (line,) = [line for line in lines if "own grasp" in line]
     assert line.startswith("codesign map: warning: design0's own grasp")
     assert "Maximum_Iterations_Exceeded" in line
 

@@ -348,15 +348,28 @@ def read(ds: h5py.Dataset) -> Any:
 
     Strings come back as ``str`` (arrays of dtype ``<U``), booleans as ``bool``.
     """
-    if h5py.check_string_dtype(ds.dtype) is not None:
-        value = ds.asstr()[()]
-        if np.ndim(value) == 0:
-            return str(value)
-        return frozen(value, dtype=str)
-    value = ds[()]
+    try:
+        if h5py.check_string_dtype(ds.dtype) is not None:
+            value = ds.asstr()[()]
+            if np.ndim(value) == 0:
+                return str(value)
+            return frozen(value, dtype=str)
+        value = ds[()]
+    except (OSError, RuntimeError, KeyError, UnicodeDecodeError) as exc:
+        raise _damaged(ds, exc) from None
     if np.ndim(value) == 0:
         return np.asarray(value).item()
     return frozen(value, dtype=None)
+
+
+def _damaged(obj: h5py.HLObject, exc: BaseException, what: str = "") -> ResultsError:
+    """The error for data HDF5 cannot read (damaged bytes): file, object and HDF5's words."""
+    try:
+        where = f"{obj.file.filename}: {obj.name}"
+    except (OSError, RuntimeError, ValueError):
+        where = "a results file"
+    return ResultsError(f"{where}{what} cannot be read, the file is damaged "
+                        f"({' '.join(str(exc).split())})")  # fmt: skip
 
 
 def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
@@ -364,9 +377,12 @@ def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
 
     String arrays come back as tuples of str (nested tuples for 2-D arrays).
     """
-    if key not in obj.attrs:
-        return default
-    value = obj.attrs[key]
+    try:
+        if key not in obj.attrs:
+            return default
+        value = obj.attrs[key]
+    except (OSError, RuntimeError, KeyError, UnicodeDecodeError) as exc:
+        raise _damaged(obj, exc, f" attribute {key!r}") from None
     if isinstance(value, bytes):
         return value.decode()
     if isinstance(value, np.ndarray):

@@ -89,6 +89,14 @@ class ResultsFile:
         try:
             _check_file(self._f, self.path)  # the file as it is on disk, before any journal
             self._fold_journal()
+        except (KeyError, RuntimeError, OSError, ValueError, TypeError) as exc:
+            self._f.close()
+            if isinstance(exc, ResultsError | FileNotFoundError):
+                raise
+            raise ResultsError(  # HDF5 cannot read an object header: damaged bytes
+                f"codesign.results.open: {self.path} is damaged: HDF5 cannot read it "
+                f"({' '.join(str(exc).split())})"
+            ) from None
         except BaseException:
             self._f.close()
             raise

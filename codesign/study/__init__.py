@@ -71,7 +71,15 @@ from codesign.study._bounds import (
     MAX_SOLVES,
     PLAUSIBLE_RANGES,
 )
-from codesign.study._checks import InvalidStudyKey
+from codesign.study._checks import (
+    MAX_MAGNITUDE,
+    MAX_NAME_LENGTH,
+    MAX_NESTING,
+    MAX_STRING_LENGTH,
+    MAX_STUDY_BYTES,
+    MIN_MAGNITUDE,
+    InvalidStudyKey,
+)
 from codesign.study._options import (
     SEARCH_MODES,
     STABILITY_MODES,
@@ -88,10 +96,16 @@ from codesign.study._tables import LAWS, SHAPES, ContactSpec, DimensionSpec, Gri
 __all__ = [
     "LAWS",
     "MAX_CELLS",
+    "MAX_MAGNITUDE",
     "MAX_MAP_POINTS",
+    "MAX_NAME_LENGTH",
+    "MAX_NESTING",
     "MAX_RESOLUTION",
     "MAX_SAMPLES",
     "MAX_SOLVES",
+    "MAX_STRING_LENGTH",
+    "MAX_STUDY_BYTES",
+    "MIN_MAGNITUDE",
     "PLAUSIBLE_RANGES",
     "SEARCH_MODES",
     "SHAPES",
