@@ -8,6 +8,10 @@
 - **files**: ``CODESIGN_FUZZ_FILES`` (default 400) hostile edits of a run's results
   file (:func:`mutate_results`), each read by ``show``, ``show --design design0``
   and ``export``, and every fourth also by ``simulate``, ``report`` and ``plot``;
+- **runs**: the first ``CODESIGN_FUZZ_RUNS`` (default 20) generated edits of the
+  tiny study that ``check`` passes are run (``codesign run --workers 1 --set
+  search.samples=6``): ``check`` must have caught what ``run`` refuses, so each
+  ends with exit 0 or 1 (or 2 for an output path that cannot be written);
 - **memory**: a ~1 MB results file whose datasets declare 10 GB (a trace of
   671 088 640 × 2 doubles, a feasibility margin with an extra axis of 10⁸, never
   written), read by every read verb in a fresh process; the peak resident set
@@ -72,6 +76,38 @@ def fuzz_studies(n: int, seed: int, folder: Path) -> int:
             failures.append({"seed": case_seed, "base": i % len(texts), "problems": got.problems,
                              "err": got.err[:300]})  # fmt: skip
     _tally("studies (check)", seen, failures, n, time.perf_counter() - start)
+    return len(failures)
+
+
+def fuzz_runs(n: int, seed: int, folder: Path) -> int:
+    rng = random.Random(seed + 2)
+    seen: collections.Counter = collections.Counter()
+    failures = []
+    start = time.perf_counter()
+    text = TINY.read_text(encoding="utf-8")
+    tried = 0
+    while len(seen) == 0 or sum(seen.values()) < n:
+        tried += 1
+        if tried > 200 * n:
+            break
+        case_seed = rng.randrange(2**32)
+        study = mutated_study(text, random.Random(case_seed), edits=1)
+        path = folder / "run_study.toml"
+        path.write_text(study, encoding="utf-8", errors="surrogatepass")
+        if outcome(["check", str(path)]).code != 0:
+            continue
+        out = folder / "run_out.h5"
+        for p in (out, out.with_name(out.name + ".journal")):
+            p.unlink(missing_ok=True)
+        got = outcome(["run", str(path), "--workers", "1", "--quiet", "--output", str(out),
+                       "--set", "search.samples=6"])  # fmt: skip
+        seen[got.code] += 1
+        refused = got.code == 2 and "output" not in got.err
+        if got.problems or refused:
+            failures.append({"seed": case_seed, "problems": got.problems or ["check passed"],
+                             "err": got.err[:300]})  # fmt: skip
+    _tally(f"runs of checked studies ({tried} generated)", seen, failures,
+           sum(seen.values()), time.perf_counter() - start)  # fmt: skip
     return len(failures)
 
 
@@ -164,12 +200,14 @@ def main() -> int:
     seed = int(os.environ.get("CODESIGN_FUZZ_SEED", "0"))
     n_studies = int(os.environ.get("CODESIGN_FUZZ_STUDIES", "2000"))
     n_files = int(os.environ.get("CODESIGN_FUZZ_FILES", "400"))
+    n_runs = int(os.environ.get("CODESIGN_FUZZ_RUNS", "20"))
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         good = _run_file(folder)
         bad = memory(folder, good)
         bad += fuzz_studies(n_studies, seed, folder)
         bad += fuzz_files(n_files, seed, folder, good)
+        bad += fuzz_runs(n_runs, seed, folder)
     print(f"fuzz: seed {seed}; {'no failing case' if not bad else f'{bad} failing cases'}")
     return 1 if bad else 0
 

@@ -17,12 +17,14 @@ the signal's number). A second signal stops the process at once with one line
 (``os._exit``); what is on disk is then what a kill leaves (crash-safe files).
 This module imports nothing heavy, so it is in place before the imports that take
 the start-up's time (``python -m codesign`` installs it before it imports the
-command line). Two windows remain, both outside codesign's code and both safe
-for the files: a signal during the interpreter's own start-up (before any
-codesign code runs) has its default effect, and one during the interpreter's
-finalization, after :func:`codesign.cli.main` returned, is ignored (the command
-has finished and reported; one that comes between its last check and its return
-still gives one line and exit 128 + signal).
+command line). After the command's last check, :func:`codesign.cli.main` holds
+the signals (blocked, recorded) until the process's last exit hook
+(:func:`until_exit`, :func:`exit_at_last`), which reports one that came — one
+line, exit 128 + signal — and ends the process with ``os._exit``. Two windows
+remain, both outside codesign's code and both safe for the files: a signal
+during the interpreter's own start-up (before any codesign code runs) has its
+default effect, and one after that last hook (the kernel tearing the process
+down) is lost with the process, whose work is done.
 
 Import convention::
 

@@ -593,7 +593,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="codesign",
         description="Co-design planar grippers and their PD grasp controllers.",
         epilog="Exit codes: 0 success, 1 no feasible design, 2 bad input, 3 internal error "
-        "(a bug), 130 interrupted (128 + signal).",
+        "(a bug), 130 interrupted (128 + signal), 141 stdout closed (| head).",
     )
     parser.add_argument("--version", action="version", version=f"codesign {codesign.__version__}")
     parser.add_argument("--debug", action="store_true",

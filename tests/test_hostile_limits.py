@@ -387,3 +387,13 @@ def test_pint_xarray_quantifies_every_group_of_a_run(tiny):
         q = ds.pint.quantify()
         assert str(q["decay_rate"].pint.units) == "1 / second"
         assert "units" not in ds["q"].attrs and len(ds["q"].attrs["entry_units"]) == ds["q"].size
+
+
+def test_a_dimension_table_naming_itself_is_an_unknown_key(tmp_path, capsys):
+    # found by python -m benchmarks fuzz: DimensionSpec() got multiple values for 'name'
+    text = TINY.read_text(encoding="utf-8").replace("cells = 2", 'cells = 2\nname = "other"', 1)
+    path = tmp_path / "study.toml"
+    path.write_text(text, encoding="utf-8")
+    assert main(["check", str(path)]) == EXIT_BAD_INPUT
+    line = _one_error_line(capsys.readouterr().err, "check")
+    assert 'gripper.dimensions.pad1_x.name = "other": unknown key' in line, line

@@ -83,7 +83,7 @@ class _Num(_Html):
     """An escaped number, right-aligned in a table cell."""
 
 
-MAX_HTML_TEXT = 2000
+MAX_HTML_TEXT = 10_000
 """Longest string from the file a report shows in one place [characters] (then cut)."""
 MAX_HTML_STUDY = 200_000
 """Longest study TOML a report shows [characters] (then cut)."""

@@ -268,7 +268,7 @@ def _as_table(value: Any, key: str) -> dict[str, Any]:
 
 def _spec(cls: type, table: Mapping[str, Any], prefix: str, **extra: Any) -> Any:
     """Check ``table``'s keys against ``cls`` and build it (missing keys named with their doc)."""
-    _check_keys(table, prefix, _keys(cls))
+    _check_keys(table, prefix, tuple(k for k in _keys(cls) if k not in extra))
     for f in dataclasses.fields(cls):
         required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         if f.init and required and f.name not in table and f.name not in extra:
