@@ -228,7 +228,7 @@ def test_a_journal_of_another_run_is_ignored(reference, tmp_path):
 def test_a_complete_file_has_no_journal_and_no_bookkeeping_attributes(reference):
     assert _sidecars(reference) == []
     with h5py.File(reference, "r") as f:
-        assert f.attrs["format_version"] == results.FORMAT_VERSION == "1.2"
+        assert f.attrs["format_version"] == results.FORMAT_VERSION == "1.3"
         assert "run_id" not in f.attrs and "journal_seq" not in f.attrs
 
 

@@ -92,6 +92,17 @@ class _Lines(io.TextIOBase):
     def isatty(self) -> bool:
         return bool(getattr(self.target, "isatty", lambda: False)())
 
+    @property
+    def encoding(self):  # type: ignore[override]
+        return getattr(self.target, "encoding", "utf-8")
+
+    @property
+    def errors(self):  # type: ignore[override]
+        return getattr(self.target, "errors", "strict")
+
+    def __getattr__(self, name: str):  # buffer and the like: the target's
+        return getattr(self.target, name)
+
     def fileno(self) -> int:
         return self.target.fileno()
 
