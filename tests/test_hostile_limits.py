@@ -397,3 +397,13 @@ def test_a_dimension_table_naming_itself_is_an_unknown_key(tmp_path, capsys):
     assert main(["check", str(path)]) == EXIT_BAD_INPUT
     line = _one_error_line(capsys.readouterr().err, "check")
     assert 'gripper.dimensions.pad1_x.name = "other": unknown key' in line, line
+
+
+def test_plot_of_a_file_still_being_written_warns_in_one_line(tiny, tmp_path, capsys):
+    path = _copy(tiny, tmp_path)
+    with h5py.File(path, "r+") as f:
+        f.attrs["status"] = "running"
+    assert main(["plot", str(path), "--out", str(tmp_path / "figures")]) == EXIT_OK
+    err = capsys.readouterr().err
+    assert err == (f"codesign plot: warning: {path}: status is 'running', not 'complete' — the "
+                   "run was interrupted or failed; its results are partial\n"), err  # fmt: skip
