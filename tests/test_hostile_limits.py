@@ -407,3 +407,12 @@ def test_plot_of_a_file_still_being_written_warns_in_one_line(tiny, tmp_path, ca
     err = capsys.readouterr().err
     assert err == (f"codesign plot: warning: {path}: status is 'running', not 'complete' — the "
                    "run was interrupted or failed; its results are partial\n"), err  # fmt: skip
+
+
+def test_show_of_an_object_without_its_feasibility_table_says_so(tiny, tmp_path, capsys):
+    # found by python -m benchmarks fuzz: KeyError 'ellipse', exit 3
+    path = _copy(tiny, tmp_path)
+    with h5py.File(path, "r+") as f:
+        del f["feasibility/ellipse"]
+    assert main(["show", str(path)]) == EXIT_OK
+    assert "  object 'ellipse': no feasibility table" in capsys.readouterr().out.splitlines()

@@ -92,6 +92,9 @@ def summary(path) -> str:
         for name in f.objects:
             if feas is None:
                 break
+            if name not in feas.tables:  # a run killed before its tables, or a damaged file
+                lines.append(f"  object {name!r}: no feasibility table")
+                continue
             table = feas[name]
             n_ok = int(np.count_nonzero(table.feasible))
             m, n_cells = table.feasible.shape
