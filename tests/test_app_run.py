@@ -72,7 +72,7 @@ def test_run_writes_a_complete_self_describing_file(tiny_run):
         missing = []
 
         def check(name, obj):
-            if isinstance(obj, h5py.Dataset) and "units" not in obj.attrs:
+            if isinstance(obj, h5py.Dataset) and not {"units", "entry_units"} & set(obj.attrs):
                 missing.append(name)
 
         f.visititems(check)
@@ -222,7 +222,9 @@ def test_region_map_that_misses_the_designs_grasp_says_so(tiny_run, tmp_path, mo
     shutil.copy(tiny_run, path)
     assert main(["map", str(path), "--design", "design0", "--axes", "s1,s2", "--res", "8",
                  "--quiet"]) == 0  # fmt: skip
-    (line,) = capsys.readouterr().err.splitlines()
+    lines = capsys.readouterr().err.splitlines()  # with CasADi's warnings, one line each
+    assert all(line.startswith("codesign map: warning: ") for line in lines), lines
+    (line,) = [line for line in lines if "own grasp" in line]
     assert line.startswith("codesign map: warning: design0's own grasp")
     assert "Maximum_Iterations_Exceeded" in line
 

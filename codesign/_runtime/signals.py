@@ -17,12 +17,14 @@ the signal's number). A second signal stops the process at once with one line
 (``os._exit``); what is on disk is then what a kill leaves (crash-safe files).
 This module imports nothing heavy, so it is in place before the imports that take
 the start-up's time (``python -m codesign`` installs it before it imports the
-command line). Two windows remain, both outside codesign's code and both safe
-for the files: a signal during the interpreter's own start-up (before any
-codesign code runs) has its default effect, and one during the interpreter's
-finalization, after :func:`codesign.cli.main` returned, is ignored (the command
-has finished and reported; one that comes between its last check and its return
-still gives one line and exit 128 + signal).
+command line). After the command's last check, :func:`codesign.cli.main` holds
+the signals (blocked, recorded) until the process's last exit hook
+(:func:`until_exit`, :func:`exit_at_last`), which reports one that came — one
+line, exit 128 + signal — and ends the process with ``os._exit``. Two windows
+remain, both outside codesign's code and both safe for the files: a signal
+during the interpreter's own start-up (before any codesign code runs) has its
+default effect, and one after that last hook (the kernel tearing the process
+down) is lost with the process, whose work is done.
 
 Import convention::
 
@@ -40,7 +42,7 @@ from collections.abc import Iterator
 from codesign._runtime import interrupt as _interrupt
 from codesign.errors import RunInterrupted
 
-__all__ = ["StopOnSignals", "active", "stopping"]
+__all__ = ["StopOnSignals", "active", "exit_at_last", "stopping", "until_exit"]
 
 _installed: list[StopOnSignals] = []
 
@@ -133,3 +135,62 @@ def stopping(verb: str, hint: str = "") -> Iterator[StopOnSignals]:
         return
     with StopOnSignals(verb, hint) as stop:
         yield stop
+
+
+# ---- the process's end: a signal after the command's last check still gets its line ----
+
+_ending: dict = {}
+
+
+def until_exit() -> None:
+    """Register :func:`_last` as the process's last exit hook (call first thing in main).
+
+    Registered before the verbs import anything, it runs after every other exit hook
+    (they run in reverse order of registration).
+    """
+    if not _ending.get("registered"):
+        import atexit
+
+        atexit.register(_last)
+        _ending["registered"] = True
+
+
+def exit_at_last(code: int) -> None:
+    """Record the command's exit code and hold SIGINT and SIGTERM until the process ends.
+
+    From here on the signals are blocked in the main thread (pending, not lost) and
+    recorded if another thread takes them; :func:`_last`, the last exit hook, then
+    reports one that came — one line, exit 128 + its number — and ends the process
+    with ``os._exit`` (nothing of the interpreter's own finalization is left to
+    interrupt). Without :func:`until_exit` before, the signals are only recorded.
+    """
+    _ending["code"] = int(code)
+    for signum in StopOnSignals.SIGNALS:
+        signal.signal(signum, _record)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, StopOnSignals.SIGNALS)
+
+
+def _record(signum: int, _frame) -> None:
+    _ending.setdefault("late", signum)
+
+
+def _last() -> None:
+    if "code" not in _ending:
+        return
+    code = _ending["code"]
+    late = _ending.get("late")
+    if late is None and hasattr(signal, "sigpending"):
+        pending = sorted(set(signal.sigpending()) & set(StopOnSignals.SIGNALS))
+        late = pending[0] if pending else None
+    import sys
+
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    if late is not None and code != 128 + late:
+        with contextlib.suppress(OSError):
+            os.write(2, f"codesign: {signal.Signals(late).name} came as the command ended; its "
+                        "work is done and what it wrote is complete\n".encode())  # fmt: skip
+        code = 128 + late
+    os._exit(code)

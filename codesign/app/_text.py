@@ -10,10 +10,14 @@ Import convention::
 
 from __future__ import annotations
 
-__all__ = ["printable"]
+__all__ = ["MAX_SHOWN", "printable"]
 
 
-def printable(text: object) -> str:
+MAX_SHOWN = 1000
+"""Longest string (or line) :func:`printable` shows [characters]; longer ones are cut."""
+
+
+def printable(text: object, limit: int | None = MAX_SHOWN) -> str:
     """``text`` with every non-printable character escaped, safe to print to a terminal.
 
     Control characters (ESC of ANSI sequences, CR, LF, BEL, backspace, the C1
@@ -27,6 +31,9 @@ def printable(text: object) -> str:
     ----------
     text : object
         Converted with :class:`str` first.
+    limit : int or None, optional
+        Show at most this many characters (default :data:`MAX_SHOWN`); a longer
+        text is cut and ends in ``... [N more characters]``. None: no limit.
 
     Returns
     -------
@@ -34,9 +41,12 @@ def printable(text: object) -> str:
         One line.
     """
     s = str(text)
-    if s.isprintable():
-        return s
-    return "".join(c if c.isprintable() else _escaped(c) for c in s)
+    more = 0
+    if limit is not None and len(s) > limit:
+        s, more = s[:limit], len(s) - limit
+    if not s.isprintable():
+        s = "".join(c if c.isprintable() else _escaped(c) for c in s)
+    return s + (f"... [{more} more characters]" if more else "")
 
 
 def _escaped(c: str) -> str:

@@ -42,7 +42,10 @@ def summary(path) -> str:
     """A text summary of a results file: study, status, counts, best designs, timings."""
     lines = []
     with results_io.open(path, warn=False) as f:
-        lines.append(f"{path}: study {f.study_name!r}, status {f.status}, codesign {f.version}")
+        lines.append(
+            f"{path}: study {printable(repr(f.study_name), 200)}, status "
+            f"{printable(f.status, 200)}, codesign {printable(f.version, 200)}"
+        )
         if f.topology_source is not None:
             lines.append(f"  topology module {printable(repr(f.topology_path))}: its source is "
                          "stored in the file (plot, report, simulate, map and export --linear "
@@ -51,6 +54,9 @@ def summary(path) -> str:
         for name in f.objects:
             if feas is None:
                 break
+            if name not in feas.tables:  # a run killed before its tables, or a damaged file
+                lines.append(f"  object {name!r}: no feasibility table")
+                continue
             table = feas[name]
             n_ok = int(np.count_nonzero(table.feasible))
             m, n_cells = table.feasible.shape
@@ -84,6 +90,8 @@ def summary(path) -> str:
                 lines.append(f"    decided by: {printable(str(ref.attrs['active_terms']))}")
         if f.maps:
             lines.append("  maps: " + ", ".join(f.maps))
+        if f.regions:
+            lines.append("  region maps: " + ", ".join(f.regions))
         if f.timings:
             lines.append(
                 "  timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())

@@ -69,7 +69,9 @@ journal ``<file>.journal`` (see ``results/README.md``); a complete 1.2 file has
 the groups, datasets and attributes of a 1.1 file.
 1.3 stores the source of a topology module given by path (root attributes
 ``topology_path`` and ``topology_source``), so a file rebuilds its designs where
-that path does not exist (with trust); nothing else changed.
+that path does not exist (with trust), and per-entry units as the string-array
+attribute ``entry_units`` (and no ``units``), so every ``units`` attribute is one
+unit string.
 """
 
 NEXUS_KEYS = ("NX_class", "signal", "auxiliary_signals", "default")
@@ -232,12 +234,22 @@ def units_attr(units) -> str | np.ndarray:
 
 
 def set_units(obj: h5py.HLObject, units) -> None:
-    """Write the ``units`` attribute of ``obj`` (see :func:`units_attr`)."""
+    """Write the units of ``obj`` (see :func:`units_attr`).
+
+    One unit: the string attribute ``units``. Entries of different units (layout
+    1.3): the string-array attribute ``entry_units`` over the trailing axes and no
+    ``units`` — so every ``units`` attribute is one unit string a units library
+    (pint, pint-xarray's ``quantify``) reads as it is.
+    """
     value = units_attr(units)
     if isinstance(value, str):
         obj.attrs["units"] = value
+        if "entry_units" in obj.attrs:
+            del obj.attrs["entry_units"]
     else:
-        obj.attrs.create("units", value, dtype=_STR)
+        obj.attrs.create("entry_units", value, dtype=_STR)
+        if "units" in obj.attrs:
+            del obj.attrs["units"]
 
 
 def _over(numerator: str, denominator: str) -> str:
@@ -263,11 +275,15 @@ def entry_units(ds: h5py.Dataset) -> str | tuple:
 
     Returns the single unit (str) when every entry shares it; otherwise a tuple
     of units along the last axis (nested tuples for a matrix's (rows, columns)).
-    Reads the 1.1 string-array attribute and the 1.0 conventions: a comma-
+    Reads the 1.3 ``entry_units`` attribute, the 1.1/1.2 string-array ``units``
+    attribute and the 1.0 conventions: a comma-
     separated list (one unit per entry of the last axis) and
     ``SI: row_units…/column_units`` with ``row_units``/``column_units`` attributes.
     A dataset without a ``units`` attribute is an error.
     """
+    if "entry_units" in ds.attrs:  # 1.3: one unit per entry of the trailing axes
+        value = read_attr(ds, "entry_units")
+        return value if isinstance(value, tuple) else str(value)
     if "units" not in ds.attrs:
         raise ResultsError(f"{ds.name} has no units attribute")
     value = read_attr(ds, "units")
@@ -334,15 +350,28 @@ def read(ds: h5py.Dataset) -> Any:
 
     Strings come back as ``str`` (arrays of dtype ``<U``), booleans as ``bool``.
     """
-    if h5py.check_string_dtype(ds.dtype) is not None:
-        value = ds.asstr()[()]
-        if np.ndim(value) == 0:
-            return str(value)
-        return frozen(value, dtype=str)
-    value = ds[()]
+    try:
+        if h5py.check_string_dtype(ds.dtype) is not None:
+            value = ds.asstr()[()]
+            if np.ndim(value) == 0:
+                return str(value)
+            return frozen(value, dtype=str)
+        value = ds[()]
+    except (OSError, RuntimeError, KeyError, UnicodeDecodeError) as exc:
+        raise _damaged(ds, exc) from None
     if np.ndim(value) == 0:
         return np.asarray(value).item()
     return frozen(value, dtype=None)
+
+
+def _damaged(obj: h5py.HLObject, exc: BaseException, what: str = "") -> ResultsError:
+    """The error for data HDF5 cannot read (damaged bytes): file, object and HDF5's words."""
+    try:
+        where = f"{obj.file.filename}: {obj.name}"
+    except (OSError, RuntimeError, ValueError):
+        where = "a results file"
+    return ResultsError(f"{where}{what} cannot be read, the file is damaged "
+                        f"({' '.join(str(exc).split())})")  # fmt: skip
 
 
 def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
@@ -350,9 +379,12 @@ def read_attr(obj: h5py.HLObject, key: str, default: Any = None) -> Any:
 
     String arrays come back as tuples of str (nested tuples for 2-D arrays).
     """
-    if key not in obj.attrs:
-        return default
-    value = obj.attrs[key]
+    try:
+        if key not in obj.attrs:
+            return default
+        value = obj.attrs[key]
+    except (OSError, RuntimeError, KeyError, UnicodeDecodeError) as exc:
+        raise _damaged(obj, exc, f" attribute {key!r}") from None
     if isinstance(value, bytes):
         return value.decode()
     if isinstance(value, np.ndarray):

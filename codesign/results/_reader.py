@@ -89,6 +89,14 @@ class ResultsFile:
         try:
             _check_file(self._f, self.path)  # the file as it is on disk, before any journal
             self._fold_journal()
+        except (KeyError, RuntimeError, OSError, ValueError, TypeError) as exc:
+            self._f.close()
+            if isinstance(exc, ResultsError | FileNotFoundError):
+                raise
+            raise ResultsError(  # HDF5 cannot read an object header: damaged bytes
+                f"codesign.results.open: {self.path} is damaged: HDF5 cannot read it "
+                f"({' '.join(str(exc).split())})"
+            ) from None
         except BaseException:
             self._f.close()
             raise
@@ -294,7 +302,7 @@ class ResultsFile:
                 design=L.read_attr(g, "design", ""),
                 axes=axes,
                 values=types.MappingProxyType({a: L.read(g[a]) for a in axes}),
-                units=types.MappingProxyType({k: L.read_attr(g[k], "units") for k in g}),
+                units=types.MappingProxyType({k: L.entry_units(g[k]) for k in g}),
                 attrs=types.MappingProxyType(
                     {k: v for k, v in _attrs(g).items() if k not in ("axes", "design")}
                 ),

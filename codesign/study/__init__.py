@@ -71,7 +71,15 @@ from codesign.study._bounds import (
     MAX_SOLVES,
     PLAUSIBLE_RANGES,
 )
-from codesign.study._checks import InvalidStudyKey
+from codesign.study._checks import (
+    MAX_MAGNITUDE,
+    MAX_NAME_LENGTH,
+    MAX_NESTING,
+    MAX_STRING_LENGTH,
+    MAX_STUDY_BYTES,
+    MIN_MAGNITUDE,
+    InvalidStudyKey,
+)
 from codesign.study._family import MAX_FAMILY, FamilySpec
 from codesign.study._options import (
     SEARCH_MODES,
@@ -83,17 +91,23 @@ from codesign.study._options import (
     SearchSpec,
     SolverSpec,
 )
-from codesign.study._study import Study, dumps, load, loads
+from codesign.study._study import Study, canonical, dumps, load, loads
 from codesign.study._tables import LAWS, SHAPES, ContactSpec, DimensionSpec, GripperSpec, ObjectSpec
 
 __all__ = [
     "LAWS",
     "MAX_CELLS",
     "MAX_FAMILY",
+    "MAX_MAGNITUDE",
     "MAX_MAP_POINTS",
+    "MAX_NAME_LENGTH",
+    "MAX_NESTING",
     "MAX_RESOLUTION",
     "MAX_SAMPLES",
     "MAX_SOLVES",
+    "MAX_STRING_LENGTH",
+    "MAX_STUDY_BYTES",
+    "MIN_MAGNITUDE",
     "PLAUSIBLE_RANGES",
     "SEARCH_MODES",
     "SHAPES",
@@ -111,6 +125,7 @@ __all__ = [
     "SearchSpec",
     "SolverSpec",
     "Study",
+    "canonical",
     "dumps",
     "load",
     "loads",
