@@ -1,16 +1,16 @@
-# The two commands of the README: `make demo` and `make test`.
+# The commands of the README: `make demo`, `make test` and `make docs`.
 # Every target bootstraps .venv from pyproject.toml when it is missing or older.
 PY      ?= python3
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test docs bench lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test,dev,distributed]"
+	$(BIN)/python -m pip install --quiet -e ".[test,dev,distributed,docs]"
 	touch $(STAMP)
 
 DEMO    := whole_arm_ellipse
@@ -35,6 +35,17 @@ test: $(STAMP)
 	$(PYC)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
+# The documentation site (docs/, examples/ run by sphinx-gallery) in docs/_build/html;
+# every warning is an error. Offline: nothing is fetched while building or viewing.
+# The stamp marks a complete build: tests/test_docs.py reuses the site while it is newer
+# than every source, and builds it itself otherwise.
+docs: $(STAMP)
+	$(PYC)
+	rm -f docs/_build/html/.complete
+	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
+	touch docs/_build/html/.complete
+	@echo "documentation: docs/_build/html/index.html"
+
 bench: $(STAMP)
 	$(PYC)
 	$(BIN)/python -m benchmarks
@@ -44,4 +55,4 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .ruff_cache docs/_build docs/auto_examples docs/reference/generated
