@@ -1,6 +1,6 @@
 """Benchmark of codesign.maps: gain-section throughput against a naive per-point loop.
 
-Run with ``python -m benchmarks maps`` (or ``make bench``). On the seed-000
+Run with ``python -m benchmarks maps`` (or ``make bench``). On the whole-arm paper's
 whole-arm example (``whole_arm_2r``, n = 5, an ellipse of 120 × 80 mm at
 d* = (20, 170) mm) it times a 201 × 201 (kpas, kdas) section — criterion plus
 eigenvalues at every point — with one and with two threads, and a naive loop
@@ -35,7 +35,7 @@ TARGET = 5e4  # grid points per second
 
 
 def ellipse_grasp(model: GraspModel) -> GraspPoint:
-    """Seed 000's whole-arm example: pads on the 120 × 80 mm ellipse at the nominal q*.
+    """The whole-arm paper's example: pads on the 120 × 80 mm ellipse at the nominal q*.
 
     Each pad's contact is the ellipse point nearest to the pad centre (normal and
     curvature from the ellipse), put under the pad with a 0.5–0.8 mm overlap; the

@@ -1,6 +1,6 @@
 """Benchmark of the co-design NLP, Algorithm 6.1's solves and Algorithm 6.2's latency.
 
-Run with ``python -m benchmarks nlp`` (or ``make bench``). On seed 000's whole-arm
+Run with ``python -m benchmarks nlp`` (or ``make bench``). On the whole-arm paper's whole-arm
 grasp (whole_arm_2r, n = 5; the 120 × 80 mm rubber-like ellipse) it measures, in
 one run:
 
@@ -15,7 +15,7 @@ one run:
    the speed-up of IPOPT with CasADi's exact first derivatives;
 4. Algorithm 6.2's latency for 36 samples and k = 2 with and without
    pre-selection, staged and with free forces, first-feasible and continuous, as
-   a table in the manner of seed 003's Table 1.
+   a table in the manner of Riedel et al.'s (2010) Table 1.
 
 It prints numbers and asserts nothing about time (CI never runs it).
 

@@ -1,7 +1,7 @@
 """Benchmark of Algorithm 6.2 online (cold plans, warm re-plans) and of its continuous mode.
 
 Run with ``python -m benchmarks planning``. Part 1, online planning, for two
-given grippers at N = 36 samples, k = 2, with pre-selection — seed 000's
+given grippers at N = 36 samples, k = 2, with pre-selection — the whole-arm paper's
 whole-arm ellipse (base position free) and ``studies/plan_parallel_jaw.toml``'s
 apple (every dimension fixed):
 

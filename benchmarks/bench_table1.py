@@ -1,4 +1,4 @@
-"""Seed 003's Table 1 (cases E–I) on the planar three-finger study.
+"""Riedel et al.'s (2010) Table 1 (cases E–I) on the planar three-finger study.
 
 Run with ``python -m benchmarks table1``. On ``studies/table1_three_finger.toml``
 (three 2R fingers, a 150 mm square of 1 kg, 54 boundary samples, so
@@ -20,7 +20,7 @@ reach tables; the NLP is built once, as online). For each case it prints the
 wall time, the triples at each stage (enumerated, after the force stage, after
 the reach screen, reaching the NLP, feasible), the NLP solves, the best grasp
 and its ``Σ|F_i|²``, the time of each stage, then the ratios F/E and G/F beside
-the seed's 0.068 % and 19.6 %, whether E and F select the same triple, what
+the paper's 0.068 % and 19.6 %, whether E and F select the same triple, what
 bounds E's time (NLP triples × time per solve / workers) and the load average
 before and after (the machine may be shared). It asserts nothing about time
 (CI never runs it).
@@ -124,7 +124,7 @@ def main() -> None:
             and np.array_equal(e.combinations[e.best.combination],
                                f.combinations[f.best.combination]))  # fmt: skip
     gap = abs(e.best.total_force - f.best.total_force) if same else float("nan")
-    print(f"F / E = {100 * times['F'] / times['E']:.3f} % (seed 0.068 %); E and F select the"
+    print(f"F / E = {100 * times['F'] / times['E']:.3f} % (published: 0.068 %); E and F select the"
           f" same triple: {same} (|Δ Σ|F|²| = {gap:.2e} N²)")  # fmt: skip
     print(f"G / F = {100 * times['G'] / times['F']:.1f} % (seed 19.6 %)")
     n_nlp = _stages(e)["NLP"]

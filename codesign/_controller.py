@@ -1,7 +1,7 @@
 """The PD grasp controller and the gain-name grammar (private; re-exported by
 :mod:`codesign.model`).
 
-MODEL.md §5: the controller's structures (``scalar``, ``diagonal``, ``full``),
+docs/theory/dynamics.rst: the controller's structures (``scalar``, ``diagonal``, ``full``),
 its gains vector, their bounds, and what each gain is, read from its name.
 
 Import convention::
@@ -86,7 +86,7 @@ def is_derivative(name: str) -> bool:
 
 @dataclass(frozen=True)
 class Controller:
-    """Structure of the PD grasp controller (MODEL.md §5).
+    """Structure of the PD grasp controller (docs/theory/dynamics.rst).
 
     ``τ_ctrl = τ* − Kp_c (q_g − q_g*) − Kd_c q_g'`` with
 

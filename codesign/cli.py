@@ -413,7 +413,7 @@ def _add_map(subparsers: argparse._SubParsersAction, common: argparse.ArgumentPa
                    help="design id, e.g. design0")  # fmt: skip
     p.add_argument("--axes", default="kpas,kdas",
                    help="two gains, e.g. kpas,kdas; or s1,s2 for the grasp-region map of the "
-                   "design's gripper over the two contact positions (seed 004)")  # fmt: skip
+                   "design's gripper over the two contact positions (Bloss, 1993)")  # fmt: skip
     p.add_argument("--res", type=_bounded_int(2, MAX_MAP_RESOLUTION), default=None,
                    metavar="N",
                    help=f"grid points per axis, 2 to {MAX_MAP_RESOLUTION} (default 61); for "
@@ -535,11 +535,12 @@ def _add_thresholds(
     subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser
 ) -> None:
     p = subparsers.add_parser(
-        "thresholds", parents=[common], help="stability thresholds in the force angle (seed 001)",
-        description="For a two-contact fixture study of a trapezoid (seed 001): the force "
-        "angle at which the criterion stops certifying and at which the exact eigenvalues "
-        "lose stability, over the unknown aspect ratio and contact height; writes a CSV "
-        "table and the curves (PNG, PDF).",
+        "thresholds", parents=[common],
+        help="stability thresholds in the force angle (the natural-compliance paper's trapezoid)",
+        description="For a two-contact fixture study of a trapezoid (the natural-compliance "
+        "paper's example): the force angle at which the criterion stops certifying and at "
+        "which the exact eigenvalues lose stability, over the unknown aspect ratio and "
+        "contact height; writes a CSV table and the curves (PNG, PDF).",
     )  # fmt: skip
     p.add_argument("study", type=Path, metavar="STUDY", help="study file (.toml)")
     _add_set(p)

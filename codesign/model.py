@@ -1,8 +1,8 @@
 """The grasp system model: object, gripper and compliant contacts together.
 
-MODEL.md §§1–5. The object B (pose ``q0 = (dx, dy, θ)``) is held by the pads of a
-gripper topology (joints ``q_g``) through compliant frictional contacts. This
-module assembles the generalised force
+The theory pages docs/theory/model.rst, contact.rst, dynamics.rst. The object B (pose
+``q0 = (dx, dy, θ)``) is held by the pads of a gripper topology (joints ``q_g``) through compliant
+frictional contacts. This module assembles the generalised force
 
 .. math:: Q(q, q'; θ) = \\sum_i Q_i(q, q') + Q_{ext} + [0; τ_{ctrl}] + Q_{gravity}
 
@@ -16,7 +16,7 @@ object, the loads and the object's mass — is an *input* of the named CasADi
 Functions, so the same Functions serve numeric evaluation and NLPs. The contact
 law (material) is fixed per model.
 
-Tangential displacement (MODEL.md §2): ``δt_i(q) = c_i δn_i* + t_i*ᵀ[(Y_i(q) −
+Tangential displacement (docs/theory/model.rst): ``δt_i(q) = c_i δn_i* + t_i*ᵀ[(Y_i(q) −
 Y_i(q*)) − (X_i(q) − X_i(q*))]`` with ``X_i`` the object-fixed material point at
 the object's end of the overlap ``x_i(q*)`` and ``Y_i`` the pad-fixed material
 point at the pad's end ``y_i(q*)``; with this choice ``Kp`` is exactly symmetric
@@ -317,7 +317,7 @@ class GraspModel:
     contact_law : codesign.contact.ContactLaw
         Force law of every contact (the material).
     controller : {"scalar", "diagonal", "full"}
-        Structure of the PD controller (MODEL.md §5).
+        Structure of the PD controller (docs/theory/dynamics.rst).
 
     Attributes
     ----------
@@ -419,7 +419,7 @@ class GraspModel:
         )
 
     def walton_displacement(self, q, q_star, dims, slopes, geo_now: _Contacts, geo_star):
-        """``δt_i(q)`` of MODEL.md §2 (linear loading to ``q*``, then material points)."""
+        """``δt_i(q)`` of docs/theory/model.rst (linear loading to ``q*``, then material points)."""
         frame_now = self.kinematics.pad_frame(q_g=q[3:], dims=dims)
         frame_star = self.kinematics.pad_frame(q_g=q_star[3:], dims=dims)
         rot_rel = rotation_sx(q[2] - q_star[2])
@@ -623,7 +623,7 @@ class GraspModel:
     def place_object_contacts(self, q, dims, dn, normals_world, curvature) -> ContactGeometry:
         """Contact geometry that puts the object's contacts under the pads at ``q``.
 
-        Inverse of the pad placement of MODEL.md §2: the contact point of pad i is
+        Inverse of the pad placement of docs/theory/model.rst: the contact point of pad i is
         ``p_i = y_cc,i − (r_i − δn_i) ν_i`` (world), expressed in the body frame of
         an object at pose ``q[:3]``.
 

@@ -88,7 +88,8 @@ html_theme_options = {
     "header_links_before_dropdown": 6,
     "secondary_sidebar_items": ["page-toc"],
 }
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["codesign.css"]
 html_context = {"default_mode": "light"}  # the theme's script rejects an unset mode
 html_copy_source = False
 html_show_sourcelink = False

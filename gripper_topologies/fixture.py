@@ -1,9 +1,9 @@
-"""Fixture: k stationary circular pads (seeds 001/002), n_g = 0.
+"""Fixture: k stationary circular pads (the natural-compliance and multi-contact papers), n_g = 0.
 
 The pad centres are the design dimensions ``pad{i}_x, pad{i}_y`` [m]
 (i = 1 … k) in the world frame; the pads do not move, so the grasp is a
 fixture ("stationary fingers") and the gripper contributes no coordinates.
-Seed 001's two-finger example uses fingers of 1 cm radius, the default here.
+The natural-compliance paper's two-finger example uses fingers of 1 cm radius, the default here.
 Nominal centres are spread on a circle of radius ``spread`` around the origin,
 pad 1 on the left (at 180°), then counter-clockwise.
 
@@ -28,7 +28,7 @@ __all__ = ["build"]
 def build(
     *,
     k: int = 2,  # number of pads
-    pad_radius: float = 0.01,  # [m], seed 001: "fingers radii are 1 cm"
+    pad_radius: float = 0.01,  # [m], the natural-compliance paper: "fingers radii are 1 cm"
     spread: float = 0.05,  # [m], radius of the circle of nominal pad centres
     bound: float = 0.2,  # [m], |pad{i}_x|, |pad{i}_y| <= bound
 ) -> Topology:

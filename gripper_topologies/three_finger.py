@@ -1,6 +1,6 @@
 """Three independent 2R fingers around the object, 120° apart (6 DoF, k = 3).
 
-A planar analogue of seed 003's PARAGRIP (three arms holding one object): the
+A planar analogue of Riedel et al.'s (2010) PARAGRIP (three arms holding one object): the
 finger bases sit on a circle of radius ``base_radius`` around the gripper's
 centre (the world origin at nominal dimensions), at 270° (below), 30° (upper
 right) and 150° (upper left). Each finger's base frame points at that centre
@@ -21,7 +21,7 @@ centre (finger 1's pad, 10 mm, then touches the bottom of a 150 mm square
 centred there).
 
 Defaults (options of :func:`build`): 0.5 kg/m aluminium bar links, 0.02 kg
-pads, 15 N·m per joint (seed 003, Table 1's "maximal drive torque"), proximal
+pads, 15 N·m per joint (Riedel et al. (2010), Table 1's "maximal drive torque"), proximal
 joints within ±120°, distal within ±150°. S = blkdiag(Ĵ, Ĵ, Ĵ) (one Ĵ per finger).
 
 Import convention::
@@ -50,7 +50,7 @@ def build(
     base_radius: float = 0.2,  # [m], nominal distance of each base from the centre
     linear_density: float = 0.5,  # [kg/m], 20 x 10 mm aluminium bar
     pad_mass: float = 0.02,  # [kg] per fingertip pad
-    torque_limit: float = 15.0,  # [N m] per joint, seed 003 Table 1
+    torque_limit: float = 15.0,  # [N m] per joint, Riedel et al. (2010) Table 1
 ) -> Topology:
     """Build the three-finger 2R gripper.
 

@@ -1,9 +1,9 @@
-"""Whole-arm grasp with a two-link finger (seed 000 §7, the elliptic example).
+"""Whole-arm grasp with a two-link finger (the whole-arm paper §7, the elliptic example).
 
 A planar 2R "finger" encircles the object: joint 1 at the base (the world
 origin at nominal dimensions), joint 2 relative to link 1, one 30 mm circular
-pad on each link. With the nominal dimensions the seed's equilibrium angles
-q1* = 2.6°, q2* = 143.3° put both pads in touch (gap < 0.3 mm) with the seed's
+pad on each link. With the nominal dimensions the paper's equilibrium angles
+q1* = 2.6°, q2* = 143.3° put both pads in touch (gap < 0.3 mm) with the paper's
 ellipse (semi-axes 120 × 80 mm, centre d* = (20, 170) mm, θ0* = 0): pad 1 under
 the object, pad 2 on its upper right.
 
@@ -36,7 +36,7 @@ __all__ = ["build"]
 
 def build(
     *,
-    pad_radius: float = 0.03,  # [m], seed 000: "contacts have 30 mm radius"
+    pad_radius: float = 0.03,  # [m], the whole-arm paper: "contacts have 30 mm radius"
     pad1_across: float = 0.059,  # [m], pad 1 centre to the inner side of link 1 (standoff)
     pad2_across: float = 0.03,  # [m], pad 2 on link 2's inner face (= pad radius)
     linear_density: float = 0.5,  # [kg/m], 20 x 10 mm aluminium bar
@@ -101,6 +101,6 @@ def build(
         name="whole_arm_2r",
         chains=(finger,),
         dimensions=dimensions,
-        description="2R whole-arm finger, one 30 mm pad per link (seed 000 §7)",
-        q_nominal=(math.radians(2.6), math.radians(143.3)),  # [rad], seed 000's q*
+        description="2R whole-arm finger, one 30 mm pad per link (the whole-arm paper §7)",
+        q_nominal=(math.radians(2.6), math.radians(143.3)),  # [rad], the whole-arm paper's q*
     )

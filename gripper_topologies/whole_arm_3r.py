@@ -30,7 +30,7 @@ __all__ = ["build"]
 
 def build(
     *,
-    pad_radius: float = 0.03,  # [m], as seed 000's pads
+    pad_radius: float = 0.03,  # [m], as the whole-arm paper's pads
     linear_density: float = 0.5,  # [kg/m], 20 x 10 mm aluminium bar
     pad_mass: float = 0.02,  # [kg] per pad
     torque_limit: float = 20.0,  # [N m] per joint

@@ -90,9 +90,10 @@ WHOLE_ARM_GAIN_LO, WHOLE_ARM_GAIN_HI = [0, -1e4, 0, -100], [1e4, 1e4, 100, 100]
 
 
 def whole_arm_ellipse():
-    """Seed 000's ellipse (a = 0.12, b = 0.08 m) held by the 2R whole-arm finger under gravity.
+    """The whole-arm paper's ellipse (a = 0.12, b = 0.08 m) held by the 2R whole-arm finger under
+    gravity.
 
-    The contacts are the boundary samples nearest to the pads at the seed's joint
+    The contacts are the boundary samples nearest to the pads at the paper's joint
     angles. Returns the model, the co-design problem and the combination.
     """
     from codesign.contact import rubber_like

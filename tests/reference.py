@@ -1,28 +1,28 @@
 """A second, deliberately plain implementation of the planar grasp's linearisation.
 
-Written from MODEL.md §§1–6, not from ``codesign.model``: numpy only (no CasADi),
-and no import of ``codesign.model`` or ``codesign.kinematics``. A topology is
-read as a description (duck typing: its chains, joints, links, pads, dimension
-names and skew matrix ``S``); a contact law as the parameters of its
-``describe()``; a grasp as the fields of a grasp point (``q``, ``dims``, ``gains``,
-``geometry.points/normals/curvature``, ``slopes``, ``mass``, ``inertia``,
+Written from the theory pages (docs/theory/: model, contact, dynamics, stability), not
+from ``codesign.model``: numpy only (no CasADi), and no import of ``codesign.model`` or
+``codesign.kinematics``. A topology is read as a description (duck typing: its chains,
+joints, links, pads, dimension names and skew matrix ``S``); a contact law as the
+parameters of its ``describe()``; a grasp as the fields of a grasp point (``q``, ``dims``,
+``gains``, ``geometry.points/normals/curvature``, ``slopes``, ``mass``, ``inertia``,
 ``tau_star``, ``wrench``, ``gravity``). Everything else is computed here:
 
 - forward kinematics of the serial chains, with the joint torque of a force at a
-  point from MODEL.md §4 (revolute ``(p − o_j) × F``, prismatic ``a_jᵀF``); the
+  point from docs/theory/dynamics.rst (revolute ``(p − o_j) × F``, prismatic ``a_jᵀF``); the
   mass matrix from the same point Jacobians (uniform bars ``m L²/12``, pads as
   point masses plus disks ``½ m r²``);
-- the contact frame from the object's boundary (MODEL.md §2): the osculating
+- the contact frame from the object's boundary (docs/theory/model.rst): the osculating
   circle's centre ``x_cc = p − ρν`` (a flat edge as its own case),
   ``n = (x_cc − y_cc)/|x_cc − y_cc|``, ``δn = ρ + r − |x_cc − y_cc|``, the overlap's
   end points ``x = x_cc − ρn``, ``y = y_cc + rn``;
-- Hertz–Walton forces at those end points (MODEL.md §3), Walton's ``δt`` with the
-  material points at the ends (MODEL.md §2), damping on ``δn'`` and ``δt'``;
+- Hertz–Walton forces at those end points (docs/theory/contact.rst), Walton's ``δt`` with the
+  material points at the ends (docs/theory/model.rst), damping on ``δn'`` and ``δt'``;
 - the object's balance and the chain's feed-forward torque;
 - ``Kp = −∂Q/∂q`` by complex-step differentiation (no subtractive cancellation:
   exact to rounding), ``Kd = −∂Q/∂q'`` from the damping forces, which are linear in
   the rates, with the rates ``∇δn·q'``, ``∇δt·q'`` again by complex step;
-- the criterion of MODEL.md §6 with ``D^{-1/2}`` from ``scipy.linalg.sqrtm``.
+- the criterion of docs/theory/stability.rst with ``D^{-1/2}`` from ``scipy.linalg.sqrtm``.
 
 Every function is written so that a complex configuration propagates (no
 ``abs``, ``norm`` or branches on values), which is what the complex step needs.
@@ -56,7 +56,7 @@ def perp(v):
 
 
 # ---------------------------------------------------------------------------
-# contact law (MODEL.md §3)
+# contact law (docs/theory/contact.rst)
 # ---------------------------------------------------------------------------
 
 
@@ -105,7 +105,7 @@ class Law:
         raise ValueError(f"reference: {self.kind} has no elastic potential")
 
     def slope_bound(self):
-        """Largest loading slope ``|c|`` inside the friction cone (MODEL.md §3)."""
+        """Largest loading slope ``|c|`` inside the friction cone (docs/theory/contact.rst)."""
         p = self.params
         if self.kind == "HertzWalton":
             return p["mu"] * (2.0 - p["nu"]) / (2.0 * (1.0 - p["nu"]))
@@ -114,7 +114,7 @@ class Law:
         raise ValueError(f"reference: no state-free slope bound for {self.kind}")
 
     def damping_weight(self, dn):
-        """1 (linear viscous) or δn (seed 002's scaled damping)."""
+        """1 (linear viscous) or δn (the multi-contact paper's scaled damping)."""
         return 1.0 if self.params.get("damping", "linear") == "linear" else dn
 
     def penetration(self, R, f_n):
@@ -123,7 +123,7 @@ class Law:
 
 
 # ---------------------------------------------------------------------------
-# kinematics of the chains (MODEL.md §1, §4)
+# kinematics of the chains (docs/theory/model.rst, §4)
 # ---------------------------------------------------------------------------
 
 
@@ -223,7 +223,7 @@ class Reference:
         return J
 
     def torque(self, F, p, joints):
-        """Joint torques of a force ``F`` at point ``p`` (MODEL.md §4), shape (n_g,)."""
+        """Joint torques of a force ``F`` at point ``p`` (theory: dynamics), shape (n_g,)."""
         return self.point_jacobian(p, joints, self.n_g).T @ F
 
     def mass_matrix(self, q_g, dims, mass, inertia):
@@ -241,7 +241,7 @@ class Reference:
         D[3:, 3:] = D_g
         return D
 
-    # ---- contact frames (MODEL.md §2) ----------------------------------------
+    # ---- contact frames (docs/theory/model.rst) ----------------------------------------
     def contacts(self, q, dims, geometry):
         """Per contact: normal n, tangent t, overlap δn, end points x, y, effective radius R."""
         q = np.asarray(q)
@@ -273,7 +273,7 @@ class Reference:
     def place_contacts(self, q, dims, dn, normals_world):
         """Body-frame contact points and normals that give overlaps ``dn`` under the pads.
 
-        MODEL.md §2: ``y_cc = p + (r − δn) ν`` (curved and flat alike).
+        docs/theory/model.rst: ``y_cc = p + (r − δn) ν`` (curved and flat alike).
         """
         _, _, pads = self.chain_pose(np.asarray(q)[3:], dims)
         nu = np.asarray(normals_world, dtype=float)
@@ -282,7 +282,7 @@ class Reference:
         Rt = rot(q[2]).T
         return (p - q[:2]) @ Rt.T, nu @ Rt.T
 
-    # ---- Walton's tangential displacement (MODEL.md §2) -----------------------
+    # ---- Walton's tangential displacement (docs/theory/model.rst) -----------------------
     def walton_dt(self, q, point, star=None):
         """``δt_i(q) = c_i δn_i* + t_i*ᵀ[(Y_i(q) − y_i*) − (X_i(q) − x_i*)]``."""
         q = np.asarray(q)
@@ -297,9 +297,9 @@ class Reference:
             out.append(point.slopes[i] * s["dn"] + s["t"] @ ((Y - s["y"]) - (X - s["x"])))
         return out
 
-    # ---- generalised forces (MODEL.md §4) ------------------------------------
+    # ---- generalised forces (docs/theory/dynamics.rst) ------------------------------------
     def controller(self, gains):
-        """(Kp_c, Kd_c) of the scalar PD controller of MODEL.md §5."""
+        """(Kp_c, Kd_c) of the scalar PD controller of docs/theory/dynamics.rst."""
         if self.n_g == 0:
             return np.zeros((0, 0)), np.zeros((0, 0))
         kps, kpas, kds, kdas = np.asarray(gains, dtype=float)
@@ -475,8 +475,8 @@ def random_equilibrium(ref: Reference, rng, *, slopes=None, gains=None, gravity=
                        flat_first=True) -> Point:  # fmt: skip
     """A random grasp in contact at every pad, made an equilibrium by the reference.
 
-    Joints near their nominal values, the object at a random pose near seed 000's
-    (20, 170) mm, every contact placed under its pad (MODEL.md §2) with a random
+    Joints near their nominal values, the object at a random pose near the whole-arm paper's
+    (20, 170) mm, every contact placed under its pad (docs/theory/model.rst) with a random
     outward normal, overlap 0.3–1.5 mm and radius of curvature ≤ 0.5 m (the first
     one flat), loading slopes within half the friction bound; the external wrench
     cancels the object's net load as the reference computes it.
@@ -505,7 +505,7 @@ def random_equilibrium(ref: Reference, rng, *, slopes=None, gains=None, gravity=
 
 
 # ---------------------------------------------------------------------------
-# stability criterion (MODEL.md §6)
+# stability criterion (docs/theory/stability.rst)
 # ---------------------------------------------------------------------------
 
 

@@ -186,7 +186,7 @@ def test_simulations_and_maps_on_a_pool_write_the_same_file_as_serially(tmp_path
 
 
 def test_region_map_of_a_design_contains_its_own_grasp(tiny_run, tmp_path):
-    """Seed 004's grasp regions for the stored gripper: with its pads fixed, the grasp
+    """Bloss's (1993) grasp regions for the stored gripper: with its pads fixed, the grasp
     the design was made for must be in a stable region (and stored with named axes)."""
     import shutil
 

@@ -1,9 +1,9 @@
-"""Tests of codesign.app.thresholds: the seed-001 trapezoid grasp and its threshold sweep.
+"""Tests of codesign.app.thresholds: the natural-compliance paper's trapezoid and its sweep.
 
 The thresholds are checked against the independent reference of
 ``tests/reference.py``: its own linearisation of the same geometry (pads,
 contact points and normals from :func:`trapezoid_grasp`), with the loading
-slope for a force angle φ from MODEL.md §3 (``c = tan φ · (2 − ν)/(2(1 − ν))``,
+slope for a force angle φ from docs/theory/contact.rst (``c = tan φ · (2 − ν)/(2(1 − ν))``,
 the sign of each contact's tangent), its own criterion and eigenvalues. Kp is
 affine in the slopes (both Walton terms are linear in c at a fixed overlap), so
 the reference linearises twice per geometry and sweeps φ exactly. A project
@@ -61,7 +61,7 @@ class _ReferenceSweep:
         ref = Reference(model.topology, model.contact_law)
         nu = LAW.nu
         signs = np.sign(loaded.slopes)
-        self.c_per_tan = (2 - nu) / (2 * (1 - nu))  # MODEL.md §3: tan φ = 2c(1 − ν)/(2 − ν)
+        self.c_per_tan = (2 - nu) / (2 * (1 - nu))  # tan φ = 2c(1 − ν)/(2 − ν) (theory: contact)
         base = ref.linearize(replace(point, slopes=np.zeros(2)))
         unit = ref.linearize(replace(point, slopes=signs * self.c_per_tan))
         self.D, self.Kd, self.K0, self.K1 = base.D, base.Kd, base.Kp, unit.Kp - base.Kp
@@ -130,11 +130,11 @@ def test_zero_angle_grasp_is_an_equilibrium_with_the_closed_form_symmetric_stiff
     δn = r − ν(θ)ᵀ(y − d) + νᵀp, so ∇δn = (ν, −(Ĵν)ᵀy) and ∇²δn has the entries
     ∂²/∂d∂θ = Ĵν, ∂²/∂θ² = νᵀy; δt = −tᵀ(d + R(θ)p − p), ∇δt = −(t, tᵀĴp).
     With f_t = 0: Kp = Σ k_nn ∇δn∇δnᵀ + k_tt ∇δt∇δtᵀ + f_n ∇²δn (symmetric), with
-    seed 001's aluminium (G = 25.86 GPa, ν = 0.33) in MODEL.md §3's constants
-    ``k_nn = 3/2 k_n √δ``, ``k_tt = k_t √δ``, ``k_n = 8G√r/(3(1−ν))``,
+    the natural-compliance paper's aluminium (G = 25.86 GPa, ν = 0.33) in docs/theory/contact.rst's
+    constants ``k_nn = 3/2 k_n √δ``, ``k_tt = k_t √δ``, ``k_n = 8G√r/(3(1−ν))``,
     ``k_t = 16G√r/(3(2−ν))`` (flat edge: R = r).
     """
-    assert (LAW.G, LAW.nu) == (25.86e9, 0.33)  # seed 001's published material
+    assert (LAW.G, LAW.nu) == (25.86e9, 0.33)  # the natural-compliance paper's published material
     k_n = 8 * 25.86e9 * math.sqrt(R) / (3 * (1 - 0.33))
     k_t = 16 * 25.86e9 * math.sqrt(R) / (3 * (2 - 0.33))
     k_nn, k_tt, f_n = 1.5 * k_n * math.sqrt(DN), k_t * math.sqrt(DN), k_n * DN**1.5
@@ -237,16 +237,16 @@ def test_each_exact_threshold_is_a_sign_change_of_the_reference_eigenvalues(curv
 
 
 def test_published_damping_certifies_far_less_than_seed_001s_12_68_degrees_on_any_geometry():
-    """Seed 001 publishes "stable for φ < 12.68°" with damping 1 and 0.01 N·s/m.
+    """The natural-compliance paper publishes "stable for φ < 12.68°" with damping 1 and 0.01 N·s/m.
 
     On the reference, the criterion's threshold is below 1 % of that on every
-    geometry of the sweep (MODEL.md: φ* ≈ 0.003°), while the exact threshold
+    geometry of the sweep (the theory pages: φ* ≈ 0.003°), while the exact threshold
     depends on the (lost) geometry: below 12.68° for some aspect ratios and
     contact heights, beyond it (or stable over the whole 0–40° grid) for others.
     So the published number is neither the criterion's nor a geometry-free exact
     value.
     """
-    assert thr.SEED_001_THRESHOLD_DEG == 12.68  # seed 001, §V
+    assert thr.SEED_001_THRESHOLD_DEG == 12.68  # the natural-compliance paper, §V
     exact = []
     for aspect, s in CHECKED:
         r = _reference(aspect, s)
@@ -272,7 +272,8 @@ def test_plot_draws_the_computed_thresholds_and_the_seed_and_friction_lines(curv
                 line = lines[f"{kind}, contact at {s:.2f} h"]
                 np.testing.assert_array_equal(line.get_xdata(), ASPECTS)
                 np.testing.assert_array_equal(line.get_ydata(), values[:, h])
-        np.testing.assert_allclose(lines["seed 001 (not reproducible)"].get_ydata(), 12.68)
+        published = lines["the natural-compliance paper (not reproducible)"]
+        np.testing.assert_allclose(published.get_ydata(), 12.68)
         friction = math.degrees(math.atan(LAW.mu))  # atan 0.3 = 16.70°
         np.testing.assert_allclose(lines["friction cone atan μ"].get_ydata(), friction)
         assert ax.get_yscale() == "log"

@@ -1,9 +1,9 @@
 """Tests of codesign.contact: every formula against an independent reference.
 
-References used: central finite differences, the closed forms of seed 001 /
-MODEL.md §3 written out here, classical Hertz (via Young's modulus) and Mindlin's
+References used: central finite differences, the closed forms of the natural-compliance paper /
+docs/theory/contact.rst written out here, classical Hertz (via Young's modulus) and Mindlin's
 tangential stiffness integrated numerically along the loading path, eigenvalues,
-and the seed's published numbers.
+and the paper's published numbers.
 """
 
 from __future__ import annotations
@@ -168,7 +168,7 @@ def test_linear_spring_forces_are_linear_and_ignore_radius():
 
 
 # ---------------------------------------------------------------------------
-# Prop. III.2 and friction numbers (seed 001, MODEL.md §3)
+# Prop. III.2 and friction numbers (the natural-compliance paper, docs/theory/contact.rst)
 # ---------------------------------------------------------------------------
 
 

@@ -30,7 +30,7 @@ from codesign.planning import Planner, PlanOptions
 from codesign.scenario import ObjectScenario
 
 FREE = ("base_x", "base_y")
-POSE = np.array([0.02, 0.17, 0.0])  # seed 000's object pose [m, m, rad]
+POSE = np.array([0.02, 0.17, 0.0])  # the whole-arm paper's object pose [m, m, rad]
 
 
 @functools.cache

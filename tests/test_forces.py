@@ -4,7 +4,7 @@ References: closed forms worked out in the docstrings (antipodal grasps, a disk
 held at a horizontal diameter under gravity, a three-finger grasp's wrench hull),
 scipy's SLSQP on the same problem written in world force components, an SLSQP
 min-max force problem, the contact law evaluated forwards, and the general
-wrench-space force-closure test against seed 004's two-contact test.
+wrench-space force-closure test against Bloss's (1993) two-contact test.
 """
 
 from __future__ import annotations

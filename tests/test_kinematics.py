@@ -302,7 +302,8 @@ def test_joint_torque_equals_jacobian_transpose_force_by_central_differences(nam
 
 @pytest.mark.parametrize("name", [*TOPOLOGIES, "mixed"])
 def test_joint_torque_is_moment_about_revolute_joints_and_axial_force_on_prismatic(name):
-    # MODEL.md §4: revolute (p − o_j) × F, prismatic a_jᵀF, for every joint j that moves the pad
+    # docs/theory/dynamics.rst: revolute (p − o_j) × F, prismatic a_jᵀF, for every joint j that
+    # moves the pad
     kin = Kinematics(_mixed_chain()) if name == "mixed" else _kin(name)
     t = kin.topology
     rng = np.random.default_rng(RNG_SEED + 8)

@@ -5,7 +5,7 @@ References that are not the code under test: a per-point loop through
 ``numpy.linalg.eigvals`` of the state matrix; a 2-DoF toy whose matrices are all
 ``xI + yĴ`` (≅ complex numbers), so its criterion quantities and eigenvalues are
 closed forms; an independent minimiser of the skew norm; brute-force flood fills
-of periodic masks; for the framed ranges, seed 000's demo design (the co-design
+of periodic masks; for the framed ranges, the whole-arm paper's demo design (the co-design
 NLP's solution, as in ``tests/test_seed000.py``) with its criterion from
 ``sqrtm(D)``/SVD and its stability from the eigenvalues of ``A``, and the toy's
 closed-form edges.
@@ -94,7 +94,8 @@ def _toy_closed_form(m, k, c, b, kps, kpas, kds, kdas):
         disc = np.sqrt(a1**2 - 4 * a0 + 0j)
         roots += [(-a1 + disc) / 2, (-a1 - disc) / 2]
     sigma = -np.max(np.real(roots), axis=0)
-    # MODEL.md §6: s² + (a1 + i b1)s + (a0 + i b0) is Hurwitz iff a1 > 0, a1²a0 + a1b1b0 − b0² > 0
+    # docs/theory/stability.rst: s² + (a1 + i b1)s + (a0 + i b0) is Hurwitz iff a1 > 0, a1²a0 +
+    # a1b1b0 − b0² > 0
     a1, b1, a0, b0 = B / m, E / m, K / m, C / m
     hurwitz = a1**2 * a0 + a1 * b1 * b0 - b0**2
     return alpha, beta, gamma, delta, margin, sigma, hurwitz
@@ -226,7 +227,7 @@ def test_toy_section_matches_the_closed_form_criterion_and_eigenvalues():
 
 
 # ---------------------------------------------------------------------------
-# the published qualitative results (seed 000 §7, MODEL.md §9)
+# the published qualitative results (the whole-arm paper §7, docs/theory/codesign.rst)
 # ---------------------------------------------------------------------------
 
 
@@ -261,7 +262,7 @@ def test_grasp_criterion_region_is_mirror_symmetric_in_kdas():
 @pytest.mark.parametrize("skewed", [True, False])
 def test_grasp_criterion_region_shifts_along_kpas_with_the_contact_skew_part(skewed):
     model = MODELS["whole_arm_2r"]
-    slopes = None if skewed else np.zeros(model.k)  # c = 0: Kp is symmetric (MODEL.md §2)
+    slopes = None if skewed else np.zeros(model.k)  # c = 0: Kp is symmetric (docs/theory/model.rst)
     point = _design(model, 0, slopes=slopes)
     lin0 = model.linearize(replace(point, gains=np.zeros(4)))
     root = np.real(scipy.linalg.inv(scipy.linalg.sqrtm(lin0.D)))
@@ -382,7 +383,7 @@ def test_sweep_sign_changes_are_at_the_closed_form_edges():
 
 
 # ---------------------------------------------------------------------------
-# framed ranges: the toy's closed forms, the fall-backs, seed 000's demo design
+# framed ranges: the toy's closed forms, the fall-backs, the whole-arm paper's demo design
 # ---------------------------------------------------------------------------
 
 
@@ -531,7 +532,7 @@ def test_per_axis_spans_set_each_automatic_range():
 
 @pytest.fixture(scope="module")
 def demo():
-    """Seed 000's demo design: the whole-arm ellipse solved by the co-design NLP."""
+    """The whole-arm paper's demo design: the whole-arm ellipse solved by the co-design NLP."""
     from codesign.nlp import NLPOptions, build_nlp
 
     model, problem, comb = whole_arm_ellipse()

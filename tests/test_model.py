@@ -1,7 +1,7 @@
 """Tests of codesign.model: the grasp's generalised force and its linearisation.
 
 Every expected value here is independent of the model: a closed form worked by
-hand from MODEL.md (with the contact constants ``k_n = 8G√R/(3(1−ν))`` and
+hand from the theory pages (docs/theory/) (with the contact constants ``k_n = 8G√R/(3(1−ν))`` and
 ``k_t = 16G√R/(3(2−ν))`` computed here, not taken from ``codesign.contact``), the
 plain numpy reference of ``tests/reference.py``, or a physical law that must hold
 for any grasp (hypothesis draws the grasps).
@@ -41,7 +41,7 @@ def _skew(K):
 
 
 def _hertz_walton_constants(G, nu, R):
-    """``(k_n, k_t)`` of MODEL.md §3 [N/m^1.5], elastic-on-rigid pairing."""
+    """``(k_n, k_t)`` of docs/theory/contact.rst [N/m^1.5], elastic-on-rigid pairing."""
     return 8 * G * math.sqrt(R) / (3 * (1 - nu)), 16 * G * math.sqrt(R) / (3 * (2 - nu))
 
 
@@ -166,7 +166,7 @@ def test_rectangle_squeeze_mode_has_the_closed_form_eigenvalues():
 
 
 def test_force_angle_on_the_loading_path_is_the_walton_hertz_ratio():
-    """tan φ = f_t/f_n = 2c(1 − ν)/(2 − ν) at the equilibrium (MODEL.md §3), any topology."""
+    """tan φ = f_t/f_n = 2c(1 − ν)/(2 − ν) at the equilibrium (theory: contact), any topology."""
     law = RUBBER
     nu = law.nu
     for name in TOPOLOGIES:
@@ -177,7 +177,7 @@ def test_force_angle_on_the_loading_path_is_the_walton_hertz_ratio():
 
 
 def test_moving_the_object_along_the_tangent_lowers_the_tangential_displacement():
-    """MODEL.md §2's sign: friction resists moving the object along +t relative to the pad."""
+    """The model's sign: friction resists moving the object along +t relative to the pad."""
     model, _ref, p = _reference_grasp("fixture", 1, gravity=(0.0, 0.0))
     point = grasp_point(p)
     state = model.contacts(point, point.q)
@@ -268,7 +268,7 @@ def test_feed_forward_torque_holds_the_links_weight_by_the_closed_form():
 
 
 # ---------------------------------------------------------------------------
-# closed forms: the controller (MODEL.md §5)
+# closed forms: the controller (docs/theory/dynamics.rst)
 # ---------------------------------------------------------------------------
 
 
@@ -349,12 +349,12 @@ def test_kp_and_kd_are_the_slopes_of_the_independent_reference_forces(name):
 
 
 # ---------------------------------------------------------------------------
-# coin snapping (seed 002): curvature and preload
+# coin snapping (the multi-contact paper): curvature and preload
 # ---------------------------------------------------------------------------
 
 
 def test_coin_snapping_makes_kp_indefinite_at_the_predicted_preload():
-    """Seed 002: a preload beyond a threshold destabilises a compliant grasp.
+    """The multi-contact paper: a preload beyond a threshold destabilises a compliant grasp.
 
     An ellipse (semi-axes a > b) is squeezed along its major axis between two
     stationary round pads of radius r with linear springs (k_n, k_t), c = 0, no
@@ -438,7 +438,7 @@ def test_passive_grasp_without_friction_loading_has_a_symmetric_stiffness(name, 
 
     Normal preload, curvature, link weights under gravity and the contacts'
     elastic springs are all conservative; the skew part comes only from Walton's
-    loading (c ≠ 0) and the controller's kpas (MODEL.md §2, §4). Exact (to
+    loading (c ≠ 0) and the controller's kpas (docs/theory/model.rst, §4). Exact (to
     rounding) with the material points at the overlap's ends.
     """
     _model, _ref, p = _reference_grasp(name, seed, law, slopes=np.zeros(MODELS[name].k),

@@ -23,7 +23,7 @@ GAIN_LO, GAIN_HI = [0, -1e4, 0, -100], [1e4, 1e4, 100, 100]
 
 
 def _whole_arm():
-    """Seed 000's ellipse in the 2R whole-arm finger (shared factory in tests/problems.py)."""
+    """The whole-arm paper's ellipse in the 2R whole-arm finger (factory in tests/problems.py)."""
     return whole_arm_ellipse()
 
 

@@ -1,7 +1,7 @@
 """The nonlinear simulator against physical laws, measured with the independent reference.
 
 Energy, overlaps, inertia and eigenvalues here come from ``tests/reference.py``
-(numpy, from MODEL.md), never from ``codesign.model``; the simulator
+(numpy, from the theory pages (docs/theory/)), never from ``codesign.model``; the simulator
 (``codesign.stability.Simulator``) only integrates.
 """
 

@@ -26,8 +26,8 @@ from codesign.objects import Circle, Ellipse
 from codesign.planning import Planner, PlanOptions
 from codesign.scenario import ObjectScenario
 
-SEMI = (0.12, 0.08)  # ellipse semi-axes [m] (seed 000)
-POSE = np.array([0.02, 0.17, 0.0])  # seed 000's object pose [m, m, rad]
+SEMI = (0.12, 0.08)  # ellipse semi-axes [m] (the whole-arm paper)
+POSE = np.array([0.02, 0.17, 0.0])  # the whole-arm paper's object pose [m, m, rad]
 FREE = ("base_x", "base_y")
 GAINS = ([0.0, -1e4, 0.0, -100.0], [1e4, 1e4, 100.0, 100.0])
 

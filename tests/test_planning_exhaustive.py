@@ -1,4 +1,4 @@
-"""Tests of seed 003's discrete cases on the three-finger study (Table 1 in the plane).
+"""Tests of Riedel et al.'s (2010) discrete cases on the three-finger study (Table 1 in the plane).
 
 The reference is case E, :func:`codesign.planning.exhaustive_plan`: every ordered
 triple through the force stage, the reach search and the NLP, none pruned. The

@@ -1,4 +1,5 @@
-"""Tests of codesign.planning.grasp_region_map (seed 004's grasp regions), independently checked.
+"""Tests of codesign.planning.grasp_region_map (Bloss's (1993) grasp regions), independently
+checked.
 
 The references are built here: the feasible cells are re-solved from contacts
 sampled in this file (force distribution by :mod:`codesign.forces`, the NLP

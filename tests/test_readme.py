@@ -13,7 +13,7 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 
 
 def _hello_world() -> str:
-    match = re.search(r"## Hello world\n\n```python\n(.*?)```", README.read_text(), re.S)
+    match = re.search(r"## Hello world\n.*?```python\n(.*?)```", README.read_text(), re.S)
     assert match, "the README has no Hello world block"
     return match.group(1)
 
@@ -26,8 +26,8 @@ def test_hello_world_runs_and_prints_every_value_with_its_name_and_unit(tmp_path
     for name in ("link1_length", "kps", "kpas", "kds", "kdas"):
         assert re.search(rf"{name} = -?[\d.e+-]+ \S+", out), name
     assert "N*m/rad" in out and "1/s" in out
-    share = float(re.search(r"certified share of the \(kpas, kdas\) map: (\d+)%", out).group(1))
-    assert share >= 25
+    found = re.search(r"criterion margin (-?[\d.]+), decay rate (-?[\d.]+) 1/s", out)
+    assert float(found.group(1)) > 0 and float(found.group(2)) > 0  # certified, exactly stable
 
 
 def test_readme_headline_figures_are_the_copies_make_demo_published():

@@ -1,4 +1,5 @@
-"""The model against an independent reference: ``tests/reference.py`` (numpy, from MODEL.md).
+"""The model against an independent reference: ``tests/reference.py`` (numpy, from the theory pages
+(docs/theory/)).
 
 The reference shares no code with ``codesign.model`` or ``codesign.kinematics``: it
 builds the chains' kinematics, the contact frames, the Hertz–Walton forces at the
@@ -80,7 +81,8 @@ def test_reference_complex_step_stiffness_equals_central_differences_of_its_forc
 @pytest.mark.parametrize("law", sorted(LAWS))
 @pytest.mark.parametrize("name", TOPOLOGIES)
 def test_kp_kd_and_d_equal_the_independent_reference_at_random_equilibria(name, law):
-    """Hertz–Walton stiffness and damping, chain inertia, controller: all from MODEL.md.
+    """Hertz–Walton stiffness and damping, chain inertia, controller: all from the theory pages
+    (docs/theory/).
 
     Each equilibrium is the reference's (it placed the contacts and balanced the
     object), so the model must also see zero residual and the same feed-forward τ*.
@@ -132,7 +134,7 @@ def test_contact_frames_forces_and_generalised_force_equal_the_reference_off_equ
 
 @pytest.fixture(scope="module")
 def demo_file(tmp_path_factory, whole_arm_design):
-    """Seed 000's whole-arm design, written by ResultsWriter as a study run would."""
+    """The whole-arm paper's design, written by ResultsWriter as a study run would."""
     from pathlib import Path
 
     from codesign.objects import Ellipse
@@ -201,7 +203,8 @@ def test_demo_design_read_back_from_hdf5_matches_the_reference(demo_file):
 
 
 def test_stability_criterion_equals_the_reference_criterion():
-    """α, β, γ, δ and the margin 1 − (γ² + βγδ)/(αβ²) of MODEL.md §6, computed by sqrtm.
+    """α, β, γ, δ and the margin 1 − (γ² + βγδ)/(αβ²) of docs/theory/stability.rst, computed by
+    sqrtm.
 
     Random SPD D and random Kp, Kd with skew parts from 0 to comparable with the
     symmetric ones, so every term of the margin matters; and the model's

@@ -572,10 +572,10 @@ def test_writer_rejects_bad_input_with_clear_errors(tmp_path, run_file):
 def _object_stiffness_from_file(path: Path, design: str) -> np.ndarray:
     """The object block of Kp from the stored contact data, with plain numpy and h5py.
 
-    Closed form (MODEL.md §§2–4, pads fixed while the object moves by u = (dd, dθ)):
-    per contact, from the object-frame point p and outward normal ν at pose (d, θ):
-    x = d + R p, n = −R ν (into the object), t = Ĵ n, w = x − d, G = [I | Ĵ w]
-    (motion of the object-fixed point at x). Then dδn = −nᵀG u, dδt = −tᵀG u,
+    Closed form (theory pages model, contact, dynamics,
+    pads fixed while the object moves by u = (dd, dθ)): per contact, from the object-frame point p
+    and outward normal ν at pose (d, θ): x = d + R p, n = −R ν (into the object), t = Ĵ n, w = x −
+    d, G = [I | Ĵ w] (motion of the object-fixed point at x). Then dδn = −nᵀG u, dδt = −tᵀG u,
     the normal turns as dn = t N u with N = [κ tᵀ, κ tᵀĴw + 1] / (1 + κ(r − δn)),
     the force point moves as dx = (I − s t tᵀ) G u + (r − δn) s t dθ with
     s = 1/(1 + κ(r − δn)), and with K = ∂(f_t, f_n)/∂(δt, δn) (Prop. III.1),

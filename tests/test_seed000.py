@@ -1,6 +1,7 @@
-"""Seed 000's findings on the whole-arm grasp of the ellipse, as tests (MODEL.md §9).
+"""The whole-arm paper's findings on the whole-arm grasp of the ellipse, as tests
+(docs/theory/codesign.rst).
 
-The grasp: seed 000's 120 × 80 mm ellipse at d* = (20, 170) mm, θ0* = 0, held under
+The grasp: the whole-arm paper's 120 × 80 mm ellipse at d* = (20, 170) mm, θ0* = 0, held under
 gravity by the 2R whole-arm finger (30 mm pads, rubber-like Hertz–Walton contact,
 scalar PD controller), designed by the co-design NLP in criterion mode (ω0 = 900
 rad/s) inside one dimension cell: the base at the origin (as in
@@ -9,7 +10,7 @@ rad/s) inside one dimension cell: the base at the origin (as in
 ``whole_arm_design`` of ``tests/conftest.py``).
 
 Every claim is established on the **independent reference** of
-``tests/reference.py`` (numpy, from MODEL.md: its own kinematics, contact frames,
+``tests/reference.py`` (numpy, from the theory pages: its own kinematics, contact frames,
 Hertz–Walton forces, balance, criterion and eigenvalues) — never on the model's
 own outputs — and then the project's answer (``GraspModel.linearize``,
 ``codesign.stability.criterion``, the maps of ``codesign.maps``) is required to
@@ -40,12 +41,12 @@ XATOL = 1e-7  # [N·m/rad] the minimisers' stopping tolerance
 
 
 def _whole_arm():
-    """Seed 000's ellipse in the 2R whole-arm finger (shared factory in tests/problems.py)."""
+    """The whole-arm paper's ellipse in the 2R whole-arm finger (factory in tests/problems.py)."""
     return whole_arm_ellipse()
 
 
 class Ref:
-    """The reference's linearisation of a grasp with the gains zero; gains added by MODEL.md §5."""
+    """The reference's linearisation of a grasp with zero gains; gains added as the theory says."""
 
     def __init__(self, ref, point):
         self.ref, self.point = ref, point
@@ -202,7 +203,7 @@ def test_equal_tangential_forces_shift_the_region_and_opposite_signs_shift_it_th
     """Loading slopes chosen (by the reference's law) for f_t = (f, f), (f, −f) and their
     negatives, f = 0.1 N, at the design's overlaps:
 
-    - equal forces shift the optimum off 0 (not only unequal ones, as seed 000 has it);
+    - equal forces shift the optimum off 0 (not only unequal ones, as the whole-arm paper has it);
     - forces of opposite signs shift it the other way than equal forces;
     - reversing every tangential force reverses the shift exactly: the skew part is
       linear and homogeneous in (c, kpas), and γ is a norm.
@@ -297,7 +298,7 @@ def _best_kpas_margin(r, gains):
 def test_an_antisymmetric_gain_certifies_a_grasp_that_kpas_zero_leaves_uncertified(
     grasp, low_stiffness_section
 ):
-    """Seed 000: increasing the anti-symmetric part can be what makes the grasp stable.
+    """The whole-arm paper: increasing the anti-symmetric part can be what makes the grasp stable.
 
     On the reference, over kps ∈ [1, 20] N·m/rad (kds, kdas at the design), some kps
     leave kpas = 0 uncertified (m ≤ 0) while a kpas ≠ 0 certifies them (m > 0), and

@@ -46,7 +46,7 @@ def _eigenvalues(model, point):
 
 @pytest.fixture(scope="module")
 def demo_design():
-    """The grasp ``make demo`` prints: seed 000's ellipse in the 2R whole-arm finger,
+    """The grasp ``make demo`` prints: the whole-arm paper's ellipse in the 2R whole-arm finger,
     designed by the co-design NLP in criterion mode (ω0 = 900 rad/s) as in
     :mod:`codesign.demo`."""
     model, problem, comb = whole_arm_ellipse()

@@ -311,7 +311,7 @@ def test_complex_quadratic_lemma_matches_numpy_roots():
 
 
 def test_seed001_misprinted_bound_accepts_an_unstable_system():
-    """γ < √(αβ) (seed 001 as printed) holds, yet A has a growing mode; MODEL.md refuses."""
+    """γ < √(αβ) (the natural-compliance paper as printed) holds, A has a growing mode."""
     alpha, beta, gamma = 100.0, 0.1, 2.0
     D, Kp, Kd = np.eye(2), alpha * np.eye(2) + gamma * J, beta * np.eye(2)
     assert gamma < np.sqrt(alpha * beta)  # the misprinted condition certifies it
@@ -674,7 +674,8 @@ def test_lyapunov_certificate_certifies_stable_and_refuses_unstable_systems():
     assert cert.certified and cert.min_eigenvalue > 0 and cert.residual < 1e-12
     A = state_matrix(D, Kp, Kd)
     np.testing.assert_allclose(A.T @ cert.P + cert.P @ A, -np.eye(2 * 3), atol=1e-9)
-    unstable = (np.eye(2), 100.0 * np.eye(2) + 2.0 * J, 0.1 * np.eye(2))  # seed-001 example
+    # the natural-compliance paper's form
+    unstable = (np.eye(2), 100.0 * np.eye(2) + 2.0 * J, 0.1 * np.eye(2))
     refused = lyapunov_certificate(*unstable)
     assert not refused.certified and refused.min_eigenvalue < 0
 

@@ -220,5 +220,5 @@ def test_every_stored_grasp_holds_its_object_and_table1_touches_three_sides_of_t
         # the square starts at the middle of its bottom side; side i: s in ((2i-1)/8, (2i+1)/8)
         assert len({int(np.floor(4 * s + 0.5)) % 4 for s in best_s}) == 3, best_s
         (d,) = designs.values()
-        assert objects["cube"].mass == pytest.approx(1.0, rel=1e-12)  # [kg] seed 003
+        assert objects["cube"].mass == pytest.approx(1.0, rel=1e-12)  # [kg] Riedel et al. (2010)
         assert np.all(np.linalg.norm(d.contacts.force, axis=1) <= 30.0 * (1 + 1e-6))  # f_max

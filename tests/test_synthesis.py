@@ -1,6 +1,6 @@
 """Tests of codesign.synthesis (Algorithm 6.1) against independent references.
 
-A tiny study (whole_arm_2r, the seed's ellipse, 8 boundary samples, 2 cells on
+A tiny study (whole_arm_2r, the paper's ellipse, 8 boundary samples, 2 cells on
 link 1) is run once; the tests recount its coverage from the feasibility matrix,
 re-check the refined design from the model (equilibrium, limits, eigenvalues,
 criterion) and re-run it with another chunking.
@@ -23,7 +23,7 @@ from codesign.scenario import ObjectScenario, enumerate_combinations
 from codesign.stability import criterion
 from codesign.synthesis import SynthesisSpec, intersect, run_synthesis
 
-POSE = (0.02, 0.17, 0.0)  # seed 000's object pose [m, m, rad]
+POSE = (0.02, 0.17, 0.0)  # the whole-arm paper's object pose [m, m, rad]
 
 
 def _ellipse():

@@ -22,7 +22,7 @@ EXPECTED = {  # name: (n_g, k)
     "whole_arm_3r": (3, 3),
 }
 
-# seed 000 §7: ellipse with semi-axes 120 and 80 mm, centre d* = (20, 170) mm, θ0* = 0
+# the whole-arm paper §7: ellipse with semi-axes 120 and 80 mm, centre d* = (20, 170) mm, θ0* = 0
 ELLIPSE_A, ELLIPSE_B, ELLIPSE_CENTRE = 0.12, 0.08, np.array([0.02, 0.17])
 
 

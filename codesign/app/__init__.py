@@ -16,7 +16,7 @@ dispatches. One module per job:
   map through a stored design, appended to its file);
 - :mod:`~codesign.app.figures`: ``codesign plot``; :mod:`~codesign.app.report`:
   ``codesign report`` (one HTML page); :mod:`~codesign.app.export`: ``codesign export``;
-- :mod:`~codesign.app.thresholds`: seed 001's trapezoid threshold study;
+- :mod:`~codesign.app.thresholds`: the natural-compliance paper's trapezoid threshold study;
 - :mod:`~codesign.app.demo`: the numerical core's report (``python -m codesign.app.demo``).
 
 Import convention::

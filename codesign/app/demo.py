@@ -3,13 +3,13 @@
 Run as ``python -m codesign.app.demo``. It prints, each computed now by the library
 (nothing is hard-coded):
 
-1. the Hertz–Walton contact stiffness matrix of a seed-001 contact and its check
-   against central finite differences of the force laws;
-2. Prop. III.2's and the friction bounds on the loading slope for the seeds'
+1. the Hertz–Walton contact stiffness matrix of an aluminium contact (natural-compliance
+   paper) and its check against central finite differences of the force laws;
+2. Prop. III.2's and the friction bounds on the loading slope for the papers'
    materials;
 3. the stability criterion against exact eigenvalues on sample systems,
-   including the counterexample to seed 001's misprinted ``γ < √(αβ)``;
-4. seed 000's whole-arm grasp of the ellipse: a grasp found by the co-design
+   including the counterexample to the natural-compliance paper's misprinted ``γ < √(αβ)``;
+4. the whole-arm paper's grasp of the ellipse: a grasp found by the co-design
    NLP, its linearisation by automatic differentiation, and a nonlinear
    simulation from a 1 % perturbation.
 
@@ -42,7 +42,7 @@ def _section(title: str) -> None:
 
 
 def _stiffness_report() -> None:
-    _section("1. Contact stiffness (Prop. III.1), seed 001's aluminium fingertip")
+    _section("1. Contact stiffness (Prop. III.1), the natural-compliance paper's fingertip")
     law = aluminium_6063_t5()
     R, dn, c = 0.01, 1e-6, 0.2  # [m], [m], [-]
     K = law.stiffness(R, dn, c)
@@ -72,7 +72,7 @@ def _bounds_report() -> None:
     print(f"{'material':34s} {'nu':>5s} {'mu':>5s} {'|c| friction':>13s} {'deg':>6s}"
           f" {'|c| PD':>8s} {'deg':>6s}")  # fmt: skip
     laws = {
-        "aluminium 6063-T5 (seed 001)": aluminium_6063_t5(),
+        "aluminium 6063-T5 (the natural-compliance paper)": aluminium_6063_t5(),
         "rubber-like (whole-arm study)": rubber_like(),
         "nu = 0.5, mu = 1": HertzWalton(G=1e6, nu=0.5, mu=1.0),
         "nu = 0, mu = 1": HertzWalton(G=1e6, nu=0.0, mu=1.0),
@@ -95,7 +95,7 @@ def _criterion_report() -> None:
         "symmetric": (10.0 * np.eye(2), 1.0 * np.eye(2)),
         "skew stiffness, certified": (10.0 * np.eye(2) + 1.0 * J, 1.0 * np.eye(2)),
         "skew stiffness and skew damping": (10.0 * np.eye(2) + 1.0 * J, np.eye(2) + 0.5 * J),
-        "seed 001's sqrt(a*b) would pass": (100.0 * np.eye(2) + 5.0 * J, 0.3 * np.eye(2)),
+        "the misprinted sqrt(a*b) would pass": (100.0 * np.eye(2) + 5.0 * J, 0.3 * np.eye(2)),
     }
     print(f"{'system':34s} {'alpha':>8s} {'beta':>6s} {'gamma':>6s} {'delta':>6s} {'margin':>8s}"
           f" {'cert':>5s} {'sigma':>8s} {'g<sqrt(ab)':>10s}")  # fmt: skip
@@ -112,16 +112,16 @@ def _criterion_report() -> None:
 
 
 def _whole_arm_report() -> int:
-    _section("4. Seed 000's whole-arm grasp of the ellipse (a = 120, b = 80 mm)")
+    _section("4. The whole-arm paper's grasp of the ellipse (a = 120, b = 80 mm)")
     law = rubber_like()
     topology = gripper_topologies.load("whole_arm_2r")
     start = time.perf_counter()
     model = GraspModel(topology, law, "scalar")
     shape = Ellipse(0.12, 0.08)
     mass = shape.mass_properties(density=950.0, thickness=0.06)
-    pose = np.array([0.02, 0.17, 0.0])  # seed 000's equilibrium d*, theta0*
+    pose = np.array([0.02, 0.17, 0.0])  # the whole-arm paper's equilibrium d*, theta0*
     boundary, outline = shape.sample(36), shape.sample(32)
-    # contacts: the boundary samples nearest to the pads at the seed's joint angles
+    # contacts: the boundary samples nearest to the pads at the paper's joint angles
     fk = model.kinematics.forward(q_g=topology.q_nominal, dims=topology.dimension_nominal)
     pads = np.array(fk["pad_centres"]).T
     world = boundary.points - mass.centroid + pose[:2]

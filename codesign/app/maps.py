@@ -250,7 +250,7 @@ def _own_cell(region, s) -> tuple[int, int]:
 def compute_region_map(path, design_id, samples: int | None = None, name=None, *,
                        study_dir=None, overwrite: bool = False,
                        warn: Callable[[str], None] | None = None) -> str:  # fmt: skip
-    """Grasp-region map (seed 004) of a stored design's gripper: ``/regions/<name>``.
+    """Grasp-region map (Bloss, 1993) of a stored design's gripper: ``/regions/<name>``.
 
     Every ordered pair of ``samples`` boundary samples of the design's object is tried
     with the design's dimensions held fixed (:func:`codesign.planning.grasp_region_map`);

@@ -1,12 +1,13 @@
-"""Stability thresholds of seed 001's two-finger trapezoid over its lost geometry.
+"""Stability thresholds of the natural-compliance paper's two-finger trapezoid over its lost
+geometry.
 
-Seed 001 §V claims its aluminium trapezoid, held by two stationary fingers, is
+The natural-compliance paper §V claims its aluminium trapezoid, held by two stationary fingers, is
 "stable for φ < 12.68°" (φ: angle of each contact force to the contact normal).
 The figure with the trapezoid's dimensions is lost, so the claim cannot be
-reproduced (MODEL.md §§6, 9). This module sweeps the unknowns instead: for each
-aspect ratio and contact height it sweeps φ and reports where the stability
-criterion stops certifying and where the exact eigenvalues lose stability. The
-exact boundary is not monotone in φ (MODEL.md §6), so every sign change of the
+reproduced (docs/theory/stability.rst and docs/theory/corrections.rst). This module sweeps the
+unknowns instead: for each aspect ratio and contact height it sweeps φ and reports where the
+stability criterion stops certifying and where the exact eigenvalues lose stability. The
+exact boundary is not monotone in φ (docs/theory/stability.rst), so every sign change of the
 decay rate is reported, not just the first one; nothing is bisected.
 
 The grasp (:func:`trapezoid_grasp`): an isosceles trapezoid with horizontal
@@ -59,8 +60,8 @@ __all__ = [
     "write_threshold_outputs",
 ]
 
-SEED_001_THRESHOLD_DEG = 12.68  # seed 001's published "stable for φ < 12.68°" [deg]
-_DEFAULT_DN = 1e-6  # seed 001's printed penetration "δn = 1 µm" [m]
+SEED_001_THRESHOLD_DEG = 12.68  # the natural-compliance paper: "stable for φ < 12.68°" [deg]
+_DEFAULT_DN = 1e-6  # the natural-compliance paper's printed penetration "δn = 1 µm" [m]
 
 
 def slope_for_angle(law: ContactLaw, phi) -> np.ndarray:
@@ -186,7 +187,7 @@ def _unbalanced_point(model, wb, wt, h, s, r, dn, density, thickness) -> GraspPo
     normals = np.array([[-h, lean], [h, lean]]) / length  # outward: left side, right side
     points = np.array([[-half, s * h], [half, s * h]]) - props.centroid
     geometry = ContactGeometry(points=points, normals=normals, curvature=np.zeros(2))
-    pads = points + (r - dn) * normals  # y_cc = p + (r − δn) ν  (MODEL.md §2)
+    pads = points + (r - dn) * normals  # y_cc = p + (r − δn) ν  (docs/theory/model.rst)
     # tangent t = Ĵ n with n = −ν into the object; sign(t_y) makes f_t t point upward
     tangents = -normals @ np.array([[0.0, -1.0], [1.0, 0.0]]).T
     return GraspPoint(
@@ -223,7 +224,7 @@ class ThresholdCurves:
     phis_deg : ndarray, shape (nφ,)
         Swept force angles, increasing [deg].
     criterion_threshold_deg : ndarray, shape (na, nh)
-        First φ at which the criterion (MODEL.md §6) does not certify [deg].
+        First φ at which the criterion (docs/theory/stability.rst) does not certify [deg].
     exact_threshold_deg : ndarray, shape (na, nh)
         First φ at which the exact decay rate is ``≤ 0`` [deg].
     sign_changes_deg : tuple of tuple of ndarray
@@ -337,7 +338,7 @@ def threshold_curves(
     pad_radius : float, optional
         Pad radius [m]; default 10 mm.
     dn : float, optional
-        Normal penetration [m]; default 1 µm (seed 001).
+        Normal penetration [m]; default 1 µm (the natural-compliance paper).
     density : float, optional
         [kg/m³]; default 2700 (aluminium).
     thickness : float, optional
@@ -459,7 +460,7 @@ def plot_threshold_curves(curves: ThresholdCurves, ax=None):
         ax.plot(x, curves.criterion_threshold_deg[:, h], "x:", color=color,
                 label=f"criterion, contact at {s:.2f} h")  # fmt: skip
     ax.axhline(SEED_001_THRESHOLD_DEG, color="0.3", linestyle="--",
-               label="seed 001 (not reproducible)")  # fmt: skip
+               label="the natural-compliance paper (not reproducible)")  # fmt: skip
     ax.axhline(curves.friction_angle_deg, color="0.6", linestyle="-.", label="friction cone atan μ")
     ax.set_yscale("log")
     ax.set_xlabel("aspect ratio height / bottom width [-]")
@@ -505,7 +506,7 @@ def study_threshold_curves(
     Reads the contact law, the pad radius (``gripper.options.pad_radius``), the
     object's density and thickness and the trapezoid's bottom and top widths from
     the study; the penetration is the study's ``δn`` if it has one, else 1 µm
-    (seed 001). The height is what the sweep varies.
+    (the natural-compliance paper). The height is what the sweep varies.
 
     Parameters
     ----------

@@ -2,7 +2,7 @@
 
 A contact law maps the normal overlap (penetration) ``dn`` [m] and the tangential
 displacement ``dt`` [m] of one contact, and their rates, to the normal force
-``f_n`` [N] and the tangential force ``f_t`` [N] (MODEL.md §3). Every law offers
+``f_n`` [N] and the tangential force ``f_t`` [N] (docs/theory/contact.rst). Every law offers
 the same small interface, :class:`ContactLaw`:
 
 ``normal_force``, ``tangential_force``, ``stiffness`` (the 2×2 Jacobian
@@ -21,7 +21,7 @@ cannot be, so NLPs must bound ``dn`` away from 0 themselves.
 
 Three laws are provided:
 
-- :class:`HertzWalton`: Hertz normal law and Walton's tangential law (seed 001
+- :class:`HertzWalton`: Hertz normal law and Walton's tangential law (the natural-compliance paper
   eqs. 1 and 3), the model of the project;
 - :class:`LinearSpring`: linear normal and tangential springs;
 - :class:`HertzCoulomb`: Hertz normal law with a stiff tangential stick spring, a

@@ -22,10 +22,10 @@ from codesign.errors import ModelError
 __all__ = ["DAMPING_MODES", "PAIRINGS", "ContactLaw"]
 
 DAMPING_MODES = ("linear", "scaled")
-"""Damping weights: ``"linear"`` (w = 1) or ``"scaled"`` by ``dn`` (w = δn, seed 002)."""
+"""Damping weights: ``"linear"`` (w = 1) or ``"scaled"`` by ``dn`` (w = δn; multi-contact paper)."""
 
 PAIRINGS = ("elastic-rigid", "identical")
-"""Body pairings of the Hertz constants: the seeds' elastic-on-rigid, or two identical bodies."""
+"""Body pairings of the Hertz constants: the papers' elastic-on-rigid, or two identical bodies."""
 
 _CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
 
@@ -180,7 +180,7 @@ def _need(owner: str, **values: Any) -> None:
 
 
 class ContactLaw(abc.ABC):
-    """Interface of a contact law (MODEL.md §3).
+    """Interface of a contact law (docs/theory/contact.rst).
 
     Attributes
     ----------
@@ -249,7 +249,7 @@ class ContactLaw(abc.ABC):
     # ---- helpers shared by the laws (attributes b_n, b_t, damping) ----
 
     def _weight(self, dn: Any) -> Any:
-        """Damping weight ``w``: 1 (linear) or ``dn`` (scaled, seed 002)."""
+        """Damping weight ``w``: 1 (linear) or ``dn`` (scaled, the multi-contact paper)."""
         return 1.0 if self.damping == "linear" else dn
 
 

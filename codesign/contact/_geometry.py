@@ -1,4 +1,4 @@
-"""Effective contact radius and the seeds' materials (private; re-exported by
+"""Effective contact radius and the papers' materials (private; re-exported by
 :mod:`codesign.contact`).
 
 Import convention::
@@ -98,7 +98,7 @@ def effective_radius_from_curvature(kappa: Any, r: Any) -> Any:
 
 
 # ---------------------------------------------------------------------------
-# parameter sets from the seeds
+# parameter sets from the papers
 # ---------------------------------------------------------------------------
 
 
@@ -109,12 +109,12 @@ def aluminium_6063_t5(
     damping: str = "linear",
     pairing: str = "elastic-rigid",
 ) -> HertzWalton:
-    """Aluminium 6063-T5 on aluminium, seed 001's trapezoid example.
+    """Aluminium 6063-T5 on aluminium, the natural-compliance paper's trapezoid example.
 
-    ``G = 25.86 GPa``, ``ν = 0.33`` (seed 001 §V); damping ``b_n = 1``,
-    ``b_t = 0.01`` [N·s/m] (the seed prints both as ``∂φ^n/∂δ^n``; the second is
-    read as tangential). ``μ = 0.3`` is the value seed 001 takes for "Aluminum on
-    Aluminum" in its Coulomb comparison (φ < 16.7°). The seed's density,
+    ``G = 25.86 GPa``, ``ν = 0.33`` (the natural-compliance paper §V); damping ``b_n = 1``,
+    ``b_t = 0.01`` [N·s/m] (the paper prints both as ``∂φ^n/∂δ^n``; the second is
+    read as tangential). ``μ = 0.3`` is the value the natural-compliance paper takes for "Aluminum
+    on Aluminum" in its Coulomb comparison (φ < 16.7°). The paper's density,
     2.7 g/cm³, belongs to the object, not to the law. Its preload "333.615 N
     (δn = 1 µm)" needs R = 10.5 m with these constants; δn = 10 µm gives
     R = 10.5 mm, so the printed 1 µm is probably a misprint.
@@ -124,7 +124,7 @@ def aluminium_6063_t5(
     mu, b_n, b_t, damping : optional
         As in :class:`HertzWalton`; defaults 0.3, 1, 0.01 [N·s/m], "linear".
     pairing : {"elastic-rigid", "identical"}, optional
-        Default "elastic-rigid", the seed's constants (object and fingers are both
+        Default "elastic-rigid", the paper's constants (object and fingers are both
         aluminium, for which "identical" is the textbook Hertz pairing).
 
     Returns
@@ -142,9 +142,9 @@ def rubber_like(
     damping: str = "linear",
     pairing: str = "elastic-rigid",
 ) -> HertzWalton:
-    """A rubber-like material for seed 000's whole-arm ellipse example.
+    """A rubber-like material for the whole-arm paper's ellipse example.
 
-    Seed 000 calls the object "rubber like" and gives no constants; these are the
+    The whole-arm paper calls the object "rubber like" and gives no constants; these are the
     project's assumptions: ``G = 0.5 MPa``, ``ν = 0.47``, ``μ = 0.8``,
     ``b_n = b_t = 100`` [N·s/m].
 

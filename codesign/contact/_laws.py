@@ -35,7 +35,8 @@ __all__ = ["HertzCoulomb", "HertzWalton", "LinearSpring"]
 
 @dataclasses.dataclass(frozen=True)
 class HertzWalton(_Hertz):
-    r"""Hertz normal law with Walton's tangential law (seed 001 eqs. 1, 3; MODEL.md §3).
+    r"""Hertz normal law with Walton's tangential law (the natural-compliance paper eqs. 1, 3;
+    docs/theory/contact.rst).
 
     .. math::
 
@@ -45,7 +46,7 @@ class HertzWalton(_Hertz):
         k_n = \frac{8 G \sqrt{R}}{3 (1 - \nu)}, \qquad
         k_t = \frac{16 G \sqrt{R}}{3 (2 - \nu)},
 
-    with ``w = 1`` (``damping="linear"``) or ``w = δn`` (``"scaled"``, seed 002).
+    with ``w = 1`` (``damping="linear"``) or ``w = δn`` (``"scaled"``, the multi-contact paper).
 
     Parameters
     ----------
@@ -62,7 +63,7 @@ class HertzWalton(_Hertz):
     damping : {"linear", "scaled"}, optional
         Damping weight ``w``: 1, or ``δn`` (Hunt–Crossley style). Default "linear".
     pairing : {"elastic-rigid", "identical"}, optional
-        ``"elastic-rigid"``: the seeds' constants (an elastic body pressed by a
+        ``"elastic-rigid"``: the papers' constants (an elastic body pressed by a
         rigid one). ``"identical"``: two identical elastic bodies, both constants
         halved; ``k_t/k_n``, the friction and PD slope bounds are unchanged.
 

@@ -1,7 +1,7 @@
 """Contact force distribution, pre-selection, contact loading and classical grasp quality.
 
-Step 2 of Algorithm 6.1 (MODEL.md §7) and seed 003's pre-selection, with the
-conventions of :mod:`codesign.model`: contact ``i`` sits at the object point
+Step 2 of Algorithm 6.1 (docs/theory/codesign.rst) and Riedel et al.'s (2010) pre-selection, with
+the conventions of :mod:`codesign.model`: contact ``i`` sits at the object point
 ``p_i`` (body frame, origin at the centre of mass) with the OUTWARD unit normal
 ``ν_i``; the force on the object is ``F_i = f_n n_i + f_t t_i`` with
 ``n_i = −ν_i`` (into the object) and ``t_i = Ĵ n_i``, ``Ĵ = [[0, −1], [1, 0]]``.

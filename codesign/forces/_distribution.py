@@ -51,7 +51,7 @@ def friction_cone(law: ContactLaw, friction_margin: float = 1.0) -> float:
     """The co-design NLP's friction cone as a force ratio ``|f_t| / f_n`` [-].
 
     The NLP bounds the Walton loading slope, ``|c| ≤ friction_margin · slope_bound``
-    (Prop. III.2's bound, MODEL.md §3), so on the loading path its forces satisfy
+    (Prop. III.2's bound, docs/theory/contact.rst), so on the loading path its forces satisfy
     ``|f_t| ≤ force_ratio(friction_margin · slope_bound) · f_n``, never wider than
     Coulomb's ``μ``. This is the one definition of that cone: the force stage,
     the pre-selection, :func:`codesign.nlp.verify` and :func:`friction_limit` use it.
@@ -89,7 +89,7 @@ def friction_limit(
     Walton's bound on the loading slope as a force ratio, and the force ratio at
     a fraction of Prop. III.2's bound (the symmetric part of the contact stiffness
     stays positive definite with margin). For Hertz–Walton the second term equals
-    μ exactly; for μ ≤ 1 and ν ∈ [0, 0.5] the third is larger (MODEL.md §3).
+    μ exactly; for μ ≤ 1 and ν ∈ [0, 0.5] the third is larger (docs/theory/contact.rst).
 
     Parameters
     ----------
@@ -417,7 +417,7 @@ def distribute_forces(points, normals, wrench, mu_eff, f_min, f_max) -> ForceDis
     """Minimal-norm contact forces that hold one combination in equilibrium.
 
     ``min Σ|F_i|²`` s.t. ``Σ F_i + F_ext = 0``, ``Σ p_i × F_i + M_ext = 0``,
-    ``|f_t,i| ≤ μ_eff,i f_n,i``, ``f_n,i ≥ f_min``, ``|F_i| ≤ f_max`` (MODEL.md §7);
+    ``|f_t,i| ≤ μ_eff,i f_n,i``, ``f_n,i ≥ f_min``, ``|F_i| ≤ f_max`` (docs/theory/codesign.rst);
     the method is in :func:`distribute_forces_batch`.
 
     Parameters
@@ -571,14 +571,14 @@ def distribute_forces_batch(
 def preselect(points, normals, mu_eff, wrench=None, f_min: float = 0.0) -> Preselection:
     """Reject combinations that cannot be in equilibrium within the friction cones.
 
-    Seed 003's pre-selection in the friction-cone form of MODEL.md §7. It is a
-    necessary condition for :func:`distribute_forces` (``f_max`` is ignored), so
+    Riedel et al.'s (2010) pre-selection in the friction-cone form of docs/theory/codesign.rst. It
+    is a necessary condition for :func:`distribute_forces` (``f_max`` is ignored), so
     it never rejects a combination that has a feasible distribution (for a zero
     load: with ``f_min > 0``, i.e. every pad pressing).
 
     - Zero load (``wrench`` None or zero): an internal force must press every
       contact (``f_n > 0``); the test is homogeneous, so it is exact for every
-      ``f_min > 0`` when ``f_max = ∞``. For ``k = 2`` it is seed 004's two-contact
+      ``f_min > 0`` when ``f_max = ∞``. For ``k = 2`` it is Bloss's (1993) two-contact
       test in closed form: the line between the contacts lies in both closed cones.
     - Otherwise ``−wrench`` must be in the cone spanned by the friction-cone edges
       with ``f_n ≥ f_min`` at every contact.

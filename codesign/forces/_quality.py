@@ -35,7 +35,7 @@ def contact_loading(law: ContactLaw, points, normals, rho, pad_radius, f_n, f_t)
     """Penetrations, pad centres and straight approach paths for given contact forces.
 
     ``R = effective_radius(ρ, r)``; ``(δn, c) = law.penetration(R, f_n, f_t)``;
-    pad centre ``y_cc = p + (r − δn) ν`` (MODEL.md §2, body frame). On Walton's
+    pad centre ``y_cc = p + (r − δn) ν`` (docs/theory/model.rst, body frame). On Walton's
     linear loading path ``δt = c δn`` the pad moves relative to the object by
     ``δn (n + c t)`` (along ``u = (n + c t)/√(1 + c²)``) from the first-touch
     centre ``y_cc − δn (n + c t)``.
@@ -179,7 +179,7 @@ def force_closure(points, normals, mu) -> bool:
 
 
 def two_contact_force_closure(p1, n1, p2, n2, mu) -> bool:
-    """Seed 004's two-contact test: the segment ``p1 p2`` lies strictly inside both cones.
+    """Bloss's (1993) two-contact test: the segment ``p1 p2`` lies strictly inside both cones.
 
     With ``u = (p2 − p1)/|p2 − p1|``: closure iff ``u`` is strictly inside the
     friction cone at ``p1`` and ``−u`` strictly inside the one at ``p2``, or the

@@ -130,7 +130,7 @@ class ContactLoading:
     normals, tangents : ndarray, shape (k, 2)
         ``n_i = −ν_i`` (into the object) and ``t_i = Ĵ n_i`` [-].
     pad_centres : ndarray, shape (k, 2)
-        ``y_cc = p + (r − δn) ν`` [m] (MODEL.md §2).
+        ``y_cc = p + (r − δn) ν`` [m] (docs/theory/model.rst).
     approach : ndarray, shape (k, 2)
         Unit direction ``u = (n + c t)/√(1 + c²)`` of the pad's motion relative to
         the object along the linear loading path [-].
@@ -257,7 +257,7 @@ def _force_scale(w: np.ndarray, length: np.ndarray, f_min: np.ndarray) -> np.nda
 
 
 def _line_in_cones(p, n, t, mu, strict: bool) -> np.ndarray:
-    """Seed 004 for k = 2: the contact line lies in both friction cones (either orientation)."""
+    """Bloss (1993) for k = 2: the contact line lies in both friction cones (either orientation)."""
     d = p[:, 1] - p[:, 0]
     dist = np.linalg.norm(d, axis=1)
     u = d / np.where(dist > 0, dist, 1.0)[:, None]

@@ -6,7 +6,7 @@ geometric quantity is either a number or the name of a design
 :class:`Dimension`. :class:`Kinematics` turns a topology into named CasADi
 Functions of the joint vector ``q_g`` and the dimension vector ``dims`` (pad
 centres, pad frames, the mass matrix ``D_g``, gravity and joint torques), built
-once and evaluated numerically or called on symbols inside an NLP (MODEL.md
+once and evaluated numerically or called on symbols inside an NLP (docs/theory/
 §§1, 4, 5).
 
 Conventions

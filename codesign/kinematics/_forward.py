@@ -115,7 +115,7 @@ class Kinematics:
         ``joint_torque(q_g, dims, forces[2×k])`` → ``tau`` (n_g) [N·m or N]:
         generalised joint forces ``Σ_i J_iᵀ F_i`` of forces ``F_i`` [N] acting
         *on* pad i at its centre. Revolute: ``(p_i − o_j) × F_i``; prismatic:
-        ``a_jᵀ F_i`` (MODEL.md §4).
+        ``a_jᵀ F_i`` (docs/theory/dynamics.rst).
     wrench_torque : casadi.Function
         ``wrench_torque(q_g, dims, forces[2×k], moments[1×k])`` → ``tau`` (n_g):
         as joint_torque plus moments ``M_i`` [N·m] on pad i's body. A force F

@@ -332,7 +332,7 @@ class Topology:
         Design dimensions; their order is the order of the vector ``dims``.
     S : array_like, optional
         ``(n_g, n_g)`` skew-symmetric matrix of the PD controller's
-        anti-symmetric part (MODEL.md §5). Default :func:`default_skew`.
+        anti-symmetric part (docs/theory/dynamics.rst). Default :func:`default_skew`.
     description : str
         Free text.
     q_nominal : array_like, optional

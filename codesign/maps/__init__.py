@@ -1,6 +1,6 @@
 """Stability-region maps: the criterion and the exact decay rate over the gain space.
 
-MODEL.md §9 (seed 000 §7, Figure 2). The PD gains enter the linearised grasp
+docs/theory/codesign.rst (the whole-arm paper §7, Figure 2). The PD gains enter the linearised grasp
 affinely and only in the gripper block,
 
 .. math::
@@ -28,9 +28,9 @@ What this module makes:
 - :func:`gain_grid`: the same on an N-D grid (all gains by default);
 - :func:`sweep`: one gain swept, margin and decay rate (:class:`GainSweep`);
 - :func:`robustness`: edge distances along one gain from a fine 1-D sweep (not a
-  bisection: the exact boundary is not monotone, MODEL.md §6);
+  bisection: the exact boundary is not monotone, docs/theory/stability.rst);
 - :func:`stable_arcs` and :func:`stable_regions`: contiguous feasible *regions*
-  of a periodic 1-D or 2-D mask over contact positions (seed 004), not isolated
+  of a periodic 1-D or 2-D mask over contact positions (Bloss, 1993), not isolated
   points.
 
 Every gain map evaluates, per grid point, the criterion margin ``m``, whether

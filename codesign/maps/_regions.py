@@ -1,5 +1,5 @@
 """Contiguous stable arcs and connected regions of periodic masks over contact
-positions (seed 004; private; re-exported by :mod:`codesign.maps`).
+positions (Bloss, 1993; private; re-exported by :mod:`codesign.maps`).
 
 Import convention::
 
@@ -18,7 +18,7 @@ import numpy as np
 from codesign.errors import ModelError
 
 # ---------------------------------------------------------------------------
-# grasp regions on the boundary (seed 004)
+# grasp regions on the boundary (Bloss, 1993)
 # ---------------------------------------------------------------------------
 
 

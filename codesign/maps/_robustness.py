@@ -130,7 +130,7 @@ def robustness(
 
     Sweeps the gain from its design value outward in both directions with
     ``resolution`` samples each (a sweep, not a bisection: the exact boundary is
-    not monotone, MODEL.md §6) and takes the *first* edge met; its position is
+    not monotone, docs/theory/stability.rst) and takes the *first* edge met; its position is
     interpolated linearly between the bracketing samples.
 
     Parameters

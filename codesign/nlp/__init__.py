@@ -1,12 +1,12 @@
 """The co-design NLP: gripper dimensions, configuration and PD gains for one grasp.
 
-MODEL.md §§6–7 (step 3 of Algorithm 6.1). For one combination of contact points
-on the object, IPOPT searches over the gripper's design dimensions, its joint
-configuration ``q_g``, the controller gains and the contact penetrations ``δn``
+docs/theory/stability.rst and docs/theory/codesign.rst (step 3 of Algorithm 6.1). For one
+combination of contact points on the object, IPOPT searches over the gripper's design dimensions,
+its joint configuration ``q_g``, the controller gains and the contact penetrations ``δn``
 and loading slopes ``c`` so that the pads sit where the contact model puts them,
 the object is in equilibrium, the contacts are inside their friction cones and
 force bounds, the feed-forward torques are within the actuator limits, no link
-crosses the object, and the linearised grasp is stable — by the seeds' criterion
+crosses the object, and the linearised grasp is stable — by the papers' criterion
 (``stability="criterion"``) or by a Lyapunov certificate of a decay rate
 (``stability="exact"``).
 

@@ -247,7 +247,7 @@ class CodesignNLP:
 
         # ---- objective ----
         if opt.objective == "forces":
-            J = ca.sumsqr(ca.vertcat(f_n, f_t)) / (k * prob.f_min**2)  # Σ|F_i|² (the seeds'), O(1)
+            J = ca.sumsqr(ca.vertcat(f_n, f_t)) / (k * prob.f_min**2)  # Σ|F_i|² (the papers'), O(1)
         elif opt.objective == "max_margin":
             J = stab_objective
         elif opt.objective == "min_size":

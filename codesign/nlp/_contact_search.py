@@ -1,6 +1,6 @@
 """The co-design NLP with the contact positions as decision variables.
 
-Algorithm 6.2's ``continuous`` mode (seed 003): each contact slides along a
+Algorithm 6.2's ``continuous`` mode (Riedel et al., 2010): each contact slides along a
 stretch of the object's boundary — a :class:`ContactPatch` — and IPOPT chooses
 where, together with everything the ordinary :class:`~codesign.nlp.CodesignNLP`
 chooses (dimensions, joints, gains, penetrations, slopes).

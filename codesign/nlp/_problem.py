@@ -105,7 +105,7 @@ class GraspProblem:
 
     @property
     def slope_max(self) -> float:
-        """Greatest |c| allowed: the friction margin times Walton's bound [-]."""
+        """Greatest ``|c|`` allowed: the friction margin times Walton's bound [-]."""
         return self.friction_margin * float(self.model.contact_law.slope_bound())
 
     def friction_cone(self) -> float:
@@ -125,11 +125,11 @@ class NLPOptions:
     Parameters
     ----------
     stability : {"criterion", "exact"}
-        ``criterion``: the seeds' sufficient inequality in non-dimensional form with
+        ``criterion``: the papers' sufficient inequality in non-dimensional form with
         margin ≥ ``margin_min``; ``exact``: a Lyapunov certificate of decay rate
         ≥ ``sigma_min``.
     objective : {"forces", "max_margin", "min_size", "min_torque", "min_gains"}
-        ``forces``: Σ|F_i|² (the seeds'); ``max_margin``: maximise the criterion's
+        ``forces``: Σ|F_i|² (the papers'); ``max_margin``: maximise the criterion's
         margin (or the certified decay rate in exact mode); ``min_size``: Σ dims²;
         ``min_torque``: Σ τ*²; ``min_gains``: Σ (gain / gain bound)².
     margin_min : float
@@ -286,14 +286,14 @@ class Verification:
     tau_star : ndarray (n_g,)
         Feed-forward torques [N·m or N].
     alpha, beta, gamma, delta, margin : float
-        Numeric criterion quantities of the linearisation (MODEL.md §6) [1/s², 1/s,
+        Numeric criterion quantities of the linearisation (docs/theory/stability.rst) [1/s², 1/s,
         1/s², 1/s, -].
     certified : bool
         The numeric criterion certifies the grasp.
     decay_rate : float
         −max Re λ(A) [1/s] from the model's eigenvalues.
     residual : float
-        Largest equilibrium residual |Q(q*, 0)| [N or N·m].
+        Largest equilibrium residual ``|Q(q*, 0)|`` [N or N·m].
     linearization : codesign.model.Linearization or None
         ``D``, ``Kp``, ``Kd``, ``A`` at the grasp (None when the check itself failed).
     """

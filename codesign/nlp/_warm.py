@@ -2,7 +2,7 @@
 re-exported by :mod:`codesign.nlp`).
 
 An online planner re-solves the *same* combination between control cycles while
-the object's pose or its load drifts: both are parameters of the NLP (MODEL.md
+the object's pose or its load drifts: both are parameters of the NLP (docs/theory/
 §6), so nothing is rebuilt. :class:`WarmSolver` is a second IPOPT instance of
 the very same expressions with IPOPT's warm-start options
 (:data:`WARM_START_IPOPT`): it starts from the previous decision vector and its

@@ -1,6 +1,6 @@
 """Planar object shapes and their boundaries sampled uniformly in arc length.
 
-MODEL.md §1: every candidate contact point ``p`` (body frame) needs the outward
+docs/theory/model.rst: every candidate contact point ``p`` (body frame) needs the outward
 unit normal ``ν``, the radius of curvature ``ρ`` and the centre of curvature
 ``x_cc = p − ρ ν``. A flat edge has ``ρ = ∞`` and no centre (``NaN``): it is its
 own kind, not a big number.

@@ -155,7 +155,7 @@ class Boundary:
             ``(dx [m], dy [m], θ [rad])`` of the body frame in the world.
         origin : array_like, shape (2,)
             Body-frame origin in the shape's frame [m], e.g. the centroid from
-            :meth:`Shape.mass_properties` (MODEL.md puts it at the centre of mass).
+            :meth:`Shape.mass_properties` (the model puts it at the centre of mass).
 
         Returns
         -------
@@ -214,5 +214,5 @@ class MassProperties:
 
     @property
     def mass_matrix(self) -> np.ndarray:
-        """``D0 = diag(m, m, I_B)`` of MODEL.md §1 [kg, kg, kg·m²]."""
+        """``D0 = diag(m, m, I_B)`` of docs/theory/model.rst [kg, kg, kg·m²]."""
         return np.diag([self.mass, self.mass, self.inertia])

@@ -1,13 +1,13 @@
-"""Algorithm 6.2 — grasp planning for a given gripper, and its grasp-region maps (seed 004).
+"""Algorithm 6.2 — grasp planning for a given gripper, and its grasp-region maps (Bloss, 1993).
 
-MODEL.md §8 (seed 000 §6, seed 003). The gripper's dimensions are given (the
-caller may leave some free, e.g. the base position). For each k-combination of
+docs/theory/codesign.rst (the whole-arm paper §6, Riedel et al., 2010). The gripper's dimensions
+are given (the caller may leave some free, e.g. the base position). For each k-combination of
 boundary samples: the force distribution (``min Σ|F_i|²``), the reachability of
 the pad placements and stabilising gains by the co-design NLP with fixed
 dimensions (lower = upper bounds); the stable grasp with the least total force
 ``Σ|F_i|²`` is selected and the others are ranked.
 
-Search options (seed 003):
+Search options (Riedel et al., 2010):
 
 - ``preselect``: cheap necessary tests before the force stage — the pad-pair
   distances a combination needs must lie within the gripper's range (sampled over
@@ -50,7 +50,7 @@ one exhaustive evaluation of every combination by the same NLP would select (up
 to ``bound_tol`` and to the NLP finding each combination's optimum from its
 starts). By default (``staged=False``) the NLP re-optimises penetrations and
 slopes; ``staged=True`` fixes them at the force stage's least-force distribution
-(seed 000's algorithm literally; it misses grasps whose least-force
+(the whole-arm paper's algorithm literally; it misses grasps whose least-force
 distribution cannot be stabilised, and on the whole-arm benchmark it needs more
 solves, not fewer).
 
@@ -70,7 +70,7 @@ plan when it does not (or the object changed). The re-plan is local: it is the
 cold plan's answer while the change does not reorder the ranking; with
 ``guard=True`` it recomputes the force stage and plans cold when another
 combination's lower bound drops below the kept grasp's force (unless the last
-plan found it unreachable or colliding). On seed 000's whole-arm grasp at
+plan found it unreachable or colliding). On the whole-arm paper's grasp at
 N = 36, a 0.1 mm step is re-planned in 5 IPOPT iterations (cold: one NLP of 60
 and 12 more solves). After a 1 mm or 0.1 N step the cold plan picks another
 combination, 1–4 N² lighter: one whose NLP stopped at ``max_iter`` (100) in
@@ -84,7 +84,7 @@ dimension shared by two chains: ``three_finger``, a fixed ``parallel_jaw`` or
 reach verdicts over (sample, pad) screens every combination at once, vectorised
 (:func:`reach_screen`), before the force stage when pre-selecting (the reach
 table is then part of the pre-selection) and after it otherwise.
-:func:`exhaustive_plan` is seed 003's case E: every combination through the
+:func:`exhaustive_plan` is Riedel et al.'s (2010) case E: every combination through the
 force stage, the reach screen and the NLP, none pruned — the reference the
 pruned search must reproduce. On an executor (:mod:`codesign.parallel`) its
 force stage and NLPs run on the workers, each NLP from the reach placements

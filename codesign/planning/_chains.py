@@ -14,7 +14,7 @@ moves its own pad and its own links. Then
 - reachability and that best clearance are a table over (sample, pad), k·N
   small searches instead of one search of all n_g joints per combination, so
   every one of P(N, k) combinations is screened at once (:func:`reach_screen`),
-  vectorised over the combinations; seed 003's PARAGRIP (three arms, 148,824
+  vectorised over the combinations; Riedel et al.'s (2010) PARAGRIP (three arms, 148,824
   ordered triples of 54 points) is the case it is for.
 
 Each chain's search is the same projected Levenberg–Marquardt

@@ -1,11 +1,11 @@
-"""Seed 003's case E, the exhaustive discrete search: :func:`exhaustive_plan` (private;
+"""Riedel et al.'s (2010) case E, the exhaustive discrete search: :func:`exhaustive_plan` (private;
 re-exported by :mod:`codesign.planning`).
 
 Every combination goes through the force stage (no pre-selection), the reach
 search and the co-design NLP; none is pruned by its force bound and the search
 does not stop early. It is the reference the pruned searches of
 :class:`~codesign.planning.Planner` must agree with (case F: pre-selection and
-the bound give the same best grasp), and it is as slow as the seed's 735 s
+the bound give the same best grasp), and it is as slow as the paper's 735 s
 suggests: its cost is the NLP solve time times the number of combinations that
 reach the NLP, divided by the workers.
 

@@ -57,7 +57,7 @@ PLAN_MODES = ("discrete", "continuous")
 
 @dataclass(frozen=True)
 class PlanOptions:
-    """Search options of :class:`Planner` (seed 003's modes).
+    """Search options of :class:`Planner` (Riedel et al.'s (2010) modes).
 
     Parameters
     ----------
@@ -91,7 +91,7 @@ class PlanOptions:
     max_solves : int, optional
         Cap on NLP solves (the rest stay ``Not_Evaluated``).
     staged : bool
-        True: seed 000's algorithm literally — penetrations and slopes fixed at the
+        True: the whole-arm paper's algorithm literally — penetrations and slopes fixed at the
         force stage's least-force distribution (a success has its combination's
         least force, so the first success in ascending order is the best). False
         (default): the NLP re-optimises the forces too and also finds stable grasps
@@ -325,7 +325,7 @@ class Planner:
     Parameters
     ----------
     nlp : CodesignNLP
-        The co-design NLP (objective ``forces`` for the seed's least-force choice).
+        The co-design NLP (objective ``forces`` for the paper's least-force choice).
     options : PlanOptions, optional
     """
 
@@ -715,7 +715,7 @@ class Planner:
 
         Each contact gets a stretch of ``±window`` sample spacings around its
         position; :class:`~codesign.nlp.ContactSearchNLP` moves them, warm-started
-        from the seed's solution. A contact that ends at a stretch's end re-centres
+        from the starting grasp's solution. A contact that ends at a stretch's end re-centres
         its stretch there and the NLP is solved again; a failed solve is retried on
         stretches half as long (at most ``rounds`` solves in all).
         The result is verified with the shape's exact geometry; if the curve's
@@ -731,10 +731,10 @@ class Planner:
                 patches = [ContactPatch.around(scenario.shape, scenario.centroid, float(si), half,
                                                opt.knots) for si in s]  # fmt: skip
             except ModelError:
-                break  # the seed sits next to a corner: no stretch to slide along
+                break  # the start sits next to a corner: no stretch to slide along
             comb = scenario.combination(res.point.geometry, outline, res.dn, res.slopes)
             start = time.perf_counter()
-            t0 = [patch.t_of(si) for patch, si in zip(patches, s, strict=True)]  # the seed itself
+            t0 = [patch.t_of(si) for patch, si in zip(patches, s, strict=True)]  # the start itself
             out = nlp.solve(comb, patches, lo, hi, t0=t0, dims0=res.dims, q_g0=res.q_g,
                             gains0=res.gains)  # fmt: skip
             result = out.result

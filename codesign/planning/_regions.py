@@ -1,4 +1,4 @@
-"""Grasp regions of a given gripper: feasibility over the two contact positions (seed 004)
+"""Grasp regions of a given gripper: feasibility over the two contact positions (Bloss, 1993)
 (private; re-exported by :mod:`codesign.planning`).
 
 For a two-pad gripper (k = 2) whose dimensions are given (some may be left

@@ -125,7 +125,7 @@ class Replanner:
         Its NLP and options plan cold; ``staged`` options are not supported (the
         warm solve re-optimises penetrations and slopes). A continuous-mode grasp
         is re-solved at its contacts (they do not slide); if the ordinary NLP
-        does not re-converge at them after the cold plan (as on seed 000's
+        does not re-converge at them after the cold plan (as on the whole-arm paper's
         ellipse with 12 samples), there is no warm start and every re-plan is
         cold.
     guard : bool

@@ -356,8 +356,8 @@ class RefinementView:
     ``margin`` [-], ``decay_rate`` [1/s], ``design`` (the id it was stored as,
     ``""`` when not served); ``attrs``: ``method``, ``status``, ``message``,
     ``success``, ``cell``, ``worst_margin``, ``iterations``, ``objective`` (what the
-    design optimises) and ``active_terms`` (what decides it at the optimum, ``; ``
-    separated; both empty in files written before they were recorded).
+    design optimises) and ``active_terms`` (what decides it at the optimum, separated by
+    ``"; "``; both empty in files written before they were recorded).
     """
 
     object: np.ndarray
@@ -372,7 +372,7 @@ class RefinementView:
 
 @dataclass(frozen=True, eq=False)
 class RegionView:
-    """``/regions/<name>``: a grasp-region map over the two contact positions (seed 004).
+    """``/regions/<name>``: a grasp-region map over the two contact positions (Bloss, 1993).
 
     ``s1``, ``s2`` are the boundary fractions of pad 1 and pad 2 [-] (the axes);
     on the grid (axis 0 = ``s1``): ``feasible`` (bool), ``margin`` [-],

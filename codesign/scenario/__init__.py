@@ -7,7 +7,7 @@ package is that one way:
 - :class:`ObjectScenario`: one object to grasp (shape, pose, mass properties,
   loads) and :func:`body_boundary`, its boundary samples in the body frame;
 - :func:`enumerate_combinations` → :class:`CombinationSet`: the k-combinations
-  of contact candidates (ordered; optionally pre-selected, seed 003);
+  of contact candidates (ordered; optionally pre-selected, Riedel et al., 2010);
 - :func:`force_stage` → :class:`ForceStage`: the least ``Σ|F_i|²`` force
   distribution of each combination inside the co-design NLP's own friction cone
   (:meth:`codesign.nlp.GraspProblem.friction_cone`) and force bounds, a

@@ -83,7 +83,7 @@ class ReachSolver:
     """Projected Levenberg–Marquardt search for pad placements, batched over starts and tasks.
 
     Unknowns ``z = (q_g, dims, δn)`` within their boxes; residual
-    ``y_cc,i(q_g, dims) − (p_i + (r_i − δn_i) ν_i)`` (world, MODEL.md §2). Unknowns
+    ``y_cc,i(q_g, dims) − (p_i + (r_i − δn_i) ν_i)`` (world, docs/theory/model.rst). Unknowns
     with equal bounds stay fixed; unknowns on a bound that the descent pushes out
     are frozen for the step (active set). Joint starts: the topology's nominal
     joints and a grid over the joint ranges (``levels`` per joint; default 4 for

@@ -258,7 +258,7 @@ def force_stage(
     boundary: Boundary, combos: CombinationSet, scenario: ObjectScenario, problem: GraspProblem,
     pad_radii,
 ) -> ForceStage:  # fmt: skip
-    """Batched force distribution (MODEL.md §7 step 2) and contact loading.
+    """Batched force distribution (docs/theory/codesign.rst step 2) and contact loading.
 
     Parameters
     ----------

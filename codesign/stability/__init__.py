@@ -1,13 +1,13 @@
 """Stability of the linearised grasp: criterion, eigenvalues, Lyapunov and NLP encodings.
 
-The linearised grasp dynamics ``D q'' + Kd q' + Kp q = 0`` (MODEL.md §4) with a
+The linearised grasp dynamics ``D q'' + Kd q' + Kp q = 0`` (docs/theory/dynamics.rst) with a
 symmetric positive definite inertia ``D`` [kg, kg·m²], an asymmetric stiffness
 ``Kp`` [N/m, N·m/rad] and a damping ``Kd`` [N·s/m, N·m·s/rad] (symmetric plus the
-controller's skew part) is checked here in three independent ways (MODEL.md §6):
+controller's skew part) is checked here in three independent ways (docs/theory/stability.rst):
 
-- :func:`criterion`: the sufficient criterion of seed 000 / seed 002 in the
-  corrected form ``α β² − β γ δ − γ² > 0`` with its dimensionless margin
-  (seed 001's printed ``γ < √(αβ)`` is a misprint and is *not* used);
+- :func:`criterion`: the sufficient criterion of the whole-arm and multi-contact papers in
+  the corrected form ``α β² − β γ δ − γ² > 0`` with its dimensionless margin
+  (the natural-compliance paper's printed ``γ < √(αβ)`` is a misprint and is *not* used);
 - :func:`state_matrix` and :func:`decay_rate`: the ground truth, the eigenvalues
   of ``A = [[0, I], [−D⁻¹Kp, −D⁻¹Kd]]``; :func:`stability_verdict` encloses the
   exact decay rate despite rounding (Bauer–Fike with an a-posteriori residual);

@@ -1,4 +1,4 @@
-"""The stability criterion of MODEL.md §6, sound in float64 (private; re-exported
+"""The stability criterion of docs/theory/stability.rst, sound in float64 (private; re-exported
 by :mod:`codesign.stability`).
 
 Import convention::
@@ -128,7 +128,8 @@ def _skew_norm(S: np.ndarray) -> np.ndarray:
 
 
 def criterion(D: Any, Kp: Any, Kd: Any, *, workers: int | None = 1) -> Criterion:
-    r"""Evaluate the stability criterion of MODEL.md §6 (vectorised), sound in float64.
+    r"""Evaluate the stability criterion of docs/theory/stability.rst (vectorised), sound in
+    float64.
 
     Parameters
     ----------
@@ -187,8 +188,8 @@ def criterion(D: Any, Kp: Any, Kd: Any, *, workers: int | None = 1) -> Criterion
     in the open left half-plane iff :math:`a_1 > 0` and
     :math:`a_1^2 a_0 + a_1 b_1 b_0 - b_0^2 > 0`, and the worst case over the
     bounds is the criterion. With :math:`\delta = 0` it reads
-    :math:`\gamma < \sqrt{\alpha}\,\beta` (seed 002); seed 001's printed
-    :math:`\gamma < \sqrt{\alpha\beta}` is dimensionally wrong and is not used.
+    :math:`\gamma < \sqrt{\alpha}\,\beta` (the multi-contact paper); the natural-compliance
+    paper's printed :math:`\gamma < \sqrt{\alpha\beta}` is dimensionally wrong and is not used.
 
     **Evaluation.** The normalisation uses the computed inverse Cholesky factor
     :math:`T = \mathrm{fl}(L^{-1})`, :math:`D = L L^T`, instead of the square root;

@@ -82,7 +82,7 @@ def lyapunov_equation_constraints(
     ``Â = [[0, I], [−L_D⁻¹ Kp L_D⁻ᵀ/ω0², −L_D⁻¹ Kd L_D⁻ᵀ/ω0]]``. The system decays at
     least at ``σ_min`` iff ``Â + (σ_min/ω0) I`` is Hurwitz, iff the Lyapunov equation
 
-    .. math:: (Â + σ̂ I)^T P + P (Â + σ̂ I) + I = 0
+    .. math:: (\hat{A} + \hat{σ} I)^T P + P (\hat{A} + \hat{σ} I) + I = 0
 
     has a solution ``P ≻ 0`` — then ``V = zᵀPz`` certifies the rate. ``P = L Lᵀ``
     with a lower-triangular ``L`` whose diagonal is ≥ ``eps`` are the variables and

@@ -48,7 +48,7 @@ class CriterionBlock(ConstraintBlock):
     beta_hat : casadi.SX or casadi.MX
         Decision variable ``β̂ ≤ β/ω0`` [-].
     g_hat : casadi.SX or casadi.MX
-        Decision variable ``ĝ = γ̂/β̂`` [-], the ratio of MODEL.md's divided form.
+        Decision variable ``ĝ = γ̂/β̂`` [-], the ratio of the theory pages' divided form.
     d_hat : casadi.SX or casadi.MX
         Decision variable ``d̂ = δ̂/β̂`` [-].
     gamma_hat, delta_hat : casadi.SX or casadi.MX
@@ -182,7 +182,7 @@ def criterion_constraints(
     initial: tuple[Any, Any, Any] | None = None,
     skew_floor: float = 0.0,
 ) -> CriterionBlock:
-    r"""Smooth, non-dimensional NLP encoding of the stability criterion (MODEL.md §6).
+    r"""Smooth, non-dimensional NLP encoding of the stability criterion (docs/theory/stability.rst).
 
     Parameters
     ----------
@@ -251,7 +251,7 @@ def criterion_constraints(
         c = (1 - m_{\min})\,\hat\alpha - \hat g\,\hat\delta - \hat g^2 \ge \varepsilon,
         \qquad \hat\delta = \hat\beta \hat d, \quad \hat\beta \ge \beta_{\min} > 0.
 
-    With :math:`m_{\min} = 0`, ``c`` is MODEL.md's divided inequality
+    With :math:`m_{\min} = 0`, ``c`` is the theory pages' divided inequality
     :math:`\hat\alpha - \hat g\hat\delta - \hat g^2 \ge \varepsilon` (the criterion
     :math:`\hat\alpha\hat\beta^2 - \hat\beta\hat\gamma\hat\delta - \hat\gamma^2`
     divided by :math:`\hat\beta^2`); otherwise it is :math:`m \ge m_{\min} + \varepsilon/\hat\alpha`
@@ -260,7 +260,7 @@ def criterion_constraints(
     :math:`\alpha \ge \hat\alpha\omega_0^2`, :math:`\beta \ge \hat\beta\omega_0`,
     :math:`\gamma \le \hat g\hat\beta\omega_0^2`, :math:`\delta \le \hat d\hat\beta\omega_0`.
 
-    Scaling. The PSD constraints are congruent (by :math:`L_D`) to MODEL.md's
+    Scaling. The PSD constraints are congruent (by :math:`L_D`) to the theory pages'
     :math:`P_s - \hat\alpha D \succeq 0` and :math:`Q_s - \hat\beta D \succeq 0`,
     but their slacks are of the order of the normalised eigenvalues whatever
     the units of ``D``. Mass-normalised stiffness (~ :math:`\omega_0^2`) and

@@ -1,7 +1,7 @@
 """Nonlinear time simulation of a grasp from a perturbed equilibrium
 (private; re-exported by :mod:`codesign.stability`).
 
-MODEL.md §6 ("Nonlinear check"). The linearisation is only a local statement;
+docs/theory/stability.rst ("Nonlinear check"). The linearisation is only a local statement;
 this module integrates the full nonlinear dynamics
 
 .. math:: D(q) q'' + C(q, q') q' = Q(q, q')

@@ -179,7 +179,7 @@ class SearchSpec:
     preselect: bool = True
     """Reject combinations that cannot be in equilibrium within the friction cones first."""
     first_feasible: bool = False
-    """Stop at the first feasible combination (seed 003's first-feasible mode)."""
+    """Stop at the first feasible combination (Riedel et al.'s (2010) first-feasible mode)."""
     mode: str = "discrete"
     """``"discrete"`` (sampled points) or ``"continuous"`` (contact positions are NLP
     variables sliding along the boundary); used by ``codesign plan`` (Algorithm 6.2),

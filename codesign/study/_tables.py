@@ -249,9 +249,10 @@ class ContactSpec:
     b_t: float = 0.0
     """Tangential damping [N·s/m] (``damping = "scaled"``: [N·s/m²]), >= 0."""
     damping: str = "linear"
-    """Damping weight: ``"linear"`` (w = 1) or ``"scaled"`` by the penetration (seed 002)."""
+    """Damping weight: ``"linear"`` (w = 1) or ``"scaled"`` by the penetration (see the
+    multi-contact paper)."""
     pairing: str | None = None
-    """Hertz constants: ``"elastic-rigid"`` (the seeds', default) or ``"identical"`` (halved)."""
+    """Hertz constants: ``"elastic-rigid"`` (the papers', default) or ``"identical"`` (halved)."""
     f_min: float
     """Smallest normal force of every contact [N], > 0 (keeps the contacts closed)."""
     f_max: float

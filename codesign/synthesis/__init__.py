@@ -1,8 +1,8 @@
 """Algorithm 6.1 — gripper and controller synthesis over a grid of dimension cells.
 
-MODEL.md §7 (seed 000 §6). For every object (scenario) the boundary is sampled,
-the k-combinations of contact samples are enumerated (optionally pre-selected,
-seed 003), the contact forces of each combination are distributed
+docs/theory/codesign.rst (the whole-arm paper §6). For every object (scenario) the boundary is
+sampled, the k-combinations of contact samples are enumerated (optionally pre-selected,
+Riedel et al., 2010), the contact forces of each combination are distributed
 (``min Σ|F_i|²``, :mod:`codesign.forces`; :func:`prepare`), and the co-design NLP
 (:mod:`codesign.nlp`) is solved for every (combination, dimension cell) of the
 grid. Cells are the Cartesian product of per-dimension intervals; each solve

@@ -235,7 +235,7 @@ def run_unit(spec: SynthesisSpec, unit: SynthesisUnit) -> list[CellRecord]:
 
 @dataclass(frozen=True, eq=False)
 class Intersection:
-    """Coverage of the dimension cells and the winner (MODEL.md §7 step 4).
+    """Coverage of the dimension cells and the winner (docs/theory/codesign.rst step 4).
 
     Parameters
     ----------

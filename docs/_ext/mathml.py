@@ -35,7 +35,8 @@ def visit_displaymath(self, node: nodes.Element) -> None:
         self.body.append(f'<span class="eqno">({number})</span>')
     for part in parts:
         if part.strip():
-            self.body.append(_convert(self, part.strip(), True, node))
+            mathml = _convert(self, part.strip(), True, node)
+            self.body.append(f'<div class="math-line">{mathml}</div>')
     self.body.append("</div>\n")
     raise nodes.SkipNode
 
