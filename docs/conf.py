@@ -67,7 +67,7 @@ sphinx_gallery_conf = {
     "backreferences_dir": None,
     "remove_config_comments": True,
     "matplotlib_animations": False,
-    "image_scrapers": ("matplotlib", FigureScraper()),
+    "image_scrapers": (FigureScraper(), "matplotlib"),  # ours first: it skips pyplot figures
     "reset_modules": ("matplotlib",),
     "show_memory": False,
     "show_signature": False,

@@ -31,7 +31,7 @@ for d in topology.dimensions:
 # Draw it
 # -------
 kin = build_kinematics(topology)
-fig, axes = plt.subplots(1, 2, figsize=(9, 4.5), layout="constrained", sharey=True)
+fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), layout="constrained", sharey=True)
 for ax, q, title in zip(axes, ([0.0, 0.0], [-0.35, 0.35]), ("nominal", "closed"), strict=True):
     pose = kin.pose(q_g=q)  # nominal dimensions
     for start, end in zip(pose.link_start.T, pose.link_end.T, strict=True):

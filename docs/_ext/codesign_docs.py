@@ -217,11 +217,14 @@ class FigureScraper:
         seen = self.seen.setdefault(src, [])
         paths = []
         for value in list(block_vars["example_globals"].values()):
-            if isinstance(value, Figure) and not any(value is f for f in seen):
-                seen.append(value)
-                path = next(block_vars["image_path_iterator"])
-                value.savefig(path, dpi=110)
-                paths.append(path)
+            if not isinstance(value, Figure) or any(value is f for f in seen):
+                continue
+            seen.append(value)
+            if value.canvas.manager is not None:  # pyplot's: the matplotlib scraper saves it
+                continue
+            path = next(block_vars["image_path_iterator"])
+            value.savefig(path, dpi=110)
+            paths.append(path)
         return figure_rst(paths, gallery_conf["src_dir"])
 
 
