@@ -92,7 +92,7 @@ def _default(f: dataclasses.Field) -> str:
     else:
         return "required"
     if value is None:
-        return "derived or unset"
+        return "optional"
     if isinstance(value, tuple):
         value = list(value)
     return f"``{value!r}``"
@@ -136,12 +136,27 @@ def top_keys() -> tuple[str, ...]:
     return tuple(k for k in st._TOP_KEYS if k in ("name", "description"))
 
 
+def _values(doc: str) -> str:
+    """``:data:`NAME``` of a tuple of strings in :mod:`codesign.study` replaced by its values."""
+    import re
+
+    import codesign.study
+
+    def spell(m):
+        value = getattr(codesign.study, m.group(1), None)
+        if isinstance(value, tuple) and all(isinstance(v, str) for v in value):
+            return ", ".join(f'``"{v}"``' for v in value)
+        return m.group(0)
+
+    return re.sub(r":data:`~?(?:codesign\.study\.)?([A-Z_]+)`", spell, doc)
+
+
 def _field_doc(cls: type, name: str) -> str:
     from codesign.study import _study as st
 
     doc = st._field_doc(cls, name)
     if doc:
-        return doc
+        return _values(doc)
     if name in ("fixed", "unlisted"):  # GripperSpec's InitVars
         from codesign.study import GripperSpec
 
