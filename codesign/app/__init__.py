@@ -19,7 +19,7 @@ dispatches. One module per job:
   (CSV tables, a design's linear model as ``.npz``/``.mat``);
 - :mod:`~codesign.app.studies`: ``codesign studies`` and ``codesign init`` (the
   shipped studies and topologies, listed and copied);
-- :mod:`~codesign.app.thresholds`: seed 001's trapezoid threshold study;
+- :mod:`~codesign.app.thresholds`: the natural-compliance paper's trapezoid threshold study;
 - :mod:`~codesign.app.demo`: the numerical core's report (``python -m codesign.app.demo``).
 
 Import convention::

@@ -1,6 +1,7 @@
 """The grasp system model: object, gripper and compliant contacts together.
 
-MODEL.md §§1–5. The object B (pose ``q0 = (dx, dy, θ)``) is held by the pads of a
+docs/theory/model.rst and docs/theory/dynamics.rst. The object B (pose
+``q0 = (dx, dy, θ)``) is held by the pads of a
 gripper topology (joints ``q_g``) through compliant frictional contacts. This
 module assembles the generalised force
 
@@ -16,7 +17,7 @@ object, the loads and the object's mass — is an *input* of the named CasADi
 Functions, so the same Functions serve numeric evaluation and NLPs. The contact
 law (material) is fixed per model.
 
-Tangential displacement (MODEL.md §2): ``δt_i(q) = c_i δn_i* + t_i*ᵀ[(Y_i(q) −
+Tangential displacement (docs/theory/model.rst): ``δt_i(q) = c_i δn_i* + t_i*ᵀ[(Y_i(q) −
 Y_i(q*)) − (X_i(q) − X_i(q*))]`` with ``X_i`` the object-fixed material point at
 the object's end of the overlap ``x_i(q*)`` and ``Y_i`` the pad-fixed material
 point at the pad's end ``y_i(q*)``; with this choice ``Kp`` is exactly symmetric

@@ -1,6 +1,6 @@
 """Contact kinematics of a grasp (private; re-exported by :mod:`codesign.model`).
 
-MODEL.md §2: the overlaps ``δn_i``, contact normals and overlap end points of
+docs/theory/model.rst: the overlaps ``δn_i``, contact normals and overlap end points of
 the pads on the object at a configuration ``q``, the Walton tangential
 displacement ``δt_i(q)`` along the linear loading path to ``q*``, and the
 inverse pad placement (the contact geometry that puts the object's contacts
@@ -115,7 +115,7 @@ def contact_kinematics(kinematics, q, dims, points, normals, curvature) -> Conta
 
 
 def walton_displacement(kinematics, q, q_star, dims, slopes, geo_star: ContactKinematics):
-    """``δt_i(q)`` of MODEL.md §2 (linear loading to ``q*``, then material points).
+    """``δt_i(q)`` of docs/theory/model.rst (linear loading to ``q*``, then material points).
 
     ``δt_i(q) = c_i δn_i* + t_i*ᵀ[(Y_i(q) − Y_i(q*)) − (X_i(q) − X_i(q*))]`` with
     ``X_i`` the object-fixed material point at ``x_i(q*)`` and ``Y_i`` the
@@ -155,7 +155,7 @@ def walton_displacement(kinematics, q, q_star, dims, slopes, geo_star: ContactKi
 def place_object_contacts(kinematics, q, dims, dn, normals_world, curvature) -> ContactGeometry:
     """Contact geometry that puts the object's contacts under the pads at ``q``.
 
-    Inverse of the pad placement of MODEL.md §2: the contact point of pad i is
+    Inverse of the pad placement of docs/theory/model.rst: the contact point of pad i is
     ``p_i = y_cc,i − (r_i − δn_i) ν_i`` (world), expressed in the body frame of
     an object at pose ``q[:3]``.
 

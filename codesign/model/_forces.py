@@ -1,6 +1,7 @@
 """Generalised forces of a grasp (private; re-exported by :mod:`codesign.model`).
 
-MODEL.md §§3–5: the model's symbols, the generalised force ``Q_i`` of one
+docs/theory/model.rst and docs/theory/dynamics.rst: the model's symbols, the
+generalised force ``Q_i`` of one
 contact force on the object and the pad, and the applied generalised force of
 the loads, gravity and the joint torques. One copy, assembled by
 :class:`~codesign.model.GraspModel` (smooth contact law) and by the nonlinear

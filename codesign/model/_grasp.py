@@ -54,7 +54,7 @@ class GraspModel:
     contact_law : codesign.contact.ContactLaw
         Force law of every contact (the material).
     controller : {"scalar", "diagonal", "full"}
-        Structure of the PD controller (MODEL.md §5).
+        Structure of the PD controller (docs/theory/dynamics.rst).
 
     Attributes
     ----------
@@ -103,7 +103,7 @@ class GraspModel:
         return contact_kinematics(self.kinematics, q, dims, points, normals, curvature)
 
     def walton_displacement(self, q, q_star, dims, slopes, geo_now, geo_star):
-        """``δt_i(q)`` of MODEL.md §2 (:func:`walton_displacement`; ``geo_now`` unused)."""
+        """``δt_i(q)`` of docs/theory/model.rst (:func:`walton_displacement`; no ``geo_now``)."""
         return walton_displacement(self.kinematics, q, q_star, dims, slopes, geo_star)
 
     def _build(self):

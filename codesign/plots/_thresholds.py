@@ -42,7 +42,7 @@ def plot_threshold_curves(curves, ax=None, *, reference_deg: float | None = None
     ax : matplotlib.axes.Axes, optional
         Axes to draw in; a new figure if None.
     reference_deg : float, optional
-        A published threshold to compare with [deg] (seed 001's 12.68°).
+        A published threshold to compare with [deg] (the natural-compliance paper's 12.68°).
 
     Returns
     -------
@@ -65,7 +65,7 @@ def plot_threshold_curves(curves, ax=None, *, reference_deg: float | None = None
                 label=f"criterion, contact at {s:.2f} h")  # fmt: skip
     if reference_deg is not None:
         ax.axhline(reference_deg, color="0.3", linestyle="--",
-                   label="seed 001 (not reproducible)")  # fmt: skip
+                   label="the natural-compliance paper (not reproducible)")  # fmt: skip
     ax.axhline(curves.friction_angle_deg, color="0.6", linestyle="-.", label="friction cone atan μ")
     ax.set_yscale("log")
     ax.set_xlabel("aspect ratio height / bottom width [-]")
