@@ -184,7 +184,7 @@ def test_compute_map_appends_a_map_that_reads_back_with_named_axes(
 def test_compute_map_refuses_to_replace_a_map_unless_told(tmp_path, results_file):
     path = tmp_path / "again.h5"
     path.write_bytes(results_file.read_bytes())
-    with pytest.raises(ValueError, match="already has a map 'best_kps_kds'"):
+    with pytest.raises(ValueError, match=r"already has /maps/best_kps_kds .*it is kept"):
         app_maps.compute_map(path, "best", ("kps", "kds"), resolution=5)
     with pytest.raises(ModelError, match=r"two different gains of design 'best'.*got kq,kds"):
         app_maps.compute_map(path, "best", ("kq", "kds"), resolution=5)

@@ -25,6 +25,7 @@ import numpy as np
 from codesign._util import frozen
 from codesign.errors import ArgumentError
 from codesign.nlp import (
+    STATUS_INFEASIBLE,
     CodesignNLP,
     CodesignResult,
     SolvePolicy,
@@ -66,7 +67,9 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
     screen : bool
         :attr:`PlanOptions.screen`: each start's geometry NLP first
         (:meth:`CodesignNLP.screen`); a start it finds locally infeasible is not
-        solved in full (``Screen_Infeasible``) and the next start is tried.
+        solved in full (``Screen_Infeasible``) and the next start is tried — unless
+        the screen stopped within :attr:`SolvePolicy.confirm_below` of feasible:
+        then the full solve decides (``Screen_Infeasible`` again if it fails).
     policy : SolvePolicy, optional
         :attr:`PlanOptions.policy`: solve as the synthesis does
         (:func:`codesign.nlp.solve_with_policy`: the policy's screen, attempts,
@@ -93,17 +96,21 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
     for a in range(len(dn)):
         start = time.perf_counter()
         attempt = replace(comb, dn=dn[a])
-        result = None
+        result, near = None, None
         if screen:
             found = nlp.screen(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a])
             if count is not None:
                 count["solves"] += 1
             if screen_is_final(found, _DEFAULT_POLICY):
                 result = screen_rejection(found)
+            elif found.status == STATUS_INFEASIBLE:
+                near = found  # near-feasible: the full solve decides
         if result is None:
             result = nlp.solve(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a], staged=staged)
             if count is not None:
                 count["solves"] += 1
+            if near is not None and not result.success:
+                result = screen_rejection(near, confirmed=result)  # the screen's verdict stands
         if clock is not None:
             clock["nlp"] += time.perf_counter() - start
         if result.success:
