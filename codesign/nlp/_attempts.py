@@ -101,7 +101,7 @@ def solve_with_policy(nlp: CodesignNLP, policy: SolvePolicy, comb: Combination, 
     iterations, elapsed, solves, result, a = 0, 0.0, 0, None, 0
     for a in range(n_try):
         start = replace(comb, dn=dn[a])
-        screen = None
+        near = None  # a near-feasible screen rejection, which the full solve decides
         if policy.screen and not (screened and a == 0):
             screen = nlp.screen(start, lo, hi, dims0=dims[a], q_g0=q_g[a],
                                 max_iter=policy.screen_iter)  # fmt: skip
@@ -110,17 +110,17 @@ def solve_with_policy(nlp: CodesignNLP, policy: SolvePolicy, comb: Combination, 
             if screen_is_final(screen, policy):
                 result = screen_rejection(screen)
                 break
-            if screen.status != STATUS_INFEASIBLE:
-                screen = None  # passed (or inconclusive): the attempt as usual
+            if screen.status == STATUS_INFEASIBLE:
+                near = screen
         # a near-feasible rejection gets a short full solve (extended while promising)
-        limit = policy.max_iter[a] if screen is None else min(policy.max_iter[a],
-                                                              policy.confirm_iter)  # fmt: skip
+        limit = policy.max_iter[a] if near is None else min(policy.max_iter[a],
+                                                            policy.confirm_iter)  # fmt: skip
         result = nlp.solve(start, lo, hi, dims0=dims[a], q_g0=q_g[a], gains0=gains0,
                            staged=staged, max_iter=limit, stall=policy)  # fmt: skip
         iterations, elapsed, solves = (iterations + result.iterations,
                                        elapsed + result.solve_time, solves + 1)  # fmt: skip
-        if screen is not None and not result.success:
-            result = screen_rejection(screen, confirmed=result)  # the screen's verdict stands
+        if near is not None and not result.success:
+            result = screen_rejection(near, confirmed=result)  # the screen's verdict stands
             break
         if result.success or not policy.retries(result.status):
             break
