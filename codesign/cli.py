@@ -176,8 +176,9 @@ def _setting(text: str) -> tuple[str, object]:
 def _add_set(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", dest="overrides", action="append", type=_setting, default=[],
                    metavar="KEY=VALUE",
-                   help="override a study value, e.g. --set search.samples=8 (repeatable; "
-                   "the results file records the effective study)")  # fmt: skip
+                   help="override a study value, e.g. --set search.samples=8, or one of a "
+                   "named member of [[family]] or [[object]], e.g. --set family.ell.count=2 "
+                   "(repeatable; the results file records the effective study)")  # fmt: skip
 
 
 def _overrides(args: argparse.Namespace) -> dict:

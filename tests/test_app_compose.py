@@ -55,7 +55,10 @@ def test_a_zero_margin_is_raised_to_the_floor_by_the_nlp_options(shipped):
 
 def test_force_stage_cone_is_the_nlps_slope_bound_as_a_force_ratio(shipped):
     """The force stage uses exactly the cone the NLP imposes through its slope bounds."""
-    spec = synthesis_spec(shipped)
+    # 12 boundary samples at most: the cone does not depend on them, and the table-1
+    # study's 54 would send 148,824 triples through the force stage
+    few = replace(shipped, search=replace(shipped.search, samples=min(shipped.search.samples, 12)))
+    spec = synthesis_spec(few)
     solvers = solvers_for(spec)
     law, problem = solvers.model.contact_law, solvers.problem
     mu, margin = law.mu, shipped.contact.friction_margin

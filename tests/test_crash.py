@@ -167,10 +167,12 @@ def test_a_writer_killed_at_a_write_resumes_to_the_uninterrupted_file(
     "mode",
     [pytest.param(m, marks=pytest.mark.xdist_group(f"crash_sweep_{m}")) for m in ("rare", "eager")],
 )
-def test_a_writer_killed_at_every_seventeenth_write_resumes_identically(
+def test_a_writer_killed_at_every_fiftieth_write_resumes_identically(
     mode, reference, writer_calls, tmp_path
 ):
-    for at in range(1, len(writer_calls[mode]) + 1, 17):
+    # every 50th of the writer's calls (``python -m benchmarks kills`` kills a run at
+    # 100 points, half of them aimed at each writer method in turn)
+    for at in range(1, len(writer_calls[mode]) + 1, 50):
         path = _kill_writer_and_resume(tmp_path, mode, at)
         T._assert_same_files(reference, path)
 

@@ -505,3 +505,20 @@ def test_map_colours_the_decay_rate_with_a_labelled_colourbar(tmp_path):
         _saves(fig, tmp_path, f"section_{colour}")
     with pytest.raises(ArgumentError, match="colour must be one of region, margin, decay"):
         plot_gain_section(gmap, colour="rainbow")
+
+
+def test_plot_served_draws_a_bar_per_served_object_and_names_the_others():
+    from codesign.errors import ArgumentError
+    from codesign.plots import plot_served
+
+    fig = plot_served(["a", "b", "c"], [0.5, np.nan, 0.9], [40.0, np.nan, 80.0],
+                      [True, False, True], ["decays", "", "grows"])  # fmt: skip
+    ax_m, ax_s = fig.axes[:2]
+    widths = [p.get_width() for p in ax_m.patches]
+    assert widths == [0.5, 0.0, 0.9]
+    assert [p.get_width() for p in ax_s.patches] == [40.0, 0.0, 80.0]
+    assert [p.get_hatch() for p in ax_m.patches] == ["//", None, None]  # only "decays" hatched
+    assert [t.get_text() for t in ax_m.texts] == ["not served"]
+    assert [t.get_text() for t in ax_m.get_yticklabels()] == ["a", "b", "c"]
+    with pytest.raises(ArgumentError, match="one margin"):
+        plot_served(["a", "b"], [0.5], [1.0], [True])

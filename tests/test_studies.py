@@ -34,6 +34,13 @@ REDUCED = {
     "whole_arm_ellipse": ["search.samples=10", "maps.resolution=31"],
     "fruit_parallel_jaw": ["search.samples=12", "search.refine_per_object=1", "maps.resolution=21"],
     "fixture_coin_snapping": ["search.samples=16"],
+    # 4 of the 20 items (2 ovals, 2 boxes: the first members of each family)
+    "family_parallel_jaw": [
+        "family.ell.count=2",
+        "family.box.count=2",
+        "search.samples=8",
+        "maps.resolution=21",
+    ],
     "two_finger_trapezoid": ["search.samples=24"],
     "plan_parallel_jaw": ["search.samples=12"],
     "table1_three_finger": ["search.samples=12"],
@@ -205,9 +212,47 @@ def test_plot_writes_figures_that_show_something(run, tmp_path, capsys):
     assert main(["plot", str(path), "--out", str(out)]) == 0
     pngs = sorted(out.glob("*.png"))
     assert pngs
+    with results.open(path, warn=False) as f:
+        several = f.refinement is not None and len(f.refinement.object) > 1
+    assert (out / "served_objects.png" in pngs) == several  # what one gripper serves
     for png in pngs:
         img = imread(png)
         assert img.std() > 0.02, f"{png.name} is blank"
+    capsys.readouterr()
+
+
+@pytest.mark.slow
+def test_a_study_of_several_objects_reports_every_objects_verdict_with_the_one_gripper(
+    run, tmp_path, capsys
+):
+    name, path, _ = run
+    with results.open(path, warn=False) as f:
+        ref, designs = f.refinement, dict(f.designs)
+    if ref is None or len(ref.object) < 2:
+        pytest.skip(f"{name} designs for one object")
+    with results.open(path, warn=False) as f:
+        objects = [str(o) for o in f.feasibility.tables]
+    assert sorted(str(o) for o in ref.object) == sorted(objects)  # a verdict for every object
+    for o, ok, did, why in zip(ref.object, ref.success, ref.design, ref.message, strict=True):
+        if ok:  # served: a stored, certified design of that object
+            d = designs[str(did)]
+            assert d.scenario == str(o) and d.success and d.certified
+            if name == "family_parallel_jaw":  # the shipped family: every item simulated
+                assert d.simulation is not None and d.simulation.verdict == "decays", o
+        else:
+            assert str(why), f"{o} is not served and says not why"
+    if name == "family_parallel_jaw":
+        assert all(ref.success), list(ref.message)
+    html = tmp_path / "report.html"
+    assert main(["report", str(path), "--out", str(html)]) == 0
+    page = html.read_text()
+    table = page[page.index('id="refinement"') :]
+    table = table[: table.index("</section>")]
+    for o in objects:
+        assert f"<td>{o}</td>" in table, o
+    served = int(np.sum(np.asarray(ref.success)))
+    assert f"serves {served} of {len(objects)} objects" in table
+    assert f"one gripper for {len(objects)} objects: {served} served" in page  # the figure
     capsys.readouterr()
 
 

@@ -9,6 +9,7 @@ import pytest
 
 from codesign import study
 from codesign.cli import main
+from codesign.errors import StudyError
 from codesign.study import FamilySpec, InvalidStudyKey
 
 DEMO = Path(__file__).resolve().parents[1] / "studies" / "whole_arm_ellipse.toml"
@@ -140,3 +141,23 @@ def test_a_family_spec_checks_its_own_fields():
     spec = FamilySpec(name="x", count=3, base={"shape": "circle", "r": 0.1, "mass": 1.0})
     assert spec.names == ("x01", "x02", "x03")
     assert all(t["r"] == 0.1 for t in spec.tables())  # no scale, no vary: copies of the base
+
+
+def test_set_reaches_a_named_member_of_an_array_of_tables(tmp_path):
+    path = tmp_path / "family.toml"
+    path.write_text('name = "family"\n' + ELLIPSES + BOXES + "[contact]" + REST)
+    fewer = study.load(path, {"family.ell.count": 2, "family.box.count": 1})
+    assert [o.name for o in fewer.objects] == ["ell01", "ell02", "box01"]
+    # the members drawn are the first ones of the full family: the stream is per member
+    full = study.load(path)
+    assert [o.a for o in fewer.objects[:2]] == [o.a for o in full.objects[:2]]
+    moved = study.load(path, {"family.ell.vary.pose_y": [0.2, 0.2]})
+    assert {o.pose[1] for o in moved.objects if o.name.startswith("ell")} == {0.2}
+
+
+@pytest.mark.parametrize("key", ["family.nope.count", "family.count", "object.ell01.a"])
+def test_set_into_a_missing_member_names_the_key_and_the_form_it_takes(key, tmp_path):
+    path = tmp_path / "family.toml"
+    path.write_text('name = "family"\n' + ELLIPSES + "[contact]" + REST)
+    with pytest.raises(StudyError, match=rf"override '{key}' must be .*family\.box\.count"):
+        study.load(path, {key: 1})

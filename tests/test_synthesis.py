@@ -307,10 +307,13 @@ def _restarted(result, objective):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("synthesis_starts")  # the module's longest test: a worker of its own
 def test_refined_design_is_the_same_from_every_feasible_start(study):
     # the refinement's optimum is a point, not a plateau: started from the feasible
     # solutions of other objectives (other dimensions, gains, squeeze), it returns
-    # the same design (the run's own start is the first)
+    # the same design (the run's own start is the first). Two other objectives here,
+    # the two farthest apart (smallest gripper, largest margin); `python -m benchmarks
+    # refine` checks all four on the demo study
     from codesign.synthesis import refine
 
     result, _ = study
@@ -318,7 +321,7 @@ def test_refined_design_is_the_same_from_every_feasible_start(study):
     assert base.success and base.method.startswith("multi-scenario")
     scale = np.maximum(np.abs(result.spec.gain_lower), np.abs(result.spec.gain_upper))
     starts = 1
-    for objective in ("min_size", "min_torque", "min_gains", "max_margin"):
+    for objective in ("min_size", "max_margin"):
         tables = _restarted(result, objective)
         if tables is None:
             continue
@@ -334,7 +337,7 @@ def test_refined_design_is_the_same_from_every_feasible_start(study):
         np.testing.assert_allclose(other.scenarios[0].gains / scale,
                                    base.scenarios[0].gains / scale, atol=1e-4,
                                    err_msg=objective)  # fmt: skip
-    assert starts >= 4  # the claim rests on several independent starts
+    assert starts == 3  # the claim rests on several independent starts
 
 
 def test_refined_design_states_its_objective_and_what_decides_it(study):

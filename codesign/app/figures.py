@@ -480,6 +480,22 @@ def _design_items(res, did: str, d, built) -> list[FigureItem]:
     return items
 
 
+def _served_figure(res, ref) -> tuple[Figure, str]:
+    """Each object's margin and decay rate with the refined gripper (``/refinement``)."""
+    certified, simulation, designs = [], [], res.designs
+    for did in ref.design:
+        d = designs.get(str(did)) if str(did) else None
+        certified.append(bool(d is not None and d.success and d.certified))
+        simulation.append(d.simulation.verdict if d is not None and d.simulation else "")
+    served = np.asarray(ref.success, dtype=bool) & np.asarray(certified, dtype=bool)
+    n = int(served.sum())
+    title = (f"one gripper for {len(served)} objects: {n} served"
+             f" ({ref.attrs.get('method', '')})")  # fmt: skip
+    fig = plots.plot_served(ref.object, ref.margin, ref.decay_rate, served, simulation,
+                            title=title)  # fmt: skip
+    return fig, title
+
+
 def _coverage_item(feas, scenario: str | None) -> FigureItem:
     title = f"coverage: {scenario}" if scenario else "coverage: all objects"
 
@@ -530,6 +546,10 @@ def figure_items(res, study_dir=None, *, designs: bool = True):
                 return point[0]
 
             yield from _design_items(res, did, d, built)
+    ref = res.refinement
+    if ref is not None and len(ref.object) > 1:
+        yield FigureItem("served_objects", "objects served by the refined gripper",
+                         lambda: _served_figure(res, ref))  # fmt: skip
     feas = res.feasibility
     if feas is not None and feas.tables:
         for scenario in feas.tables:

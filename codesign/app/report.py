@@ -324,6 +324,34 @@ def _designs_section(res, checks, complete: bool) -> str:
     return _section("designs", "Designs", "\n".join(parts))
 
 
+def _refinement_section(res) -> str:
+    """``/refinement``: what one gripper serves, object by object, and why not."""
+    ref = res.refinement
+    if ref is None:
+        return ""
+    a = ref.attrs
+    served = int(np.sum(np.asarray(ref.success, dtype=bool)))
+    headers = [_head("object"), _head("served"), _head("criterion margin", "-"),
+               _head("decay rate", "1/s"), _head("combination"), _head("design"),
+               _head("why not served")]  # fmt: skip
+    rows = [[str(o), _yes(ok), _num(m) if ok else "–", _num(r) if ok else "–", _index(c),
+             str(d) or "–", str(why) or "–"]
+            for o, ok, m, r, c, d, why in zip(ref.object, ref.success, ref.margin,
+                                              ref.decay_rate, ref.combination, ref.design,
+                                              ref.message, strict=True)]  # fmt: skip
+    parts = [_p(f"Method: {a.get('method', '')} (status {a.get('status', '')}), cell "
+                f"{a.get('cell', '')}: serves {served} of {len(ref.object)} objects, worst "
+                f"criterion margin {float(a.get('worst_margin', math.nan)):.4g}.")]  # fmt: skip
+    if a.get("objective"):
+        parts.append(_p(f"Objective: {a['objective']}."))
+    if a.get("active_terms"):
+        parts.append(_p(f"Decided by: {a['active_terms']}."))
+    if a.get("message"):
+        parts.append(_p(f"Note: {a['message']}", cls="note"))
+    parts.append(_table(headers, rows, caption="Each object with the refined gripper"))
+    return _section("refinement", "One gripper for every object (refinement)", "\n".join(parts))
+
+
 def _verification_section(res, checks) -> str:
     designs = res.designs
     if not designs:
@@ -682,15 +710,16 @@ def write_report(path, out=None, *, study_dir=None) -> Path:
         warnings.simplefilter("ignore", cres.IncompleteResultsWarning)
         with cres.open(path, warn=False) as res:
             checks = {did: _verify(res, did, study_dir) for did in res.designs}
-            sections = [
+            sections = [s for s in (
                 _header(path, res, len(checks)),
                 _designs_section(res, checks, bool(res.complete)),
+                _refinement_section(res),
                 _verification_section(res, checks),
                 _feasibility_section(res),
                 _figures_section(path, res, study_dir),
                 _timings_section(res),
                 _study_section(res),
-            ]
+            ) if s]  # fmt: skip
             title = f"{res.study_name} ({res.status}) — codesign report"
     page = (
         "<!DOCTYPE html>\n<html lang=en>\n<head>\n<meta charset=utf-8>\n"

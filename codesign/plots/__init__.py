@@ -19,6 +19,7 @@ grey levels and hatching, lines by style, and colour maps are ``viridis`` or
 - :func:`plot_sweep`: margin and decay rate along a gain (:class:`codesign.maps.GainSweep`);
 - :func:`plot_regions`: a grasp-region map over two contact positions;
 - :func:`plot_coverage`: coverage of a 1-D or 2-D grid of dimension cells;
+- :func:`plot_served`: each object's margin and decay rate with the one refined gripper;
 - :func:`plot_threshold_curves`: the trapezoid grasp's stability thresholds.
 
 One unit formatting for every label and title: :func:`unit_text`.
@@ -38,6 +39,7 @@ from codesign.plots._common import unit_text
 from codesign.plots._grasp import plot_grasp
 from codesign.plots._maps import plot_gain_section, plot_sweep
 from codesign.plots._regions import plot_coverage, plot_regions, plot_simulation
+from codesign.plots._served import plot_served
 from codesign.plots._thresholds import plot_threshold_curves
 
 __all__ = [
@@ -45,6 +47,7 @@ __all__ = [
     "plot_gain_section",
     "plot_grasp",
     "plot_regions",
+    "plot_served",
     "plot_simulation",
     "plot_sweep",
     "plot_threshold_curves",

@@ -446,14 +446,20 @@ def load(path: str | os.PathLike, overrides: Mapping[str, Any] | None = None) ->
         *tables, leaf = str(key).split(".")
         node: Any = data
         for t in tables:
+            if isinstance(node, list):  # an array of tables: its member called ``t``
+                node = next((m for m in node if isinstance(m, dict) and m.get("name") == t), None)
+                if node is None:
+                    break
+                continue
             top = node is data and t in _TOP_KEYS
             node = node.setdefault(t, {}) if top else node.get(t)
-            if not isinstance(node, dict):
+            if not isinstance(node, dict | list):
                 break
         if not tables or not leaf or not isinstance(node, dict):
             raise StudyError(
                 f"{p}: override {key!r} must be a dotted key into a table of the study, e.g. "
-                "search.samples (arrays of tables such as [[object]] cannot be overridden)"
+                "search.samples, or into a named member of an array of tables, e.g. "
+                "family.box.count or object.apple_small.mass"
             )
         node[leaf] = value
     try:

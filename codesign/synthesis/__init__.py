@@ -87,7 +87,8 @@ from codesign.synthesis._driver import (
 )
 from codesign.synthesis._record import DesignRecord, design_record
 from codesign.synthesis._refine import OBJECTIVE as REFINE_OBJECTIVE
-from codesign.synthesis._refine import RefinedDesign, RefinedScenario, refine
+from codesign.synthesis._refine import RefinedDesign, RefinedScenario
+from codesign.synthesis._serve import refine
 from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
 
 __all__ = [

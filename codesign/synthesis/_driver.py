@@ -39,7 +39,8 @@ from codesign.synthesis._cells import (
     solvers_for,
     unit_task,
 )
-from codesign.synthesis._refine import RefinedDesign, refine
+from codesign.synthesis._refine import RefinedDesign
+from codesign.synthesis._serve import refine
 from codesign.synthesis._spec import SynthesisSpec, SynthesisUnit
 
 # ---------------------------------------------------------------------------
@@ -182,6 +183,17 @@ def _study(name, boundary, outline, combos, fs, records, n_cells, model) -> Scen
     )  # fmt: skip
 
 
+def _largest_cell(inter: Intersection, n_objects: int) -> int:
+    """Where no cell is feasible for every object: the cell with a feasible combination
+    for the most objects, at least two (the intersection's ranking breaks ties); -1
+    if no cell has two."""
+    reached = np.sum(np.asarray(inter.count) > 0, axis=0)
+    most = int(reached.max()) if reached.size else 0
+    if n_objects < 2 or most < 2:
+        return -1
+    return next(int(c) for c in inter.order if reached[c] == most)
+
+
 def prepare(spec: SynthesisSpec) -> tuple:
     """Steps 1–2 of Algorithm 6.1 for every object (deterministic, cheap).
 
@@ -292,15 +304,22 @@ def run_synthesis(
                       [st.combinations.indices for st in studies],
                       [st.boundary.n for st in studies], [st.margin for st in studies])  # fmt: skip
     refined, start = None, time.perf_counter()
-    if spec.refine and inter.best_cell >= 0:
+    cell = inter.best_cell if inter.best_cell >= 0 else _largest_cell(inter, len(studies))
+    if spec.refine and cell >= 0:
         if progress is not None:
             progress("refine", 0, 1)
-        refined = refine(spec, studies, inter.best_cell, executor=executor, on_log=on_log)
+        refined = refine(spec, studies, cell, executor=executor, on_log=on_log)
         if progress is not None:
             progress("refine", 1, 1)
     t_refine = time.perf_counter() - start
     message = inter.reason
-    if inter.best_cell < 0:
+    if inter.best_cell < 0 and refined is not None:
+        n_ok = sum(c.success for c in refined.scenarios)
+        message += (f"; the gripper refined in cell {cell}, which the most objects reach,"
+                    f" serves {n_ok} of {len(studies)}")  # fmt: skip
+        if refined.message:
+            message += f" ({refined.message})"
+    elif inter.best_cell < 0:
         counts = Counter(v for st in studies for v in st.status.ravel().tolist())
         why = Counter(v for st in studies for v in st.message.ravel().tolist() if v)
         message += ": " + "; ".join(f"{n} x {key}" for key, n in counts.most_common())

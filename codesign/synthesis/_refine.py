@@ -1,4 +1,4 @@
-"""Refinement of the winning cell by one multi-scenario NLP, re-verified
+"""The multi-scenario NLP of the refinement and its records, re-verified
 (private; re-exported by :mod:`codesign.synthesis`).
 
 Import convention::
@@ -10,7 +10,6 @@ Import convention::
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, replace
 
@@ -18,7 +17,6 @@ import casadi as ca
 import numpy as np
 
 from codesign._runtime.capture import captured
-from codesign._util import frozen
 from codesign.nlp import IterationGuard, Verification, raise_on_stop_request, verify
 from codesign.scenario import (
     ReachTask,
@@ -27,7 +25,6 @@ from codesign.scenario import (
     reach_solver,
     world_contacts,
 )
-from codesign.synthesis._cells import build_solvers, solvers_for
 from codesign.synthesis._spec import SynthesisSpec
 
 # ---------------------------------------------------------------------------
@@ -132,16 +129,22 @@ def _objective(solvers) -> str:
     )
 
 
-def _active_terms(spec, solvers, dims, cases, lo, hi, t: float) -> tuple[str, ...]:
+def _active_terms(spec, solvers, dims, cases, lo, hi, t: float,
+                  status: str = "") -> tuple[str, ...]:  # fmt: skip
     """The terms that decide a refined design: the margin cap or floor, bounds at work."""
     names = spec.topology.dimension_names
-    out = [f"worst-case margin at the cap {T_MAX}" if t >= T_MAX - 1e-9
-           else f"worst-case margin {t:.6g} (below the cap {T_MAX})"]  # fmt: skip
+    if t >= T_MAX - 1e-9:
+        out = [f"worst-case margin at the cap {T_MAX}"]
+    elif STAGE1_UNFINISHED in status:
+        out = [f"worst-case margin {t:.6g}, not shown to be the largest: the first stage "
+               "stopped short of convergence"]  # fmt: skip
+    else:
+        out = [f"worst-case margin {t:.6g} (below the cap {T_MAX})"]
     floor = min(t, T_MAX)
     at_floor = [f"{c.object_name}/{c.combination}" for c in cases
                 if c.margin <= floor + 1e-6]  # fmt: skip
     if at_floor:
-        out.append("margin floor reached by " + ", ".join(at_floor))
+        out.append("worst margin reached by " + ", ".join(at_floor))
     free = hi > lo
     for i in np.flatnonzero(free):
         tol = 1e-7 * max(1.0, hi[i] - lo[i])
@@ -182,6 +185,10 @@ demo study's candidates: at 1e-2 the second stage of a grasp with no tangential 
 (margin 1) ends in restoration failures from every start; at 100 it converges from
 each of 3 starts to one design (dims equal to 1e-6, gains to 1e-7 of their bounds).
 The forces hardly compete with it: the object's balance and ``f_min`` fix them."""
+STAGE1_UNFINISHED = "first stage unfinished"
+"""Marks a refinement status whose first stage stopped short of convergence (at its
+iteration limit, or stalled): its worst-case margin is a floor the design meets, not
+shown to be the largest (:func:`_active_terms` says so)."""
 FLOOR_SLACK = 1e-7
 """How far [-] below the first stage's worst-case margin the second stage may go."""
 
@@ -277,7 +284,9 @@ def _margin_problem(spec, solvers, combs, starts, lo, hi, share_gains, floor=Non
 
 
 REFINE_MAX_ITER = 3000
-"""IPOPT iterations of one refinement stage."""
+"""IPOPT iterations of the refinement's second stage."""
+STAGE1_MAX_ITER = 300
+"""IPOPT iterations of the refinement's first stage (the worst-case margin)."""
 
 
 def _solve_stage(solvers, prob: _MarginProblem, floor=None, n: int | None = None, extra=None):
@@ -294,7 +303,7 @@ def _solve_stage(solvers, prob: _MarginProblem, floor=None, n: int | None = None
              "hessian_approximation": "limited-memory"}  # fmt: skip
     ipopt.update(dict(mnlp.options.ipopt))
     if floor is None:
-        ipopt.update(max_iter=300, acceptable_tol=1e-4, acceptable_iter=10,
+        ipopt.update(max_iter=STAGE1_MAX_ITER, acceptable_tol=1e-4, acceptable_iter=10,
                      hessian_approximation="exact")  # fmt: skip
     else:
         # starts at the first stage's solution, which sits on bounds (gains, slacks): IPOPT
@@ -381,11 +390,13 @@ def _stages(spec, solvers, combs, starts, lo, hi, share_gains):
     args = (spec, solvers, combs, starts, lo, hi, share_gains)
     first = _margin_problem(*args)
     t = float(first.x0[-1])  # the starts' worst margin, clipped to [-1, 1]
-    status, iters, elapsed, xs = "", 0, 0.0, None
+    status, iters, elapsed, xs, note = "", 0, 0.0, None, ""
     if t < T_MAX:
         status, iters, elapsed, xs, t = _solve_stage(solvers, first)
         if status not in _STAGE1_USABLE:
             return status, iters, elapsed, None, t
+        if status not in _CONVERGED:  # usable, but its margin is not shown to be the largest
+            note = f" ({STAGE1_UNFINISHED}: {status} at worst-case margin {t:.6g})"
     floor = min(t, T_MAX) - FLOOR_SLACK
     # the second stage without its margin and stability constraints first: where its
     # optimum meets them, it is the second stage's optimum too (a relaxation's optimum
@@ -393,12 +404,12 @@ def _stages(spec, solvers, combs, starts, lo, hi, share_gains):
     status, it2, dt2, xs2 = _relaxed_stage(solvers, args, xs, floor)
     iters, elapsed = iters + it2, elapsed + dt2
     if xs2 is not None:
-        return status, iters, elapsed, xs2, t
+        return status + note, iters, elapsed, xs2, t
     status, it2, dt2, xs2, _ = _solve_stage(solvers, _margin_problem(*args, floor, xs), floor)
     iters, elapsed = iters + it2, elapsed + dt2
     if status not in _CONVERGED:
         return f"{status} (second stage)", iters, elapsed, None, t
-    return status, iters, elapsed, xs2, t
+    return status + note, iters, elapsed, xs2, t
 
 
 RELAXED_SETTINGS = (
@@ -556,195 +567,3 @@ def trial_unit(solvers, trial: _Trial) -> _TrialOutput:
             columns = zip(*[c[1:] for c in [*trial.kept, new]], strict=True)
             result = _attempt(spec, solvers, *columns, lo, hi, modes=[trial.share])
     return _TrialOutput(new, result, out.text)
-
-
-def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = None,
-           executor=None, on_log=None):  # fmt: skip
-    """Refine a cell: multi-scenario NLPs, then verification of every scenario.
-
-    The scenarios are the cell's feasible combinations, best margins first, up to
-    ``refine_per_object`` per object. The multi-scenario NLP is solved first for
-    the best combination of every object (the set one design must serve), then
-    each further combination is added in turn and kept if the enlarged NLP still
-    solves and verifies; the others are listed in the message. If the first NLP
-    fails, the fallback fixes common dimensions (each scenario's own, then the
-    cell centre) and re-solves every scenario with them.
-
-    Each multi-scenario NLP is solved in two stages (:data:`OBJECTIVE`): first the
-    worst-case criterion margin up to :data:`T_MAX`; then, holding that margin, the
-    mean Σ|F|²/(k f_min²) plus ``TIE_WEIGHT`` times the tie-break
-    (:meth:`codesign.nlp.CodesignNLP.regularizer`), whose optimum is a point: the
-    design does not depend on the start, the worker count or the order units
-    finished in. The returned design records the objective and its active terms.
-
-    Parameters
-    ----------
-    spec : SynthesisSpec
-    studies : sequence of ScenarioStudy
-        The per-object results of :func:`run_synthesis`.
-    cell : int
-        The cell to refine (its bounds bound the shared dimensions).
-    simulate : bool, optional
-        Override ``spec.simulate``.
-    executor : codesign.parallel.Executor, optional
-        With several workers, the further combinations are tried a few at a
-        time in parallel (:func:`trial_unit`), with the outcome of the serial
-        order; default in this process.
-    on_log : callable, optional
-        ``on_log(text)`` with what the solvers printed while trying them (default
-        stderr).
-    """
-    solvers = solvers_for(spec)
-    simulate = spec.simulate if simulate is None else simulate
-    lower, upper = spec.cell_bounds()
-    lo, hi = lower[cell], upper[cell]
-    cands = []  # (rank within its object, pick, combination, start)
-    for s, st in enumerate(studies):
-        rows = np.flatnonzero(st.feasible[:, cell])
-        rows = rows[np.argsort(-st.margin[rows, cell], kind="stable")][: spec.refine_per_object]
-        for rank, j in enumerate(rows):
-            comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
-            start = {"dims0": st.dims[j, cell], "q_g0": st.q_g[j, cell],
-                     "gains0": st.gains[j, cell]}  # fmt: skip
-            pick = (s, int(j), st.combinations.indices[j], st.combination(spec, j))
-            cands.append((rank, pick, comb, start))
-    if not cands:
-        return RefinedDesign("none", "", f"cell {cell} has no feasible combination", False, cell,
-                             np.full(len(lo), np.nan), math.nan, 0, 0.0, ())  # fmt: skip
-    base = [c for c in cands if c[0] == 0]
-    extra = [c for c in cands if c[0] > 0]
-    share, status, iters, elapsed, dims, checked = _attempt(
-        spec, solvers, *zip(*[c[1:] for c in base], strict=True), lo, hi
-    )  # fmt: skip
-    if share is not None:
-        kept, dropped, pending = list(base), [], list(extra)
-        batch = executor.n_workers if executor is not None else 1
-        emit = on_log or (lambda text: print(text, end="", file=sys.stderr))
-        while pending:
-            # each further combination is tried with the kept ones; on a pool the next
-            # few are tried at once, as if none before them were kept: the outcomes up
-            # to the first kept one are exactly the serial ones, the rest are re-tried
-            now = tuple((c[0], c[1], replace(c[2], dn=r.dn, slopes=r.slopes),
-                         {"dims0": r.point.dims, "q_g0": r.q_g, "gains0": r.gains})
-                        for c, r in zip(kept, checked, strict=True))  # fmt: skip
-            trials = [_Trial(spec, cand, now, dims, lo, hi, share) for cand in pending[:batch]]
-            if batch > 1:
-                outs = executor.map_units(trial_unit, trials, setup=build_solvers,
-                                          setup_args=(spec,))  # fmt: skip
-            else:
-                outs = (trial_unit(solvers, trial) for trial in trials)
-            tried = 0
-            for cand, out in zip(pending[:batch], outs, strict=False):
-                tried += 1
-                if out.log:
-                    emit(out.log)
-                res = out.result
-                if res is not None:
-                    iters, elapsed = iters + res[2], elapsed + res[3]
-                if res is None or res[0] is None:
-                    dropped.append(cand[1][:2])
-                    continue
-                kept, (share, status, _, _, dims, checked) = [*now, out.new], res
-                break
-            pending = pending[tried:]
-        checked = tuple(_simulated(solvers, r, simulate) for r in checked)
-        method = f"multi-scenario NLP, {'shared' if share else 'per-scenario'} gains"
-        message = f"not served (object, combination): {dropped}" if dropped else ""
-        worst = min(r.margin for r in checked)
-        return RefinedDesign(method, status, message, all(r.success for r in checked), cell,
-                             frozen(dims), worst, iters, elapsed, checked,
-                             _objective(solvers),
-                             _active_terms(spec, solvers, dims, checked, lo, hi,
-                                           worst))  # fmt: skip
-    # fallback: the dimensions that serve every object, by solves with fixed dimensions
-    found = _common_dimensions(spec, solvers, studies, cell, lo, hi)
-    iters, elapsed = iters + found.iterations, elapsed + found.solve_time
-    served = [c for c in found.cases if c.success]
-    if len(served) == len(found.cases) and len(served) > 1:
-        # every object is served: maximise the worst margin from these consistent starts
-        starts = [{"dims0": found.dims, "q_g0": c.q_g, "gains0": c.gains} for c in served]
-        combs = [replace(found.combinations[i], dn=c.dn, slopes=c.slopes)
-                 for i, c in enumerate(served)]  # fmt: skip
-        picks = [(c.scenario, c.combination, c.indices) for c in served]
-        res = _attempt(spec, solvers, picks, combs, starts, lo, hi)
-        iters, elapsed = iters + res[2], elapsed + res[3]
-        if res[0] is not None and min(r.margin for r in res[5]) >= min(c.margin for c in served):
-            status, served = res[1], list(res[5])
-    final = served if len(served) == len(found.cases) else found.cases
-    cases = tuple(_simulated(solvers, c, simulate) if c.success else c for c in final)
-    unserved = [c for c in cases if not c.success]
-    message = (
-        f"multi-scenario NLP failed ({status}); common dimensions found by fixed-"
-        f"dimension solves serve {len(cases) - len(unserved)} of {len(cases)} objects"
-    )
-    if unserved:
-        message += "; not served: " + "; ".join(f"{c.object_name}: {c.message}" for c in unserved)
-    worst = min((c.margin for c in cases if c.success), default=math.nan)
-    return RefinedDesign("common dimensions, re-solved per scenario", status, message,
-                         not unserved, cell, frozen(found.dims), worst, iters, elapsed,
-                         cases, FALLBACK_OBJECTIVE)  # fmt: skip
-
-
-@dataclass(frozen=True, eq=False)
-class _CommonDimensions:
-    """The outcome of :func:`_common_dimensions` (internal)."""
-
-    dims: np.ndarray
-    cases: tuple
-    combinations: tuple
-    iterations: int
-    solve_time: float
-
-
-def _common_dimensions(spec, solvers, studies, cell, lo, hi) -> _CommonDimensions:
-    """Dimensions that serve as many objects as possible, the worst margin breaking ties.
-
-    Candidates are the dimensions of each object's best feasible solutions in the
-    cell (``refine_per_object`` per object) and the cell centre. For each, every
-    object is re-solved with the shared dimensions fixed (placement dimensions
-    free in the cell, :attr:`SynthesisSpec.placement`), trying its feasible
-    combinations of the cell best margin first, until one verifies. The first
-    candidate that serves every object wins; otherwise the best one. An object
-    with no feasible combination in the cell is reported as such.
-    """
-    ranked = []
-    for st in studies:
-        rows = np.flatnonzero(st.feasible[:, cell])
-        ranked.append(rows[np.argsort(-st.margin[rows, cell], kind="stable")]
-                      [: spec.refine_per_object])  # fmt: skip
-    candidates = [studies[s].dims[j, cell] for s, rows in enumerate(ranked) for j in rows]
-    candidates.append(0.5 * (lo + hi))
-    iters, elapsed, best = 0, 0.0, None
-    for d in candidates:
-        cases, combs = [], []
-        for s, (st, rows) in enumerate(zip(studies, ranked, strict=True)):
-            case, comb = None, None
-            for j in rows:
-                comb = replace(st.combination(spec, j), dn=st.dn[j, cell],
-                               slopes=st.slopes[j, cell])  # fmt: skip
-                d_lo, d_hi = _with_placement(spec, d, lo, hi)
-                r = solvers.nlp.solve(comb, d_lo, d_hi, dims0=d, q_g0=st.q_g[j, cell],
-                                      gains0=st.gains[j, cell])  # fmt: skip
-                iters, elapsed = iters + r.iterations, elapsed + r.solve_time
-                case = RefinedScenario(s, st.name, int(j), st.combinations.indices[j],
-                                       r.verification)  # fmt: skip
-                if r.success:
-                    break
-                why = r.message or r.status
-                case = replace(case, verification=replace(
-                    r.verification, ok=False,
-                    message=f"no feasible combination with these dimensions ({why})"))  # fmt: skip
-            if case is None:  # the object has no feasible combination in this cell at all
-                record = Verification.failed(solvers.model, None,
-                                             f"no feasible combination in cell {cell}")  # fmt: skip
-                case = RefinedScenario(s, st.name, -1, np.zeros(0, dtype=int), record)
-            cases.append(case)
-            combs.append(comb)
-        score = (sum(c.success for c in cases),
-                 min((c.margin for c in cases if c.success), default=-math.inf))  # fmt: skip
-        if best is None or score > best[0]:
-            best = (score, d, tuple(cases), tuple(combs))
-        if score[0] == len(studies):
-            break
-    _, dims, cases, combs = best
-    return _CommonDimensions(np.asarray(dims, dtype=float), cases, combs, iters, elapsed)

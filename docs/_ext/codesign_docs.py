@@ -100,10 +100,12 @@ def _default(f: dataclasses.Field) -> str:
 
 def schema() -> list[tuple[str, type, tuple[str, ...]]]:
     """The study tables as (TOML header, dataclass, its keys), in the loader's own terms."""
+    from codesign.study import FamilySpec
     from codesign.study import _study as st
 
     tables = {
         "object": st.ObjectSpec,
+        "family": FamilySpec,
         "contact": st.ContactSpec,
         "gripper": st.GripperSpec,
         "control": st.ControlSpec,
