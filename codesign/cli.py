@@ -459,6 +459,10 @@ def _spans(text: str) -> float | tuple[float, float]:
 
 
 # ---- plot ----
+FIGURE_FORMATS = ("png", "pdf", "svg")
+"""The image formats ``codesign plot --format`` writes."""
+
+
 def _plot(args: argparse.Namespace) -> int:
     from codesign.app import write_figures
 
@@ -467,7 +471,7 @@ def _plot(args: argparse.Namespace) -> int:
         if args.out is not None
         else args.results.with_suffix("").parent / (args.results.stem + "_figures")
     )
-    files = write_figures(args.results, out)
+    files = write_figures(args.results, out, formats=tuple(args.formats or ("png", "pdf")))
     if not args.quiet:
         print(_printable(f"{len(files)} files in {Path(out).resolve()}"))
     return EXIT_OK
@@ -476,12 +480,16 @@ def _plot(args: argparse.Namespace) -> int:
 def _add_plot(subparsers: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     p = subparsers.add_parser(
         "plot", parents=[common], help="write the figures of a results file",
-        description="Write PNG and PDF figures for everything stored: stability maps, "
+        description="Write figures (PNG and PDF unless --format says otherwise) for "
+        "everything stored: stability maps, "
         "grasps, gain sweeps, coverage over the dimension cells, grasp regions.",
     )  # fmt: skip
     p.add_argument("results", type=Path, metavar="RESULTS", help="results file (.h5)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default: RESULTS without .h5 + _figures)")  # fmt: skip
+    p.add_argument("--format", dest="formats", action="append", choices=FIGURE_FORMATS,
+                   metavar="FORMAT", help="an image format to write, one of "
+                   f"{', '.join(FIGURE_FORMATS)} (repeatable; default png and pdf)")  # fmt: skip
     _add_trust(p)
     p.set_defaults(handler=_plot)
 

@@ -112,6 +112,20 @@ def test_plot_writes_figures(tiny_run, tmp_path, capsys):
 
 
 @pytest.mark.slow
+def test_plot_writes_only_the_formats_asked_for(tiny_run, tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert main(["plot", str(tiny_run), "--out", str(out), "--format", "svg", "--format", "png",
+                 "-q"]) == 0  # fmt: skip
+    files = sorted(out.iterdir())
+    assert {p.suffix for p in files} == {".svg", ".png"}
+    assert {p.stem for p in files if p.suffix == ".svg"} == {p.stem for p in files
+                                                            if p.suffix == ".png"}  # fmt: skip
+    for p in files:  # each file is what its suffix says
+        magic = b"\x89PNG" if p.suffix == ".png" else b"<?xml"
+        assert p.read_bytes().startswith(magic), p.name
+
+
+@pytest.mark.slow
 def test_killed_run_shows_and_resumes_to_the_uninterrupted_result(tiny_run, tmp_path, capsys):
     path = tmp_path / "killed.h5"
     env = dict(os.environ, PYTHONUNBUFFERED="1")

@@ -209,9 +209,9 @@ def test_map_verb_adds_a_gain_map_and_a_region_map_that_holds_the_designs_grasp(
 def test_plot_writes_figures_that_show_something(run, tmp_path, capsys):
     _, path, _ = run
     out = tmp_path / "figs"
-    assert main(["plot", str(path), "--out", str(out)]) == 0
+    assert main(["plot", str(path), "--out", str(out), "--format", "png"]) == 0
     pngs = sorted(out.glob("*.png"))
-    assert pngs
+    assert pngs and sorted(out.iterdir()) == pngs  # the format asked for, and only it
     with results.open(path, warn=False) as f:
         several = f.refinement is not None and len(f.refinement.object) > 1
     assert (out / "served_objects.png" in pngs) == several  # what one gripper serves
