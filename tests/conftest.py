@@ -9,14 +9,42 @@ import numpy as np
 import pytest
 from problems import whole_arm_ellipse
 
+LONGEST_FIRST = (
+    "synthesis_starts",
+    "tests/test_synthesis.py",
+    "tests/test_synthesis_policy.py",
+    "tests/test_crash.py",
+    "study_fruit_parallel_jaw",
+    "study_family_parallel_jaw",
+    "crash_sweep_rare",
+    "crash_sweep_eager",
+    "study_two_finger_trapezoid",
+    "study_table1_three_finger",
+    "study_whole_arm_ellipse",
+    "tests/test_app_run.py",
+    "tests/test_synthesis_serve.py",
+)
+"""The longest ``xdist_group`` s of the suite, longest first (measured with ``pytest
+--durations=0``): handed to the workers before the rest, so that no long group starts
+last and runs alone at the end."""
+
+
+def _group(item) -> str:
+    marker = item.get_closest_marker("xdist_group")
+    return str(marker.args[0] if marker.args else marker.kwargs.get("name", ""))
+
 
 def pytest_collection_modifyitems(config, items):
     """Under ``--dist loadgroup`` a test file stays on one worker (as ``--dist loadfile``:
     its module fixtures are built once) unless its tests name their own ``xdist_group``
-    (how ``make test`` splits the long files across the two workers)."""
+    (how ``make test`` splits the long files across the two workers); the groups of
+    :data:`LONGEST_FIRST` go first, each test's order otherwise kept."""
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    order = {id(item): i for i, item in enumerate(items)}
+    items.sort(key=lambda it: (rank.get(_group(it), len(rank)), order[id(it)]))
 
 
 TINY = Path(__file__).parent / "data" / "tiny_fixture.toml"
