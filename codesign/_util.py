@@ -1,7 +1,8 @@
 """Small array and planar-geometry helpers shared by the library's packages (private).
 
 One home for the helpers every floor needs: read-only arrays, checked positive
-numbers and vectors, planar rotations and cross products (numpy or CasADi).
+numbers and vectors, planar rotations and cross products (numpy or CasADi), and
+attributes read through a composed record.
 Nothing here knows about grasps.
 
 Import convention::
@@ -11,7 +12,9 @@ Import convention::
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
@@ -19,7 +22,17 @@ import numpy as np
 
 from codesign.errors import ModelError
 
-__all__ = ["counted", "cross", "frozen", "perp", "positive", "rotation", "rotation_sx", "vector"]
+__all__ = [
+    "counted",
+    "cross",
+    "frozen",
+    "perp",
+    "positive",
+    "reads_through",
+    "rotation",
+    "rotation_sx",
+    "vector",
+]
 
 
 def frozen(value: Any, dtype: Any = float) -> np.ndarray:
@@ -91,3 +104,27 @@ def perp(v: Any) -> Any:
 def counted(n: int, noun: str, plural: str | None = None) -> str:
     """``"1 pair"``, ``"2 pairs"``: a count with its noun in the right number."""
     return f"{n} {noun if n == 1 else (plural or noun + 's')}"
+
+
+def reads_through(attribute: str, record: type) -> Callable[[type], type]:
+    """Class decorator: each field of the dataclass ``record`` read through ``self.<attribute>``.
+
+    ``@reads_through("stability", StabilityRecord)`` gives a class a read-only
+    property per field of :class:`codesign.stability.StabilityRecord`
+    (``obj.margin`` is ``obj.stability.margin``), generated from the record's
+    fields so that the names are declared once. A class that defines one of
+    those names itself is refused (``TypeError``: a programming error).
+    """
+
+    def decorate(cls: type) -> type:
+        for f in dataclasses.fields(record):
+            if f.name in cls.__dict__:
+                raise TypeError(f"{cls.__name__} already defines {f.name!r}")
+            units = f.metadata.get("units", "")
+            text = f"``{attribute}.{f.name}``" + (f" [{units}]" if units else "")
+            prop = property(lambda self, _n=f.name: getattr(getattr(self, attribute), _n),
+                            doc=f"{text} (read through).")  # fmt: skip
+            setattr(cls, f.name, prop)
+        return cls
+
+    return decorate

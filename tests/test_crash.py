@@ -295,26 +295,30 @@ def test_a_second_writer_of_a_file_fails_with_one_line_naming_the_first(tmp_path
 # ---------------------------------------------------------------------------
 
 # append the region map of argv[2] (a .npz, its units and axes in argv[3]) to argv[1],
-# as plain namespaces: the child does not import codesign.maps
+# rebuilt as an xarray.Dataset: the child does not import codesign.maps
 APPEND_CHILD = (
     H.HOOKS
     + r"""
 from types import SimpleNamespace as NS
 import numpy as np
+import xarray as xr
 from codesign import results
 data, spec = np.load(sys.argv[2]), json.loads(sys.argv[3])
-bundle = NS(arrays=tuple(NS(name=n, data=data[n], units=u, dims=tuple(d)) for n, u, d in spec),
-            attrs={"axes": ("s1", "s2")})
-results.append_region_map(sys.argv[1], "appended", NS(to_arrays=lambda: bundle))
+parts = {kind: {n: (tuple(d), data[n], {"units": u}) for n, u, d, k in spec if k == kind}
+         for kind in ("coord", "data")}
+dataset = xr.Dataset(parts["data"], coords=parts["coord"], attrs={"axes": ("s1", "s2")})
+results.append_region_map(sys.argv[1], "appended", NS(to_dataset=lambda: dataset))
 """
 )
 
 
 def _append_child(tmp: Path) -> list[str]:
     """The child's command line for :data:`APPEND_CHILD` (with the stub's map in ``tmp``)."""
-    bundle = _RegionStub().to_arrays()
-    np.savez(tmp / "map.npz", **{a.name: np.asarray(a.data) for a in bundle.arrays})
-    spec = json.dumps([(a.name, a.units, list(a.dims)) for a in bundle.arrays])
+    dataset = _RegionStub().to_dataset()
+    arrays = [(n, a, "coord") for n, a in dataset.coords.items()]
+    arrays += [(n, a, "data") for n, a in dataset.data_vars.items()]
+    np.savez(tmp / "map.npz", **{n: np.asarray(a.values) for n, a, _ in arrays})
+    spec = json.dumps([(n, a.attrs["units"], list(a.dims), k) for n, a, k in arrays])
     return [sys.executable, "-c", APPEND_CHILD, "", str(tmp / "map.npz"), spec]
 
 

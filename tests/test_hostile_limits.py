@@ -244,11 +244,11 @@ def test_a_read_only_file_system_is_named_as_such(tiny, tmp_path, monkeypatch):
     class ReadOnly:
         f_flag = os.ST_RDONLY
 
-    from codesign.maps import ArrayBundle, NamedArray
+    import xarray as xr
 
-    bundle = ArrayBundle(arrays=(NamedArray("a", np.arange(3.0), "1", ("a",)),
-                                 NamedArray("margin", np.zeros(3), "1", ("a",))),
-                         attrs={"axes": ["a"]})  # fmt: skip
+    bundle = xr.Dataset({"margin": ("a", np.zeros(3), {"units": "1"})},
+                        coords={"a": ("a", np.arange(3.0), {"units": "1"})},
+                        attrs={"axes": ["a"]})  # fmt: skip
     before = path.read_bytes()
     monkeypatch.setattr(_append.os, "access", lambda *a, **k: False)
     monkeypatch.setattr(_append.os, "statvfs", lambda p: ReadOnly())

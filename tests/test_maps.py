@@ -170,7 +170,7 @@ def test_certified_cells_are_certified_after_rounding_and_indeterminate_ones_are
     dropped = stand_in & gmap.indeterminate
     assert dropped.any()
     assert all(abs(float(m)) < 1e-6 for m in exact[dropped])
-    assert gmap.to_arrays().attrs["indeterminate_points"] == int(gmap.indeterminate.sum())
+    assert gmap.to_dataset().attrs["indeterminate_points"] == int(gmap.indeterminate.sum())
 
 
 @pytest.mark.parametrize(
@@ -478,7 +478,7 @@ def test_framed_ends_that_reach_the_gain_bounds_end_a_tenth_of_their_width_past_
     # the section records its bounds, and the results file gets them as attributes
     gmap = gain_section(aff, None, frame="stable", bounds=bounds, resolution=9)
     assert gmap.bounds == bounds
-    attrs = gmap.to_arrays().attrs
+    attrs = gmap.to_dataset().attrs
     np.testing.assert_array_equal(attrs["gain_bounds_kpas"], [-60.0, 60.0])
     assert attrs["range_clipped_kdas"] and attrs["frame_which"] == "stable"
     auto = gain_section(aff, None, frame="auto", bounds=bounds, resolution=9)
@@ -676,17 +676,22 @@ def test_gain_units_follow_the_joint_kinds():
     assert gain_units(diagonal) == ("N*m/rad",) * 2 + ("N*m*s/rad",) * 2
 
 
-def test_to_arrays_names_every_array_with_units_and_axes():
+def test_to_dataset_names_every_array_with_units_and_axes():
     gmap = gain_section(_toy(gains=(1.0, 0.0, 1.0, 0.0)), None, resolution=(5, 7))
-    bundle = gmap.to_arrays()
-    assert bundle.array("kpas").dims == ("kpas",) and bundle.array("kpas").units == "N*m/rad"
-    margin = bundle.array("margin")
-    assert margin.dims == ("kpas", "kdas") and margin.data.shape == (5, 7)
-    assert bundle.array("decay_rate").units == "1/s" and bundle.array("alpha").units == "1/s^2"
+    bundle = gmap.to_dataset()
+    kpas = bundle.coords["kpas"]
+    assert kpas.dims == ("kpas",) and kpas.attrs["units"] == "N*m/rad"
+    np.testing.assert_array_equal(kpas.values, gmap.values[0])
+    assert list(bundle.data_vars) == ["margin", "certified", "decay_rate", "alpha", "beta",
+                                      "gamma", "delta"]  # fmt: skip
+    margin = bundle["margin"]
+    assert margin.dims == ("kpas", "kdas") and margin.shape == (5, 7)
+    np.testing.assert_array_equal(margin.values, gmap.margin)
+    assert margin.attrs["units"] == "1" and bundle["certified"].dtype == bool
+    assert bundle["decay_rate"].attrs["units"] == "1/s"
+    assert bundle["alpha"].attrs["units"] == "1/s^2"
     assert bundle.attrs["axes"] == ["kpas", "kdas"]
     assert "robustness_kpas_certified_up" in bundle.attrs
-    with pytest.raises(ValueError, match="nope"):
-        bundle.array("nope")
     # the layout stored before framing existed is all still there; framing only adds
     # (and the sound verdict its count of indeterminate points)
     assert bundle.attrs["indeterminate_points"] == 0
@@ -707,7 +712,7 @@ def test_to_arrays_names_every_array_with_units_and_axes():
     assert bundle.attrs["range_source_kpas"] == gmap.range_sources[0]
     assert bundle.attrs["frame_region"] == "certified"
     explicit = gain_section(_toy(), None, ranges=((-1.0, 1.0), (-2.0, 2.0)), resolution=5)
-    attrs = explicit.to_arrays().attrs
+    attrs = explicit.to_dataset().attrs
     assert set(attrs) - old == {"range_source_kpas", "range_source_kdas"}
     assert attrs["range_source_kdas"] == "explicit"
 

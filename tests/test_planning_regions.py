@@ -277,7 +277,7 @@ def test_xarray_opens_the_map_with_coordinates_s1_and_s2(case, tmp_path):
         np.testing.assert_allclose(ds["decay_rate"].values, gmap.decay_rate, equal_nan=True)
 
 
-def test_to_arrays_puts_every_array_on_the_s1_s2_axes():
+def test_to_dataset_puts_every_array_on_the_s1_s2_axes():
     s = np.arange(4) / 4
     feasible = np.zeros((4, 4), dtype=bool)
     feasible[2, 0] = feasible[3, 3] = True
@@ -293,12 +293,15 @@ def test_to_arrays_puts_every_array_on_the_s1_s2_axes():
         dims_upper=np.zeros(1), dimension_names=("d",), objective="forces", n_solves=0,
         n_reach=0, timings=RegionTimings(0, 0, 0, 0, 0, 0, 0),
     )  # fmt: skip
-    bundle = gmap.to_arrays()
-    axes = {a.name for a in bundle.arrays if a.dims == (a.name,)}
-    assert axes == {"s1", "s2"} and tuple(bundle.attrs["axes"]) == ("s1", "s2")
-    for a in bundle.arrays:
-        assert set(a.dims) <= axes and np.asarray(a.data).ndim == len(a.dims), a.name
-        assert isinstance(a.units, str)
+    bundle = gmap.to_dataset()
+    axes = {n for n, c in bundle.coords.items() if c.dims == (n,)}
+    assert axes == {"s1", "s2"} == set(bundle.coords)
+    assert tuple(bundle.attrs["axes"]) == ("s1", "s2")
+    for name, a in bundle.data_vars.items():
+        assert set(a.dims) <= axes and a.ndim == len(a.dims), name
+        assert isinstance(a.attrs["units"], str)
+    np.testing.assert_array_equal(bundle["feasible"].values, feasible)
+    assert bundle["s1_feasible"].dims == ("s1",) and bundle["decay_rate"].attrs["units"] == "1/s"
     # (2, 0) and (3, 3) are diagonal neighbours only (also across s2 = 1 ≡ 0): two
     # regions; s1 ∈ {2, 3} is one arc, s2 ∈ {3, 0} one arc through s = 1 ≡ 0; cell
     # edges half-way between the samples

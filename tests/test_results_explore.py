@@ -17,7 +17,6 @@ import test_results as T
 import gripper_topologies
 from codesign import results
 from codesign.contact import HertzWalton
-from codesign.maps import ArrayBundle, NamedArray
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
 from codesign.results import ResultsWriter
 
@@ -32,23 +31,23 @@ class _RegionStub:
 
     s = np.arange(5) / 5
 
-    def to_arrays(self) -> ArrayBundle:
+    def to_dataset(self):
         grid = ("s1", "s2")
         margin = np.add.outer(self.s, self.s) - 0.5
         margin[0, 0] = np.nan  # no NLP solve there
         feasible = np.nan_to_num(margin) > 0
         status = np.where(feasible, "Solve_Succeeded", "Unreachable")
-        return ArrayBundle(
-            arrays=(
-                NamedArray("s1", self.s, "1", ("s1",)), NamedArray("s2", self.s, "1", ("s2",)),
-                NamedArray("feasible", feasible, "1", grid),
-                NamedArray("margin", margin, "1", grid),
-                NamedArray("decay_rate", 2.0 * margin, "1/s", grid),
-                NamedArray("status", status, "", grid),
-                NamedArray("s1_feasible", feasible.any(axis=1), "1", ("s1",)),
-            ),
+        return xr.Dataset(
+            {
+                "feasible": (grid, feasible, {"units": "1"}),
+                "margin": (grid, margin, {"units": "1"}),
+                "decay_rate": (grid, 2.0 * margin, {"units": "1/s"}),
+                "status": (grid, status, {"units": ""}),
+                "s1_feasible": (("s1",), feasible.any(axis=1), {"units": "1"}),
+            },
+            coords={"s1": ("s1", self.s, {"units": "1"}), "s2": ("s2", self.s, {"units": "1"})},
             attrs={"axes": grid, "object": "ellipse"},
-        )  # fmt: skip
+        )
 
 
 @pytest.fixture(scope="module")

@@ -41,6 +41,7 @@ from codesign.maps import (
     sweep,
 )
 from codesign.model import is_antisymmetric
+from codesign.stability import StabilityRecord
 
 __all__ = ["HEADLINE", "CellCoverage", "FigureItem", "cell_coverage", "draw_figures",
            "figure_items", "gain_map_from_view", "map_colour", "publish_headline", "sweep_values",
@@ -104,13 +105,9 @@ def gain_map_from_view(view: cres.MapView) -> GainMap:
         gain_names=names,
         gain_units=units_all,
         gains=gains,
-        margin=np.array(view.margin, dtype=float),
-        certified=np.array(view.certified, dtype=bool),
-        decay_rate=np.array(view.decay_rate, dtype=float),
-        alpha=np.array(view.alpha, dtype=float),
-        beta=np.array(view.beta, dtype=float),
-        gamma=np.array(view.gamma, dtype=float),
-        delta=np.array(view.delta, dtype=float),
+        stability=StabilityRecord.from_values(
+            {name: np.array(value) for name, value in view.stability.asdict().items()}
+        ),
         robustness=tuple(rob),
         sigma_tol=float(a.get("sigma_tol", 0.0)),
         label=str(a.get("label", "")),

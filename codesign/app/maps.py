@@ -15,10 +15,8 @@ Import convention::
 
 from __future__ import annotations
 
-import types
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -228,15 +226,13 @@ def _say(warn: Callable[[str], None] | None, message: str) -> None:
 
 
 class _Coloured:
-    """A gain map whose bundle also carries the figure's ``colour`` attribute."""
+    """A gain map whose dataset also carries the figure's ``colour`` attribute."""
 
     def __init__(self, gmap, colour: str) -> None:
         self.gmap, self.colour = gmap, colour
 
-    def to_arrays(self):
-        bundle = self.gmap.to_arrays()
-        return replace(bundle, attrs=types.MappingProxyType({**bundle.attrs,
-                                                             "colour": self.colour}))  # fmt: skip
+    def to_dataset(self):
+        return self.gmap.to_dataset().assign_attrs(colour=self.colour)
 
 
 def design_grasp(res, design_id) -> tuple[float, float] | None:

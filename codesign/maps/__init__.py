@@ -64,10 +64,8 @@ from codesign.maps._regions import (
 )
 from codesign.maps._robustness import EdgeDistance, Robustness, robustness
 from codesign.maps._sections import (
-    ArrayBundle,
     GainMap,
     GainSweep,
-    NamedArray,
     gain_grid,
     gain_section,
     sweep,
@@ -76,12 +74,10 @@ from codesign.maps._sections import (
 __all__ = [
     "AffineGains",
     "Arc",
-    "ArrayBundle",
     "EdgeDistance",
     "FramedRanges",
     "GainMap",
     "GainSweep",
-    "NamedArray",
     "Region",
     "RegionMap",
     "Robustness",

@@ -177,8 +177,8 @@ def _clip(rng: tuple[float, float], bounds: tuple[float, float], v: float, room:
 
 def _fill(aff, idx, rngs, region, sigma_tol, workers) -> float:
     """Fraction of a ``_PROBE``-point grid over ``rngs`` inside ``region``."""
-    out = _evaluate(aff, idx, [np.linspace(lo, hi, _PROBE) for lo, hi in rngs], workers)
-    mask = out["certified"] if region == "certified" else out["decay_rate"] > sigma_tol
+    out, _ = _evaluate(aff, idx, [np.linspace(lo, hi, _PROBE) for lo, hi in rngs], workers)
+    mask = out.certified if region == "certified" else out.decay_rate > sigma_tol
     return float(np.mean(mask))
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from codesign.errors import ModelError
 from codesign.model import is_antisymmetric, is_derivative
-from codesign.stability import criterion, decay_rate
+from codesign.stability import StabilityRecord, criterion, decay_rate
 
 _CHUNK_POINTS = 20000
 """Grid points per batched evaluation (bounds the memory of the stacked matrices)."""
@@ -26,16 +26,8 @@ _CHUNK_POINTS = 20000
 _MAX_POINTS = 5_000_000
 """Largest grid :func:`gain_grid` accepts."""
 
-_VALUE_UNITS = {
-    "margin": "-",
-    "certified": "-",
-    "decay_rate": "1/s",
-    "alpha": "1/s^2",
-    "beta": "1/s",
-    "gamma": "1/s^2",
-    "delta": "1/s",
-}
-_FIELDS = tuple(_VALUE_UNITS)
+_FIELDS = tuple(f.name for f in StabilityRecord.fields())
+"""The values on a map's grid: the fields of :class:`~codesign.stability.StabilityRecord`."""
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])  # Ĵ
 
 
@@ -267,7 +259,7 @@ def _pair(D, sym, skew, kind, workers):
 
 def _evaluate(
     aff: AffineGains, axes: Sequence[int], values: Sequence[np.ndarray], workers: int | None
-) -> dict[str, np.ndarray]:
+) -> tuple[StabilityRecord, np.ndarray]:
     """Criterion and decay rate on the grid ``values[0] × values[1] × …`` of gains ``axes``.
 
     Off-axis gains keep the design's values; chunks run over the first axis. The
@@ -286,7 +278,7 @@ def _evaluate(
     rounding of their evaluation (and the margin above is positive). A point
     whose verdict is ``"indeterminate"`` (float64 cannot tell, e.g. for an
     ill-conditioned ``D`` or a margin within the rounding bounds of 0) is *not*
-    certified; ``out["indeterminate"]`` marks those points. The 2-DoF stand-in
+    certified; the second array returned marks those points. The 2-DoF stand-in
     alone would certify any margin above the rounding of the stand-in itself,
     ignoring the rounding errors of α, β, γ, δ.
     """
@@ -298,7 +290,7 @@ def _evaluate(
     splits = (("Kp_basis", _sym), ("Kp_basis", _skew), ("Kd_basis", _sym), ("Kd_basis", _skew))
     parts0 = [_sym(Kp_fixed), _skew(Kp_fixed), _sym(Kd_fixed), _skew(Kd_fixed)]
     out = {f: np.empty(shape, dtype=bool if f == "certified" else float) for f in _FIELDS}
-    out["indeterminate"] = np.empty(shape, dtype=bool)
+    indeterminate = np.empty(shape, dtype=bool)
     rows = max(1, _CHUNK_POINTS // max(1, math.prod(shape[1:])))
     for start in range(0, shape[0], rows):
         stop = min(start + rows, shape[0])
@@ -325,9 +317,8 @@ def _evaluate(
         res["decay_rate"] = decay_rate(aff.D, Kp, Kd, workers=workers)
         for f in _FIELDS:
             out[f][start:stop] = np.broadcast_to(res[f], chunk)
-        out["indeterminate"][start:stop] = np.broadcast_to(sound.verdict == "indeterminate",
-                                                           chunk)  # fmt: skip
-    return out
+        indeterminate[start:stop] = np.broadcast_to(sound.verdict == "indeterminate", chunk)
+    return StabilityRecord(**out), indeterminate
 
 
 def _resolution(resolution: Any, k: int) -> tuple[int, ...]:

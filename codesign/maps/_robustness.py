@@ -172,9 +172,9 @@ def _robustness(aff, gain, extent, resolution, span, sigma_tol, workers) -> Robu
 def _robustness_along(aff, j, extent, down_v, up_v, res, sigma_tol, workers) -> Robustness:
     """Edge distances from samples running outward from the design value (both start at it)."""
     v = float(aff.gains[j])
-    r = _evaluate(aff, [j], [np.concatenate([down_v, up_v])], workers)
-    m, s = r["margin"], r["decay_rate"] - sigma_tol
-    cert, stab = r["certified"], s > 0
+    r, _ = _evaluate(aff, [j], [np.concatenate([down_v, up_v])], workers)
+    m, s = r.margin, r.decay_rate - sigma_tol
+    cert, stab = r.certified, s > 0
     d, u = slice(0, down_v.size), slice(down_v.size, down_v.size + up_v.size)
     return Robustness(
         gain=aff.gain_names[j],
@@ -210,21 +210,21 @@ def _line_robustness(aff, gain, extent, resolution, sigma_tol, workers) -> Robus
         return np.unique(np.concatenate([even, np.geomspace(1e-6 * length, length, res)]))
 
     sides = (v - distances(v - lo), v + distances(hi - v))
-    r = _evaluate(aff, [j], [np.concatenate(sides)], workers)
+    r, _ = _evaluate(aff, [j], [np.concatenate(sides)], workers)
     cut = sides[0].size
     edges = {}
     for region in ("certified", "stable"):
-        f = r["margin"] if region == "certified" else r["decay_rate"] - sigma_tol
-        inside = r["certified"] if region == "certified" else f > 0
+        f = r.margin if region == "certified" else r.decay_rate - sigma_tol
+        inside = r.certified if region == "certified" else f > 0
         dist = []
         for vals, part in ((sides[0], slice(0, cut)), (sides[1], slice(cut, None))):
             d = _first_edge(vals, f[part], inside[part])
             if math.isfinite(d) and d > 0:  # sweep the bracket again
                 k = int(np.flatnonzero(~inside[part])[0])
                 fine = np.linspace(vals[k - 1], vals[k], res)
-                rf = _evaluate(aff, [j], [fine], workers)
-                ff = rf["margin"] if region == "certified" else rf["decay_rate"] - sigma_tol
-                fi = rf["certified"] if region == "certified" else ff > 0
+                rf, _ = _evaluate(aff, [j], [fine], workers)
+                ff = rf.margin if region == "certified" else rf.decay_rate - sigma_tol
+                fi = rf.certified if region == "certified" else ff > 0
                 d = abs(vals[k - 1] - v) + _first_edge(fine, ff, fi)
             dist.append(float(d))
         edges[region] = _edge_distance_from(v, bool(inside[0]), *dist)

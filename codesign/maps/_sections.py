@@ -10,13 +10,13 @@ Import convention::
 from __future__ import annotations
 
 import math
-import types
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from codesign._util import reads_through
 from codesign.errors import ModelError
 from codesign.maps._framing import (
     _BOUND_MARGIN,
@@ -30,7 +30,6 @@ from codesign.maps._framing import (
 from codesign.maps._gains import (
     _FIELDS,
     _MAX_POINTS,
-    _VALUE_UNITS,
     _as_affine,
     _axis_values,
     _evaluate,
@@ -41,42 +40,10 @@ from codesign.maps._robustness import (
     Robustness,
     _robustness,
 )
+from codesign.stability import StabilityRecord
 
 
-@dataclass(frozen=True)
-class NamedArray:
-    """One array for a results file: name, data, unit and the names of its axes."""
-
-    name: str
-    data: np.ndarray
-    units: str
-    dims: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class ArrayBundle:
-    """Arrays and attributes of a result, ready for HDF5 (``/maps/<name>``).
-
-    Attributes
-    ----------
-    arrays : tuple of NamedArray
-        The axes (1-D, named after the gains: use them as dimension scales) and
-        the values on the grid.
-    attrs : mapping
-        Scalars and strings (read-only).
-    """
-
-    arrays: tuple[NamedArray, ...]
-    attrs: Mapping[str, Any]
-
-    def array(self, name: str) -> NamedArray:
-        """The array called ``name``."""
-        for a in self.arrays:
-            if a.name == name:
-                return a
-        raise ModelError(f"no array {name!r}; have {[a.name for a in self.arrays]}")
-
-
+@reads_through("stability", StabilityRecord)
 @dataclass(frozen=True, eq=False)
 class GainMap:
     """Criterion and exact stability on a grid of gains through the design point.
@@ -93,16 +60,14 @@ class GainMap:
         All gains of the controller and their units.
     gains : ndarray (n_gains,)
         The design's gains; off-axis gains are fixed at these values.
-    margin : ndarray, grid shape
-        Criterion margin ``m`` [-] (``-inf`` where α ≤ 0 or β ≤ 0).
-    certified : ndarray of bool, grid shape
-        The criterion certifies stability soundly: its float64 verdict
+    stability : codesign.stability.StabilityRecord
+        Arrays of the grid shape, read through as attributes: the criterion
+        ``margin`` [-] (``-inf`` where α ≤ 0 or β ≤ 0); ``certified`` (bool),
+        the criterion certifies stability soundly: its float64 verdict
         (:attr:`codesign.stability.Criterion.verdict`) on the point's system is
-        ``"certified"`` — ``m > 0`` for the exact quantities despite rounding.
-    decay_rate : ndarray, grid shape
-        Exact ``σ = −max Re λ(A)`` [1/s].
-    alpha, beta, gamma, delta : ndarray, grid shape
-        Criterion quantities [1/s², 1/s, 1/s², 1/s].
+        ``"certified"`` — ``m > 0`` for the exact quantities despite rounding;
+        the exact ``decay_rate`` ``σ = −max Re λ(A)`` [1/s]; the criterion
+        quantities ``alpha``, ``beta``, ``gamma``, ``delta`` [1/s², 1/s, 1/s², 1/s].
     robustness : tuple of Robustness
         Per axis: the design's distances to the region edges.
     sigma_tol : float
@@ -134,13 +99,7 @@ class GainMap:
     gain_names: tuple[str, ...]
     gain_units: tuple[str, ...]
     gains: np.ndarray
-    margin: np.ndarray
-    certified: np.ndarray
-    decay_rate: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    gamma: np.ndarray
-    delta: np.ndarray
+    stability: StabilityRecord
     robustness: tuple[Robustness, ...]
     sigma_tol: float = 0.0
     label: str = ""
@@ -150,8 +109,9 @@ class GainMap:
     bounds: tuple[tuple[float, float] | None, ...] = ()
 
     def __post_init__(self) -> None:
-        for name in ("gains", *_FIELDS):
-            getattr(self, name).flags.writeable = False
+        self.gains.flags.writeable = False
+        for name in _FIELDS:
+            getattr(self.stability, name).flags.writeable = False
         if self.indeterminate is not None:
             self.indeterminate.flags.writeable = False
         for v in self.values:
@@ -181,14 +141,26 @@ class GainMap:
             if n not in self.axes
         )
 
-    def to_arrays(self) -> ArrayBundle:
-        """Named arrays with units and axis names, plus scalar attributes, for HDF5."""
+    def to_dataset(self):
+        """The map as an ``xarray.Dataset``, for the results file (``/maps/<name>``).
+
+        The axes are dimension coordinates named after the gains, each with its
+        ``units`` attribute; the fields of :attr:`stability` are data variables
+        on them (with ``units``); scalars and strings are the dataset's ``attrs``.
+
+        Returns
+        -------
+        xarray.Dataset
+        """
+        import xarray as xr
+
         dims = tuple(self.axes)
-        arrays = [
-            NamedArray(a, v, u, (a,))
+        coords = {
+            a: (a, v, {"units": u})
             for a, v, u in zip(self.axes, self.values, self.units, strict=True)
-        ]
-        arrays += [NamedArray(f, getattr(self, f), _VALUE_UNITS[f], dims) for f in _FIELDS]
+        }
+        units = StabilityRecord.units()
+        data = {f: (dims, getattr(self.stability, f), {"units": units[f]}) for f in _FIELDS}
         attrs: dict[str, Any] = {
             "axes": list(self.axes),
             "gain_names": list(self.gain_names),
@@ -221,7 +193,7 @@ class GainMap:
                 attrs[f"range_crop_{a}"] = c
             for a, cut in zip(f.axes, f.clipped, strict=False):
                 attrs[f"range_clipped_{a}"] = cut
-        return ArrayBundle(tuple(arrays), types.MappingProxyType(attrs))
+        return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 _FRAMES = ("certified", "stable", "auto")
@@ -255,7 +227,7 @@ def _gain_map(aff, axes, ranges, resolution, span, robust_resolution, sigma_tol,
     rngs = framing.ranges if framing is not None else entries
     per_axis = zip(axes, rngs, res, spans, strict=True)
     vals, extents = zip(*(_axis_values(aff, a, r, n, sp) for a, r, n, sp in per_axis), strict=True)
-    out = _evaluate(aff, idx, vals, workers)
+    stability, indeterminate = _evaluate(aff, idx, vals, workers)
     rob, sources = [], []
     for i, (a, e, sp) in enumerate(zip(axes, extents, spans, strict=True)):
         if framing is not None and framing.sources[i] != "explicit":
@@ -277,7 +249,8 @@ def _gain_map(aff, axes, ranges, resolution, span, robust_resolution, sigma_tol,
         range_sources=tuple(sources),
         framing=framing,
         bounds=bounds,
-        **out,
+        stability=stability,
+        indeterminate=indeterminate,
     )
 
 
@@ -400,6 +373,7 @@ def gain_grid(
                      frame_margin, bounds)  # fmt: skip
 
 
+@reads_through("stability", StabilityRecord)
 @dataclass(frozen=True, eq=False)
 class GainSweep:
     """Criterion and exact decay rate along one gain, the others at the design values.
@@ -412,7 +386,10 @@ class GainSweep:
         Gain values [unit].
     design_value : float
         The design's value of the gain [unit].
-    margin, certified, decay_rate, alpha, beta, gamma, delta, indeterminate : ndarray (N,)
+    stability : codesign.stability.StabilityRecord
+        Arrays (N,) as in :class:`GainMap` (``margin``, ``certified``,
+        ``decay_rate``, ``alpha`` … ``delta`` read through).
+    indeterminate : ndarray of bool (N,)
         As in :class:`GainMap`.
     """
 
@@ -420,18 +397,14 @@ class GainSweep:
     unit: str
     values: np.ndarray
     design_value: float
-    margin: np.ndarray
-    certified: np.ndarray
-    decay_rate: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    gamma: np.ndarray
-    delta: np.ndarray
+    stability: StabilityRecord
     indeterminate: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("values", *_FIELDS, "indeterminate"):
+        for name in ("values", "indeterminate"):
             getattr(self, name).flags.writeable = False
+        for name in _FIELDS:
+            getattr(self.stability, name).flags.writeable = False
 
     def sign_changes(self, quantity: str = "margin") -> np.ndarray:
         """Gain values where ``margin`` (or ``decay_rate``) changes sign [unit].
@@ -476,5 +449,5 @@ def sweep(model, point=None, gain: str = "kpas", values: Any = None, *, workers=
     v = np.array(values, dtype=float).reshape(-1)
     if v.size == 0 or not np.all(np.isfinite(v)):
         raise ModelError(f"sweep: values must be a non-empty finite 1-D array, got {values!r}")
-    out = _evaluate(aff, [j], [v], workers)
-    return GainSweep(gain, aff.gain_units[j], v, float(aff.gains[j]), **out)
+    stability, indeterminate = _evaluate(aff, [j], [v], workers)
+    return GainSweep(gain, aff.gain_units[j], v, float(aff.gains[j]), stability, indeterminate)

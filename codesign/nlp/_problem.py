@@ -12,10 +12,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from codesign._util import reads_through
 from codesign.errors import ModelError
 from codesign.forces import friction_cone
 from codesign.model import ContactGeometry, GraspModel, GraspPoint
-from codesign.stability import criterion
+from codesign.stability import StabilityRecord, criterion
 
 __all__ = ["DEFAULT_OMEGA0", "MARGIN_FLOOR", "OBJECTIVES", "STABILITY_MODES", "CodesignResult",
            "Combination", "GraspProblem", "NLPOptions", "Verification", "estimate_omega0",
@@ -260,6 +261,7 @@ class Combination:
             raise ModelError(f"Combination: penetrations dn must be > 0 [m], got {self.dn}")
 
 
+@reads_through("stability", StabilityRecord)
 @dataclass(frozen=True, eq=False)
 class Verification:
     """The solution record: a grasp re-checked from the model alone (:func:`verify`).
@@ -285,13 +287,12 @@ class Verification:
         Contact forces on the object (world) [N].
     tau_star : ndarray (n_g,)
         Feed-forward torques [N·m or N].
-    alpha, beta, gamma, delta, margin : float
-        Numeric criterion quantities of the linearisation (docs/theory/stability.rst) [1/s², 1/s,
-        1/s², 1/s, -].
-    certified : bool
-        The numeric criterion certifies the grasp.
-    decay_rate : float
-        −max Re λ(A) [1/s] from the model's eigenvalues.
+    stability : codesign.stability.StabilityRecord
+        The numeric criterion quantities of the linearisation
+        (docs/theory/stability.rst), whether the criterion certifies the grasp,
+        and −max Re λ(A) from the model's eigenvalues; its fields ``alpha``,
+        ``beta``, ``gamma``, ``delta`` [1/s², 1/s, 1/s², 1/s], ``margin`` [-],
+        ``certified`` and ``decay_rate`` [1/s] read through as attributes.
     residual : float
         Largest equilibrium residual ``|Q(q*, 0)|`` [N or N·m].
     linearization : codesign.model.Linearization or None
@@ -306,13 +307,7 @@ class Verification:
     f_t: np.ndarray
     forces: np.ndarray
     tau_star: np.ndarray
-    alpha: float
-    beta: float
-    gamma: float
-    delta: float
-    margin: float
-    certified: bool
-    decay_rate: float
+    stability: StabilityRecord
     residual: float
     linearization: object = None
 
@@ -329,8 +324,7 @@ class Verification:
             ok=False, message=message, point=point,
             dn=nan_k if dn is None else np.asarray(dn, dtype=float), f_n=nan_k, f_t=nan_k,
             forces=np.full((model.k, 2), np.nan), tau_star=np.full(model.n_g, np.nan),
-            alpha=math.nan, beta=math.nan, gamma=math.nan, delta=math.nan, margin=math.nan,
-            certified=False, decay_rate=math.nan, residual=math.nan,
+            stability=StabilityRecord.nan(), residual=math.nan,
         )  # fmt: skip
 
     @property
@@ -364,6 +358,7 @@ def _through(name: str, doc: str) -> property:
     return property(lambda self: getattr(self.verification, name), doc=doc)
 
 
+@reads_through("verification", StabilityRecord)
 @dataclass(frozen=True, eq=False)
 class CodesignResult:
     """Outcome of one co-design solve: IPOPT's account and the :class:`Verification`.
@@ -386,8 +381,9 @@ class CodesignResult:
     verification : Verification
         The grasp at the returned point, re-checked from the model. Its fields
         (``dims``, ``q_g``, ``gains``, ``dn``, ``slopes``, ``f_n``, ``f_t``,
-        ``forces``, ``tau_star``, ``alpha`` … ``margin``, ``certified``,
-        ``decay_rate``, ``residual``, ``point``) read through as attributes.
+        ``forces``, ``tau_star``, ``residual``, ``point``) and those of its
+        :class:`~codesign.stability.StabilityRecord` (``alpha`` … ``margin``,
+        ``certified``, ``decay_rate``) read through as attributes.
     least_violation : float
         The least constraint violation of any iterate [scaled constraint units]
         when the solve tracked it (:meth:`CodesignNLP.screen` does), else NaN.
@@ -412,13 +408,6 @@ class CodesignResult:
     f_t = _through("f_t", "Tangential contact forces [N].")
     forces = _through("forces", "Contact forces on the object (world) [N].")
     tau_star = _through("tau_star", "Feed-forward torques [N·m or N].")
-    alpha = _through("alpha", "Criterion α [1/s²].")
-    beta = _through("beta", "Criterion β [1/s].")
-    gamma = _through("gamma", "Criterion γ [1/s²].")
-    delta = _through("delta", "Criterion δ [1/s].")
-    margin = _through("margin", "Criterion margin m [-].")
-    certified = _through("certified", "The numeric criterion certifies the grasp.")
-    decay_rate = _through("decay_rate", "−max Re λ(A) [1/s].")
     residual = _through("residual", "Largest equilibrium residual [N or N·m].")
 
 
@@ -489,7 +478,5 @@ def verify(problem: GraspProblem, options: NLPOptions, point: GraspPoint, tau_st
     return Verification(
         ok=not problems, message="; ".join(problems), point=point, dn=contacts.dn,
         f_n=contacts.f_n, f_t=contacts.f_t, forces=contacts.forces, tau_star=tau,
-        alpha=float(crit.alpha), beta=float(crit.beta), gamma=float(crit.gamma),
-        delta=float(crit.delta), margin=float(crit.margin), certified=bool(crit.certified),
-        decay_rate=float(sigma), residual=residual, linearization=lin,
+        stability=StabilityRecord.of(crit, sigma), residual=residual, linearization=lin,
     )  # fmt: skip

@@ -44,7 +44,7 @@ import numpy as np
 
 from codesign._util import frozen
 from codesign.errors import ModelError
-from codesign.maps import Arc, ArrayBundle, NamedArray, RegionMap, stable_arcs, stable_regions
+from codesign.maps import Arc, RegionMap, stable_arcs, stable_regions
 from codesign.nlp import CodesignNLP
 from codesign.planning._planner import Planner, PlanOptions
 from codesign.scenario import ObjectScenario
@@ -139,30 +139,34 @@ class GraspRegionMap:
         """``s₂`` samples with any feasible partner (N,) (the mask of :attr:`arcs2`)."""
         return self.feasible.any(axis=0)
 
-    def to_arrays(self) -> ArrayBundle:
-        """Named arrays with units and axes ``("s1", "s2")`` for ``/regions/<name>``.
+    def to_dataset(self):
+        """An ``xarray.Dataset`` with units and axes ``("s1", "s2")`` for ``/regions/<name>``.
 
-        The 1-D arrays ``s1`` and ``s2`` are the axes (dimension scales); every
-        other array lies on them. Arcs and regions are summarised in ``attrs``
+        The coordinates ``s1`` and ``s2`` are the axes (dimension scales); every
+        data variable lies on them. Arcs and regions are summarised in ``attrs``
         (``arcs1_lower``, ``arcs1_upper``, ``arcs1_extent``, ``arcs1_midpoint``,
         likewise ``arcs2_*``; ``region_size``, ``region_fraction``,
         ``region_interior_s1``, ``region_interior_s2``).
         """
+        import xarray as xr
+
         grid = AXES
-        arrays = (
-            NamedArray("s1", self.s, "1", ("s1",)),
-            NamedArray("s2", self.s, "1", ("s2",)),
-            NamedArray("feasible", self.feasible, "1", grid),
-            NamedArray("margin", self.margin, "1", grid),
-            NamedArray("decay_rate", self.decay_rate, "1/s", grid),
-            NamedArray("total_force", self.total_force, "N^2", grid),
-            NamedArray("force_bound", self.force_bound, "N^2", grid),
-            NamedArray("status", self.status, "", grid),
-            NamedArray("message", self.message, "", grid),
-            NamedArray("region", self.regions.labels, "1", grid),
-            NamedArray("s1_feasible", self.feasible1, "1", ("s1",)),
-            NamedArray("s2_feasible", self.feasible2, "1", ("s2",)),
-        )
+        coords = {"s1": ("s1", self.s, {"units": "1"}), "s2": ("s2", self.s, {"units": "1"})}
+        arrays = {
+            name: (dims, data, {"units": units})
+            for name, data, units, dims in (
+                ("feasible", self.feasible, "1", grid),
+                ("margin", self.margin, "1", grid),
+                ("decay_rate", self.decay_rate, "1/s", grid),
+                ("total_force", self.total_force, "N^2", grid),
+                ("force_bound", self.force_bound, "N^2", grid),
+                ("status", self.status, "", grid),
+                ("message", self.message, "", grid),
+                ("region", self.regions.labels, "1", grid),
+                ("s1_feasible", self.feasible1, "1", ("s1",)),
+                ("s2_feasible", self.feasible2, "1", ("s2",)),
+            )
+        }
         attrs: dict[str, Any] = {
             "kind": "grasp_regions",
             "axes": AXES,
@@ -184,7 +188,7 @@ class GraspRegionMap:
         attrs["region_fraction"] = np.array([r.fraction for r in regs], dtype=float)
         attrs["region_interior_s1"] = np.array([self.s[r.interior_cell[0]] for r in regs], float)
         attrs["region_interior_s2"] = np.array([self.s[r.interior_cell[1]] for r in regs], float)
-        return ArrayBundle(arrays, attrs)
+        return xr.Dataset(arrays, coords=coords, attrs=attrs)
 
 
 def grasp_region_map(

@@ -28,7 +28,7 @@ from pathlib import Path
 from codesign.errors import ResultsError
 from codesign.results import _layout as L
 from codesign.results import _storage as S
-from codesign.results._design import check_bundle, fill_bundle
+from codesign.results._design import check_dataset, fill_dataset
 
 __all__ = ["MAPS", "REGIONS", "append_map", "append_region_map"]
 
@@ -38,10 +38,10 @@ REGIONS = "regions"
 """Group of the grasp-region maps over the contact positions (``/regions/<name>``)."""
 
 
-def _append(path, parent: str, name: str, bundle, overwrite: bool, owner: str, **attrs) -> str:
+def _append(path, parent: str, name: str, dataset, overwrite: bool, owner: str, **attrs) -> str:
     path = Path(path)
     name = L.check_name(owner, "name", name)
-    check_bundle(bundle, owner)
+    check_dataset(dataset, owner)
     if not os.access(path, os.R_OK | os.W_OK):  # the commit's rename would not ask
         why = "no such file"
         if path.exists():
@@ -64,7 +64,7 @@ def _append(path, parent: str, name: str, bundle, overwrite: bool, owner: str, *
                         "replace it"
                     )
                 del group[name]
-            fill_bundle(group.create_group(name), bundle, **attrs)
+            fill_dataset(group.create_group(name), dataset, **attrs)
             L.mark_nexus_parent(f, group, name)
             S.commit_image(f, path)  # the old file or the new one, whatever happens
     finally:
@@ -90,7 +90,7 @@ def append_map(path, name: str, gain_map, *, design: str = "", overwrite: bool =
     name : str
         Group name under ``/maps``.
     gain_map : codesign.maps.GainMap
-        Anything with ``to_arrays() -> ArrayBundle``.
+        Anything with ``to_dataset() -> xarray.Dataset``.
     design : str
         The design the map goes through.
     overwrite : bool
@@ -104,11 +104,11 @@ def append_map(path, name: str, gain_map, *, design: str = "", overwrite: bool =
     Raises
     ------
     codesign.errors.ResultsError
-        The name exists (without ``overwrite``), the bundle is malformed, the
+        The name exists (without ``overwrite``), the dataset is malformed, the
         file cannot be opened for writing, or a run is writing it.
     """
     design = L.check_name("append_map", "design", design) if design else ""
-    return _append(path, MAPS, name, gain_map.to_arrays(), overwrite, "append_map",
+    return _append(path, MAPS, name, gain_map.to_dataset(), overwrite, "append_map",
                    design=design)  # fmt: skip
 
 
@@ -122,7 +122,7 @@ def append_region_map(path, name: str, region_map, *, overwrite: bool = False) -
     name : str
         Group name under ``/regions``.
     region_map : codesign.planning.GraspRegionMap
-        Anything with ``to_arrays() -> ArrayBundle`` on the axes ``s1``, ``s2``.
+        Anything with ``to_dataset() -> xarray.Dataset`` on the axes ``s1``, ``s2``.
     overwrite : bool
         Replace an existing map of that name; otherwise it is an error.
 
@@ -131,4 +131,4 @@ def append_region_map(path, name: str, region_map, *, overwrite: bool = False) -
     str
         The map's name.
     """
-    return _append(path, REGIONS, name, region_map.to_arrays(), overwrite, "append_region_map")
+    return _append(path, REGIONS, name, region_map.to_dataset(), overwrite, "append_region_map")

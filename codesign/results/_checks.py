@@ -22,6 +22,8 @@ import numpy as np
 
 from codesign.errors import ResultsError
 from codesign.results import _layout as L
+from codesign.results._units import SCALARS, VECTORS
+from codesign.stability import StabilityRecord
 
 # ---- opening checks ----------------------------------------------------------------------
 #
@@ -60,15 +62,12 @@ _COMBINATIONS = {"indices": _I, "preselected": _B, "preselect_reason": _S,
                  "force_feasible": _B, "force_status": _S, "force_reason": _S,
                  "objective": _F, "f_n": _F, "f_t": _F, "forces": _F, "dn": _F, "c": _F,
                  "pad_centres": _F, "approach": _F}  # fmt: skip
-_TABLE = {"done": _B, "feasible": _B, "certified": _B, "margin": _F, "decay_rate": _F,
-          "status": _S, "message": _S, "iterations": _I, "attempts": _I, "solve_time": _F,
-          "objective": _F, "reach_residual": _F, "dims": _F, "q_g": _F, "gains": _F, "dn": _F,
-          "slopes": _F, "f_n": _F, "f_t": _F, "tau_star": _F}  # fmt: skip
+_TABLE = {"done": _B, **{ds: kind for ds, _, kind, _ in SCALARS}, **dict.fromkeys(VECTORS, _F)}
+_STABILITY = {f.name: f.metadata["kind"] for f in StabilityRecord.fields()}  # float or bool
 _DESIGN = {"dimension_names": _S, "gain_names": _S, "coordinate_names": _S, "dims": _F,
            "gains": _F, "q": _F, "tau_star": _F, "D": _F, "Kp": _F, "Kd": _F,
-           "eigenvalues": _C, "equilibrium_residual": _F, "alpha": _F, "beta": _F,
-           "gamma": _F, "delta": _F, "margin": _F, "certified": _B, "decay_rate": _F,
-           "residual": _F, "iterations": _I, "solve_time": _F, "objective": _F}  # fmt: skip
+           "eigenvalues": _C, "equilibrium_residual": _F, **_STABILITY, "residual": _F,
+           "iterations": _I, "solve_time": _F, "objective": _F}  # fmt: skip
 _DESIGN_OPTIONAL = {"force_closure": _B, "epsilon": _F, "epsilon_torque_scale": _F}
 _DESIGN_ATTRS = ("success", "status", "message", "scenario", "combination", "cell", "topology",
                  "controller")  # fmt: skip
@@ -81,8 +80,7 @@ _SIMULATION = {"verdict": _S, "rate": _F, "predicted_rate": _F, "success": _B,
                "wall_time": _F, "perturbation": _F, "t": _F, "q": _F, "qd": _F, "dn": _F,
                "slipping": _B}  # fmt: skip
 _SIMULATION_OPTIONAL = {"horizon_needed": _F, "reason": _S}
-_MAP = {"margin": _F, "certified": _B, "decay_rate": _F, "alpha": _F, "beta": _F,
-        "gamma": _F, "delta": _F}  # fmt: skip
+_MAP = dict(_STABILITY)
 _REGION = {"s1": _F, "s2": _F, "feasible": _B, "margin": _F, "decay_rate": _F, "status": _S}
 _PLAN = {"indices": _I, "status": _S, "message": _S, "force_bound": _F, "total_force": _F,
          "best_s": _F}  # fmt: skip

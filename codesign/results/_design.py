@@ -5,8 +5,8 @@ a design's :class:`codesign.synthesis.DesignRecord` (its linearisation,
 eigenvalues, contact state, pad placement, the per-contact data that rebuild
 the object block of Kp without codesign (``results/README.md``) and the
 classical grasp quality, all computed by :func:`codesign.synthesis.design_record`);
-:func:`fill_bundle` writes a map with its axes as HDF5 dimension scales and
-NeXus ``NXdata`` attributes.
+:func:`fill_dataset` writes a map (an ``xarray.Dataset``) with its axes as HDF5
+dimension scales and NeXus ``NXdata`` attributes.
 
 Import convention::
 
@@ -23,19 +23,9 @@ import numpy as np
 
 from codesign.errors import ResultsError
 from codesign.results import _layout as L
+from codesign.stability import StabilityRecord
 
-__all__ = ["check_bundle", "fill_bundle", "fill_design"]
-
-
-_SCALAR_UNITS = (
-    ("alpha", "1/s^2"),
-    ("beta", "1/s"),
-    ("gamma", "1/s^2"),
-    ("delta", "1/s"),
-    ("margin", "1"),
-    ("decay_rate", "1/s"),
-    ("solve_time", "s"),
-)
+__all__ = ["check_dataset", "fill_dataset", "fill_design"]
 
 
 def _residual_units(residual: np.ndarray, f_units) -> str:
@@ -81,11 +71,15 @@ def fill_design(g: h5py.Group, rec, result, model, simulation, scenario: str,
     L.put(g, "eigenvalues", rec.eigenvalues, "1/s", dims=("mode",))
     L.put(g, "equilibrium_residual", rec.residual, f_units, dims=("generalised_force",),
           components=names)  # fmt: skip
-    for key, unit in _SCALAR_UNITS:
-        L.put(g, key, float(getattr(result, key)), unit)
+    for f in StabilityRecord.fields():
+        value = getattr(result, f.name)
+        if f.name == "certified":
+            value = bool(result.success and value)  # a verdict: only of a solution
+        L.put(g, f.name, value if f.metadata["kind"] == "bool" else float(value),
+              f.metadata["units"])  # fmt: skip
+    L.put(g, "solve_time", float(result.solve_time), "s")
     L.put(g, "residual", float(result.residual), _residual_units(rec.residual, f_units))
     L.put(g, "objective", float(result.objective), objective_units)
-    L.put(g, "certified", bool(result.success and result.certified), "1")  # a verdict
     L.put(g, "iterations", int(result.iterations), "1")
     _fill_contacts(g.create_group("contacts"), rec, point, model)
     _fill_quality(g, rec)
@@ -157,15 +151,39 @@ def _fill_simulation(g: h5py.Group, sim, names, q_units, pad_names) -> None:
           components=pad_names)  # fmt: skip
 
 
-def check_bundle(bundle, owner: str = "write_map") -> None:
-    """Every array of a map's :class:`~codesign.maps.ArrayBundle` lies on its 1-D axes."""
-    axes = [a.name for a in bundle.arrays if len(a.dims) == 1 and a.dims[0] == a.name]
-    for a in bundle.arrays:
+def _scales(dataset) -> list[str]:
+    """The dataset's dimension coordinates (1-D, named after their dimension)."""
+    return [str(n) for n, c in dataset.coords.items() if c.dims == (n,)]
+
+
+def check_dataset(dataset, owner: str = "write_map") -> None:
+    """A map's ``xarray.Dataset`` can be stored: every array on its axes, with units.
+
+    Raises
+    ------
+    codesign.errors.ResultsError
+        ``dataset`` is not an ``xarray.Dataset``, has a coordinate that is not an
+        axis, an array lies on a dimension without a coordinate or has no str
+        ``units`` attribute, or the ``axes``
+        attribute does not name the dimension coordinates.
+    """
+    import xarray as xr
+
+    if not isinstance(dataset, xr.Dataset):
+        raise ResultsError(f"{owner}: expected an xarray.Dataset, got {type(dataset).__name__}")
+    axes = _scales(dataset)
+    extra = [str(n) for n in dataset.coords if n not in axes]
+    if extra:
+        raise ResultsError(f"{owner}: coordinates {extra} are not axes (1-D, named after their "
+                           "dimension); store them as data variables")  # fmt: skip
+    for name, a in (*dataset.coords.items(), *dataset.data_vars.items()):
         if any(dim not in axes for dim in a.dims):
-            raise ResultsError(f"{owner}: {a.name!r} has axes {a.dims}, the scales are {axes}")
-    named = list(bundle.attrs.get("axes", ()))
+            raise ResultsError(f"{owner}: {name!r} has axes {a.dims}, the scales are {axes}")
+        if not isinstance(a.attrs.get("units"), str):
+            raise ResultsError(f"{owner}: {name!r} has no str 'units' attribute")
+    named = list(dataset.attrs.get("axes", ()))
     if sorted(named) != sorted(axes):
-        raise ResultsError(f"{owner}: the bundle's 'axes' attribute {named} must name {axes}")
+        raise ResultsError(f"{owner}: the dataset's 'axes' attribute {named} must name {axes}")
 
 
 def _units(u: str) -> str:
@@ -176,35 +194,34 @@ SIGNAL = "margin"
 """The NeXus signal of a map or region map: the criterion margin."""
 
 
-def fill_bundle(g: h5py.Group, bundle, **attrs: Any) -> None:
-    """Write an :class:`~codesign.maps.ArrayBundle` into the empty group ``g``.
+def fill_dataset(g: h5py.Group, dataset, **attrs: Any) -> None:
+    """Write a map's ``xarray.Dataset`` (see :func:`check_dataset`) into the empty group ``g``.
 
-    The bundle's attributes (then ``attrs``) become group attributes; its 1-D
-    arrays named after themselves become HDF5 dimension scales, and every other
-    array has them attached (xarray's h5netcdf engine, h5web and HDFView show
-    named axes). The group is a NeXus ``NXdata``: ``signal`` (the margin, else
-    the first array on the grid), ``axes`` (the bundle's), ``<axis>_indices``
+    The dataset's attributes (then ``attrs``) become group attributes; its
+    dimension coordinates become HDF5 dimension scales, and every data
+    variable has them attached (xarray's h5netcdf engine, h5web and HDFView
+    show named axes). The group is a NeXus ``NXdata``: ``signal`` (the margin,
+    else the first array on the grid), ``axes`` (the dataset's), ``<axis>_indices``
     and ``auxiliary_signals`` (the other float arrays on the grid).
     """
-    for key, value in {**bundle.attrs, **attrs}.items():
+    for key, value in {**dataset.attrs, **attrs}.items():
         g.attrs[key] = list(value) if isinstance(value, tuple | list) else value
-    scales = {}
-    for a in bundle.arrays:
-        if len(a.dims) == 1 and a.dims[0] == a.name:
-            scales[a.name] = L.scale(g, a.name, np.asarray(a.data), _units(a.units))
-    for a in bundle.arrays:
-        if a.name not in scales:
-            L.put(g, a.name, np.asarray(a.data), _units(a.units), dims=a.dims)
-    axes = [str(x) for x in bundle.attrs.get("axes", ())]
-    grid = [a for a in bundle.arrays if a.name not in scales and list(a.dims) == axes]
+    scales = _scales(dataset)
+    for name in scales:
+        c = dataset.coords[name]
+        L.scale(g, name, np.asarray(c.values), _units(c.attrs["units"]))
+    arrays = [(str(n), a) for n, a in dataset.data_vars.items()]
+    for name, a in arrays:
+        L.put(g, name, np.asarray(a.values), _units(a.attrs["units"]), dims=a.dims)
+    axes = [str(x) for x in dataset.attrs.get("axes", ())]
+    grid = [(n, a) for n, a in arrays if list(a.dims) == axes]
     if not grid:
         return
-    signal = next((a for a in grid if a.name == SIGNAL), grid[0])
+    signal = next((n for n, _ in grid if n == SIGNAL), grid[0][0])
     g.attrs["NX_class"] = "NXdata"
-    g.attrs["signal"] = signal.name
+    g.attrs["signal"] = signal
     for i, axis in enumerate(axes):
         g.attrs[f"{axis}_indices"] = i
-    others = [a.name for a in grid
-              if a is not signal and np.asarray(a.data).dtype.kind == "f"]  # fmt: skip
+    others = [n for n, a in grid if n != signal and a.dtype.kind == "f"]
     if others:
         g.attrs["auxiliary_signals"] = others

@@ -21,7 +21,7 @@ import numpy as np
 
 from codesign.errors import ResultsError
 from codesign.results import _layout as L
-from codesign.results._design import check_bundle, fill_bundle, fill_design
+from codesign.results._design import check_dataset, fill_dataset, fill_design
 from codesign.results._units import single_line
 
 __all__ = ["Products"]
@@ -111,15 +111,15 @@ class Products:
         name : str
             Group name.
         gain_map : codesign.maps.GainMap
-            Anything with ``to_arrays() -> ArrayBundle``.
+            Anything with ``to_dataset() -> xarray.Dataset``.
         design : str, optional
             The design the map goes through.
         """
         name = L.check_name("write_map", "name", name)
         design = "" if design is None else L.check_name("write_map", "design", design)
-        bundle = gain_map.to_arrays()
-        check_bundle(bundle)
-        fill_bundle(self._replace("maps", name), bundle, design=design)
+        dataset = gain_map.to_dataset()
+        check_dataset(dataset)
+        fill_dataset(self._replace("maps", name), dataset, design=design)
         L.mark_nexus_parent(self._file, self._file["maps"], name)
         self._changed()
 
@@ -131,13 +131,13 @@ class Products:
         name : str
             Group name.
         region_map : codesign.planning.GraspRegionMap
-            Anything with ``to_arrays() -> ArrayBundle`` on the axes ``s1``, ``s2``.
+            Anything with ``to_dataset() -> xarray.Dataset`` on the axes ``s1``, ``s2``.
         """
         name = L.check_name("write_region_map", "name", name)
-        bundle = region_map.to_arrays()
-        check_bundle(bundle, "write_region_map")
+        dataset = region_map.to_dataset()
+        check_dataset(dataset, "write_region_map")
         self._writable().require_group("regions")
-        fill_bundle(self._replace("regions", name), bundle)
+        fill_dataset(self._replace("regions", name), dataset)
         L.mark_nexus_parent(self._file, self._file["regions"], name)
         self._changed()
 

@@ -42,6 +42,7 @@ from codesign.results._views import (
     SimulationView,
     map_dataset,
 )
+from codesign.stability import StabilityRecord
 
 __all__ = ["IncompleteResultsWarning", "ResultsFile", "open"]
 
@@ -62,7 +63,9 @@ def _attrs(obj: h5py.HLObject) -> Mapping[str, Any]:
     return types.MappingProxyType({k: L.read_attr(obj, k) for k in obj.attrs if k not in skip})
 
 
-_MAP_FIELDS = ("margin", "certified", "decay_rate", "alpha", "beta", "gamma", "delta")
+def _stability(g: h5py.Group) -> StabilityRecord:
+    """The :class:`~codesign.stability.StabilityRecord` stored in a design or map group."""
+    return StabilityRecord.from_values(_fields(g, [f.name for f in StabilityRecord.fields()]))
 
 
 class ResultsFile:
@@ -272,8 +275,8 @@ class ResultsFile:
                 "controller")  # fmt: skip
         attrs = {k: L.read_attr(g, k) for k in keys}
         names = ("dims", "gains", "q", "tau_star", "D", "Kp", "Kd", "eigenvalues",
-                 "equilibrium_residual", "alpha", "beta", "gamma", "delta", "margin", "certified",
-                 "decay_rate", "residual", "iterations", "solve_time", "objective")  # fmt: skip
+                 "equilibrium_residual", "residual", "iterations", "solve_time",
+                 "objective")  # fmt: skip
         quality = {k: L.read(g[k]) for k in ("force_closure", "epsilon", "epsilon_torque_scale")
                    if k in g}  # fmt: skip
         if "force_closure" in quality:
@@ -286,6 +289,7 @@ class ResultsFile:
             coordinate_names=tuple(L.read(g["coordinate_names"])),
             contacts=contacts,
             simulation=sim,
+            stability=_stability(g),
             **{k: (bool(v) if k == "success" else v) for k, v in attrs.items()},
             **_fields(g, names),
         )
@@ -306,7 +310,7 @@ class ResultsFile:
                 attrs=types.MappingProxyType(
                     {k: v for k, v in _attrs(g).items() if k not in ("axes", "design")}
                 ),
-                **_fields(g, _MAP_FIELDS),
+                stability=_stability(g),
             )
         return types.MappingProxyType(out)
 

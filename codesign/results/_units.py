@@ -1,11 +1,12 @@
 """Work units of a results file: the rows, their journal records, and folding them in.
 
 Private module of :mod:`codesign.results`. A work unit (scenario, combination,
-cell) of Algorithm 6.1 arrives as a :class:`FeasibilityRow` (or an object with
-its attributes), is checked and turned into a journal record
-(:func:`unit_record`), and is stored at its place in the preallocated
-``/feasibility`` tables (:func:`store_units`); :func:`replay` folds a journal's
-records into an in-memory file (the writer on resume, the reader on open).
+cell) of Algorithm 6.1 arrives as a :class:`FeasibilityRow` (the synthesis's
+:class:`~codesign.synthesis.CellRecord`, or an object with its attributes), is
+checked and turned into a journal record (:func:`unit_record`), and is stored
+at its place in the preallocated ``/feasibility`` tables (:func:`store_units`);
+:func:`replay` folds a journal's records into an in-memory file (the writer on
+resume, the reader on open).
 
 Import convention::
 
@@ -15,10 +16,9 @@ Import convention::
 from __future__ import annotations
 
 import dataclasses
-import math
+import types
 from collections import defaultdict
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import h5py
@@ -26,8 +26,10 @@ import numpy as np
 
 from codesign.errors import ResultsError
 from codesign.results import _layout as L
+from codesign.synthesis import CellRecord
 
 __all__ = [
+    "COLUMN_NAMES",
     "RESERVED_NAMES",
     "SCALARS",
     "VECTORS",
@@ -48,87 +50,30 @@ RESERVED_NAMES = frozenset(
 """Names a scenario may not have (they are members of ``/feasibility``)."""
 
 
-@dataclass(frozen=True)
-class FeasibilityRow:
-    """Outcome of one work unit, a (scenario, combination, cell) of Algorithm 6.1.
+FeasibilityRow = CellRecord
+"""The outcome of one work unit: :class:`codesign.synthesis.CellRecord`, declared there once.
 
-    :meth:`ResultsWriter.append_feasibility` accepts these or any object with the
-    same attribute names (e.g. :class:`codesign.synthesis.CellRecord`); the
-    attributes with defaults may be missing there.
+:meth:`ResultsWriter.append_feasibility` accepts these or any object with the
+same attribute names; the attributes with defaults may be missing there.
+"""
 
-    Parameters
-    ----------
-    scenario : int or str
-        Index (order of :meth:`ResultsWriter.write_object`) or name of the object.
-    combination : int
-        Row of the scenario's ``/combinations`` table.
-    cell : int
-        Dimension cell (row of ``/feasibility/cell_lower``).
-    success : bool
-        Feasible: IPOPT converged and the numeric re-verification passed.
-    status : str
-        IPOPT's return status, ``Verification_Failed`` or ``Unreachable``.
-    message : str
-        Why it is not a success.
-    iterations, attempts : int
-        IPOPT iterations and NLP starts.
-    solve_time : float
-        Wall time [s].
-    objective : float
-        NLP objective (its units depend on the objective chosen).
-    margin : float
-        Criterion margin m [-] at the stored point (a failed solve's iterate too).
-    decay_rate : float
-        −max Re λ(A) [1/s] at the stored point.
-    certified : bool
-        The pair is feasible (converged and verified) and the criterion certifies
-        it; never true for a failed solve.
-    reach_residual : float
-        Pad-placement residual of the reach search [m].
-    dims, q_g, gains, dn, slopes, f_n, f_t, tau_star : array_like or None
-        The last attempt's point: dimensions [m], joints [rad or m], gains, penetrations
-        [m], slopes [-], forces [N], feed-forward torques [N·m or N]; None = NaN.
-    """
-
-    scenario: int | str
-    combination: int
-    cell: int
-    success: bool
-    status: str
-    message: str = ""
-    iterations: int = 0
-    attempts: int = 0
-    solve_time: float = math.nan
-    objective: float = math.nan
-    margin: float = math.nan
-    decay_rate: float = math.nan
-    certified: bool = False
-    reach_residual: float = math.nan
-    dims: Any = None
-    q_g: Any = None
-    gains: Any = None
-    dn: Any = None
-    slopes: Any = None
-    f_n: Any = None
-    f_t: Any = None
-    tau_star: Any = None
+COLUMN_NAMES = types.MappingProxyType({"success": "feasible"})
+"""Fields of the row stored under another name in ``/feasibility`` (the file's, kept)."""
 
 
-# per-cell scalar tables: (dataset, row attribute, kind, units)
-SCALARS = (
-    ("feasible", "success", "bool", "1"),
-    ("certified", "certified", "bool", "1"),
-    ("margin", "margin", "float", "1"),
-    ("decay_rate", "decay_rate", "float", "1/s"),
-    ("status", "status", "str", ""),
-    ("message", "message", "str", ""),
-    ("iterations", "iterations", "int", "1"),
-    ("attempts", "attempts", "int", "1"),
-    ("solve_time", "solve_time", "float", "s"),
-    ("objective", "objective", "float", None),  # the objective_units of start_feasibility
-    ("reach_residual", "reach_residual", "float", "m"),
-)
-VECTORS = ("dims", "q_g", "gains", "dn", "slopes", "f_n", "f_t", "tau_star")
+def _columns(kinds: tuple[str, ...]) -> tuple:
+    return tuple(
+        (COLUMN_NAMES.get(f.name, f.name), f.name, f.metadata["kind"], f.metadata["units"])
+        for f in dataclasses.fields(FeasibilityRow)
+        if f.metadata["kind"] in kinds
+    )
+
+
+SCALARS = _columns(("bool", "int", "float", "str"))
+"""Per-unit scalar tables ``(dataset, row attribute, kind, units)``, one per scalar field
+of :data:`FeasibilityRow` (units None: the ``objective_units`` of ``start_feasibility``)."""
+VECTORS = tuple(ds for ds, _, _, _ in _columns(("vector",)))
+"""Per-unit vector tables, one per vector field of :data:`FeasibilityRow` (named alike)."""
 _FIELDS = dataclasses.fields(FeasibilityRow)
 _REQUIRED = tuple(f.name for f in _FIELDS if f.default is dataclasses.MISSING)
 _DEFAULTS = {f.name: f.default for f in _FIELDS if f.default is not dataclasses.MISSING}

@@ -16,11 +16,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, make_dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from codesign._util import reads_through
+from codesign.results._units import SCALARS, VECTORS
+from codesign.stability import StabilityRecord
 
 __all__ = [
     "CombinationsView",
@@ -95,44 +99,39 @@ class CombinationsView:
     approach: np.ndarray
 
 
-@dataclass(frozen=True, eq=False)
-class FeasibilityTable:
-    """``/feasibility/<name>``: one entry per work unit (combination, cell).
+def _complete(self) -> bool:
+    """Every work unit is stored."""
+    return bool(np.all(self.done))
 
-    ``done`` says which units are stored; the others hold NaN / False / "" / 0.
-    Scalars (m, n_cells): ``feasible``, ``certified`` (bool), ``margin`` [-],
-    ``decay_rate`` [1/s], ``status``, ``message`` (str), ``iterations``,
-    ``attempts`` (int), ``solve_time`` [s], ``objective``, ``reach_residual`` [m].
-    Points (m, n_cells, ·): ``dims``, ``q_g``, ``gains``, ``dn``, ``slopes``,
-    ``f_n``, ``f_t``, ``tau_star``.
-    """
 
-    scenario: str
-    done: np.ndarray
-    feasible: np.ndarray
-    certified: np.ndarray
-    margin: np.ndarray
-    decay_rate: np.ndarray
-    status: np.ndarray
-    message: np.ndarray
-    iterations: np.ndarray
-    attempts: np.ndarray
-    solve_time: np.ndarray
-    objective: np.ndarray
-    reach_residual: np.ndarray
-    dims: np.ndarray
-    q_g: np.ndarray
-    gains: np.ndarray
-    dn: np.ndarray
-    slopes: np.ndarray
-    f_n: np.ndarray
-    f_t: np.ndarray
-    tau_star: np.ndarray
+FeasibilityTable = make_dataclass(
+    "FeasibilityTable",
+    [
+        ("scenario", str),
+        ("done", np.ndarray),
+        *((ds, np.ndarray) for ds, _, _, _ in SCALARS),
+        *((ds, np.ndarray) for ds in VECTORS),
+    ],
+    namespace={
+        "complete": property(_complete),
+        "__module__": __name__,
+        "__doc__": """\
+``/feasibility/<name>``: one entry per work unit (combination, cell).
 
-    @property
-    def complete(self) -> bool:
-        """Every work unit is stored."""
-        return bool(np.all(self.done))
+``done`` says which units are stored; the others hold NaN / False / "" / 0.
+Then one array per field of the row record
+(:class:`codesign.synthesis.CellRecord`), named as in the file (``success`` is
+``feasible``): scalars (m, n_cells) ``feasible``, ``certified`` (bool),
+``margin`` [-], ``decay_rate`` [1/s], ``status``, ``message`` (str),
+``iterations``, ``attempts`` (int), ``solve_time`` [s], ``objective``,
+``reach_residual`` [m]; points (m, n_cells, ·) ``dims``, ``q_g``, ``gains``,
+``dn``, ``slopes``, ``f_n``, ``f_t``, ``tau_star``. ``complete``: every unit is
+stored.
+""",
+    },
+    frozen=True,
+    eq=False,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -224,6 +223,7 @@ class SimulationView:
     reason: str = ""
 
 
+@reads_through("stability", StabilityRecord)
 @dataclass(frozen=True, eq=False)
 class DesignView:
     """``/designs/<id>``: one design, its linearisation and its checks.
@@ -231,9 +231,11 @@ class DesignView:
     ``dims`` [dimension units] with ``dimension_names``; ``gains`` with
     ``gain_names``; configuration ``q`` with ``coordinate_names``; ``tau_star``;
     ``D``, ``Kp``, ``Kd`` (n, n) in SI (see ``results/README.md``);
-    ``eigenvalues`` of A [1/s] (complex); ``alpha`` [1/s²], ``beta`` [1/s],
-    ``gamma`` [1/s²], ``delta`` [1/s], ``margin`` [-], ``certified``,
-    ``decay_rate`` [1/s]; ``contacts``; ``simulation`` (None if not run).
+    ``eigenvalues`` of A [1/s] (complex); ``stability`` the stored
+    :class:`~codesign.stability.StabilityRecord`, whose ``alpha`` [1/s²],
+    ``beta`` [1/s], ``gamma`` [1/s²], ``delta`` [1/s], ``margin`` [-],
+    ``certified`` (a verdict: only of a success) and ``decay_rate`` [1/s] read
+    through as attributes; ``contacts``; ``simulation`` (None if not run).
 
     Classical quality of the contacts (layout 1.1; ``None``/NaN in 1.0 files):
     ``force_closure``, the Ferrari–Canny ``epsilon`` [-] (the largest ball about
@@ -262,13 +264,7 @@ class DesignView:
     Kd: np.ndarray
     eigenvalues: np.ndarray
     equilibrium_residual: np.ndarray
-    alpha: float
-    beta: float
-    gamma: float
-    delta: float
-    margin: float
-    certified: bool
-    decay_rate: float
+    stability: StabilityRecord
     residual: float
     iterations: int
     solve_time: float
@@ -280,15 +276,17 @@ class DesignView:
     epsilon_torque_scale: float = math.nan
 
 
+@reads_through("stability", StabilityRecord)
 @dataclass(frozen=True, eq=False)
 class MapView:
     """``/maps/<name>``: a stability map on a grid of gains.
 
     ``axes`` (gain names), ``values`` (1-D axis values by axis), ``units`` (by
-    axis and by value), and on the grid (axis 0 = ``axes[0]``): ``margin`` [-],
+    axis and by value), and on the grid (axis 0 = ``axes[0]``) ``stability``, a
+    :class:`~codesign.stability.StabilityRecord` of arrays whose ``margin`` [-],
     ``certified`` (bool), ``decay_rate`` [1/s], ``alpha`` [1/s²], ``beta``
-    [1/s], ``gamma`` [1/s²], ``delta`` [1/s]; ``attrs`` holds the rest (design
-    gains, robustness distances).
+    [1/s], ``gamma`` [1/s²], ``delta`` [1/s] read through as attributes;
+    ``attrs`` holds the rest (design gains, robustness distances).
     """
 
     name: str
@@ -297,13 +295,7 @@ class MapView:
     axes: tuple[str, ...]
     values: Mapping[str, np.ndarray]
     units: Mapping[str, str]
-    margin: np.ndarray
-    certified: np.ndarray
-    decay_rate: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    gamma: np.ndarray
-    delta: np.ndarray
+    stability: StabilityRecord
     attrs: Mapping[str, Any]
 
     def to_xarray(self):

@@ -41,6 +41,7 @@ Import convention::
     c.verdict                        # "certified", "indeterminate" or "not certified"
     sigma = decay_rate(D, Kp, Kd)    # [1/s], > 0 iff asymptotically stable (float64 estimate)
     v = stability_verdict(D, Kp, Kd) # v.verdict: "stable", "indeterminate" or "unstable"
+    rec = StabilityRecord.of(c, sigma)  # the record a solution, a design and a map compose
 """
 
 from codesign.stability._blocks import ConstraintBlock, psd_cholesky
@@ -54,6 +55,7 @@ from codesign.stability._nlp import (
     criterion_constraints,
     lyapunov_constraints,
 )
+from codesign.stability._record import StabilityRecord
 from codesign.stability._simulate import (
     MAX_STEPS,
     METHODS,
@@ -75,6 +77,7 @@ __all__ = [
     "LyapunovEquationBlock",
     "SimulationResult",
     "Simulator",
+    "StabilityRecord",
     "StabilityVerdict",
     "criterion",
     "criterion_constraints",

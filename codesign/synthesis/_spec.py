@@ -233,42 +233,84 @@ class SynthesisUnit:
     reach_tol: float = 1e-5
 
 
+def _column(kind: str, units: str | None = "1") -> dict[str, str | None]:
+    """The metadata of a field of :class:`CellRecord`: its ``kind`` and ``units``."""
+    return {"kind": kind, "units": units}
+
+
 @dataclass(frozen=True, eq=False)
 class CellRecord:
-    """Outcome of one (combination, cell) of Algorithm 6.1.
+    """Outcome of one work unit, a (scenario, combination, cell) of Algorithm 6.1.
 
-    ``status`` is IPOPT's return status of the last attempt, ``Verification_Failed``
-    (see :class:`codesign.nlp.CodesignResult`) or ``Unreachable`` (no NLP solved).
-    Arrays are the last attempt's point (NaN when unreachable): ``dims`` [m],
-    ``q_g`` [rad or m], ``gains``, ``dn`` [m], ``slopes`` [-], ``f_n``/``f_t`` [N],
-    ``tau_star`` [N·m or N]; ``margin`` [-] and ``decay_rate`` [1/s] are the
-    numeric re-verification's of that point, a failed solve's iterate included (a
-    number, not a verdict). ``certified`` is a verdict: true only for a success (a
-    converged solve that passed every check) that the criterion certifies.
+    The one record of a work unit: the synthesis returns it, the results file
+    stores one column per field (:meth:`codesign.results.ResultsWriter.append_feasibility`,
+    which also accepts any object with these attribute names; the fields with
+    defaults may be missing there) and reads it back on resume
+    (``codesign.results.FeasibilityRow`` is this class). Each field's
+    ``metadata`` holds its ``kind`` (``key`` for the unit's place, ``bool``,
+    ``int``, ``float``, ``str``, or ``vector`` for a point's entries) and its
+    ``units`` (``None``: set by the study, e.g. the objective's or the topology's).
+
+    Parameters
+    ----------
+    scenario : int or str
+        Index of the object in the spec (or, for the results file, its name).
+    combination : int
+        Row of the scenario's combinations.
+    cell : int
+        Dimension cell (row of :meth:`SynthesisSpec.cell_bounds`).
+    success : bool
+        Feasible: IPOPT converged and the numeric re-verification passed.
+    status : str
+        IPOPT's return status of the last attempt, ``Verification_Failed`` (see
+        :class:`codesign.nlp.CodesignResult`) or ``Unreachable`` (no NLP solved).
+    message : str
+        Why it is not a success.
+    iterations, attempts : int
+        IPOPT iterations (summed over the attempts) and NLP starts.
+    solve_time : float
+        Wall time of the attempts [s].
+    objective : float
+        NLP objective (its units depend on the objective chosen).
+    margin : float
+        Criterion margin m [-] of the numeric re-verification of the last
+        attempt's point, a failed solve's iterate included (a number, not a
+        verdict).
+    decay_rate : float
+        −max Re λ(A) [1/s] at that point.
+    certified : bool
+        A verdict: true only for a success (a converged solve that passed every
+        check) that the criterion certifies; never for a failed solve.
+    reach_residual : float
+        Pad-placement residual of the reach search [m].
+    dims, q_g, gains, dn, slopes, f_n, f_t, tau_star : ndarray or None
+        The last attempt's point (NaN when unreachable; None = NaN): dimensions
+        [m], joints [rad or m], gains, penetrations [m], slopes [-], forces [N],
+        feed-forward torques [N·m or N].
     """
 
-    scenario: int
-    combination: int
-    cell: int
-    success: bool
-    status: str
-    message: str
-    iterations: int
-    attempts: int
-    solve_time: float
-    objective: float
-    margin: float
-    decay_rate: float
-    certified: bool
-    reach_residual: float
-    dims: np.ndarray
-    q_g: np.ndarray
-    gains: np.ndarray
-    dn: np.ndarray
-    slopes: np.ndarray
-    f_n: np.ndarray
-    f_t: np.ndarray
-    tau_star: np.ndarray
+    scenario: int | str = field(metadata=_column("key", None))
+    combination: int = field(metadata=_column("key", None))
+    cell: int = field(metadata=_column("key", None))
+    success: bool = field(metadata=_column("bool"))
+    status: str = field(metadata=_column("str", ""))
+    message: str = field(default="", metadata=_column("str", ""))
+    iterations: int = field(default=0, metadata=_column("int", "1"))
+    attempts: int = field(default=0, metadata=_column("int", "1"))
+    solve_time: float = field(default=math.nan, metadata=_column("float", "s"))
+    objective: float = field(default=math.nan, metadata=_column("float", None))
+    margin: float = field(default=math.nan, metadata=_column("float", "1"))
+    decay_rate: float = field(default=math.nan, metadata=_column("float", "1/s"))
+    certified: bool = field(default=False, metadata=_column("bool", "1"))
+    reach_residual: float = field(default=math.nan, metadata=_column("float", "m"))
+    dims: np.ndarray | None = field(default=None, metadata=_column("vector", None))
+    q_g: np.ndarray | None = field(default=None, metadata=_column("vector", None))
+    gains: np.ndarray | None = field(default=None, metadata=_column("vector", None))
+    dn: np.ndarray | None = field(default=None, metadata=_column("vector", None))
+    slopes: np.ndarray | None = field(default=None, metadata=_column("vector", None))
+    f_n: np.ndarray | None = field(default=None, metadata=_column("vector", None))
+    f_t: np.ndarray | None = field(default=None, metadata=_column("vector", None))
+    tau_star: np.ndarray | None = field(default=None, metadata=_column("vector", None))
 
     @classmethod
     def solved(cls, head: dict, result, *, iterations: int, attempts: int, solve_time: float,
