@@ -23,9 +23,9 @@ from codesign import results
 from codesign.maps import GainMap, GainSweep, gain_section, sweep
 from codesign.nlp import Verification
 from codesign.results import DesignView, FeasibilityRow, FeasibilityTable, MapView
-from codesign.results._units import COLUMN_NAMES, SCALARS, VECTORS, read_units
+from codesign.results._units import SCALARS, VECTORS, read_units
 from codesign.stability import StabilityRecord, criterion, decay_rate
-from codesign.synthesis import CellRecord
+from codesign.synthesis import CellRecord, ScenarioStudy
 
 PACKAGE = Path(codesign.__file__).resolve().parent
 STABILITY = {"margin": "1", "certified": "1", "decay_rate": "1/s", "alpha": "1/s^2",
@@ -172,7 +172,6 @@ def test_a_gain_map_and_its_sweep_hold_one_record_of_grid_arrays():
 
 def test_the_results_row_is_the_synthesis_cell_record():
     assert FeasibilityRow is CellRecord
-    assert COLUMN_NAMES == {"success": "feasible"}
 
 
 def test_the_row_declares_the_listed_fields_and_the_columns_follow_from_them():
@@ -183,8 +182,13 @@ def test_the_row_declares_the_listed_fields_and_the_columns_follow_from_them():
     scalars = [r for r in ROW if r[2] in ("bool", "int", "float", "str")]
     assert list(SCALARS) == [(ds, name, kind, units) for name, ds, kind, units in scalars]
     assert VECTORS == tuple(ds for _, ds, kind, _ in ROW if kind == "vector")
-    table = [f.name for f in dataclasses.fields(FeasibilityTable)]
-    assert table == ["scenario", "done", *(ds for ds, *_ in SCALARS), *VECTORS]
+    listed = tuple((ds, name, kind, units) for name, ds, kind, units in ROW if kind != "key")
+    assert CellRecord.columns() == listed
+    columns = [ds for _, ds, kind, _ in ROW if kind != "key"]
+    assert [f.name for f in dataclasses.fields(FeasibilityTable)] == ["scenario", "done", *columns]
+    study = [f.name for f in dataclasses.fields(ScenarioStudy)]
+    assert study == ["name", "boundary", "outline_points", "outline_normals", "combinations",
+                     "forces", *columns]  # fmt: skip
 
 
 def test_a_written_feasibility_table_has_one_dataset_per_row_field_with_its_units(tmp_path):

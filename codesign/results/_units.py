@@ -16,7 +16,6 @@ Import convention::
 from __future__ import annotations
 
 import dataclasses
-import types
 from collections import defaultdict
 from collections.abc import Callable
 from typing import Any
@@ -29,7 +28,6 @@ from codesign.results import _layout as L
 from codesign.synthesis import CellRecord
 
 __all__ = [
-    "COLUMN_NAMES",
     "RESERVED_NAMES",
     "SCALARS",
     "VECTORS",
@@ -57,22 +55,11 @@ FeasibilityRow = CellRecord
 same attribute names; the attributes with defaults may be missing there.
 """
 
-COLUMN_NAMES = types.MappingProxyType({"success": "feasible"})
-"""Fields of the row stored under another name in ``/feasibility`` (the file's, kept)."""
-
-
-def _columns(kinds: tuple[str, ...]) -> tuple:
-    return tuple(
-        (COLUMN_NAMES.get(f.name, f.name), f.name, f.metadata["kind"], f.metadata["units"])
-        for f in dataclasses.fields(FeasibilityRow)
-        if f.metadata["kind"] in kinds
-    )
-
-
-SCALARS = _columns(("bool", "int", "float", "str"))
+SCALARS = FeasibilityRow.columns(("bool", "int", "float", "str"))
 """Per-unit scalar tables ``(dataset, row attribute, kind, units)``, one per scalar field
-of :data:`FeasibilityRow` (units None: the ``objective_units`` of ``start_feasibility``)."""
-VECTORS = tuple(ds for ds, _, _, _ in _columns(("vector",)))
+of :data:`FeasibilityRow`, named by :meth:`~codesign.synthesis.CellRecord.columns`
+(``success`` is ``feasible``; units None: the ``objective_units`` of ``start_feasibility``)."""
+VECTORS = tuple(ds for ds, _, _, _ in FeasibilityRow.columns(("vector",)))
 """Per-unit vector tables, one per vector field of :data:`FeasibilityRow` (named alike)."""
 _FIELDS = dataclasses.fields(FeasibilityRow)
 _REQUIRED = tuple(f.name for f in _FIELDS if f.default is dataclasses.MISSING)

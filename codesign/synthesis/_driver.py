@@ -13,7 +13,7 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, make_dataclass
 
 import numpy as np
 
@@ -40,52 +40,45 @@ from codesign.synthesis._cells import (
     unit_task,
 )
 from codesign.synthesis._refine import RefinedDesign, refine
-from codesign.synthesis._spec import SynthesisSpec, SynthesisUnit
+from codesign.synthesis._spec import CellRecord, SynthesisSpec, SynthesisUnit
 
 # ---------------------------------------------------------------------------
 # results and the driver
 # ---------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, eq=False)
-class ScenarioStudy:
-    """Algorithm 6.1's results for one object: combinations, force stage and the matrix.
+def _combination(self, spec: SynthesisSpec, j: int):
+    """The NLP input of combination ``j`` (force-stage penetrations and slopes)."""
+    scen = next(s for s in spec.scenarios if s.name == self.name)
+    geometry = ContactGeometry.from_boundary(self.boundary, self.combinations.indices[j])
+    return scen.combination(geometry, (self.outline_points, self.outline_normals),
+                            self.forces.dn[j], self.forces.slopes[j])  # fmt: skip
 
-    Matrix arrays are (m, n_cells[, ...]) over all enumerated combinations;
-    combinations rejected before the NLP carry ``Preselect_Rejected`` or
-    ``Force_Infeasible`` in every cell (with the force stage's reason in
-    ``message``). ``dims`` [m], ``q_g``, ``gains``, ``dn`` [m], ``slopes`` [-],
-    ``f_n``/``f_t`` [N] are the solutions (NaN where none), ``margin`` [-] and
-    ``decay_rate`` [1/s] their re-verified stability.
-    """
 
-    name: str
-    boundary: Boundary
-    outline_points: np.ndarray
-    outline_normals: np.ndarray
-    combinations: CombinationSet
-    forces: ForceStage
-    feasible: np.ndarray
-    status: np.ndarray
-    message: np.ndarray
-    margin: np.ndarray
-    decay_rate: np.ndarray
-    iterations: np.ndarray
-    solve_time: np.ndarray
-    dims: np.ndarray
-    q_g: np.ndarray
-    gains: np.ndarray
-    dn: np.ndarray
-    slopes: np.ndarray
-    f_n: np.ndarray
-    f_t: np.ndarray
+ScenarioStudy = make_dataclass(
+    "ScenarioStudy",
+    [("name", str), ("boundary", Boundary), ("outline_points", np.ndarray),
+     ("outline_normals", np.ndarray), ("combinations", CombinationSet), ("forces", ForceStage),
+     *((column, np.ndarray) for column, *_ in CellRecord.columns())],
+    namespace={"combination": _combination, "__module__": __name__, "__doc__": """\
+Algorithm 6.1's results for one object: combinations, force stage and the matrix.
 
-    def combination(self, spec: SynthesisSpec, j: int):
-        """The NLP input of combination ``j`` (force-stage penetrations and slopes)."""
-        scen = next(s for s in spec.scenarios if s.name == self.name)
-        geometry = ContactGeometry.from_boundary(self.boundary, self.combinations.indices[j])
-        return scen.combination(geometry, (self.outline_points, self.outline_normals),
-                                self.forces.dn[j], self.forces.slopes[j])  # fmt: skip
+The matrix has one read-only array (m, n_cells[, ...]) over all enumerated
+combinations per field of the work unit's record
+(:class:`~codesign.synthesis.CellRecord`, named by its
+:meth:`~codesign.synthesis.CellRecord.columns`: ``success`` is ``feasible``):
+``feasible``, ``status``, ``message``, ``iterations``, ``attempts``,
+``solve_time`` [s], ``objective``, ``margin`` [-], ``decay_rate`` [1/s] (the
+solutions' re-verified stability), ``certified``, ``reach_residual`` [m], and
+the points ``dims`` [m], ``q_g``, ``gains``, ``dn`` [m], ``slopes`` [-],
+``f_n``/``f_t`` [N], ``tau_star`` (NaN where none). Combinations rejected
+before the NLP carry ``Preselect_Rejected`` or ``Force_Infeasible`` in every
+cell (with the force stage's reason in ``message``). ``combination(spec, j)``
+is the NLP input of combination ``j`` (force-stage penetrations and slopes).
+"""},
+    frozen=True,
+    eq=False,
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -159,27 +152,28 @@ def _units(spec, s, boundary, combos, fs, outline, problem, radii, lower, upper)
 
 
 def _study(name, boundary, outline, combos, fs, records, n_cells, model) -> ScenarioStudy:
-    m, k, ng, nd = len(combos), model.k, model.n_g, model.topology.n_dims
-    arr = lambda *shape: np.full((m, n_cells, *shape), np.nan)  # noqa: E731
-    out = {key: arr() for key in ("margin", "decay_rate", "solve_time")}
-    out.update(dims=arr(nd), q_g=arr(ng), gains=arr(model.controller.n_gains), dn=arr(k),
-               slopes=arr(k), f_n=arr(k), f_t=arr(k))  # fmt: skip
-    iterations = np.zeros((m, n_cells), dtype=int)
-    feasible = np.zeros((m, n_cells), dtype=bool)
-    status = np.repeat(np.where(fs.status == STATUS_PRESELECT, STATUS_PRESELECT, STATUS_FORCE)
-                       .astype(object)[:, None], n_cells, axis=1)  # fmt: skip
-    message = np.repeat(fs.reason.astype(object)[:, None], n_cells, axis=1)
+    m = len(combos)
+    head = {"scenario": 0, "combination": 0, "cell": 0}
+    blank = CellRecord.unsolved(model, head, status="", message="", reach_residual=np.nan)
+    # (an unsolved record of the model gives the vectors' sizes)
+    empty = {"bool": lambda: np.zeros((m, n_cells), dtype=bool),
+             "int": lambda: np.zeros((m, n_cells), dtype=int),
+             "float": lambda: np.full((m, n_cells), np.nan),
+             "str": lambda: np.full((m, n_cells), "", dtype=object)}  # fmt: skip
+    columns = CellRecord.columns()
+    out = {column: (np.full((m, n_cells, len(getattr(blank, attr))), np.nan) if kind == "vector"
+                    else empty[kind]()) for column, attr, kind, _ in columns}  # fmt: skip
+    rejected = np.where(fs.status == STATUS_PRESELECT, STATUS_PRESELECT, STATUS_FORCE)
+    out["status"][:] = rejected.astype(object)[:, None]
+    out["message"][:] = fs.reason.astype(object)[:, None]
     for r in records:
-        j, c = r.combination, r.cell
-        feasible[j, c], status[j, c], message[j, c] = r.success, r.status, r.message
-        iterations[j, c] = r.iterations
-        for key in out:
-            out[key][j, c] = getattr(r, key)
-    return ScenarioStudy(
-        name, boundary, outline[0], outline[1], combos, fs, frozen(feasible, bool),
-        frozen(status, str), frozen(message, str), iterations=frozen(iterations, int),
-        **{key: frozen(v) for key, v in out.items()},
-    )  # fmt: skip
+        for column, attr, _, _ in columns:
+            value = getattr(r, attr)
+            if value is not None:
+                out[column][r.combination, r.cell] = value
+    dtype = {"bool": bool, "int": int, "float": float, "str": str, "vector": float}
+    matrix = {column: frozen(out[column], dtype[kind]) for column, _, kind, _ in columns}
+    return ScenarioStudy(name, boundary, outline[0], outline[1], combos, fs, **matrix)
 
 
 def prepare(spec: SynthesisSpec) -> tuple:

@@ -9,6 +9,7 @@ Import convention::
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from functools import partial
@@ -233,9 +234,9 @@ class SynthesisUnit:
     reach_tol: float = 1e-5
 
 
-def _column(kind: str, units: str | None = "1") -> dict[str, str | None]:
-    """The metadata of a field of :class:`CellRecord`: its ``kind`` and ``units``."""
-    return {"kind": kind, "units": units}
+def _column(kind: str, units: str | None = "1", column: str | None = None) -> dict:
+    """The metadata of a field of :class:`CellRecord`: ``kind``, ``units``, table ``column``."""
+    return {"kind": kind, "units": units, "column": column}
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,10 +247,13 @@ class CellRecord:
     stores one column per field (:meth:`codesign.results.ResultsWriter.append_feasibility`,
     which also accepts any object with these attribute names; the fields with
     defaults may be missing there) and reads it back on resume
-    (``codesign.results.FeasibilityRow`` is this class). Each field's
+    (``codesign.results.FeasibilityRow`` is this class), and the matrices of
+    :class:`ScenarioStudy` have one array per field too. Each field's
     ``metadata`` holds its ``kind`` (``key`` for the unit's place, ``bool``,
-    ``int``, ``float``, ``str``, or ``vector`` for a point's entries) and its
-    ``units`` (``None``: set by the study, e.g. the objective's or the topology's).
+    ``int``, ``float``, ``str``, or ``vector`` for a point's entries), its
+    ``units`` (``None``: set by the study, e.g. the objective's or the topology's)
+    and, where a table names it otherwise, its ``column`` (``success`` is
+    ``feasible``); see :meth:`columns`.
 
     Parameters
     ----------
@@ -292,7 +296,7 @@ class CellRecord:
     scenario: int | str = field(metadata=_column("key", None))
     combination: int = field(metadata=_column("key", None))
     cell: int = field(metadata=_column("key", None))
-    success: bool = field(metadata=_column("bool"))
+    success: bool = field(metadata=_column("bool", "1", "feasible"))
     status: str = field(metadata=_column("str", ""))
     message: str = field(default="", metadata=_column("str", ""))
     iterations: int = field(default=0, metadata=_column("int", "1"))
@@ -311,6 +315,20 @@ class CellRecord:
     f_n: np.ndarray | None = field(default=None, metadata=_column("vector", None))
     f_t: np.ndarray | None = field(default=None, metadata=_column("vector", None))
     tau_star: np.ndarray | None = field(default=None, metadata=_column("vector", None))
+
+    @classmethod
+    def columns(cls, kinds: tuple[str, ...] = ("bool", "int", "float", "str", "vector")) -> tuple:
+        """``(column, field, kind, units)`` of each field of a kind in ``kinds``, in order.
+
+        The tables of the record (the ``/feasibility`` datasets, the
+        :class:`ScenarioStudy` matrices) name each field ``column``: the field's
+        name unless its metadata says otherwise.
+        """
+        return tuple(
+            (f.metadata["column"] or f.name, f.name, f.metadata["kind"], f.metadata["units"])
+            for f in dataclasses.fields(cls)
+            if f.metadata["kind"] in kinds
+        )
 
     @classmethod
     def solved(cls, head: dict, result, *, iterations: int, attempts: int, solve_time: float,
