@@ -24,7 +24,7 @@ from codesign.objects import ExcludedSamplesWarning
 from codesign.parallel import make_executor
 from codesign.planning import PlanGrasp, Planner, _exhaustive, _stages, exhaustive_plan
 from codesign.planning._stages import chunked_force_stage, rank_grasps
-from codesign.scenario import CombinationSet, force_stage
+from codesign.scenario import CombinationSet, force_stage, total_force
 from codesign.synthesis import build_solvers, solvers_for
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "table1_three_finger.toml"
@@ -167,3 +167,30 @@ def test_near_tied_grasps_go_to_the_first_in_search_order_and_clear_winners_stay
     clear = [_grasp(9, 59.0), _grasp(2, 60.0), _grasp(7, 61.0)]
     assert [g.combination for g in rank_grasps(clear, order, 1e-6)] == [9, 2, 7]
     assert rank_grasps([], order, 1e-6) == ()
+
+
+def test_case_e_without_pins_keeps_the_pinning_searchs_verdicts_forces_and_best_gains(table1):
+    # the reference is the planner's own path, which pins every success's gains in
+    # its solve: the same rows in the same order through Planner.evaluate
+    nlp, scenario, dims, options, e, _ = table1
+    planner = Planner(nlp, replace(options, preselect=False))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExcludedSamplesWarning)
+        c = planner.candidates(scenario, dims)
+    steps = {s.row: s for s in planner.evaluate(scenario, c, c.order)}
+    assert sum(s.result is not None and s.result.success for s in steps.values()) > 1
+    for row, step in steps.items():
+        assert e.status[row] == step.status, row
+        if step.result is not None and step.result.success:
+            assert e.total_force[row] == total_force(step.result)
+    ref = steps[e.best.combination].result
+    pinned = e.best.result
+    np.testing.assert_array_equal(pinned.gains, ref.gains)  # the best: pinned as the planner
+    np.testing.assert_array_equal(pinned.q_g, ref.q_g)
+    assert pinned.margin == ref.margin
+    # the others keep IPOPT's gains: verified, and the same grasp as the pinned solve's
+    others = [g for g in e.ranking[1:] if g.result.gains.tolist() != steps[g.combination]
+              .result.gains.tolist()]  # fmt: skip
+    assert others and all(g.result.success for g in e.ranking)
+    for g in others:
+        np.testing.assert_array_equal(g.result.q_g, steps[g.combination].result.q_g)

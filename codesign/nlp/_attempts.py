@@ -58,8 +58,8 @@ class PolicyOutcome:
 
 
 def solve_with_policy(nlp: CodesignNLP, policy: SolvePolicy, comb: Combination, starts, lo, hi,
-                      *, gains0=None, staged: bool = False,
-                      screened: bool = False) -> PolicyOutcome:  # fmt: skip
+                      *, gains0=None, staged: bool = False, screened: bool = False,
+                      pin: bool = True) -> PolicyOutcome:  # fmt: skip
     """Solve one pair from its starts as ``policy`` says.
 
     Per start (at most ``policy.attempts``): the geometry screen when the policy
@@ -89,6 +89,8 @@ def solve_with_policy(nlp: CodesignNLP, policy: SolvePolicy, comb: Combination, 
     screened : bool
         The first start is known to pass the screen (a relaxation already solved):
         it is not screened again.
+    pin : bool
+        :meth:`CodesignNLP.solve`'s ``pin``: False leaves a success's gains unpinned.
 
     Returns
     -------
@@ -116,7 +118,7 @@ def solve_with_policy(nlp: CodesignNLP, policy: SolvePolicy, comb: Combination, 
         limit = policy.max_iter[a] if near is None else min(policy.max_iter[a],
                                                             policy.confirm_iter)  # fmt: skip
         result = nlp.solve(start, lo, hi, dims0=dims[a], q_g0=q_g[a], gains0=gains0,
-                           staged=staged, max_iter=limit, stall=policy)  # fmt: skip
+                           staged=staged, max_iter=limit, stall=policy, pin=pin)  # fmt: skip
         iterations, elapsed, solves = (iterations + result.iterations,
                                        elapsed + result.solve_time, solves + 1)  # fmt: skip
         if near is not None and not result.success:

@@ -396,6 +396,7 @@ class CodesignNLP:
         staged: bool = False,
         max_iter: float = math.inf,
         stall: SolvePolicy | None = None,
+        pin: bool = True,
     ) -> CodesignResult:
         """Solve for one combination within one cell of the dimension space.
 
@@ -419,6 +420,11 @@ class CodesignNLP:
             solve stopped there reports ``Maximum_Iterations_Exceeded``.
         stall : SolvePolicy, optional
             Apply its stall rule (a solve stopped by it reports ``Stalled``).
+        pin : bool
+            Pin a verified solve's gains (:attr:`NLPOptions.pin_gains`); False leaves
+            them as IPOPT returned them (the same grasp, forces and success: the pin
+            changes only the gains), for a caller that pins only the grasp it keeps
+            by solving it again (:func:`codesign.planning.exhaustive_plan`).
 
         Raises
         ------
@@ -430,7 +436,7 @@ class CodesignNLP:
                                     fixed_gains=fixed_gains, staged=staged)  # fmt: skip
         run = self._run(inputs, max_iter, stall)
         result = self._result(comb, *run)
-        if result.success and self._pins_gains(fixed_gains):
+        if pin and result.success and self._pins_gains(fixed_gains):
             result = self._pin_gains(comb, run, result, fixed_gains)
         if self.options.stability == "exact" and not result.success:
             staged_result = self._staged_exact(comb, lo, hi, dims0, q_g0, gains0, fixed_gains,

@@ -19,6 +19,16 @@ one this process would give — the NLP's verdict depends on its start, and a
 worker that searched the placements again from other starts (its own reach
 cache, other penetration starts) was seen to disagree with it.
 
+The NLPs run without pinning the gains of their successes
+(:attr:`~codesign.nlp.NLPOptions.pin_gains`, the small gains NLP after each
+verified solve: on the three-finger study about 0.24 s per success, up to 0.7 s
+where it runs to its iteration limit, and about a third of the triples that
+reach the NLP succeed). Pinning changes only a grasp's gains, never its success,
+forces or ``Σ|F|²``, so the verdicts and the ranking are the pinning search's;
+the selected grasp is then solved once more from its own starts with the pin
+(the same iterates), so ``best`` is the grasp the planner gives, while the other
+grasps of ``ranking`` keep the gains IPOPT returned (verified as they are).
+
 Import convention::
 
     import codesign as cds
@@ -79,6 +89,9 @@ class NLPTask:
     screen, policy
         :attr:`PlanOptions.screen` and :attr:`PlanOptions.policy`: the worker solves
         as the planner in this process does.
+    pin : bool
+        Pin a success's gains (:func:`~codesign.planning._stages.solve_from`'s
+        ``pin``); :func:`exhaustive_plan` solves without and pins the grasp it selects.
     """
 
     row: int
@@ -91,6 +104,7 @@ class NLPTask:
     staged: bool
     screen: bool = False
     policy: object = None
+    pin: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,7 +139,8 @@ def nlp_unit(state, tasks) -> list[NLPOutcome]:
     for t in tasks:
         count, clock = {"solves": 0}, {"nlp": 0.0}
         result = solve_from(nlp, t.comb, (t.dn, t.dims, t.q_g), t.lower, t.upper, t.staged,
-                            count, clock, screen=t.screen, policy=t.policy)  # fmt: skip
+                            count, clock, screen=t.screen, policy=t.policy,
+                            pin=t.pin)  # fmt: skip
         out.append(NLPOutcome(t.row, result, count["solves"], clock["nlp"]))
     return out
 
@@ -168,8 +183,9 @@ def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), f
         force-feasible reachable combination: each has its NLP verdict, and
         ``ranking`` holds every verified grasp, the best first (near-ties to the
         earliest in ascending force-bound order, as the pruned search selects;
-        :func:`~codesign.planning._stages.rank_grasps`). With an executor,
-        ``timings.nlp`` is the NLP time summed over the workers.
+        :func:`~codesign.planning._stages.rank_grasps`); only the best has its
+        gains pinned (module notes). With an executor, ``timings.nlp`` is the NLP
+        time summed over the workers (and the best's pinning solve, here).
 
     Raises
     ------
@@ -198,11 +214,7 @@ def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), f
     c = planner.candidates(scenario, dims, free, free_bounds, stage=stage)
     status, message = np.array(c.status, dtype=object), np.array(c.message, dtype=object)
     count, clock = {"reach": 0, "solves": 0}, {"reach": 0.0, "nlp": 0.0}
-    if executor is None:
-        steps = planner.evaluate(scenario, c, c.order, count=count, clock=clock)
-        done = [(s.row, s.result, s.status, s.message) for s in steps]
-    else:
-        done = _on_pool(planner, scenario, c, executor, setup, setup_args, count, clock)
+    done, tasks = _solve_all(planner, scenario, c, executor, setup, setup_args, count, clock)
     grasps, forces_found = [], np.full(len(c.indices), np.nan)
     for row, result, st, msg in done:
         status[row], message[row] = st, msg
@@ -212,6 +224,9 @@ def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), f
             grasps.append(g)
             forces_found[row] = g.total_force
     ranking = rank_grasps(grasps, c.order, opt.bound_tol)
+    if ranking:  # the selected grasp with its gains pinned, as the planner gives it
+        ranking = (_pinned(nlp, tasks[ranking[0].combination], ranking[0], count, clock),
+                   *ranking[1:])  # fmt: skip
     best = ranking[0] if ranking else None
     sampling, pre, force_time = c.timings
     return PlanResult(
@@ -225,10 +240,16 @@ def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), f
     )  # fmt: skip
 
 
-def _on_pool(planner, scenario, c, executor, setup, setup_args, count, clock) -> list:
-    """Reach verdicts here, the NLPs on ``executor``: ``(row, result, status, message)``."""
+def _solve_all(planner, scenario, c, executor, setup, setup_args, count, clock) -> tuple:
+    """Reach verdicts here, the NLPs (gains not pinned) on ``executor`` or in this process.
+
+    Returns ``(done, tasks)``: ``(row, result, status, message)`` per combination
+    through the reach search, and the :class:`NLPTask` of each row that reached
+    the NLP, by row.
+    """
     lo, hi, rows = c.dims_lower, c.dims_upper, np.asarray(c.order, dtype=int)
-    done, tasks = [], []
+    opt = planner.options
+    done, tasks = [], {}
     for first in range(0, rows.size, planner._block):
         batch = rows[first : first + planner._block]
         combs = [c.combination(scenario, int(j)) for j in batch]
@@ -239,13 +260,35 @@ def _on_pool(planner, scenario, c, executor, setup, setup_args, count, clock) ->
             if isinstance(out, tuple):
                 done.append((int(j), None, *out))
                 continue
-            tasks.append(NLPTask(int(j), comb, place.dn[:out], place.dims[:out],
-                                 place.q_g[:out], lo, hi, planner.options.staged,
-                                 planner.options.screen, planner.options.policy))  # fmt: skip
-    units = [tasks[i : i + NLP_CHUNK] for i in range(0, len(tasks), NLP_CHUNK)]
-    for outcomes in executor.map_units(nlp_unit, units, setup=setup, setup_args=setup_args):
+            tasks[int(j)] = NLPTask(int(j), comb, place.dn[:out], place.dims[:out],
+                                    place.q_g[:out], lo, hi, opt.staged, opt.screen, opt.policy,
+                                    pin=False)  # fmt: skip
+    todo = list(tasks.values())
+    units = [todo[i : i + NLP_CHUNK] for i in range(0, len(todo), NLP_CHUNK)]
+    if executor is None:
+        results = (nlp_unit(planner.nlp, unit) for unit in units)
+    else:
+        results = executor.map_units(nlp_unit, units, setup=setup, setup_args=setup_args)
+    for outcomes in results:
         for o in outcomes:
             count["solves"] += o.solves
             clock["nlp"] += o.seconds
             done.append((o.row, o.result, o.result.status, o.result.message))
-    return done
+    return done, tasks
+
+
+def _pinned(nlp, task: NLPTask, grasp: PlanGrasp, count, clock) -> PlanGrasp:
+    """``grasp`` solved again from its task's starts with its gains pinned.
+
+    The solve is the one that found ``grasp`` (same NLP, starts and policy: the
+    same iterates), so it succeeds with the same forces; only the gains change
+    (:meth:`~codesign.nlp.CodesignNLP.solve`'s ``pin``). Should it differ anyway,
+    the unpinned grasp stands.
+    """
+    (out,) = nlp_unit(nlp, [replace(task, pin=True)])
+    count["solves"] += out.solves
+    clock["nlp"] += out.seconds
+    result = out.result
+    if not result.success or total_force(result) != grasp.total_force:
+        return grasp
+    return replace(grasp, geometry=result.point.geometry, result=result)

@@ -47,8 +47,8 @@ _DEFAULT_POLICY = SolvePolicy()  # its screen rule (confirm_below) for the polic
 
 
 def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
-               clock=None, *, screen: bool = False,
-               policy: SolvePolicy | None = None) -> CodesignResult:  # fmt: skip
+               clock=None, *, screen: bool = False, policy: SolvePolicy | None = None,
+               pin: bool = True) -> CodesignResult:  # fmt: skip
     """The NLP of one combination from its reach placements, one start after the other.
 
     Parameters
@@ -75,6 +75,10 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
         (:func:`codesign.nlp.solve_with_policy`: the policy's screen, attempts,
         iteration limits, stall rule and extension; ``screen`` is then ignored).
         Default: every start in turn, each to IPOPT's own ``max_iter``.
+    pin : bool
+        :meth:`CodesignNLP.solve`'s ``pin``: False leaves a success's gains as IPOPT
+        returned them (same verdict, grasp and ``Σ|F|²``; the pin changes only the
+        gains), for a search that pins only the grasp it selects.
 
     Returns
     -------
@@ -86,7 +90,8 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
         raise ArgumentError("solve_from: needs at least one start")
     if policy is not None:
         start = time.perf_counter()
-        out = solve_with_policy(nlp, policy, comb, (dn, dims, q_g), lo, hi, staged=staged)
+        out = solve_with_policy(nlp, policy, comb, (dn, dims, q_g), lo, hi, staged=staged,
+                                pin=pin)  # fmt: skip
         if count is not None:
             count["solves"] += out.solves
         if clock is not None:
@@ -106,7 +111,8 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
             elif found.status == STATUS_INFEASIBLE:
                 near = found  # near-feasible: the full solve decides
         if result is None:
-            result = nlp.solve(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a], staged=staged)
+            result = nlp.solve(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a], staged=staged,
+                               pin=pin)  # fmt: skip
             if count is not None:
                 count["solves"] += 1
             if near is not None and not result.success:
