@@ -194,3 +194,17 @@ def test_case_e_without_pins_keeps_the_pinning_searchs_verdicts_forces_and_best_
     assert others and all(g.result.success for g in e.ranking)
     for g in others:
         np.testing.assert_array_equal(g.result.q_g, steps[g.combination].result.q_g)
+
+
+def test_frozen_text_is_numpys_string_conversion_of_the_same_values():
+    rng = np.random.default_rng(3)
+    words = np.array(["", "Unreachable", "pad 2 misses sample 13 by 4.2 mm", "Σ|F|² ≥ δn"],
+                     dtype=object)  # fmt: skip
+    for values in (words[rng.integers(0, 4, 500)], words[rng.integers(0, 4, (7, 5))],
+                   np.array([], dtype=object), ("Solve_Succeeded", "Stalled")):  # fmt: skip
+        fast, ref = _stages.frozen_text(values), np.array(values, dtype=str)
+        assert fast.dtype == ref.dtype and fast.shape == ref.shape
+        np.testing.assert_array_equal(fast, ref)
+        assert not fast.flags.writeable
+    typed = np.array(["a", "bcd"])
+    np.testing.assert_array_equal(_stages.frozen_text(typed), typed)

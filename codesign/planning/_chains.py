@@ -41,6 +41,7 @@ from codesign.errors import ModelError
 from codesign.kinematics import Chain, Topology
 from codesign.model import GraspModel
 from codesign.nlp import CodesignNLP
+from codesign.planning._stages import frozen_text
 from codesign.scenario import (
     STATUS_COLLISION,
     STATUS_UNREACHABLE,
@@ -318,5 +319,5 @@ def reach_screen(reach: ChainReach, scenario, boundary, outline, idx, lo, hi, dn
     status[hit] = STATUS_COLLISION
     for row in np.flatnonzero(hit):
         message[row] = f"every placement has a link {-deepest[row] * 1e3:.3g} mm inside the object"
-    return ReachScreen(frozen(~(unreachable | hit), bool), frozen(status, str),
-                       frozen(message, str))  # fmt: skip
+    return ReachScreen(frozen(~(unreachable | hit), bool), frozen_text(status),
+                       frozen_text(message))  # fmt: skip

@@ -57,7 +57,7 @@ from codesign.planning._planner import (
     PlanTimings,
     _why,
 )
-from codesign.planning._stages import rank_grasps, solve_from
+from codesign.planning._stages import frozen_text, rank_grasps, solve_from
 from codesign.scenario import ObjectScenario, force_stage, pad_radii, total_force
 
 __all__ = ["NLP_CHUNK", "NLPTask", "exhaustive_plan"]
@@ -231,8 +231,8 @@ def exhaustive_plan(nlp: CodesignNLP, scenario: ObjectScenario, dims, free=(), f
     sampling, pre, force_time = c.timings
     return PlanResult(
         success=best is not None, reason="" if best is not None else _why(status, message),
-        best=best, ranking=ranking, combinations=c.indices, status=frozen(status, str),
-        message=frozen(message, str), force_bound=c.forces.objective,
+        best=best, ranking=ranking, combinations=c.indices, status=frozen_text(status),
+        message=frozen_text(message), force_bound=c.forces.objective,
         total_force=frozen(forces_found), n_solves=count["solves"], n_reach=count["reach"],
         mode="discrete",
         timings=PlanTimings(sampling, pre, force_time, clock["reach"], clock["nlp"], 0.0,

@@ -24,7 +24,7 @@ from codesign.errors import ModelError
 from codesign.model import ContactGeometry
 from codesign.nlp import CodesignNLP, CodesignResult, ContactPatch, ContactSearchNLP, SolvePolicy
 from codesign.planning._chains import chain_reach, reach_screen
-from codesign.planning._stages import chunked_force_stage, rank_grasps, solve_from
+from codesign.planning._stages import chunked_force_stage, frozen_text, rank_grasps, solve_from
 from codesign.planning._workspace import pad_workspaces
 from codesign.scenario import (
     STATUS_COLLISION,
@@ -622,8 +622,8 @@ class Planner:
         return PlanResult(
             success=best is not None,
             reason="" if best is not None else _why(status, message),
-            best=best, ranking=ranking, combinations=c.indices, status=frozen(status, str),
-            message=frozen(message, str), force_bound=c.forces.objective,
+            best=best, ranking=ranking, combinations=c.indices, status=frozen_text(status),
+            message=frozen_text(message), force_bound=c.forces.objective,
             total_force=frozen(forces_found), n_solves=count["solves"],
             n_reach=count["reach"], mode=opt.mode,
             timings=PlanTimings(sampling, preselect, force_time, clock["reach"], clock["nlp"],
@@ -684,9 +684,9 @@ class Planner:
         if cones:  # the friction-cone test: the force stage's own certificate (Notes)
             out = np.flatnonzero(kept & (np.asarray(fs.reason) == forces.REASON_CONES))
             kept[out], reasons[out] = False, forces.REASON_CONES
-            fs_status = np.array(fs.status, dtype=object)
-            fs_status[out] = STATUS_PRESELECT
-            fs = replace(fs, status=frozen(fs_status, str))
+            cone = np.zeros(m, dtype=bool)
+            cone[out] = True
+            fs = replace(fs, status=frozen(np.where(cone, STATUS_PRESELECT, fs.status), str))
         status[~kept], message[~kept] = STATUS_PRESELECT, reasons[~kept]
         bad = kept & ~fs.feasible
         status[bad], message[bad] = STATUS_FORCE, fs.reason[bad]
@@ -697,7 +697,7 @@ class Planner:
         order = np.flatnonzero(fs.feasible & passed)
         order = order[np.argsort(fs.objective[order], kind="stable")]
         return Candidates(b, outline, idx, frozen(lo), frozen(hi), frozen(dn_lo),
-                          frozen(dn_hi), frozen(status, str), frozen(message, str), fs,
+                          frozen(dn_hi), frozen_text(status), frozen_text(message), fs,
                           frozen(order, int), (t_sampling, t_pre, t_force))  # fmt: skip
 
     def _screen(self, scenario, b, outline, idx, lo, hi, dn_lo, dn_hi):

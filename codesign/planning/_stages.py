@@ -41,9 +41,32 @@ from codesign.scenario import (
     force_stage,
 )
 
-__all__ = ["FORCE_CHUNK", "chunked_force_stage", "rank_grasps", "solve_from"]
+__all__ = ["FORCE_CHUNK", "chunked_force_stage", "frozen_text", "rank_grasps", "solve_from"]
 
 _DEFAULT_POLICY = SolvePolicy()  # its screen rule (confirm_below) for the policy-less path
+
+
+def frozen_text(values) -> np.ndarray:
+    """``frozen(values, str)`` of strings, each distinct one converted once.
+
+    A plan's status and message arrays have a row per combination (148,824 on the
+    three-finger study) but few distinct strings; numpy's conversion of an object
+    array to ``str`` costs about 50 ms there, this a third of it. The result is
+    the same array (values, shape and dtype).
+
+    Parameters
+    ----------
+    values : array_like of str
+    """
+    if isinstance(values, np.ndarray) and values.dtype.kind == "U":
+        return frozen(values, str)
+    arr = np.asarray(values, dtype=object)
+    words: dict = {}
+    codes = np.fromiter((words.setdefault(v, len(words)) for v in arr.ravel()), dtype=np.intp,
+                        count=arr.size)  # fmt: skip
+    out = np.array(list(words), dtype=str)[codes].reshape(arr.shape)
+    out.setflags(write=False)
+    return out
 
 
 def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
@@ -200,6 +223,6 @@ def chunked_force_stage(boundary, combos: CombinationSet, scenario: ObjectScenar
         feasible[r], status[r], reason[r] = st.feasible, st.status, st.reason
         for name in shapes:
             out[name][r] = getattr(st, name)
-    return ForceStage(frozen(feasible, bool), frozen(status, str), frozen(reason, str),
+    return ForceStage(frozen(feasible, bool), frozen_text(status), frozen_text(reason),
                       **{name: frozen(v) for name, v in out.items()},
                       mu_eff=problem.friction_cone())  # fmt: skip
