@@ -235,3 +235,22 @@ def test_exact_mode_fallback_after_a_failed_joint_solve_is_verified_by_eigenvalu
     assert np.all(state.f_n >= problem.f_min * (1 - 1e-6))
     assert np.all(np.abs(state.f_t) <= model.contact_law.mu * state.f_n)
     assert np.all(np.abs(res.tau_star) <= problem.torque_limits)
+
+
+def test_a_solve_without_its_pin_is_the_unpinned_nlps_solve_and_the_pin_changes_only_gains(
+    whole_arm, whole_arm_design
+):
+    # the reference of pin=False is the NLP built with pin_gains=False (the option's
+    # own path); pinned and unpinned must share the verdict, grasp and forces
+    _, problem, comb = whole_arm
+    options = NLPOptions(stability="criterion", omega0=900.0)
+    unpinned = build_nlp(problem, options).solve(comb, pin=False)
+    plain = build_nlp(problem, replace(options, pin_gains=False)).solve(comb)
+    pinned = whole_arm_design
+    assert unpinned.success and plain.success and pinned.success
+    np.testing.assert_array_equal(unpinned.gains, plain.gains)
+    assert unpinned.margin == plain.margin
+    assert not np.array_equal(unpinned.gains, pinned.gains)  # the pin did something here
+    for name in ("q_g", "dims", "dn", "slopes", "f_n", "f_t"):
+        np.testing.assert_array_equal(getattr(unpinned, name), getattr(pinned, name), name)
+    assert pinned.margin >= unpinned.margin - 1e-12  # the pin maximises the margin
