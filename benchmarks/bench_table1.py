@@ -32,6 +32,17 @@ the triples that reach it, whose verdicts the search must keep). With
 ``--no-e`` it skips case E (minutes). It asserts nothing about time (CI never
 runs it).
 
+The floor (issue 25 item 5, measured on a shared 2-core machine at load 4–8):
+E's time is its NLP's, 99 %: 5,080 triples reach the NLP and keep their
+verdicts only if each gets the study's attempt policy (16,848 IPOPT solves, 3.3
+per triple; 2,129 verify, 1,524 run out of iterations, 856 stall, 558 fail the
+screen), about 0.5 CPU-s per triple after the deferred pin (0.62 against 0.73
+on the same 40 triples), i.e. about 1,300 s of CPU per worker against the
+seed's 735 s; the force stage of all 148,824 triples is 17 s, the reach 1 s. F's
+floor is its 6 solves (1.2 s at load 4.5) before any pre-selection time, W's
+its 13 (12 on six pairs whose links miss the clearance by 0.4 mm, which the
+geometry screen rejects only near-feasibly: 3e-3 < ``confirm_below``).
+
 Import convention::
 
     import codesign as cds
