@@ -41,14 +41,37 @@ from codesign.scenario import (
     force_stage,
 )
 
-__all__ = ["FORCE_CHUNK", "chunked_force_stage", "rank_grasps", "solve_from"]
+__all__ = ["FORCE_CHUNK", "chunked_force_stage", "frozen_text", "rank_grasps", "solve_from"]
 
 _DEFAULT_POLICY = SolvePolicy()  # its screen rule (confirm_below) for the policy-less path
 
 
+def frozen_text(values) -> np.ndarray:
+    """``frozen(values, str)`` of strings, each distinct one converted once.
+
+    A plan's status and message arrays have a row per combination (148,824 on the
+    three-finger study) but few distinct strings; numpy's conversion of an object
+    array to ``str`` costs about 50 ms there, this a third of it. The result is
+    the same array (values, shape and dtype).
+
+    Parameters
+    ----------
+    values : array_like of str
+    """
+    if isinstance(values, np.ndarray) and values.dtype.kind == "U":
+        return frozen(values, str)
+    arr = np.asarray(values, dtype=object)
+    words: dict = {}
+    codes = np.fromiter((words.setdefault(v, len(words)) for v in arr.ravel()), dtype=np.intp,
+                        count=arr.size)  # fmt: skip
+    out = np.array(list(words), dtype=str)[codes].reshape(arr.shape)
+    out.setflags(write=False)
+    return out
+
+
 def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
-               clock=None, *, screen: bool = False,
-               policy: SolvePolicy | None = None) -> CodesignResult:  # fmt: skip
+               clock=None, *, screen: bool = False, policy: SolvePolicy | None = None,
+               pin: bool = True) -> CodesignResult:  # fmt: skip
     """The NLP of one combination from its reach placements, one start after the other.
 
     Parameters
@@ -75,6 +98,10 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
         (:func:`codesign.nlp.solve_with_policy`: the policy's screen, attempts,
         iteration limits, stall rule and extension; ``screen`` is then ignored).
         Default: every start in turn, each to IPOPT's own ``max_iter``.
+    pin : bool
+        :meth:`CodesignNLP.solve`'s ``pin``: False leaves a success's gains as IPOPT
+        returned them (same verdict, grasp and ``Σ|F|²``; the pin changes only the
+        gains), for a search that pins only the grasp it selects.
 
     Returns
     -------
@@ -86,7 +113,8 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
         raise ArgumentError("solve_from: needs at least one start")
     if policy is not None:
         start = time.perf_counter()
-        out = solve_with_policy(nlp, policy, comb, (dn, dims, q_g), lo, hi, staged=staged)
+        out = solve_with_policy(nlp, policy, comb, (dn, dims, q_g), lo, hi, staged=staged,
+                                pin=pin)  # fmt: skip
         if count is not None:
             count["solves"] += out.solves
         if clock is not None:
@@ -106,7 +134,8 @@ def solve_from(nlp: CodesignNLP, comb, starts, lo, hi, staged: bool, count=None,
             elif found.status == STATUS_INFEASIBLE:
                 near = found  # near-feasible: the full solve decides
         if result is None:
-            result = nlp.solve(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a], staged=staged)
+            result = nlp.solve(attempt, lo, hi, dims0=dims[a], q_g0=q_g[a], staged=staged,
+                               pin=pin)  # fmt: skip
             if count is not None:
                 count["solves"] += 1
             if near is not None and not result.success:
@@ -194,6 +223,6 @@ def chunked_force_stage(boundary, combos: CombinationSet, scenario: ObjectScenar
         feasible[r], status[r], reason[r] = st.feasible, st.status, st.reason
         for name in shapes:
             out[name][r] = getattr(st, name)
-    return ForceStage(frozen(feasible, bool), frozen(status, str), frozen(reason, str),
+    return ForceStage(frozen(feasible, bool), frozen_text(status), frozen_text(reason),
                       **{name: frozen(v) for name, v in out.items()},
                       mu_eff=problem.friction_cone())  # fmt: skip
