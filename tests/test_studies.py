@@ -243,16 +243,21 @@ def test_a_study_of_several_objects_reports_every_objects_verdict_with_the_one_g
             assert str(why), f"{o} is not served and says not why"
     if name == "family_parallel_jaw":
         assert all(ref.success), list(ref.message)
-    html = tmp_path / "report.html"
-    assert main(["report", str(path), "--out", str(html)]) == 0
-    page = html.read_text()
-    table = page[page.index('id="refinement"') :]
-    table = table[: table.index("</section>")]
+    # the report's refinement section (the whole report draws every figure: see
+    # tests/test_app_report.py) and the figure of the one list both verbs draw
+    from codesign.app.figures import figure_items
+    from codesign.app.report import _refinement_section
+
+    with results.open(path, warn=False) as f:
+        table = _refinement_section(f)
+        items = {it.stem: it for it in figure_items(f, designs=False)}
+        fig, title = items["served_objects"].draw()
     for o in objects:
         assert f"<td>{o}</td>" in table, o
     served = int(np.sum(np.asarray(ref.success)))
     assert f"serves {served} of {len(objects)} objects" in table
-    assert f"one gripper for {len(objects)} objects: {served} served" in page  # the figure
+    assert title.startswith(f"one gripper for {len(objects)} objects: {served} served")
+    assert [t.get_text() for t in fig.axes[0].get_yticklabels()] == [str(o) for o in ref.object]
     capsys.readouterr()
 
 
