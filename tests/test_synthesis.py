@@ -253,6 +253,7 @@ def test_refinement_on_a_pool_tries_combinations_in_parallel_with_the_serial_out
         assert a.margin == b.margin
 
 
+@pytest.mark.slow  # its module fixture runs the synthesis
 def test_a_stop_request_ends_the_refinement_inside_its_ipopt_solve(study, monkeypatch):
     from codesign._runtime import interrupt as _interrupt
     from codesign.errors import RunInterrupted

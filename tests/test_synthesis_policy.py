@@ -52,6 +52,7 @@ def test_default_policy_finds_the_feasible_pairs_and_design_of_one_attempt_of_30
     assert got.iterations[reached].sum() < 0.5 * want.iterations[reached].sum()
 
 
+@pytest.mark.slow  # its module fixture runs three syntheses
 def test_default_policy_records_why_a_pair_failed(runs):
     default, _, _ = runs
     st = default.studies[0]

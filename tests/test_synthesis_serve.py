@@ -132,6 +132,7 @@ def test_when_the_nlp_over_all_fails_the_largest_subset_is_refined_and_all_get_v
             np.testing.assert_array_equal(c.point.dims[shared], served[0].point.dims[shared])
 
 
+@pytest.mark.slow  # its module fixture runs the reduced family
 def test_the_largest_cell_is_the_one_most_objects_reach(family):
     from codesign.synthesis._cells import intersect
     from codesign.synthesis._driver import _largest_cell
