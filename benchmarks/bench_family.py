@@ -106,12 +106,11 @@ def main() -> int:
             cell_it = int(sum(np.nansum(st.iterations) for st in res.studies))
             ref = res.refined
             ok, sim = served(res)
-            rows.append((n, wall, ref.solve_time if ref else np.nan))
             print(f"{n:5d} {wall:9.1f} {wall / n:9.2f} {cell_it:8d}"
                   f" {ref.iterations if ref else 0:9d} {res.timings.refine:10.1f}"
                   f" {ok:3d}/{n:<3d} {sim:5d}/{ok:<3d}  {ref.method if ref else '-'}",
                   flush=True)  # fmt: skip
-            rows[-1] = (n, wall, res.timings.refine)
+            rows.append((n, wall, res.timings.refine))
             if n == SIZES[-1]:
                 full = res
                 if ok < n:

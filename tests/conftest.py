@@ -91,3 +91,16 @@ def tiny_results_copy(tiny_results_file: Path, folder: Path) -> Path:
     path = Path(folder) / "tiny.h5"
     shutil.copy(tiny_results_file, path)
     return path
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    """Headless Chromium (the system package) for the pages the report and docs tests load;
+    the tests are skipped where it is not installed."""
+    from test_app_report import CHROMIUM, Browser
+
+    if CHROMIUM is None:
+        pytest.skip("chromium is not installed (the system package; .ci/run installs it)")
+    b = Browser(CHROMIUM, tmp_path_factory.mktemp("chromium") / "profile")
+    yield b
+    b.close()

@@ -200,15 +200,6 @@ def _errors(events: list[dict]) -> list[str]:
     return out
 
 
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    if CHROMIUM is None:
-        pytest.skip("chromium is not installed (the system package; .ci/run installs it)")
-    b = Browser(CHROMIUM, tmp_path_factory.mktemp("chromium") / "profile")
-    yield b
-    b.close()
-
-
 def _pixels(png: bytes) -> np.ndarray:
     """Grey levels in [0, 1] of a PNG."""
     a = imread(io.BytesIO(png))

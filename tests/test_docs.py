@@ -285,17 +285,6 @@ def test_readme_hello_world_is_the_gallery_example_the_build_runs():
 # ---------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    from test_app_report import CHROMIUM, Browser
-
-    if CHROMIUM is None:
-        pytest.skip("chromium is not installed (the system package; .ci/run installs it)")
-    b = Browser(CHROMIUM, tmp_path_factory.mktemp("chromium") / "profile")
-    yield b
-    b.close()
-
-
 @pytest.mark.parametrize("page", ["index.html", "guide/results.html"])
 def test_page_renders_in_chromium_without_console_errors(site, browser, page):
     import io

@@ -112,10 +112,11 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
     cands = []  # (rank within its object, pick, combination, start)
     for s, st in enumerate(studies):
         for rank, j in enumerate(_ranked(spec, st, cell)):
-            comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
+            at_force_stage = st.combination(spec, j)
+            comb = replace(at_force_stage, dn=st.dn[j, cell], slopes=st.slopes[j, cell])
             start = {"dims0": st.dims[j, cell], "q_g0": st.q_g[j, cell],
                      "gains0": st.gains[j, cell]}  # fmt: skip
-            pick = (s, int(j), st.combinations.indices[j], st.combination(spec, j))
+            pick = (s, int(j), st.combinations.indices[j], at_force_stage)
             cands.append((rank, pick, comb, start))
     absent = tuple(_absent(solvers, st, s, cell) for s, st in enumerate(studies)
                    if not st.feasible[:, cell].any())  # fmt: skip
@@ -128,7 +129,8 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
         spec, solvers, *zip(*[c[1:] for c in base], strict=True), lo, hi
     )  # fmt: skip
     if share is None:
-        return _largest_subset(spec, solvers, studies, cell, status, iters, elapsed, simulate)
+        return _largest_subset(spec, solvers, studies, cell, lo, hi, status, iters, elapsed,
+                               simulate)  # fmt: skip
     kept, dropped, pending = list(base), [], list(extra)
     batch = executor.n_workers if executor is not None else 1
     emit = on_log or (lambda text: print(text, end="", file=sys.stderr))
@@ -178,7 +180,7 @@ def refine(spec: SynthesisSpec, studies, cell: int, *, simulate: bool | None = N
 # ---------------------------------------------------------------------------
 
 
-def _largest_subset(spec, solvers, studies, cell, status, iters, elapsed, simulate):
+def _largest_subset(spec, solvers, studies, cell, lo, hi, status, iters, elapsed, simulate):
     """The gripper that serves the most objects, when the multi-scenario NLP over all fails.
 
     1. **Common dimensions** (:func:`_common_dimensions`): each object's best
@@ -195,8 +197,6 @@ def _largest_subset(spec, solvers, studies, cell, status, iters, elapsed, simula
        controller serves an object only with the shared gains: one that verifies
        only with gains of its own is not served, and says so.
     """
-    lower, upper = spec.cell_bounds()
-    lo, hi = lower[cell], upper[cell]
     first = status
     found = _common_dimensions(spec, solvers, studies, cell, lo, hi)
     iters, elapsed = iters + found.iterations, elapsed + found.solve_time
@@ -224,7 +224,8 @@ def _largest_subset(spec, solvers, studies, cell, status, iters, elapsed, simula
             for i, case in enumerate(cases):  # the others, with this gripper's dimensions
                 if i in served or case.combination < 0:
                     continue
-                redo, it, dt = _case_with(spec, solvers, studies, case.scenario, cell, dims, lo, hi)
+                redo, _, it, dt = _solve_object(spec, solvers, studies[case.scenario],
+                                                case.scenario, cell, dims, lo, hi)  # fmt: skip
                 iters, elapsed = iters + it, elapsed + dt
                 if redo.success and share:
                     redo = replace(redo, verification=replace(
@@ -257,13 +258,6 @@ class _CommonDimensions:
     combinations: tuple
     iterations: int
     solve_time: float
-
-
-def _case_with(spec, solvers, studies, s: int, cell: int, dims, lo, hi):
-    """Object ``s`` re-solved with the shared dimensions fixed at ``dims``
-    (:func:`_solve_object`): (RefinedScenario, iterations, solve time [s])."""
-    case, _comb, iters, elapsed = _solve_object(spec, solvers, studies[s], s, cell, dims, lo, hi)
-    return case, iters, elapsed
 
 
 def _solve_object(spec, solvers, st, s: int, cell: int, dims, lo, hi):
