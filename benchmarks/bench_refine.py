@@ -3,8 +3,11 @@
 On ``make demo``'s study (Algorithm 6.1, serial): the cell stage once, then the
 refinement from the run's own start and from the feasible solutions of four other
 objectives of the per-pair NLP (``min_size``, ``min_torque``, ``min_gains``,
-``max_margin``: other dimensions, gains and squeeze for the same combinations; a
-pair whose solve fails keeps its own start). Each row prints the refined
+``max_margin``: other dimensions, gains and squeeze for the same combinations).
+Only the rows the refinement starts from are re-solved (each object's best-margin
+combinations of the cell, ``tests/harness.py``'s ``restarted``); a row whose solve
+fails keeps its own, and ``rows`` counts those that changed (0: that objective
+gives no other start, and its row proves nothing). Each row prints the refined
 dimensions, gains and objective terms, the largest relative difference of the
 dimensions from the first row and of the gains (over their bounds), and the
 refinement's time. The claim checked: one design, dimensions to 1e-5 relative and
@@ -13,7 +16,9 @@ gains to 1e-4 of their bounds, whatever the start.
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -22,34 +27,24 @@ import numpy as np
 
 from codesign import study
 from codesign.app.compose import synthesis_spec
-from codesign.nlp import build_nlp
-from codesign.synthesis import refine, run_synthesis, solvers_for
+from codesign.synthesis import refine, run_synthesis
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "studies" / "whole_arm_ellipse.toml"
+
+
+def _harness():
+    """``tests/harness.py`` (loaded from its file: the tests never import a benchmark)."""
+    spec = importlib.util.spec_from_file_location("codesign_tests_harness",
+                                                  ROOT / "tests" / "harness.py")  # fmt: skip
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+restarted = _harness().restarted
 OBJECTIVES = ("min_size", "min_torque", "min_gains", "max_margin")
-
-
-def restarted(result, objective):
-    """The per-object tables with the refined cell's feasible pairs re-solved under
-    ``objective`` (a pair whose solve fails keeps its own row), and how many changed."""
-    spec, cell = result.spec, result.best_cell
-    lower, upper = spec.cell_bounds()
-    nlp = build_nlp(solvers_for(spec).problem, replace(spec.options, objective=objective,
-                                                       ipopt=(("max_iter", 3000),)))  # fmt: skip
-    tables, changed = [], 0
-    for st in result.studies:
-        arrays = {k: getattr(st, k).copy() for k in ("dims", "q_g", "gains", "dn", "slopes")}
-        for j in np.flatnonzero(st.feasible[:, cell]):
-            comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
-            res = nlp.solve(comb, lower[cell], upper[cell], dims0=st.dims[j, cell],
-                            q_g0=st.q_g[j, cell], gains0=st.gains[j, cell])  # fmt: skip
-            if res.success:
-                changed += 1
-                for key in arrays:
-                    arrays[key][j, cell] = getattr(res.verification, key)
-        tables.append(replace(st, **arrays))
-    return tuple(tables), changed
 
 
 def main(samples: int | None = None) -> int:
@@ -61,7 +56,7 @@ def main(samples: int | None = None) -> int:
           f"(load average {os.getloadavg()[0]:.1f})")  # fmt: skip
     scale = np.maximum(np.abs(spec.gain_lower), np.abs(spec.gain_upper))
     names = spec.topology.dimension_names
-    print(f"  {'start':14s} {'pairs':>5s} {'method':34s} {'dims [m]':44s} {'gains':38s} "
+    print(f"  {'start':14s} {'rows':>5s} {'method':34s} {'dims [m]':44s} {'gains':38s} "
           f"{'d dims':>8s} {'d gains':>8s} {'s':>5s}")  # fmt: skip
     first, worst = None, (0.0, 0.0)
     starts = [("the run's", result.studies, 0)]

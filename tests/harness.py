@@ -13,6 +13,9 @@ import a benchmark.
 - **Comparing results files** (``tests/test_app_run.py``, ``python -m
   benchmarks.compare_results``): :func:`compare` lists every difference of two
   files, dataset by dataset, skipping what differs between any two runs.
+- **Other starts for the refinement** (``tests/test_synthesis.py``, ``python -m
+  benchmarks refine``): :func:`restarted` re-solves the rows the refinement starts
+  from under another objective of the per-pair NLP.
 
 Import convention::
 
@@ -45,6 +48,7 @@ __all__ = [
     "judge",
     "kill_run",
     "processes_tagged",
+    "restarted",
     "run_counted",
 ]
 
@@ -449,3 +453,39 @@ def compare(path_a, path_b, *, rtol: float = 0.0, ignore: tuple[str, ...] = ()) 
 
         fb.visititems(extra)
     return out
+
+
+def restarted(result, objective: str):
+    """A synthesis' per-object tables with the rows the refinement starts from
+    re-solved under another ``objective`` of the per-pair NLP: another feasible
+    start (other dimensions, gains and squeeze for the same combinations).
+
+    The refinement starts from each object's best-margin rows of its cell
+    (``refine_per_object`` of them); the ranking reads only the margins, which are
+    kept, so it starts from exactly the re-solved rows. A row whose solve fails
+    keeps its own. Returns ``(tables, replaced)``: ``replaced`` counts the rows
+    that changed (0: no other start at all).
+    """
+    from dataclasses import replace
+
+    from codesign.nlp import build_nlp
+    from codesign.synthesis import solvers_for
+    from codesign.synthesis._serve import _ranked
+
+    spec, cell = result.spec, result.best_cell
+    lower, upper = spec.cell_bounds()
+    nlp = build_nlp(solvers_for(spec).problem, replace(spec.options, objective=objective,
+                                                       ipopt=(("max_iter", 3000),)))  # fmt: skip
+    tables, replaced = [], 0
+    for st in result.studies:
+        arrays = {k: getattr(st, k).copy() for k in ("dims", "q_g", "gains", "dn", "slopes")}
+        for j in _ranked(spec, st, cell):
+            comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
+            res = nlp.solve(comb, lower[cell], upper[cell], dims0=st.dims[j, cell],
+                            q_g0=st.q_g[j, cell], gains0=st.gains[j, cell])  # fmt: skip
+            if res.success:
+                replaced += 1
+                for key in arrays:
+                    arrays[key][j, cell] = getattr(res.verification, key)
+        tables.append(replace(st, **arrays))
+    return tuple(tables), replaced

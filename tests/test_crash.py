@@ -96,11 +96,7 @@ def writer_calls(tmp_path_factory) -> dict[str, list[str]]:
     out = {}
     for mode in ("rare", "eager"):
         log = tmp / f"{mode}.json"
-        proc = subprocess.run(
-            [sys.executable, "-c", WRITER_CHILD, str(tmp / f"{mode}.h5"), mode],
-            env=_env(CODESIGN_KILL_LOG=str(log)), capture_output=True, text=True, cwd=tmp,
-        )  # fmt: skip
-        assert proc.returncode == 0, proc.stderr[-3000:]
+        assert _forked_writer(tmp / f"{mode}.h5", mode, 0, log) == 0
         out[mode] = json.loads(log.read_text())["labels"]
     return out
 
@@ -112,15 +108,43 @@ def _nth(labels: list[str], label: str, occurrence: int) -> int:
     return hits[occurrence]
 
 
+def _forked_writer(path: Path, mode: str, at: int, log: Path) -> int:
+    """The synthetic run of :data:`WRITER_CHILD` in a forked child of this process
+    (the same hooks and commit mode, without a fresh interpreter's second of start-up),
+    told to die at write call ``at`` (0: count every call and write their labels to
+    ``log``): the child's exit code."""
+    pid = os.fork()
+    if pid == 0:  # the child: never returns into pytest
+        code = 1
+        try:
+            os.environ.update(CODESIGN_KILL_AT=str(at), CODESIGN_KILL_LOG=str(log))
+            hooks = {"__name__": "codesign_kill_hooks"}
+            exec(compile(H.HOOKS, "<hooks>", "exec"), hooks)
+            from codesign.results import _writer
+
+            if mode == "eager":
+                _writer.COMMIT_INTERVAL, _writer.COMMIT_SHARE = 0.0, float("inf")
+            else:
+                _writer.COMMIT_INTERVAL = 1e9
+            T._uninterrupted(path)
+            if at == 0:  # counted every call: their labels
+                log.write_text(json.dumps({"calls": hooks["count"][0], "labels": hooks["labels"]}))
+            code = 0
+        except BaseException:
+            import traceback
+
+            traceback.print_exc()
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    return os.waitstatus_to_exitcode(status)
+
+
 def _kill_writer_and_resume(tmp: Path, mode: str, at: int) -> Path:
     path = tmp / f"killed-{mode}-{at}.h5"
-    log = tmp / f"died-{mode}-{at}.json"
-    proc = subprocess.run(
-        [sys.executable, "-c", WRITER_CHILD, str(path), mode],
-        env=_env(CODESIGN_KILL_AT=str(at), CODESIGN_KILL_LOG=str(log)),
-        capture_output=True, text=True, cwd=tmp,
-    )  # fmt: skip
-    assert proc.returncode == 137, f"the child did not die at call {at}: {proc.stderr[-3000:]}"
+    code = _forked_writer(path, mode, at, tmp / f"died-{mode}-{at}.json")
+    assert code == 137, f"the child did not die at call {at} (exit {code})"
     if not path.exists():  # died before the file was created: a resume starts afresh
         T._uninterrupted(path)
     else:
@@ -172,9 +196,10 @@ def test_a_writer_killed_at_every_fiftieth_write_resumes_identically(
 ):
     # every 50th of the writer's calls (``python -m benchmarks kills`` kills a run at
     # 100 points, half of them aimed at each writer method in turn)
+    want = T._snapshot(reference)
     for at in range(1, len(writer_calls[mode]) + 1, 50):
         path = _kill_writer_and_resume(tmp_path, mode, at)
-        T._assert_same_files(reference, path)
+        T._assert_same_files(want, path)
 
 
 @pytest.mark.slow

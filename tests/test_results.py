@@ -255,8 +255,9 @@ def _snapshot(path: Path) -> dict:
     return out
 
 
-def _assert_same_files(a: Path, b: Path) -> None:
-    sa, sb = _snapshot(a), _snapshot(b)
+def _assert_same_files(a: Path | dict, b: Path) -> None:
+    """File ``b`` equals file ``a`` (or ``a``'s :func:`_snapshot`, taken once for many ``b``)."""
+    sa, sb = (a if isinstance(a, dict) else _snapshot(a)), _snapshot(b)
     assert sorted(sa) == sorted(sb)
     for key in sa:
         x, y = sa[key], sb[key]

@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 from dataclasses import replace
 
+import harness as H
 import numpy as np
 import pytest
 
@@ -279,42 +280,15 @@ def test_a_stop_request_ends_the_refinement_inside_its_ipopt_solve(study, monkey
     assert result.refined.iterations > 3  # the uninterrupted refinement ran longer
 
 
-def _restarted(result, objective):
-    """The per-object tables with the candidates of the refined cell re-solved under
-    another objective: another feasible start for the refinement (a row whose solve
-    fails keeps its own; None if none is replaced)."""
-    from codesign.nlp import build_nlp
-    from codesign.synthesis import solvers_for
-
-    spec, cell = result.spec, result.best_cell
-    lower, upper = spec.cell_bounds()
-    nlp = build_nlp(solvers_for(spec).problem, replace(spec.options, objective=objective,
-                                                       ipopt=(("max_iter", 3000),)))  # fmt: skip
-    tables, replaced = [], 0
-    for st in result.studies:
-        arrays = {k: getattr(st, k).copy() for k in ("dims", "q_g", "gains", "dn", "slopes")}
-        for j in np.flatnonzero(st.feasible[:, cell]):
-            comb = replace(st.combination(spec, j), dn=st.dn[j, cell], slopes=st.slopes[j, cell])
-            res = nlp.solve(comb, lower[cell], upper[cell], dims0=st.dims[j, cell],
-                            q_g0=st.q_g[j, cell], gains0=st.gains[j, cell])  # fmt: skip
-            if not res.success:
-                continue
-            replaced += 1
-            v = res.verification
-            for key in arrays:
-                arrays[key][j, cell] = getattr(v, key)
-        tables.append(replace(st, **arrays))
-    return tuple(tables) if replaced else None
-
-
 @pytest.mark.slow
 @pytest.mark.xdist_group("synthesis_starts")  # the module's longest test: a worker of its own
 def test_refined_design_is_the_same_from_every_feasible_start(study):
     # the refinement's optimum is a point, not a plateau: started from the feasible
     # solutions of other objectives (other dimensions, gains, squeeze), it returns
     # the same design (the run's own start is the first). Two other objectives here,
-    # the two farthest apart (smallest gripper, largest margin); `python -m benchmarks
-    # refine` checks all four on the demo study
+    # the smallest gripper and the least torque: both re-solve the rows the refinement
+    # starts from (the largest margin fails on both, so it would be no other start);
+    # `python -m benchmarks refine` checks more objectives on the demo study
     from codesign.synthesis import refine
 
     result, _ = study
@@ -322,9 +296,9 @@ def test_refined_design_is_the_same_from_every_feasible_start(study):
     assert base.success and base.method.startswith("multi-scenario")
     scale = np.maximum(np.abs(result.spec.gain_lower), np.abs(result.spec.gain_upper))
     starts = 1
-    for objective in ("min_size", "max_margin"):
-        tables = _restarted(result, objective)
-        if tables is None:
+    for objective in ("min_size", "min_torque"):
+        tables, replaced = H.restarted(result, objective)
+        if not replaced:
             continue
         starts += 1
         assert any(
