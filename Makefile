@@ -31,16 +31,24 @@ demo: $(STAMP)
 	@echo "results: results/$(DEMO).h5 (layout: results/README.md), figures: results/$(DEMO)_figures/"
 	@echo "report: results/$(DEMO)_report.html"
 
+# pytest keeps its assertion-rewritten test modules in tests/__pycache__; where
+# PYTHONDONTWRITEBYTECODE is set it would rewrite all of them in each worker on every
+# run (about 5 s of each worker's collection), so the tests run with it unset.
+# --no-loadscope-reorder keeps tests/conftest.py's order of the groups (longest first)
+# instead of xdist's (most tests first, which handed the one-test long groups out last).
+PYTEST  := PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -q -n 2 --dist loadgroup \
+           --no-loadscope-reorder
+
 # Every test, on two workers: a module's tests stay on one worker unless they are
 # marked with an xdist_group (the long modules are split that way to balance them).
 test: $(STAMP)
 	$(PYC)
-	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
+	$(PYTEST)
 
 # The inner loop: every test but those marked slow (under a minute on two cores).
 test-fast: $(STAMP)
 	$(PYC)
-	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m "not slow"
+	$(PYTEST) -m "not slow"
 
 # The documentation site (docs/, examples/ run by sphinx-gallery) in docs/_build/html;
 # every warning is an error. Offline: nothing is fetched while building or viewing.

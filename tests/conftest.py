@@ -10,23 +10,30 @@ import pytest
 from problems import whole_arm_ellipse
 
 LONGEST_FIRST = (
-    "synthesis_starts",
     "tests/test_synthesis.py",
+    "study_family_parallel_jaw",
+    "study_fruit_parallel_jaw",
+    "synthesis_starts",
     "tests/test_synthesis_policy.py",
     "tests/test_crash.py",
-    "study_fruit_parallel_jaw",
-    "study_family_parallel_jaw",
+    "tests/test_planning.py",
+    "study_two_finger_trapezoid",
+    "tests/test_app_run.py",
     "crash_sweep_rare",
     "crash_sweep_eager",
-    "study_two_finger_trapezoid",
-    "study_table1_three_finger",
-    "study_whole_arm_ellipse",
-    "tests/test_app_run.py",
     "tests/test_synthesis_serve.py",
+    "crash_tiny_study",
+    "tests/test_maps.py",
+    "study_whole_arm_ellipse",
+    "tests/test_hostile.py",
+    "study_table1_three_finger",
+    "tests/test_app_report.py",
+    "tests/test_wheel.py",
 )
 """The longest ``xdist_group`` s of the suite, longest first (measured with ``pytest
 --durations=0``): handed to the workers before the rest, so that no long group starts
-last and runs alone at the end."""
+last and runs alone at the end (``make test`` passes ``--no-loadscope-reorder``: xdist's
+own order, most tests first, would hand the long one-test groups out last)."""
 
 
 def _group(item) -> str:
@@ -38,8 +45,11 @@ def pytest_collection_modifyitems(config, items):
     """Under ``--dist loadgroup`` a test file stays on one worker (as ``--dist loadfile``:
     its module fixtures are built once) unless its tests name their own ``xdist_group``
     (how ``make test`` splits the long files across the two workers); the groups of
-    :data:`LONGEST_FIRST` go first, each test's order otherwise kept."""
+    :data:`LONGEST_FIRST` go first, each test's order otherwise kept. A test that
+    loads pages in Chromium (the ``browser`` fixture) is marked ``slow``."""
     for item in items:
+        if "browser" in getattr(item, "fixturenames", ()):  # Chromium: seconds a page
+            item.add_marker(pytest.mark.slow)
         if item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}

@@ -17,7 +17,11 @@ from codesign.synthesis import prepare, solvers_for
 STUDIES = sorted((Path(__file__).resolve().parents[1] / "studies").glob("*.toml"))
 
 
-@pytest.fixture(scope="module", params=STUDIES, ids=lambda p: p.stem)
+@pytest.fixture(  # the three-finger study builds a model of seconds: slow
+    scope="module", ids=lambda p: p.stem,
+    params=[pytest.param(p, marks=pytest.mark.slow) if p.stem == "table1_three_finger" else p
+            for p in STUDIES],
+)  # fmt: skip
 def shipped(request):
     return study.load(request.param)
 

@@ -9,11 +9,10 @@ feedback interconnection, and pint's dimensional analysis of every unit.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
-import control
 import numpy as np
-import pint
 import pytest
 import scipy.io
 
@@ -25,9 +24,16 @@ from codesign.cli import EXIT_BAD_INPUT, EXIT_OK, main
 ROOT = Path(__file__).resolve().parents[1]
 PLAN = ROOT / "studies" / "plan_parallel_jaw.toml"
 TINY = Path(__file__).parent / "data" / "tiny_fixture.toml"
-UREG = pint.UnitRegistry()
 
 pytestmark = pytest.mark.slow  # each module runs or plans a small study (seconds)
+
+
+@functools.cache
+def _units():
+    """pint's unit registry (imported here, not at collection: a second of every worker's)."""
+    import pint
+
+    return pint.UnitRegistry()
 
 
 @pytest.fixture(scope="module")
@@ -95,6 +101,8 @@ def test_the_open_loop_is_the_models_linearisation_with_the_gains_at_zero(plan_f
 
 
 def test_python_control_closes_the_exported_loop_to_the_stored_poles(plan_file, tmp_path):
+    import control  # python-control (two seconds to import: not at collection)
+
     path, design = plan_file
     out = export_linear(path, design, tmp_path / "design.npz")
     z = np.load(out)  # no pickle needed: names and units are string arrays
@@ -128,7 +136,7 @@ def test_the_mat_file_holds_the_same_matrices_names_and_units_as_the_npz(plan_fi
 
 def test_every_exported_unit_is_dimensionally_consistent_with_the_state_and_inputs(plan_file):
     s = linear_system(*plan_file)
-    u = UREG.parse_units
+    u = _units().parse_units
 
     def same(a, b) -> bool:
         return (1 * a).dimensionality == (1 * b).dimensionality

@@ -341,6 +341,7 @@ def test_the_report_is_self_contained_every_figure_a_decodable_png_data_uri(tiny
         assert grey.shape[0] > 200 and grey.shape[1] > 200 and _painted(grey)
 
 
+@pytest.mark.slow
 def test_gains_and_maps_are_reported_with_their_units(arm_report):
     text = arm_report.read_text(encoding="utf-8")
     for header in ("kps <span class=unit>[N·m/rad]</span>",
@@ -377,6 +378,7 @@ def _plot_titles(results: Path, out: Path, monkeypatch) -> dict[str, list[str]]:
     return titles
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("report", ["tiny_report", "arm_report"])
 def test_the_reports_figures_are_codesign_plots_figures_captioned_with_their_titles(
     report, request, tmp_path, monkeypatch

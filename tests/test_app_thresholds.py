@@ -315,6 +315,7 @@ def test_non_increasing_angle_grid_is_rejected():
         thr.threshold_curves(LAW, [1.0], [0.5], [0.0, 2.0, 1.0])
 
 
+@pytest.mark.slow
 def test_cli_thresholds_writes_the_table_and_the_curves(tmp_path, capsys):
     from codesign.cli import main
 

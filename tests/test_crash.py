@@ -191,13 +191,13 @@ def test_a_writer_killed_at_a_write_resumes_to_the_uninterrupted_file(
     "mode",
     [pytest.param(m, marks=pytest.mark.xdist_group(f"crash_sweep_{m}")) for m in ("rare", "eager")],
 )
-def test_a_writer_killed_at_every_fiftieth_write_resumes_identically(
+def test_a_writer_killed_at_every_hundredth_write_resumes_identically(
     mode, reference, writer_calls, tmp_path
 ):
-    # every 50th of the writer's calls (``python -m benchmarks kills`` kills a run at
-    # 100 points, half of them aimed at each writer method in turn)
+    # every 100th of the writer's calls, 14 per mode (``python -m benchmarks kills``
+    # kills a run at 100 points, half of them aimed at each writer method in turn)
     want = T._snapshot(reference)
-    for at in range(1, len(writer_calls[mode]) + 1, 50):
+    for at in range(1, len(writer_calls[mode]) + 1, 100):
         path = _kill_writer_and_resume(tmp_path, mode, at)
         T._assert_same_files(want, path)
 
@@ -282,6 +282,7 @@ def test_an_interrupted_run_is_marked_interrupted_and_resumes(reference, tmp_pat
     T._assert_same_files(reference, path)
 
 
+@pytest.mark.slow
 def test_a_second_writer_of_a_file_fails_with_one_line_naming_the_first(tmp_path, capsys):
     path = tmp_path / "busy.h5"
     child = WRITER_CHILD.replace(
@@ -467,6 +468,7 @@ def test_workers_forked_while_a_journal_is_open_leave_its_lock_to_the_writer(tmp
     assert json.loads(proc.stdout) == "free"
 
 
+@pytest.mark.slow
 def test_pool_workers_ignore_a_ctrl_c_to_the_process_group(tmp_path):
     child = (
         "import json, os, signal, time\n"

@@ -127,6 +127,7 @@ def test_link_checker_finds_a_missing_page_and_a_missing_anchor(tmp_path):
     ]
 
 
+@pytest.mark.slow
 def test_built_site_has_no_broken_internal_link(site):
     assert broken_links(site) == []
 

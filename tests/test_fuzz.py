@@ -48,6 +48,7 @@ def run_file(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 @FUZZ
 @given(
     rng=st.randoms(use_true_random=False),

@@ -247,10 +247,10 @@ def test_set_overrides_meet_the_same_bounds(tmp_path, monkeypatch, capsys):
 
 def test_a_topology_module_that_never_returns_times_out(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(gripper_topologies, "PROBE_TIMEOUT", 3.0)
+    monkeypatch.setattr(gripper_topologies, "PROBE_TIMEOUT", 1.0)
     path = _write_study(tmp_path, _module("def build(**options):\n    while True:\n        pass\n"))
     assert main(["check", str(path)]) == EXIT_BAD_INPUT
-    assert "did not finish within 3 s" in _one_error_line(capsys.readouterr().err, "check")
+    assert "did not finish within 1 s" in _one_error_line(capsys.readouterr().err, "check")
 
 
 def test_a_topology_module_that_exits_cannot_end_the_caller(tmp_path):

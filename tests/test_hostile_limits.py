@@ -215,6 +215,7 @@ def test_a_small_file_declaring_more_than_its_layout_allows_is_refused(
     assert phrase in line and str(path) in line, line
 
 
+@pytest.mark.slow
 def test_show_and_report_cut_long_strings_and_escape_control_bytes(tiny, tmp_path, capsys):
     path = _copy(tiny, tmp_path)
     with h5py.File(path, "r+") as f:
@@ -399,6 +400,7 @@ def test_a_dimension_table_naming_itself_is_an_unknown_key(tmp_path, capsys):
     assert 'gripper.dimensions.pad1_x.name = "other": unknown key' in line, line
 
 
+@pytest.mark.slow
 def test_plot_of_a_file_still_being_written_warns_in_one_line(tiny, tmp_path, capsys):
     path = _copy(tiny, tmp_path)
     with h5py.File(path, "r+") as f:

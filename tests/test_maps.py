@@ -387,6 +387,7 @@ def test_sweep_sign_changes_are_at_the_closed_form_edges():
 # ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_framed_ranges_of_the_toy_are_its_closed_form_edges_widened_by_the_margin():
     m, k, c, b = 1.0, 60.0, 30.0, 5.0
     kps, kpas, kds = 10.0, -20.0, 1.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -35,9 +36,15 @@ def test_every_error_of_the_family_is_a_value_error_for_stdlib_callers():
             assert issubclass(cls, ValueError), name
 
 
+@functools.cache
+def _nodes(path: Path) -> tuple[ast.AST, ...]:
+    """Every node of a source file's syntax tree (parsed once for the module's tests)."""
+    return tuple(ast.walk(ast.parse(path.read_text())))
+
+
 def _imports(path: Path):
     """``(module, names)`` of every import of codesign in ``path``, also inside functions."""
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in _nodes(path):
         if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("codesign"):
             yield node.module, [a.name for a in node.names]
         elif isinstance(node, ast.Import):
@@ -49,7 +56,7 @@ def _imports(path: Path):
 def test_no_module_raises_a_bare_value_error_on_purpose():
     offenders = []
     for path in PACKAGE.rglob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
+        for node in _nodes(path):
             if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call):
                 func = node.exc.func
                 if isinstance(func, ast.Name) and func.id == "ValueError":

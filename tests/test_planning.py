@@ -173,6 +173,7 @@ def test_preselection_does_not_change_the_plan(setup):
     assert np.sum(with_pre.status == "Preselect_Rejected") > 0
 
 
+@pytest.mark.slow
 def test_the_geometry_screen_skips_only_combinations_the_full_nlp_fails_and_keeps_the_plan(setup):
     problem, nlp, scenario = setup
     dims = problem.model.topology.dimension_nominal

@@ -45,6 +45,7 @@ def table1():
     return solvers.nlp, spec.scenarios[0], dims, options, exhaustive, spec
 
 
+@pytest.mark.slow
 def test_case_e_solves_every_force_feasible_reachable_triple_and_prunes_none(table1):
     _, _, _, _, e, _ = table1
     assert len(e.combinations) == SAMPLES * (SAMPLES - 1) * (SAMPLES - 2)
@@ -64,6 +65,7 @@ def case_f(table1):
         return Planner(nlp, replace(options, preselect=True)).plan(scenario, dims)
 
 
+@pytest.mark.slow
 def test_case_f_preselected_and_pruned_finds_the_exhaustive_best_grasp(table1, case_f):
     e, f = table1[4], case_f
     assert f.success
@@ -76,6 +78,7 @@ def test_case_f_preselected_and_pruned_finds_the_exhaustive_best_grasp(table1, c
     assert not np.any(np.isfinite(e.total_force[rejected]))
 
 
+@pytest.mark.slow
 def test_no_triple_pruned_by_its_force_bound_beats_the_best_grasp_exhaustively(table1, case_f):
     e, f, tol = table1[4], case_f, table1[3].bound_tol
     pruned = f.status == "Pruned_By_Bound"
@@ -87,6 +90,7 @@ def test_no_triple_pruned_by_its_force_bound_beats_the_best_grasp_exhaustively(t
     assert np.all(e.force_bound[found] <= e.total_force[found] * (1 + tol))
 
 
+@pytest.mark.slow
 def test_case_g_first_feasible_grasp_is_one_the_exhaustive_search_verified(table1):
     nlp, scenario, dims, options, e, _ = table1
     with warnings.catch_warnings():
@@ -98,6 +102,7 @@ def test_case_g_first_feasible_grasp_is_one_the_exhaustive_search_verified(table
     assert g.best.total_force >= e.best.total_force * (1 - 1e-6)
 
 
+@pytest.mark.slow
 def test_case_e_on_two_workers_gives_the_in_process_verdicts_and_best_grasp(table1, monkeypatch):
     # the workers get each triple's reach placements with it: the same NLP starts;
     # one triple per NLP unit and 16 rows per force-stage unit, so that both
@@ -117,12 +122,14 @@ def test_case_e_on_two_workers_gives_the_in_process_verdicts_and_best_grasp(tabl
     assert p.best.combination == e.best.combination
 
 
+@pytest.mark.slow
 def test_exhaustive_plan_on_an_executor_needs_a_setup_that_builds_the_nlp(table1):
     nlp, scenario, dims, options, _, _ = table1
     with make_executor(1) as serial, pytest.raises(ValueError, match="setup"):
         exhaustive_plan(nlp, scenario, dims, options=options, executor=serial)
 
 
+@pytest.mark.slow
 def test_cone_certificate_rejects_exactly_what_the_cone_preselection_rejects(table1):
     # F tests the friction cones through the force stage's certificate: the same
     # rows as codesign.forces.preselect on every row the reach table keeps
@@ -140,6 +147,7 @@ def test_cone_certificate_rejects_exactly_what_the_cone_preselection_rejects(tab
     np.testing.assert_array_equal(rejected, ~np.asarray(sel.feasible))
 
 
+@pytest.mark.slow
 def test_force_stage_in_chunks_equals_the_force_stage_in_one_call(table1):
     nlp, scenario, _, _, e, _ = table1
     planner = Planner(nlp)
@@ -169,6 +177,7 @@ def test_near_tied_grasps_go_to_the_first_in_search_order_and_clear_winners_stay
     assert rank_grasps([], order, 1e-6) == ()
 
 
+@pytest.mark.slow
 def test_case_e_without_pins_keeps_the_pinning_searchs_verdicts_forces_and_best_gains(table1):
     # the reference is the planner's own path, which pins every success's gains in
     # its solve: the same rows in the same order through Planner.evaluate

@@ -11,6 +11,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import h5py
@@ -45,6 +46,8 @@ ROW = (
 )  # fmt: skip
 """The work unit's row: (field, ``/feasibility`` dataset, kind, units; None: set by the study),
 as results/README.md documents the tables: the one list of them in the tests."""
+ROW_KIND = {ds or name: kind for name, ds, kind, _ in ROW}
+"""The row's ``/feasibility`` datasets and their kinds."""
 QUANTITIES = {"alpha", "beta", "gamma", "delta"}
 COMPOSERS = (Verification, DesignView, MapView, GainMap, GainSweep)
 """The records that hold a StabilityRecord as their ``stability`` field."""
@@ -89,6 +92,37 @@ def test_each_composer_holds_the_record_and_reads_its_fields_through(cls):
     assert "stability" in names and not names & set(STABILITY)
     for name in STABILITY:
         assert isinstance(getattr(cls, name), property), name
+
+
+def test_a_refined_scenario_reads_the_record_through_and_certifies_only_a_verified_grasp():
+    from codesign.synthesis import RefinedScenario
+
+    _, result, _ = T._designs()["arm"]
+    v = result.verification  # a verified grasp, its record said certified
+    v = replace(v, stability=replace(v.stability, certified=True))
+    for ok in (True, False):
+        case = RefinedScenario(0, "ellipse", 0, np.zeros(2, dtype=int), replace(v, ok=ok))
+        assert case.certified is ok  # an unverified grasp is never certified
+        assert case.stability.certified is ok and v.stability.certified is True
+        for name in STABILITY:
+            if name != "certified":
+                assert getattr(case, name) == getattr(v.stability, name), name
+    assert {f.name for f in dataclasses.fields(RefinedScenario)}.isdisjoint(STABILITY)
+
+
+def test_the_csv_exports_have_a_column_for_every_field_of_their_records():
+    from codesign.results import _export as E
+    from codesign.synthesis import CellRecord
+
+    scalars = [c for c, _, _, _ in CellRecord.columns(("bool", "int", "float", "str"))]
+    vectors = [c for c, _, _, _ in CellRecord.columns(("vector",))]
+    assert sorted(ds for ds, _, _ in E._TABLE_SCALARS) == sorted(["done", *scalars])
+    assert [ds for ds, _ in E._TABLE_VECTORS] == vectors
+    assert [ds for ds, _, unit in E._TABLE_SCALARS if unit] == [
+        ds for ds, _, _ in E._TABLE_SCALARS if ROW_KIND.get(ds) in ("int", "float")]  # fmt: skip
+    quantities = [n for n in STABILITY if n != "certified"]  # certified: a leading column
+    assert list(E._DESIGN_QUANTITIES[: len(quantities)]) == quantities
+    assert "certified" in E._DESIGN_LABELS
 
 
 def test_the_result_reads_the_record_through_its_verification():

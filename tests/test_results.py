@@ -453,6 +453,7 @@ def test_a_writer_stopped_midway_reads_back_as_not_complete(tmp_path):
         assert writer.pending("plate").size == 0
 
 
+@pytest.mark.slow
 def test_killed_process_leaves_a_running_file_that_resumes_to_the_uninterrupted_file(
     tmp_path, run_file
 ):
@@ -483,6 +484,7 @@ def test_killed_process_leaves_a_running_file_that_resumes_to_the_uninterrupted_
         assert res.complete and res.timings["total"] == 7.0  # timings are this run's
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stage", ["feasibility", "designs"])
 def test_closed_then_resumed_file_equals_the_uninterrupted_file(tmp_path, run_file, stage):
     path = tmp_path / "closed.h5"
@@ -501,6 +503,7 @@ def test_closed_then_resumed_file_equals_the_uninterrupted_file(tmp_path, run_fi
     _assert_same_files(run_file, path)
 
 
+@pytest.mark.slow
 def test_file_comparison_sees_one_changed_unit(tmp_path, run_file):
     """The equality check above is not vacuous: one margin off by 1e-12 is a difference."""
     path = tmp_path / "short.h5"

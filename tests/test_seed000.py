@@ -370,6 +370,7 @@ def test_an_antisymmetric_gain_stabilises_a_grasp_that_is_unstable_at_kpas_zero(
 # ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_every_certified_grid_point_is_exactly_stable(grasp, low_stiffness_section):
     """σ > 0 wherever m > 0 on four sections, and the project's maps agree with the reference.
 

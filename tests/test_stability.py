@@ -803,6 +803,7 @@ def test_lyapunov_nlp_max_decay_rate_approaches_the_exact_one_from_below():
     assert lyapunov_certificate(D, Kp, Kd, sigma=0.99 * sigma).certified
 
 
+@pytest.mark.slow
 def test_lyapunov_nlp_refuses_a_decay_rate_above_the_exact_one():
     D, Kp, Kd = _stable_system(seed=21, n=2)
     sigma_true = -max_real_eig(D, Kp, Kd)

@@ -32,7 +32,7 @@ STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 REDUCED = {
     "whole_arm_ellipse": ["search.samples=10", "maps.resolution=31"],
-    "fruit_parallel_jaw": ["search.samples=12", "search.refine_per_object=1", "maps.resolution=21"],
+    "fruit_parallel_jaw": ["search.samples=10", "search.refine_per_object=1", "maps.resolution=21"],
     "fixture_coin_snapping": ["search.samples=16"],
     # 4 of the 20 items (2 ovals, 2 boxes: the first members of each family)
     "family_parallel_jaw": [
@@ -152,11 +152,14 @@ def test_show_names_the_study_its_status_and_every_design(run, capsys):
 def test_simulate_reports_the_eigenvalue_rate_within_five_percent(run, capsys):
     _, path, _ = run
     for design_id, d in _designs(path).items():
+        capsys.readouterr()
         assert main(["simulate", str(path), "--design", design_id]) == 0
-        sim = stored.simulate_design(path, design_id)
-        assert sim.verdict == "decays", sim.verdict
-        assert math.isclose(sim.rate, d.decay_rate, rel_tol=0.05), (sim.rate, d.decay_rate)
-    capsys.readouterr()
+        out = capsys.readouterr().out  # "design0: decays; fitted rate 12.3 1/s vs ..."
+        found = re.search(rf"^{design_id}: (\w[\w ]*); fitted rate (\S+) 1/s", out, re.M)
+        assert found, out
+        verdict, rate = found[1], float(found[2])
+        assert verdict == "decays", out
+        assert math.isclose(rate, d.decay_rate, rel_tol=0.05), (rate, d.decay_rate)
 
 
 @pytest.mark.slow

@@ -315,6 +315,7 @@ def test_refined_design_is_the_same_from_every_feasible_start(study):
     assert starts == 3  # the claim rests on several independent starts
 
 
+@pytest.mark.slow  # its module fixture runs the synthesis
 def test_refined_design_states_its_objective_and_what_decides_it(study):
     from codesign.synthesis._refine import OBJECTIVE
 

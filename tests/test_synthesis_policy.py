@@ -65,6 +65,7 @@ def test_default_policy_records_why_a_pair_failed(runs):
         assert st.message[j, c]  # every failure says why
 
 
+@pytest.mark.slow  # its module fixture runs three syntheses
 def test_union_screen_rejects_only_pairs_no_cell_of_the_reference_solves(runs):
     per_cell, reference, union_run = runs
     st = union_run.studies[0]

@@ -31,6 +31,8 @@ import numpy as np
 
 from codesign.results import _layout as L
 from codesign.results._reader import open as open_results
+from codesign.stability import StabilityRecord
+from codesign.synthesis import CellRecord
 
 __all__ = ["NOT_COMPUTED", "export_csv"]
 
@@ -90,21 +92,15 @@ def _write(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> 
 # feasibility
 # ---------------------------------------------------------------------------
 
-_TABLE_SCALARS = (  # (dataset, column, has a unit)
-    ("done", "done", False),
-    ("feasible", "feasible", False),
-    ("certified", "certified", False),
-    ("status", "status", False),
-    ("message", "message", False),
-    ("margin", "margin", True),
-    ("decay_rate", "decay_rate", True),
-    ("iterations", "iterations", True),
-    ("attempts", "attempts", True),
-    ("solve_time", "solve_time", True),
-    ("objective", "objective", True),
-    ("reach_residual", "reach_residual", True),
+_TABLE_ORDER = ("done", "feasible", "certified", "status", "message", "margin", "decay_rate",
+                "iterations", "attempts", "solve_time", "objective", "reach_residual")  # fmt: skip
+"""The feasibility export's scalar columns, verdicts first (the CSV format's order): ``done``
+and the ``/feasibility`` datasets of every scalar field of the work unit's row."""
+_SCALAR_KINDS = {c: kind for c, _, kind, _ in CellRecord.columns(("bool", "int", "float", "str"))}
+_TABLE_SCALARS = tuple(  # (dataset, column, has a unit: the row's numbers, not its verdicts)
+    (ds, ds, _SCALAR_KINDS.get(ds) in ("int", "float")) for ds in _TABLE_ORDER
 )
-_TABLE_VECTORS = (  # (dataset, column prefix)
+_TABLE_VECTORS = (  # (dataset, column prefix): every vector field of the row, in its order
     ("dims", ""),
     ("q_g", "q_"),
     ("gains", ""),
@@ -183,8 +179,7 @@ def _design_columns(g: h5py.Group, view) -> list[list[tuple[str, Any]]]:
               view.force_closure)  # fmt: skip
     out: list[tuple[str, Any]] = list(zip(_DESIGN_LABELS, values, strict=True))
     groups = [out]
-    for key in ("margin", "decay_rate", "alpha", "beta", "gamma", "delta", "epsilon",
-                "epsilon_torque_scale", "iterations", "solve_time", "objective"):  # fmt: skip
+    for key in _DESIGN_QUANTITIES:
         if key in g:
             out.append((_head(key, L.entry_units(g[key])), getattr(view, key)))
     for ds, labels, prefix in (
@@ -291,6 +286,12 @@ def export_csv(path, out_dir) -> list[Path]:
     return written
 
 
+_DESIGN_QUANTITIES = (
+    *(f.name for f in StabilityRecord.fields() if f.metadata["kind"] == "float"),
+    "epsilon", "epsilon_torque_scale", "iterations", "solve_time", "objective",
+)  # fmt: skip
+"""The designs export's quantity columns: the stability record's quantities (margin, decay
+rate, α … δ: its ``certified`` is a leading column), then the design's own numbers."""
 _DESIGN_LABELS = ("id", "object", "combination", "cell", "topology", "controller", "success",
                   "status", "message", "certified", "force_closure")  # fmt: skip
 """The leading columns of the designs export (the whole header of a file without designs)."""

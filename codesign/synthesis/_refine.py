@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from codesign._runtime.capture import captured
+from codesign._util import reads_through
 from codesign.nlp import IterationGuard, Verification, raise_on_stop_request, verify
 from codesign.scenario import (
     ReachTask,
@@ -25,6 +26,7 @@ from codesign.scenario import (
     reach_solver,
     world_contacts,
 )
+from codesign.stability import StabilityRecord
 from codesign.synthesis._spec import SynthesisSpec
 
 # ---------------------------------------------------------------------------
@@ -37,15 +39,18 @@ def _record(name: str, doc: str) -> property:
     return property(lambda self: getattr(self.verification, name), doc=doc)
 
 
+@reads_through("stability", StabilityRecord)
 @dataclass(frozen=True, eq=False)
 class RefinedScenario:
     """One (object, combination) of the refined design, re-verified from the model.
 
     ``verification`` is :func:`codesign.nlp.verify`'s solution record (equilibrium,
     forces, friction, torques, eigenvalues and the criterion); its ``ok`` is
-    ``success`` and its fields (``margin``, ``decay_rate``, ``certified``,
-    ``q_g``, ``gains``, ``dn``, ``slopes``, ``f_n``, ``f_t``, ``tau_star``,
-    ``point``) read through. ``simulation`` is the nonlinear simulation's verdict
+    ``success`` and its fields (``q_g``, ``gains``, ``dn``, ``slopes``, ``f_n``,
+    ``f_t``, ``tau_star``, ``point``) read through. ``stability`` is its
+    :class:`codesign.stability.StabilityRecord` with ``certified`` narrowed to a
+    verified grasp; its fields (``margin``, ``decay_rate``, ``certified``, ``alpha``
+    … ``delta``) read through. ``simulation`` is the nonlinear simulation's verdict
     (``decays``, ``grows``, ``contact lost``, ``slipped``, ``inconclusive`` (cut
     short of its horizon: not a confirmation), ``not run`` or ``failed: ...``)
     with its fitted rate and the eigenvalues' rate [1/s].
@@ -63,10 +68,6 @@ class RefinedScenario:
     success = _record("ok", "The refined grasp passed every check.")
     message = _record("message", "The failed checks (empty on success).")
     point = _record("point", "The grasp as a model input, ``tau_star`` set.")
-    margin = _record("margin", "Criterion margin [-].")
-    decay_rate = _record("decay_rate", "−max Re λ(A) [1/s].")
-    certified = property(lambda self: bool(self.verification.ok and self.verification.certified),
-                         doc="A verified grasp the numeric criterion certifies.")  # fmt: skip
     q_g = _record("q_g", "Joint configuration [rad or m].")
     gains = _record("gains", "Controller gains.")
     dn = _record("dn", "Penetrations [m].")
@@ -74,6 +75,12 @@ class RefinedScenario:
     f_n = _record("f_n", "Normal contact forces [N].")
     f_t = _record("f_t", "Tangential contact forces [N].")
     tau_star = _record("tau_star", "Feed-forward torques [N·m or N].")
+
+    @property
+    def stability(self) -> StabilityRecord:
+        """The verification's stability record, ``certified`` only for a verified grasp."""
+        record = self.verification.stability
+        return replace(record, certified=bool(self.verification.ok and record.certified))
 
 
 @dataclass(frozen=True, eq=False)
