@@ -237,7 +237,7 @@ def test_refinement_on_a_pool_tries_combinations_in_parallel_with_the_serial_out
     from codesign.synthesis import refine
 
     result, _ = study
-    spec = replace(result.spec, refine_per_object=4)  # 3 further combinations to try
+    spec = replace(result.spec, refine_per_object=3)  # 2 further combinations: one a worker
     serial = refine(spec, result.studies, result.best_cell, on_log=lambda _text: None)
     with make_executor(workers=2) as pool:
         parallel = refine(spec, result.studies, result.best_cell, executor=pool,
