@@ -34,7 +34,6 @@ Import convention::
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import random
 import subprocess
@@ -44,22 +43,12 @@ import time
 from collections import Counter
 from pathlib import Path
 
+from benchmarks._harness import harness
+
 __all__ = ["main", "plan"]
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _harness():
-    """``tests/harness.py``, the kill harness the tests share (loaded from its file)."""
-    spec = importlib.util.spec_from_file_location("codesign_tests_harness",
-                                                  ROOT / "tests" / "harness.py")  # fmt: skip
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-H = _harness()
+H = harness()
 TINY, Kill, Outcome = H.TINY, H.Kill, H.Outcome
 _argv, _env, judge, kill_run, run_counted = H._argv, H._env, H.judge, H.kill_run, H.run_counted
 

@@ -16,15 +16,14 @@ gains to 1e-4 of their bounds, whatever the start.
 
 from __future__ import annotations
 
-import importlib.util
 import os
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks._harness import harness
 from codesign import study
 from codesign.app.compose import synthesis_spec
 from codesign.synthesis import refine, run_synthesis
@@ -33,17 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "studies" / "whole_arm_ellipse.toml"
 
 
-def _harness():
-    """``tests/harness.py`` (loaded from its file: the tests never import a benchmark)."""
-    spec = importlib.util.spec_from_file_location("codesign_tests_harness",
-                                                  ROOT / "tests" / "harness.py")  # fmt: skip
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-restarted = _harness().restarted
+restarted = harness().restarted
 OBJECTIVES = ("min_size", "min_torque", "min_gains", "max_margin")
 
 

@@ -16,22 +16,11 @@ tests import.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
-from pathlib import Path
 
+from benchmarks._harness import harness
 
-def _harness():
-    """``tests/harness.py`` (loaded from its file: the tests never import a benchmark)."""
-    path = Path(__file__).resolve().parents[1] / "tests" / "harness.py"
-    spec = importlib.util.spec_from_file_location("codesign_tests_harness", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-compare = _harness().compare
+compare = harness().compare
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -58,11 +58,7 @@ WRITER_CHILD = (
 sys.path.insert(0, os.environ["CODESIGN_TESTS"])
 from pathlib import Path
 import test_results as T
-from codesign.results import _writer
-if sys.argv[2] == "eager":
-    _writer.COMMIT_INTERVAL, _writer.COMMIT_SHARE = 0.0, float("inf")
-else:
-    _writer.COMMIT_INTERVAL = 1e9
+T._commit_mode(sys.argv[2])
 T._uninterrupted(Path(sys.argv[1]))
 """
 )
@@ -120,12 +116,7 @@ def _forked_writer(path: Path, mode: str, at: int, log: Path) -> int:
             os.environ.update(CODESIGN_KILL_AT=str(at), CODESIGN_KILL_LOG=str(log))
             hooks = {"__name__": "codesign_kill_hooks"}
             exec(compile(H.HOOKS, "<hooks>", "exec"), hooks)
-            from codesign.results import _writer
-
-            if mode == "eager":
-                _writer.COMMIT_INTERVAL, _writer.COMMIT_SHARE = 0.0, float("inf")
-            else:
-                _writer.COMMIT_INTERVAL = 1e9
+            T._commit_mode(mode)
             T._uninterrupted(path)
             if at == 0:  # counted every call: their labels
                 log.write_text(json.dumps({"calls": hooks["count"][0], "labels": hooks["labels"]}))

@@ -194,6 +194,17 @@ def _finish(writer: ResultsWriter, timings: float = 1.0) -> None:
     writer.complete()
 
 
+def _commit_mode(mode: str) -> None:
+    """Set the writer's commits for a crash child: ``"eager"`` commits at every change,
+    ``"rare"`` only at the end (``tests/test_crash.py``)."""
+    from codesign.results import _writer
+
+    if mode == "eager":
+        _writer.COMMIT_INTERVAL, _writer.COMMIT_SHARE = 0.0, float("inf")
+    else:
+        _writer.COMMIT_INTERVAL = 1e9
+
+
 def _uninterrupted(path: Path) -> Path:
     with ResultsWriter(path, STUDY_TOML, "unit") as writer:
         _declare(writer)

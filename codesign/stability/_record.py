@@ -55,14 +55,9 @@ class StabilityRecord:
     decay_rate : float or numpy.ndarray
         The exact ``σ = −max Re λ(A)`` [1/s] from the eigenvalues of the
         state matrix.
-    alpha : float or numpy.ndarray
-        ``λmin(D^-1/2 Kp_s D^-1/2)`` [1/s²].
-    beta : float or numpy.ndarray
-        ``λmin(D^-1/2 Kd_s D^-1/2)`` [1/s].
-    gamma : float or numpy.ndarray
-        ``‖D^-1/2 Kp_as D^-1/2‖₂`` [1/s²].
-    delta : float or numpy.ndarray
-        ``‖D^-1/2 Kd_as D^-1/2‖₂`` [1/s].
+    alpha, beta, gamma, delta : float or numpy.ndarray
+        The criterion's quantities [1/s², 1/s, 1/s², 1/s], as
+        :class:`Criterion` defines them.
     """
 
     margin: Any = field(metadata=_quantity("1"))
